@@ -1,0 +1,1 @@
+"""Shared runtime for every bridgeinspect service: server bootstrap, storage, events, operations."""

@@ -1,0 +1,662 @@
+"""Long-running operations (AIP-151) persisted in the object store.
+
+A service registers one :class:`OperationSpec` per long-running request type. ``start`` stores the
+operation before any work begins, runs the handler on a worker thread and records each change of state
+or progress in the store and on the event bus. A service restarted mid-operation finds its unfinished
+operations in the store: resumable ones run again (attempt + 1), the others are marked failed with
+``OPERATION_INTERRUPTED`` and ``retryable=true`` — never forgotten. Artifacts an operation writes go under
+its own prefix, which is deleted when it fails or is cancelled, so nothing half-written looks complete:
+an operation's outputs are exactly those its stored response names.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import threading
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import grpc
+from google.longrunning import operations_grpc_pb2
+from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import any_pb2, empty_pb2, timestamp_pb2
+from google.protobuf import message as pb_message
+from google.protobuf import symbol_database
+from google.rpc import code_pb2, status_pb2
+
+from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
+from bridgeinspect.core import names
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.logs import log_context
+from bridgeinspect.core.metrics import Metrics
+from bridgeinspect.events.v1 import events_pb2
+
+log = logging.getLogger(__name__)
+
+State = common_pb2.OperationState
+PERSIST_INTERVAL_S = 1.0
+EVENT_INTERVAL_S = 0.2
+CANCEL_POLL_S = 2.0
+TERMINAL = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_FAILED, State.OPERATION_STATE_CANCELLED}
+
+
+class OperationCancelled(Exception):
+    """Raised inside a handler by :meth:`OperationContext.check_cancelled` once a cancel was requested."""
+
+
+Handler = Callable[["OperationContext", pb_message.Message], pb_message.Message]
+
+
+@dataclass(frozen=True)
+class OperationSpec:
+    """How to run one long-running request type."""
+
+    request_type: type[pb_message.Message]
+    response_type: type[pb_message.Message]
+    metadata_type: type[pb_message.Message]
+    handler: Handler
+    # A resumable handler is safe to run again after a crash (it skips work whose outputs exist).
+    resumable: bool = False
+
+
+def _now() -> timestamp_pb2.Timestamp:
+    ts = timestamp_pb2.Timestamp()
+    ts.GetCurrentTime()
+    return ts
+
+
+def _pack(msg: pb_message.Message) -> any_pb2.Any:
+    packed = any_pb2.Any()
+    packed.Pack(msg)
+    return packed
+
+
+def _unpack(packed: any_pb2.Any) -> pb_message.Message:
+    type_name = packed.TypeName()
+    cls = symbol_database.Default().GetSymbol(type_name)
+    msg = cls()
+    packed.Unpack(msg)
+    return msg
+
+
+@dataclass
+class _Live:
+    """An operation this instance runs (or ran), with what watchers wait on."""
+
+    operation: lro.Operation
+    request: pb_message.Message
+    metadata: pb_message.Message
+    spec: OperationSpec
+    cond: threading.Condition = field(default_factory=threading.Condition)
+    version: int = 0
+    cancel: threading.Event = field(default_factory=threading.Event)
+    last_persist: float = 0.0
+    last_event: float = 0.0
+    stage_started: float = field(default_factory=time.monotonic)
+
+    @property
+    def info(self) -> common_pb2.OperationInfo:
+        return self.metadata.info  # type: ignore[attr-defined, no-any-return]
+
+
+class OperationContext:
+    """What a handler gets: its request's scope, progress reporting, cancellation and artifact writes."""
+
+    def __init__(self, manager: OperationManager, live: _Live) -> None:
+        self._manager = manager
+        self._live = live
+        self.name = live.operation.name
+        self.id = self.name.split("/", 1)[1]
+        self.inspection = live.info.inspection
+        self.attempt = live.info.attempt
+        self.store = manager.store
+        self.bus = manager.bus
+        self.service = manager.service
+        self._last_cancel_poll = time.monotonic()
+
+    @property
+    def metadata(self) -> pb_message.Message:
+        """The operation's metadata message; handlers may set their own counters on it, then call progress."""
+        return self._live.metadata
+
+    @property
+    def artifact_prefix(self) -> str:
+        """Object-store prefix that holds this operation's outputs."""
+        return self._manager.artifact_prefix(self.inspection, self.id)
+
+    def work_dir(self) -> Path:
+        """A scratch folder for this operation on local disk (removed by the caller when done)."""
+        path = self._manager.work_dir / self.id
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def progress(self, stage: str, percent: float, message: str = "", *, done: int = 0, total: int = 0) -> None:
+        """Report progress; percent in [0, 100] for the whole operation."""
+        self.check_cancelled()
+        self._manager._progress(self._live, stage, percent, message, done, total)
+
+    def check_cancelled(self) -> None:
+        """Raise OperationCancelled when a cancel was requested (here or through another replica)."""
+        if self._live.cancel.is_set():
+            raise OperationCancelled(self.name)
+        now = time.monotonic()
+        if now - self._last_cancel_poll > CANCEL_POLL_S:
+            self._last_cancel_poll = now
+            stored = self._manager._load(self.name)
+            if stored is not None:
+                meta = _unpack(stored.operation.metadata)
+                if meta.info.cancel_requested:  # type: ignore[attr-defined]
+                    self._live.cancel.set()
+                    raise OperationCancelled(self.name)
+
+    def artifact_key(self, name: str) -> str:
+        if not name or name.startswith("/") or ".." in name.split("/"):
+            raise ValueError(f"artifact name {name!r} must be a relative path without '..'")
+        return f"{self.artifact_prefix}{name}"
+
+    def _announce(self, ref: common_pb2.ArtifactRef) -> common_pb2.ArtifactRef:
+        if self.bus is not None:
+            self.bus.publish_event(
+                service=self.service, event="artifact", inspection=self.inspection,
+                message=events_pb2.ArtifactEvent(
+                    artifact=ref, service=self.service, operation=self.name, inspection=self.inspection,
+                    event_time=_now(),
+                ),
+            )
+        return ref
+
+    def put_file(self, path: Path, name: str, *, role: str, media_type: str | None = None) -> common_pb2.ArtifactRef:
+        """Store a local file as one of this operation's artifacts and announce it."""
+        return self._announce(self.store.put_file(path, self.artifact_key(name), media_type=media_type, role=role))
+
+    def put_bytes(self, data: bytes, name: str, *, role: str, media_type: str) -> common_pb2.ArtifactRef:
+        return self._announce(self.store.put_bytes(data, self.artifact_key(name), media_type=media_type, role=role))
+
+    def put_json(self, obj: object, name: str, *, role: str) -> common_pb2.ArtifactRef:
+        return self._announce(self.store.put_json(obj, self.artifact_key(name), role=role))
+
+
+class OperationManager:
+    """Runs, persists, lists, cancels and recovers one service's operations."""
+
+    def __init__(
+        self,
+        *,
+        service: str,
+        store: object,
+        bus: object | None,
+        instance_id: str,
+        workers: int = 2,
+        metrics: Metrics | None = None,
+        work_dir: Path = Path("/tmp/bridgeinspect"),
+    ) -> None:
+        self.service = service
+        self.store = store  # ArtifactStore; typed loosely so tests can pass a real store of any subclass
+        self.bus = bus
+        self.instance_id = instance_id
+        self.metrics = metrics or Metrics(service)
+        self.work_dir = Path(work_dir) / service
+        self._specs: dict[str, OperationSpec] = {}
+        self._live: dict[str, _Live] = {}
+        self._lock = threading.Lock()
+        self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"{service}-op")
+        self._prefix = f"_operations/{service}/"
+        self._shutting_down = threading.Event()
+
+    # -- registration and keys ----------------------------------------------------------------------------
+    def register(self, spec: OperationSpec) -> None:
+        self._specs[spec.request_type.DESCRIPTOR.full_name] = spec
+
+    def artifact_prefix(self, inspection: str, op_id: str) -> str:
+        scope = f"{inspection}/" if inspection else "_unscoped/"
+        return f"{scope}{self.service}/{op_id}/"
+
+    def _key(self, name: str) -> str:
+        return f"{self._prefix}ops/{name.split('/', 1)[1]}.pb"
+
+    def _request_key(self, inspection: str, request_type: str, request_id: str) -> str:
+        digest = hashlib.sha256(f"{inspection}\n{request_type}\n{request_id}".encode()).hexdigest()
+        return f"{self._prefix}requests/{digest}"
+
+    # -- persistence --------------------------------------------------------------------------------------
+    def _save(self, live: _Live) -> None:
+        live.operation.metadata.CopyFrom(_pack(live.metadata))
+        stored = operations_pb2.StoredOperation(operation=live.operation, request=_pack(live.request))
+        self.store.put_bytes(  # type: ignore[attr-defined]
+            stored.SerializeToString(), self._key(live.operation.name), media_type="application/x-protobuf",
+            role="operation",
+        )
+        live.last_persist = time.monotonic()
+
+    def _load(self, name: str) -> operations_pb2.StoredOperation | None:
+        key = self._key(name)
+        try:
+            data = self.store.get_bytes(key)  # type: ignore[attr-defined]
+        except KeyError:
+            return None
+        stored = operations_pb2.StoredOperation()
+        stored.ParseFromString(data)
+        return stored
+
+    def _notify(self, live: _Live, *, force_persist: bool = False, force_event: bool = False) -> None:
+        now = time.monotonic()
+        live.info.update_time.CopyFrom(_now())
+        live.operation.metadata.CopyFrom(_pack(live.metadata))
+        if force_persist or now - live.last_persist >= PERSIST_INTERVAL_S:
+            self._save(live)
+        if self.bus is not None and (force_event or now - live.last_event >= EVENT_INTERVAL_S):
+            live.last_event = now
+            event = events_pb2.OperationEvent(
+                operation=live.operation.name, service=self.service, info=live.info, event_time=_now(),
+                request_type=live.request.DESCRIPTOR.full_name,
+            )
+            if live.operation.HasField("error"):
+                event.error.CopyFrom(live.operation.error)
+            self.bus.publish_event(  # type: ignore[attr-defined]
+                service=self.service, event="operation", inspection=live.info.inspection, message=event
+            )
+        with live.cond:
+            live.version += 1
+            live.cond.notify_all()
+
+    # -- lifecycle ----------------------------------------------------------------------------------------
+    def start(self, request: pb_message.Message, *, inspection: str = "", request_id: str = "") -> lro.Operation:
+        """Accept a request: store its operation (PENDING) and queue the handler."""
+        type_name = request.DESCRIPTOR.full_name
+        spec = self._specs.get(type_name)
+        if spec is None:
+            raise RuntimeError(f"no operation registered for {type_name}")
+        if inspection:
+            try:
+                names.InspectionName.parse(inspection)
+            except ValueError as exc:
+                raise bad_field("inspection", str(exc), service=self.service) from None
+        if request_id:
+            try:
+                uuid.UUID(request_id)
+            except ValueError:
+                raise bad_field("request_id", "must be a UUID (AIP-155)", service=self.service) from None
+            request_key = self._request_key(inspection, type_name, request_id)
+            existing = self.store.stat(request_key)  # type: ignore[attr-defined]
+            if existing is not None:
+                name = self.store.get_bytes(request_key).decode()  # type: ignore[attr-defined]
+                return self.get(name)
+        op_id = f"{int(time.time() * 1000):013d}-{uuid.uuid4().hex[:12]}"
+        metadata = spec.metadata_type()
+        info: common_pb2.OperationInfo = metadata.info  # type: ignore[attr-defined]
+        info.state = State.OPERATION_STATE_PENDING
+        info.service = self.service
+        info.inspection = inspection
+        info.create_time.CopyFrom(_now())
+        info.update_time.CopyFrom(info.create_time)
+        info.instance_id = self.instance_id
+        info.attempt = 1
+        info.request_id = request_id
+        info.progress.stage = "queued"
+        live = _Live(lro.Operation(name=f"operations/{op_id}"), request, metadata, spec)
+        with self._lock:
+            self._live[live.operation.name] = live
+        self._notify(live, force_persist=True, force_event=True)
+        if request_id:
+            self.store.put_bytes(  # type: ignore[attr-defined]
+                live.operation.name.encode(), self._request_key(inspection, type_name, request_id),
+                media_type="text/plain", role="operation_request_id",
+            )
+        self.metrics.operations_in_flight.labels(self.service).inc()
+        self._executor.submit(self._run, live)
+        return self._snapshot(live)
+
+    def _run(self, live: _Live) -> None:
+        name = live.operation.name
+        ctx = OperationContext(self, live)
+        type_name = live.request.DESCRIPTOR.full_name
+        with log_context(inspection=live.info.inspection, operation=name):
+            try:
+                if live.cancel.is_set():
+                    raise OperationCancelled(name)
+                live.info.state = State.OPERATION_STATE_RUNNING
+                live.info.instance_id = self.instance_id
+                live.stage_started = time.monotonic()
+                self._progress(live, "started", 0.0, "started", 0, 0, force=True)
+                log.info("operation started", extra={"fields": {"type": type_name}})
+                response = live.spec.handler(ctx, live.request)
+                self._finish(live, response=response)
+            except OperationCancelled:
+                if self._shutting_down.is_set():
+                    self._interrupted(live)
+                else:
+                    self._finish(live, error=status_pb2.Status(code=code_pb2.CANCELLED,
+                                                               message="cancelled on request"))
+            except ServiceError as exc:
+                self._finish(live, error=exc.with_service(self.service).to_status())
+            except Exception as exc:  # a bug or an unexpected failure: report it, never leave it RUNNING
+                log.exception("operation failed")
+                err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}",
+                                   self.service)
+                self._finish(live, error=err.to_status())
+
+    def _progress(
+        self, live: _Live, stage: str, percent: float, message: str, done: int, total: int, *, force: bool = False
+    ) -> None:
+        progress = live.info.progress
+        stage_changed = stage != progress.stage
+        if stage_changed:
+            elapsed = time.monotonic() - live.stage_started
+            if progress.stage not in ("", "queued", "started"):
+                self.metrics.stage_seconds.labels(
+                    self.service, live.request.DESCRIPTOR.name, progress.stage
+                ).observe(elapsed)
+            live.stage_started = time.monotonic()
+        progress.stage = stage
+        progress.percent = max(0.0, min(100.0, float(percent)))
+        progress.message = message
+        progress.stage_done = done
+        progress.stage_total = total
+        self._notify(live, force_persist=force or stage_changed, force_event=force or stage_changed)
+
+    def _finish(
+        self, live: _Live, *, response: pb_message.Message | None = None, error: status_pb2.Status | None = None
+    ) -> None:
+        info = live.info
+        if response is not None:
+            if not isinstance(response, live.spec.response_type):
+                raise TypeError(f"handler returned {type(response).__name__}, not {live.spec.response_type}")
+            live.operation.response.CopyFrom(_pack(response))
+            info.state = State.OPERATION_STATE_SUCCEEDED
+            info.progress.percent = 100.0
+            info.progress.stage = "done"
+        else:
+            assert error is not None
+            live.operation.error.CopyFrom(error)
+            info.state = (
+                State.OPERATION_STATE_CANCELLED if error.code == code_pb2.CANCELLED else State.OPERATION_STATE_FAILED
+            )
+            info.progress.stage = "cancelled" if error.code == code_pb2.CANCELLED else "failed"
+            self._discard_outputs(live)
+        info.end_time.CopyFrom(_now())
+        live.operation.done = True
+        self.metrics.operations_total.labels(
+            self.service, live.request.DESCRIPTOR.name, State.Name(info.state)
+        ).inc()
+        self.metrics.operations_in_flight.labels(self.service).dec()
+        self._notify(live, force_persist=True, force_event=True)
+        log.info("operation finished", extra={"fields": {"state": State.Name(info.state)}})
+
+    def _discard_outputs(self, live: _Live) -> None:
+        prefix = self.artifact_prefix(live.info.inspection, live.operation.name.split("/", 1)[1])
+        try:
+            removed = self.store.delete_prefix(prefix)  # type: ignore[attr-defined]
+            if removed:
+                log.info("removed partial outputs", extra={"fields": {"prefix": prefix, "objects": removed}})
+        except Exception:
+            log.exception("could not remove partial outputs", extra={"fields": {"prefix": prefix}})
+
+    # -- queries ------------------------------------------------------------------------------------------
+    def _snapshot(self, live: _Live) -> lro.Operation:
+        with live.cond:
+            copy = lro.Operation()
+            copy.CopyFrom(live.operation)
+            copy.metadata.CopyFrom(_pack(live.metadata))
+            return copy
+
+    def get(self, name: str) -> lro.Operation:
+        """The operation by name, from memory when this instance runs it, else from the store."""
+        with self._lock:
+            live = self._live.get(name)
+        if live is not None:
+            return self._snapshot(live)
+        if not name.startswith("operations/") or "/" in name.split("/", 1)[1]:
+            raise bad_field("name", "must be operations/{id}", service=self.service)
+        stored = self._load(name)
+        if stored is None:
+            raise not_found("operation", name, service=self.service)
+        return stored.operation
+
+    def list(self, *, filter_: str = "", page_size: int = 0, page_token: str = "") -> tuple[list[lro.Operation], str]:
+        """Operations newest first, with AIP-160-style filters `done=true|false` and `inspection="..."`."""
+        want_done, want_inspection = _parse_filter(filter_, self.service)
+        page_size = 50 if page_size <= 0 else min(page_size, 500)
+        keys = sorted(self.store.list(f"{self._prefix}ops/"), reverse=True)  # type: ignore[attr-defined]
+        start = 0
+        if page_token:
+            try:
+                start = keys.index(page_token) + 1
+            except ValueError:
+                raise bad_field("page_token", "unknown or expired page token", service=self.service) from None
+        out: list[lro.Operation] = []
+        last = ""
+        for key in keys[start:]:
+            name = "operations/" + key.rsplit("/", 1)[1].removesuffix(".pb")
+            try:
+                op = self.get(name)
+            except ServiceError:
+                continue
+            last = key
+            if want_done is not None and op.done != want_done:
+                continue
+            if want_inspection is not None:
+                meta = _unpack(op.metadata)
+                if meta.info.inspection != want_inspection:  # type: ignore[attr-defined]
+                    continue
+            out.append(op)
+            if len(out) == page_size:
+                break
+        more = bool(out) and len(out) == page_size and last != keys[-1]
+        return out, (last if more else "")
+
+    def cancel(self, name: str) -> None:
+        """Request cancellation; takes effect at the handler's next step."""
+        with self._lock:
+            live = self._live.get(name)
+        if live is not None:
+            if not live.operation.done:
+                live.cancel.set()
+                live.info.cancel_requested = True
+                self._notify(live, force_persist=True, force_event=True)
+            return
+        stored = self._load(name)
+        if stored is None:
+            raise not_found("operation", name, service=self.service)
+        if stored.operation.done:
+            return
+        meta = _unpack(stored.operation.metadata)
+        meta.info.cancel_requested = True  # type: ignore[attr-defined]
+        stored.operation.metadata.CopyFrom(_pack(meta))
+        self.store.put_bytes(  # type: ignore[attr-defined]
+            stored.SerializeToString(), self._key(name), media_type="application/x-protobuf", role="operation"
+        )
+
+    def delete(self, name: str) -> None:
+        op = self.get(name)
+        if not op.done:
+            raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "OPERATION_RUNNING",
+                               f"{name} is still running; cancel it first", self.service)
+        self.store.delete(self._key(name))  # type: ignore[attr-defined]
+        with self._lock:
+            self._live.pop(name, None)
+
+    def watch(self, name: str, *, poll_s: float = 0.5, stop: threading.Event | None = None) -> Iterator[lro.Operation]:
+        """Yield the operation now and on every change until it is done."""
+        with self._lock:
+            live = self._live.get(name)
+        if live is None:
+            last = b""
+            while stop is None or not stop.is_set():
+                op = self.get(name)
+                data = op.SerializeToString()
+                if data != last:
+                    last = data
+                    yield op
+                if op.done:
+                    return
+                time.sleep(poll_s)
+            return
+        seen = -1
+        while stop is None or not stop.is_set():
+            with live.cond:
+                if live.version == seen:
+                    live.cond.wait(timeout=poll_s)
+                if live.version == seen:
+                    continue
+                seen = live.version
+            op = self._snapshot(live)
+            yield op
+            if op.done:
+                return
+
+    def wait(self, name: str, timeout_s: float) -> lro.Operation:
+        """Block until done or the timeout passes; returns the latest state either way."""
+        deadline = time.monotonic() + max(0.0, timeout_s)
+        op = self.get(name)
+        for op in self.watch(name, poll_s=0.2):
+            if op.done or time.monotonic() >= deadline:
+                break
+        return op
+
+    # -- restart recovery ---------------------------------------------------------------------------------
+    def recover(self, alive_instances: set[str] | None = None) -> dict[str, str]:
+        """Handle operations a dead instance left unfinished: resume or fail them. Returns name -> action."""
+        alive = set(alive_instances or ()) - {self.instance_id}
+        actions: dict[str, str] = {}
+        for key in list(self.store.list(f"{self._prefix}ops/")):  # type: ignore[attr-defined]
+            name = "operations/" + key.rsplit("/", 1)[1].removesuffix(".pb")
+            stored = self._load(name)
+            if stored is None or stored.operation.done:
+                continue
+            meta = _unpack(stored.operation.metadata)
+            info: common_pb2.OperationInfo = meta.info  # type: ignore[attr-defined]
+            if info.instance_id in alive:
+                continue  # another replica is still running it
+            request = _unpack(stored.request)
+            spec = self._specs.get(request.DESCRIPTOR.full_name)
+            live = _Live(stored.operation, request, meta, spec or OperationSpec(
+                type(request), type(request), type(meta), lambda c, r: r))
+            with self._lock:
+                self._live[name] = live
+            if spec is not None and spec.resumable and not info.cancel_requested:
+                info.attempt += 1
+                info.state = State.OPERATION_STATE_PENDING
+                info.progress.message = f"resuming after restart (attempt {info.attempt})"
+                self._notify(live, force_persist=True, force_event=True)
+                self.metrics.operations_in_flight.labels(self.service).inc()
+                self._executor.submit(self._run, live)
+                actions[name] = "resumed"
+            else:
+                err = ServiceError(
+                    grpc.StatusCode.UNAVAILABLE, "OPERATION_INTERRUPTED",
+                    f"the {self.service} instance {info.instance_id} stopped while running this operation; "
+                    "start it again (it is safe to retry)",
+                    self.service, {"retryable": "true", "previous_instance": info.instance_id},
+                )
+                self.metrics.operations_in_flight.labels(self.service).inc()
+                self._finish(live, error=err.to_status())
+                actions[name] = "failed"
+        return actions
+
+    def _interrupted(self, live: _Live) -> None:
+        """The instance is stopping: leave a resumable operation for the next start, fail the others."""
+        if live.spec.resumable:
+            live.info.state = State.OPERATION_STATE_PENDING
+            live.info.progress.message = "interrupted by shutdown; resumes when the service restarts"
+            self._notify(live, force_persist=True, force_event=True)
+            return
+        err = ServiceError(
+            grpc.StatusCode.UNAVAILABLE, "OPERATION_INTERRUPTED",
+            f"the {self.service} instance shut down while running this operation; start it again",
+            self.service, {"retryable": "true", "previous_instance": self.instance_id},
+        )
+        self._finish(live, error=err.to_status())
+
+    def shutdown(self, *, grace_s: float = 0.0) -> None:
+        """Stop: running handlers get `grace_s` seconds, then see a cancel and end as interrupted."""
+        self._executor.shutdown(wait=False, cancel_futures=False)
+        deadline = time.monotonic() + grace_s
+        while time.monotonic() < deadline and any(not lv.operation.done for lv in list(self._live.values())):
+            time.sleep(0.1)
+        self._shutting_down.set()
+        with self._lock:
+            running = [lv for lv in self._live.values() if not lv.operation.done]
+        for live in running:
+            live.cancel.set()
+            if live.info.state == State.OPERATION_STATE_PENDING:  # queued, never started
+                self._interrupted(live)
+        self._executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:
+    done: bool | None = None
+    inspection: str | None = None
+    for clause in filter(None, (c.strip() for c in text.replace(" and ", " AND ").split(" AND "))):
+        key, sep, value = clause.partition("=")
+        key, value = key.strip(), value.strip().strip('"')
+        if not sep:
+            raise bad_field("filter", f"clause {clause!r} must be key=value", service=service)
+        if key == "done" and value in ("true", "false"):
+            done = value == "true"
+        elif key == "inspection":
+            inspection = value
+        else:
+            raise bad_field("filter", f"unsupported clause {clause!r}; use done=true|false or inspection=\"...\"",
+                            service=service)
+    return done, inspection
+
+
+class OperationsServicer(operations_grpc_pb2.OperationsServicer):
+    """google.longrunning.Operations for one service's operations."""
+
+    def __init__(self, manager: OperationManager) -> None:
+        self.manager = manager
+
+    def ListOperations(self, request: lro.ListOperationsRequest, context: grpc.ServicerContext) -> lro.ListOperationsResponse:  # noqa: N802
+        ops, token = self.manager.list(filter_=request.filter, page_size=request.page_size,
+                                       page_token=request.page_token)
+        return lro.ListOperationsResponse(operations=ops, next_page_token=token)
+
+    def GetOperation(self, request: lro.GetOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+        return self.manager.get(request.name)
+
+    def DeleteOperation(self, request: lro.DeleteOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+        self.manager.delete(request.name)
+        return empty_pb2.Empty()
+
+    def CancelOperation(self, request: lro.CancelOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+        self.manager.cancel(request.name)
+        return empty_pb2.Empty()
+
+    def WaitOperation(self, request: lro.WaitOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+        timeout = request.timeout.ToTimedelta().total_seconds() if request.HasField("timeout") else 60.0
+        remaining = context.time_remaining()
+        if remaining is not None:
+            timeout = min(timeout, max(0.0, remaining - 0.05))
+        return self.manager.wait(request.name, timeout)
+
+
+class OperationWatchServicer(operations_pb2_grpc.OperationWatchServiceServicer):
+    """Server stream of one operation's changes."""
+
+    def __init__(self, manager: OperationManager) -> None:
+        self.manager = manager
+
+    def WatchOperation(  # noqa: N802
+        self, request: operations_pb2.WatchOperationRequest, context: grpc.ServicerContext
+    ) -> Iterator[operations_pb2.WatchOperationResponse]:
+        stop = threading.Event()
+        context.add_callback(stop.set)
+        self.manager.get(request.name)  # NOT_FOUND before the stream starts
+        for op in self.manager.watch(request.name, stop=stop):
+            yield operations_pb2.WatchOperationResponse(operation=op)
+
+
+def add_operation_services(server: grpc.Server, manager: OperationManager) -> list[str]:
+    """Serve both operation services; returns their full names (for reflection and health)."""
+    operations_grpc_pb2.add_OperationsServicer_to_server(OperationsServicer(manager), server)
+    operations_pb2_grpc.add_OperationWatchServiceServicer_to_server(OperationWatchServicer(manager), server)
+    return [
+        lro.DESCRIPTOR.services_by_name["Operations"].full_name,
+        operations_pb2.DESCRIPTOR.services_by_name["OperationWatchService"].full_name,
+    ]

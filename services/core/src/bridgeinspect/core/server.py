@@ -1,0 +1,306 @@
+"""gRPC server bootstrap shared by every service.
+
+``build_server(definition, settings, store=..., bus=...)`` returns a :class:`ServiceApp` with the
+service's servicers plus: grpc.health.v1 (Watch included), server reflection, google.longrunning
+Operations and the watch stream, Prometheus metrics, JSON logs, error mapping from
+:class:`~bridgeinspect.core.errors.ServiceError` to rich google.rpc.Status, message-size limits and
+optional TLS/mTLS. ``run_service`` is the process entry point: SIGTERM flips health to NOT_SERVING and lets
+in-flight calls finish within the grace period.
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import grpc
+from grpc_health.v1 import health, health_pb2, health_pb2_grpc
+from grpc_reflection.v1alpha import reflection
+
+from bridgeinspect.core.bus import BusConfig, EventBus
+from bridgeinspect.core.config import ServiceSettings, load_settings
+from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.logs import configure_logging, log_context
+from bridgeinspect.core.metrics import Metrics
+from bridgeinspect.core.operations import OperationManager, add_operation_services
+from bridgeinspect.core.storage import ArtifactStore
+
+log = logging.getLogger(__name__)
+
+TENANT_HEADER = "x-bridgeinspect-tenant"
+INSPECTION_HEADER = "x-bridgeinspect-inspection"
+
+
+@dataclass
+class Runtime:
+    """Collaborators a service's servicers are built with."""
+
+    settings: ServiceSettings
+    store: ArtifactStore
+    bus: EventBus | None
+    metrics: Metrics
+    operations: OperationManager
+
+
+@dataclass(frozen=True)
+class ServiceDefinition:
+    """What makes one service: its name, gRPC services and how to add its servicers."""
+
+    name: str
+    grpc_services: tuple[str, ...]
+    register: Callable[[grpc.Server, Runtime], None]
+    settings_type: type[ServiceSettings] = ServiceSettings
+    default_grpc_port: int = 50051
+    default_metrics_port: int = 9100
+
+
+class _ServerInterceptor(grpc.ServerInterceptor):
+    """Metrics, log context and ServiceError mapping around every handler."""
+
+    def __init__(self, service: str, metrics: Metrics) -> None:
+        self.service = service
+        self.metrics = metrics
+
+    def intercept_service(self, continuation: Callable[[Any], Any], details: Any) -> Any:
+        handler = continuation(details)
+        if handler is None:
+            return None
+        method = details.method
+        headers = dict(details.invocation_metadata or ())
+        tenant, inspection = headers.get(TENANT_HEADER, ""), headers.get(INSPECTION_HEADER, "")
+
+        def observe(code: grpc.StatusCode, started: float) -> None:
+            elapsed = time.perf_counter() - started
+            self.metrics.rpc_total.labels(self.service, method, code.name).inc()
+            self.metrics.rpc_seconds.labels(self.service, method, code.name).observe(elapsed)
+
+        def code_of(context: grpc.ServicerContext, exc: BaseException | None) -> grpc.StatusCode:
+            if isinstance(exc, ServiceError):
+                return exc.code
+            code = context.code()  # type: ignore[attr-defined]
+            if isinstance(code, grpc.StatusCode):
+                return code
+            return grpc.StatusCode.UNKNOWN if exc is not None else grpc.StatusCode.OK
+
+        def abort(context: grpc.ServicerContext, exc: Exception) -> None:
+            if isinstance(exc, ServiceError):
+                context.abort_with_status(exc.with_service(self.service).to_grpc_status())
+            raise exc
+
+        def wrap_unary(fn: Callable[..., Any]) -> Callable[..., Any]:
+            def inner(request: Any, context: grpc.ServicerContext) -> Any:
+                started = time.perf_counter()
+                gauge = self.metrics.rpc_in_flight.labels(self.service, method)
+                gauge.inc()
+                exc: BaseException | None = None
+                try:
+                    with log_context(tenant=tenant, inspection=inspection):
+                        return fn(request, context)
+                except ServiceError as err:
+                    exc = err
+                    abort(context, err)
+                except Exception as err:
+                    exc = err
+                    if context.code() is None:  # type: ignore[attr-defined]
+                        log.exception("unhandled error in %s", method)
+                    raise
+                finally:
+                    gauge.dec()
+                    observe(code_of(context, exc), started)
+
+            return inner
+
+        def wrap_stream(fn: Callable[..., Iterator[Any]]) -> Callable[..., Iterator[Any]]:
+            def inner(request: Any, context: grpc.ServicerContext) -> Iterator[Any]:
+                started = time.perf_counter()
+                exc: BaseException | None = None
+                try:
+                    with log_context(tenant=tenant, inspection=inspection):
+                        yield from fn(request, context)
+                except ServiceError as err:
+                    exc = err
+                    abort(context, err)
+                except Exception as err:
+                    exc = err
+                    raise
+                finally:
+                    observe(code_of(context, exc), started)
+
+            return inner
+
+        if handler.unary_unary:
+            return handler._replace(unary_unary=wrap_unary(handler.unary_unary))
+        if handler.unary_stream:
+            return handler._replace(unary_stream=wrap_stream(handler.unary_stream))
+        if handler.stream_unary:
+            return handler._replace(stream_unary=wrap_unary(handler.stream_unary))
+        if handler.stream_stream:
+            return handler._replace(stream_stream=wrap_stream(handler.stream_stream))
+        return handler
+
+
+def _credentials(settings: ServiceSettings) -> grpc.ServerCredentials | None:
+    if settings.tls_cert_file is None:
+        return None
+    assert settings.tls_key_file is not None
+    pair = [(settings.tls_key_file.read_bytes(), settings.tls_cert_file.read_bytes())]
+    if settings.tls_client_ca_file is not None:
+        return grpc.ssl_server_credentials(
+            pair, root_certificates=settings.tls_client_ca_file.read_bytes(), require_client_auth=True
+        )
+    return grpc.ssl_server_credentials(pair)
+
+
+@dataclass
+class ServiceApp:
+    """A built service: start it, stop it, find its ports."""
+
+    definition: ServiceDefinition
+    runtime: Runtime
+    server: grpc.Server
+    health: health.HealthServicer
+    port: int
+    metrics_port: int = 0
+    _stopped: threading.Event = field(default_factory=threading.Event)
+
+    @property
+    def address(self) -> str:
+        return f"{self.runtime.settings.grpc_host}:{self.port}"
+
+    def start(self) -> ServiceApp:
+        self.server.start()
+        self.metrics_port = self.runtime.metrics.serve(self.runtime.settings.metrics_port,
+                                                       self.runtime.settings.grpc_host)
+        if self.runtime.bus is not None:
+            self.runtime.bus.declare_liveliness(self.definition.name, self.runtime.settings.instance_id)
+        alive: set[str] = set()
+        if self.runtime.bus is not None:
+            alive = set(self.runtime.bus.alive_instances(timeout_s=0.5).get(self.definition.name, []))
+        actions = self.runtime.operations.recover(alive)
+        if actions:
+            log.info("recovered operations", extra={"fields": {"actions": actions}})
+        for name in ("", *self.definition.grpc_services):
+            self.health.set(name, health_pb2.HealthCheckResponse.SERVING)
+        log.info(
+            "serving",
+            extra={"fields": {"grpc": self.address, "metrics_port": self.metrics_port}},
+        )
+        return self
+
+    def stop(self, grace_s: float | None = None) -> None:
+        """Graceful stop: NOT_SERVING, in-flight calls finish within the grace, operations interrupted."""
+        if self._stopped.is_set():
+            return
+        self._stopped.set()
+        grace = self.runtime.settings.shutdown_grace_s if grace_s is None else grace_s
+        self.health.enter_graceful_shutdown()
+        done = self.server.stop(grace)
+        self.runtime.operations.shutdown(grace_s=min(grace, 2.0))
+        done.wait(grace + 1)
+        self.runtime.metrics.stop()
+        log.info("stopped")
+
+    def wait(self) -> None:
+        self._stopped.wait()
+
+
+def build_server(
+    definition: ServiceDefinition,
+    settings: ServiceSettings,
+    *,
+    store: ArtifactStore,
+    bus: EventBus | None,
+    metrics: Metrics | None = None,
+) -> ServiceApp:
+    """Build (not start) a service with the shared runtime around its servicers."""
+    metrics = metrics or Metrics(definition.name)
+    operations = OperationManager(
+        service=definition.name, store=store, bus=bus, instance_id=settings.instance_id,
+        workers=settings.operation_workers, metrics=metrics, work_dir=settings.work_dir,
+    )
+    runtime = Runtime(settings=settings, store=store, bus=bus, metrics=metrics, operations=operations)
+    options = [
+        ("grpc.max_receive_message_length", settings.max_message_bytes),
+        ("grpc.max_send_message_length", settings.max_message_bytes),
+        ("grpc.so_reuseport", 0),
+    ]
+    server = grpc.server(
+        ThreadPoolExecutor(max_workers=settings.grpc_workers, thread_name_prefix=f"{definition.name}-rpc"),
+        interceptors=[_ServerInterceptor(definition.name, metrics)],
+        options=options,
+    )
+    health_servicer = health.HealthServicer(
+        experimental_non_blocking=True,
+        experimental_thread_pool=ThreadPoolExecutor(max_workers=2, thread_name_prefix="health"),
+    )
+    health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
+    for name in ("", *definition.grpc_services):
+        health_servicer.set(name, health_pb2.HealthCheckResponse.NOT_SERVING)
+    op_services = add_operation_services(server, operations)
+    definition.register(server, runtime)
+    service_names = [
+        *definition.grpc_services,
+        *op_services,
+        health_pb2.DESCRIPTOR.services_by_name["Health"].full_name,
+        reflection.SERVICE_NAME,
+    ]
+    reflection.enable_server_reflection(service_names, server)
+    address = f"{settings.grpc_host}:{settings.grpc_port}"
+    creds = _credentials(settings)
+    port = server.add_secure_port(address, creds) if creds else server.add_insecure_port(address)
+    if port == 0:
+        raise RuntimeError(f"could not bind gRPC to {address}")
+    return ServiceApp(definition, runtime, server, health_servicer, port)
+
+
+def run_service(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
+    """Process entry point: read settings, connect to storage and events, serve until SIGTERM."""
+    settings = load_settings(
+        definition.settings_type,
+        **_defaults(definition),
+    )
+    configure_logging(definition.name, settings.instance_id, settings.log_level)
+    store = ArtifactStore.from_settings(settings)
+    _retry("object store", store.ensure_bucket)
+    bus = EventBus(BusConfig.from_settings(settings))
+    app = build_server(definition, settings, store=store, bus=bus)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    app.start()
+    stop.wait()
+    app.stop()
+    bus.close()
+    return 0
+
+
+def _defaults(definition: ServiceDefinition) -> dict[str, object]:
+    """Per-service defaults applied unless the environment sets them."""
+    import os
+
+    from bridgeinspect.core.config import ENV_PREFIX
+
+    defaults: dict[str, object] = {"service_name": definition.name}
+    if f"{ENV_PREFIX}GRPC_PORT" not in os.environ:
+        defaults["grpc_port"] = definition.default_grpc_port
+    if f"{ENV_PREFIX}METRICS_PORT" not in os.environ:
+        defaults["metrics_port"] = definition.default_metrics_port
+    return defaults
+
+
+def _retry(what: str, fn: Callable[[], None], attempts: int = 30, delay_s: float = 1.0) -> None:
+    for attempt in range(1, attempts + 1):
+        try:
+            fn()
+            return
+        except Exception as exc:
+            if attempt == attempts:
+                raise RuntimeError(f"{what} unreachable after {attempts} attempts: {exc}") from exc
+            log.warning("%s not ready (%s); retrying", what, exc)
+            time.sleep(delay_s)

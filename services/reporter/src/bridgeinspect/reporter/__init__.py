@@ -1,0 +1,4 @@
+"""reporter: agency-compliant inspection reports."""
+
+# Extends the package path so that the generated contract bridgeinspect.reporter.v1 (another distribution) imports.
+__path__ = __import__("pkgutil").extend_path(__path__, __name__)

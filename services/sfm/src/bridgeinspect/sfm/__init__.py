@@ -1,0 +1,4 @@
+"""sfm: structure from motion and dense reconstruction."""
+
+# Extends the package path so that the generated contract bridgeinspect.sfm.v1 (another distribution) imports.
+__path__ = __import__("pkgutil").extend_path(__path__, __name__)
