@@ -128,14 +128,15 @@ def not_found(what: str, name: str, *, service: str = "core") -> ServiceError:
     )
 
 
-def unimplemented(capability: str, issue: int, *, service: str) -> ServiceError:
-    """UNIMPLEMENTED for a capability whose algorithm lands with a later issue."""
+def unimplemented(capability: str, issue: int | None, *, service: str) -> ServiceError:
+    """UNIMPLEMENTED for a capability whose algorithm lands with a later issue (None: not yet filed)."""
+    lands = f"issue #{issue}" if issue is not None else "a later issue"
     return ServiceError(
         grpc.StatusCode.UNIMPLEMENTED,
         "NOT_IMPLEMENTED_YET",
-        f"{capability} is not implemented yet in {service}; it lands with issue #{issue}",
+        f"{capability} is not implemented yet in {service}; it lands with {lands}",
         service,
-        {"capability": capability, "issue": str(issue)},
+        {"capability": capability, "issue": str(issue) if issue is not None else ""},
     )
 
 

@@ -1,0 +1,41 @@
+# Entry points people remember. `make demo` and `make test` each set everything up first.
+SHELL := /bin/bash
+export UV_PYTHON_DOWNLOADS := never
+export UV_PYTHON := python3.11
+export PATH := $(CURDIR)/.tools/bin:$(PATH)
+PY := uv run --frozen --no-sync python
+SERVICES := planner quality-sim sfm detector mapper bolt-tda reporter gateway
+
+.PHONY: setup test test-fast lint protos protos-check demo up down bench $(addprefix bench-,$(SERVICES))
+
+setup:
+	@bash deploy/local/setup.sh
+
+## The test command (README, .ci/run): contracts lint and breaking check, stale-code check, all tests.
+test: setup
+	@bash .ci/test.sh
+
+lint:
+	$(PY) -m ruff check .
+	buf lint
+
+## Regenerate Python code from proto/ (never edit proto/python/src by hand).
+protos:
+	$(PY) proto/generate.py
+
+## Main job: bring the local stack up and run the pipeline on the built-in synthetic bridge.
+demo: setup
+	$(PY) deploy/local/stack.py demo
+
+## Run the whole stack in the foreground until Ctrl-C.
+up: setup
+	$(PY) deploy/local/stack.py up
+
+## Stop a stack started with `make up` from another terminal.
+down:
+	$(PY) deploy/local/stack.py down
+
+bench: $(addprefix bench-,$(SERVICES))
+
+$(addprefix bench-,$(SERVICES)): bench-%: setup
+	@bash .ci/bench.sh $*
