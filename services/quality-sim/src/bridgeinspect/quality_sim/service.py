@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import grpc
-
-from bridgeinspect.quality_sim.v1 import quality_sim_pb2, quality_sim_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.quality_sim.v1 import quality_sim_pb2, quality_sim_pb2_grpc
 
 SERVICE = "quality-sim"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).

@@ -1,0 +1,237 @@
+"""Point-cloud pre-processing of one connection (seed 000 §3.2). All lengths are metres.
+
+Steps: statistical outlier removal, a RANSAC plane fit of the plate's front face, the split of the cloud by
+height above that plane into layers, a crop to the plate, optional voxel downsampling.
+
+Layers, by signed height h above the fitted front-face plane (normal pointing out of the plate, towards the
+camera side, i.e. towards the bolt heads):
+- *plate layer*: |h| <= band, the front face of the plate (and the visible rim of each hole);
+- *proud layer*: h > band, what stands proud of the plate: washers, bolt heads and nuts;
+- *behind*: h < -band, the member the plate is bolted to, seen through a hole or beyond the plate's edges.
+
+A present bolt's head and washer stand proud and, projected onto the plane, fill its hole; a missing bolt
+leaves a void. The *front layer* (plate + proud) projected onto the plane is what the 2D Alpha complex sees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+class PointCloudError(ValueError):
+    """Input that cannot be analysed; the message names the connection."""
+
+    def __init__(self, connection_id: str, reason: str) -> None:
+        super().__init__(f"connection {connection_id!r}: {reason}")
+        self.connection_id = connection_id
+        self.reason = reason
+
+
+def validate_points(points: np.ndarray, *, connection_id: str = "", min_points: int = 200) -> np.ndarray:
+    """Return ``points`` as a float64 (N, 3) array or raise :class:`PointCloudError` naming the connection."""
+    arr = np.asarray(points)
+    if arr.ndim != 2 or arr.shape[1] < 3:
+        raise PointCloudError(connection_id, f"expected an (N, 3) array of points, got shape {arr.shape}")
+    if arr.shape[0] == 0:
+        raise PointCloudError(connection_id, "the point cloud is empty")
+    arr = np.asarray(arr[:, :3], dtype=np.float64)
+    finite = np.isfinite(arr).all(axis=1)
+    if not finite.all():
+        raise PointCloudError(connection_id, f"{int((~finite).sum())} of {len(arr)} points are not finite (NaN or inf)")
+    if arr.shape[0] < min_points:
+        raise PointCloudError(connection_id, f"too few points: {arr.shape[0]} < {min_points} needed for a connection")
+    return arr
+
+
+def statistical_outlier_mask(points: np.ndarray, *, k: int = 12, std_ratio: float = 6.0) -> np.ndarray:
+    """Inlier mask: mean distance to the k nearest neighbours within median + std_ratio * robust std."""
+    k = min(k, len(points) - 1)
+    d, _ = cKDTree(points).query(points, k=k + 1)
+    mean_d = d[:, 1:].mean(axis=1)
+    # Median/MAD instead of mean/std: the outliers themselves must not inflate the cut.
+    med = np.median(mean_d)
+    mad = 1.4826 * np.median(np.abs(mean_d - med)) + 1e-12
+    return mean_d <= med + std_ratio * mad
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A plane n . x = d with unit normal n; (u, v) span it; origin is a point on it (metres)."""
+
+    normal: np.ndarray
+    origin: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    residual_sigma_m: float
+
+    def height(self, points: np.ndarray) -> np.ndarray:
+        """Signed height above the plane along the normal (metres)."""
+        return (points - self.origin) @ self.normal
+
+    def to_plane(self, points: np.ndarray) -> np.ndarray:
+        """In-plane coordinates (u, v) of the points' orthogonal projections (metres)."""
+        rel = points - self.origin
+        return np.column_stack([rel @ self.u, rel @ self.v])
+
+    def to_world(self, uv: np.ndarray, h: np.ndarray | float = 0.0) -> np.ndarray:
+        """World (ENU) coordinates of plane coordinates (u, v) at height h (metres)."""
+        uv = np.atleast_2d(uv)
+        return self.origin + uv[:, :1] * self.u + uv[:, 1:2] * self.v + np.reshape(h, (-1, 1)) * self.normal
+
+
+def fit_plane_ransac(
+    points: np.ndarray, *, threshold_m: float = 0.003, iterations: int = 200, seed: int = 0
+) -> tuple[Plane, np.ndarray]:
+    """RANSAC plane of the dominant planar surface (the plate's front face); returns it and its inlier mask.
+
+    The normal is oriented so that most off-plane points (the proud bolt heads) have positive height.
+    """
+    rng = np.random.default_rng(seed)
+    n = len(points)
+    sample = points if n <= 4000 else points[rng.choice(n, 4000, replace=False)]
+    tri = sample[rng.integers(0, len(sample), size=(iterations, 3))]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norms = np.linalg.norm(normals, axis=1)
+    ok = norms > 1e-12
+    normals = normals[ok] / norms[ok, None]
+    offsets = np.einsum("ij,ij->i", normals, tri[ok, 0])
+    # Score all hypotheses at once on the subsample: inlier counts.
+    dist = np.abs(sample @ normals.T - offsets[None, :])
+    best = int(np.argmax((dist < threshold_m).sum(axis=0)))
+    inl = np.abs(points @ normals[best] - offsets[best]) < threshold_m
+    # Least-squares refinement on the inliers, twice, with a residual-scaled threshold.
+    for _ in range(2):
+        c = points[inl].mean(axis=0)
+        _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
+        normal = vt[2]
+        res = (points - c) @ normal
+        sigma = 1.4826 * float(np.median(np.abs(res[inl])))
+        inl = np.abs(res) < max(threshold_m, 4 * sigma)
+    c = points[inl].mean(axis=0)
+    _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
+    normal, u = vt[2], vt[0]
+    h = (points - c) @ normal
+    # Bolt heads stand proud on the camera side. Count what stands well off the plane *inside* the plate:
+    # the plate's own edges (up to its thickness deep, all along its perimeter) and the member seen through
+    # holes lie behind; washers and heads in front, and outweigh the backing seen through a missing hole.
+    rel = points - c
+    a, b = rel @ u, rel @ np.cross(normal, u)
+    lo_a, hi_a = np.percentile(a[inl], [1, 99])
+    lo_b, hi_b = np.percentile(b[inl], [1, 99])
+    inner = (a > lo_a + 0.015) & (a < hi_a - 0.015) & (b > lo_b + 0.015) & (b < hi_b - 0.015)
+    if np.sum(inner & (h > 0.006)) < np.sum(inner & (h < -0.006)):
+        normal = -normal
+    v = np.cross(normal, u)
+    sigma = 1.4826 * float(np.median(np.abs((points[inl] - c) @ normal)))
+    return Plane(normal=normal, origin=c, u=u, v=v, residual_sigma_m=sigma), inl
+
+
+def plate_band_m(plane: Plane, *, min_band_m: float = 0.0025, max_band_m: float = 0.006) -> float:
+    """Half-thickness of the plate layer: 4 residual sigmas, clipped to [min_band_m, max_band_m]."""
+    return float(np.clip(4.0 * plane.residual_sigma_m, min_band_m, max_band_m))
+
+
+def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One point per occupied voxel of side ``voxel_m`` (the centroid of its points)."""
+    if voxel_m <= 0:
+        return points
+    keys = np.floor((points - points.min(axis=0)) / voxel_m).astype(np.int64)
+    _, inv, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
+    out = np.zeros((len(counts), 3))
+    np.add.at(out, inv, points)
+    return out / counts[:, None]
+
+
+def voxel_for_max_points(points: np.ndarray, max_points: int) -> float:
+    """A voxel side (metres) that brings a roughly planar cloud to about ``max_points`` points; 0 if not needed."""
+    if len(points) <= max_points:
+        return 0.0
+    ext = np.ptp(points, axis=0)
+    area = np.prod(np.sort(ext)[1:])  # the two largest extents span the plate
+    return float(np.sqrt(area / max_points))
+
+
+@dataclass
+class PreparedConnection:
+    """A connection after pre-processing: the plane, layers and projected coordinates (metres)."""
+
+    points: np.ndarray  # (N, 3) cleaned and cropped, world frame
+    plane: Plane
+    height_m: np.ndarray  # (N,) signed height above the plane
+    band_m: float
+    uv: np.ndarray  # (N, 2) in-plane coordinates
+    n_input: int
+    n_outliers: int
+
+    @property
+    def plate_mask(self) -> np.ndarray:
+        """Points of the plate layer, |h| <= band."""
+        return np.abs(self.height_m) <= self.band_m
+
+    @property
+    def proud_mask(self) -> np.ndarray:
+        """Points standing proud of the plate (washers, heads, nuts), h > band."""
+        return self.height_m > self.band_m
+
+    @property
+    def front_mask(self) -> np.ndarray:
+        """Plate layer and proud layer: what a 2D projection must see (h >= -band)."""
+        return self.height_m >= -self.band_m
+
+    @property
+    def spacing_m(self) -> float:
+        """Mean in-plane point spacing of the front layer: sqrt(area / count) over the plate (metres)."""
+        uv = self.uv[self.front_mask]
+        lo, hi = np.percentile(uv, [0.5, 99.5], axis=0)
+        return float(np.sqrt(np.prod(np.maximum(hi - lo, 1e-6)) / max(len(uv), 1)))
+
+
+def prepare_connection(
+    points: np.ndarray,
+    *,
+    connection_id: str = "",
+    min_points: int = 200,
+    max_points: int = 200_000,
+    voxel_m: float = 0.0,
+    ransac_threshold_m: float = 0.003,
+    max_proud_m: float = 0.12,
+    seed: int = 0,
+) -> PreparedConnection:
+    """Validate, clean, fit the plate plane, crop to the plate and split by height (metres throughout).
+
+    Clouds above ``max_points`` are voxel-downsampled to about that many points so that memory per
+    connection stays bounded whatever the input density.
+    """
+    pts = validate_points(points, connection_id=connection_id, min_points=min_points)
+    n_input = len(pts)
+    vox = max(voxel_m, voxel_for_max_points(pts, max_points))
+    if vox > 0:
+        pts = voxel_downsample(pts, vox)
+    keep = statistical_outlier_mask(pts)
+    n_out = int((~keep).sum())
+    pts = pts[keep]
+    if len(pts) < min_points:
+        raise PointCloudError(connection_id, f"too few points after outlier removal: {len(pts)} < {min_points}")
+    plane, inliers = fit_plane_ransac(pts, threshold_m=ransac_threshold_m, seed=seed)
+    if inliers.sum() < min_points // 2:
+        raise PointCloudError(connection_id, "no plate plane found (too few coplanar points)")
+    band = plate_band_m(plane)
+    h = plane.height(pts)
+    uv = plane.to_plane(pts)
+    # Crop to the plate: the in-plane extent of the plate layer, and heights a bolt head can reach.
+    plate_uv = uv[np.abs(h) <= band]
+    lo, hi = np.percentile(plate_uv, [0.2, 99.8], axis=0)
+    margin = 0.01
+    inside = (
+        (uv[:, 0] >= lo[0] - margin) & (uv[:, 0] <= hi[0] + margin)
+        & (uv[:, 1] >= lo[1] - margin) & (uv[:, 1] <= hi[1] + margin)
+        & (h <= max_proud_m) & (h >= -0.1)
+    )
+    return PreparedConnection(
+        points=pts[inside], plane=plane, height_m=h[inside], band_m=band, uv=uv[inside],
+        n_input=n_input, n_outliers=n_out,
+    )

@@ -1,0 +1,237 @@
+"""Named, reproducible datasets: splice-plate, girder-span, detector-train, detector-val.
+
+Each dataset folder holds images/*.jpg (with EXIF), poses.json (ground-truth world-to-camera
+poses, intrinsics, recorded GPS with error), labels/*.json (per image boxes, RLE masks, visible
+fractions), labels_yolo/*.txt, coco.json, optional depth/*.npz, and the twin (ground_truth.json,
+twin.ply, twin.gltf). `small=True` gives a tiny, fast variant for tests.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from datetime import datetime, timedelta
+from pathlib import Path
+
+import numpy as np
+
+from .render.cameras import Camera, Pose, camera_from_preset, look_at
+from .render.exif import exif_bytes, jpeg_bytes
+from .render.labels import frame_labels, rle_encode
+from .render.raycaster import Lighting, Renderer, RenderSettings
+from .twin.bridges import Bridge, BridgeParams, build_bridge, preset, random_params
+from .twin.defects import DEFECT_CLASSES
+from .twin.groundtruth import write_twin
+
+DATASETS = ("splice-plate", "girder-span", "detector-train", "detector-val")
+CLASSES = ("bolt", *DEFECT_CLASSES)
+
+
+@dataclass(frozen=True)
+class Shot:
+    """One capture: which bridge (params, seed), camera, pose and render settings."""
+
+    index: int
+    params: BridgeParams
+    bridge_seed: int
+    camera: Camera
+    pose: Pose
+    settings: RenderSettings
+    lighting: Lighting
+
+
+def splice_plate_poses(bridge: Bridge, *, count: int = 168, distance: float = 1.4) -> list[Pose]:
+    """Close-range views around the first web splice: rings of azimuth x elevation in front of the plate."""
+    conn = next(c for c in bridge.connections if c.kind == "web_splice")
+    n = conn.normal / np.linalg.norm(conn.normal)
+    up = np.array([0.0, 0.0, 1.0])
+    side = np.cross(up, n)
+    rings = 4
+    per = count // rings
+    poses = []
+    rng = np.random.default_rng(bridge.seed + 7)
+    for k in range(count):
+        r, j = divmod(k, per)
+        el = np.radians(-36 + 24 * min(r, rings - 1))
+        az = np.radians(-60 + 120 * (j + 0.5) / per)
+        d = distance * (1 + 0.08 * np.sin(3 * az))
+        dirv = np.cos(el) * (np.cos(az) * n + np.sin(az) * side) + np.sin(el) * up
+        eye = conn.centre + d * dirv
+        target = conn.centre + rng.normal(0, 0.03, 3)
+        poses.append(look_at(eye, target))
+    return poses
+
+
+def girder_span_poses(bridge: Bridge, *, span: int = 0, spacing: float = 1.2, offset: float = 3.0) -> list[Pose]:
+    """Planner-style path for one span: underside lines per bay looking up, then both sides, obliquely."""
+    p = bridge.params
+    x0 = float(sum(p.span_lengths[:span]))
+    x1 = x0 + p.span_lengths[span]
+    zb = p.soffit_height - p.girder_depth
+    xs = np.arange(x0 + 1.0, x1 - 1.0 + 1e-9, spacing)
+    loc: list[tuple[np.ndarray, np.ndarray]] = []
+    ys = np.linspace(-p.deck_width / 2 + 1.0, p.deck_width / 2 - 1.0, max(p.girder_count, 2))
+    bays = (ys[:-1] + ys[1:]) / 2
+    for bi, yb in enumerate(bays):
+        line = xs if bi % 2 == 0 else xs[::-1]
+        for x in line:
+            loc.append((np.array([x, yb, zb - offset + 1.5]), np.array([x + 0.8, yb + 0.6, p.soffit_height])))
+    for sgn in (-1, 1):
+        line = xs if sgn < 0 else xs[::-1]
+        for x in line:
+            yc = sgn * (p.deck_width / 2 + offset + 1.5)
+            loc.append((np.array([x, yc, zb + 0.3]), np.array([x + 0.5, sgn * (p.deck_width / 2 - 1.0), zb + p.girder_depth * 0.4])))
+    return [look_at(bridge.to_enu(e[None])[0], bridge.to_enu(t[None])[0]) for e, t in loc]
+
+
+def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int) -> list[Pose]:
+    """Random inspection views aimed at bolts and defects, 1.5-7 m away."""
+    targets = [b.centre for b in bridge.bolts if b.present][:: max(len(bridge.bolts) // 40, 1)]
+    for d in bridge.defects:
+        s = bridge.surfaces[d.surface]
+        targets.append(s.to_3d(d.outline_uv.mean(0)[None])[0])
+    normals = [b.axis for b in bridge.bolts if b.present][:: max(len(bridge.bolts) // 40, 1)]
+    normals += [bridge.surfaces[d.surface].normal for d in bridge.defects]
+    poses = []
+    for _ in range(count):
+        k = int(rng.integers(len(targets)))
+        n = normals[k] / np.linalg.norm(normals[k])
+        dist = rng.uniform(1.5, 7.0)
+        jitter = rng.normal(0, 0.45, 3)
+        dirv = n + jitter
+        dirv /= np.linalg.norm(dirv)
+        eye = targets[k] + dist * dirv
+        eye[2] = max(eye[2], 0.5)
+        poses.append(look_at(eye, targets[k] + rng.normal(0, 0.3, 3)))
+    return poses
+
+
+def plan(name: str, *, seed: int = 0, small: bool = False, width: int = 1024, height: int = 768) -> list[Shot]:
+    """The shots of a named dataset."""
+    if small:
+        width, height = 256, 192
+    settings = RenderSettings(seed=seed)
+    if name == "splice-plate":
+        params = preset("benchmark-35")
+        bridge = build_bridge(params, seed)
+        cam = camera_from_preset("generic", width=width, height=height)
+        poses = splice_plate_poses(bridge, count=8 if small else 168)
+        light = Lighting(sun_azimuth_deg=200.0, sun_elevation_deg=55.0)
+        return [Shot(i, params, seed, cam, pz, replace(settings, seed=seed * 100000 + i), light) for i, pz in enumerate(poses)]
+    if name == "girder-span":
+        params = preset("default")
+        bridge = build_bridge(params, seed)
+        cam = camera_from_preset("phantom4pro", width=width, height=height)
+        poses = girder_span_poses(bridge, spacing=6.0 if small else 1.2)
+        if small:
+            poses = poses[:8]
+        light = Lighting()
+        return [Shot(i, params, seed, cam, pz, replace(settings, seed=seed * 100000 + i), light) for i, pz in enumerate(poses)]
+    if name in ("detector-train", "detector-val"):
+        fam = "train" if name == "detector-train" else "val"
+        base = seed * 1000 + (0 if fam == "train" else 500_000)
+        n_bridges, per = (2, 3) if small else (40, 60)
+        shots: list[Shot] = []
+        for bi in range(n_bridges):
+            rng = np.random.default_rng(base + bi)
+            params = random_params(rng, family=fam)
+            bridge = build_bridge(params, base + bi)
+            cam = camera_from_preset(str(rng.choice(["phantom4pro", "mavic3e", "zenmuse_h20"])), width=width, height=height)
+            light = Lighting(sun_azimuth_deg=float(rng.uniform(0, 360)), sun_elevation_deg=float(rng.uniform(25, 70)))
+            for pz in detector_poses(bridge, rng, per):
+                shots.append(Shot(len(shots), params, base + bi, cam, pz, replace(settings, seed=base * 7 + len(shots)), light))
+        return shots
+    raise KeyError(f"unknown dataset {name!r}; choose from {DATASETS}")
+
+
+_WORKER: dict = {}
+
+
+def _renderer(params: BridgeParams, seed: int, lighting: Lighting) -> Renderer:
+    key = (params, seed, lighting)
+    if _WORKER.get("key") != key:
+        _WORKER["key"] = key
+        _WORKER["renderer"] = Renderer(build_bridge(params, seed), lighting=lighting)
+    return _WORKER["renderer"]
+
+
+def render_shot(shot: Shot, out: Path, *, gps_sigma: tuple[float, float] = (1.0, 2.0), save_depth: bool = False) -> dict:
+    """Render, label and write one shot; returns its record for poses.json."""
+    r = _renderer(shot.params, shot.bridge_seed, shot.lighting)
+    b = r.bridge
+    frame = r.render(shot.camera, shot.pose, shot.settings)
+    labels = frame_labels(b, shot.camera, shot.pose, frame)
+    name = f"img_{shot.index:05d}"
+    rng = np.random.default_rng(shot.settings.seed + 17)
+    c = shot.pose.centre
+    recorded = c + rng.normal(0, 1, 3) * [gps_sigma[0], gps_sigma[0], gps_sigma[1]]
+    lat, lon, alt = b.params.georef.enu_to_wgs84(recorded[None])[0]
+    taken = datetime(2025, 6, 1, 10, 0, 0) + timedelta(seconds=2.0 * shot.index)
+    ex = exif_bytes(camera=shot.camera, latitude=lat, longitude=lon, altitude=alt, taken=taken)
+    (out / "images" / f"{name}.jpg").write_bytes(jpeg_bytes(frame.image, ex))
+    if save_depth:
+        np.savez_compressed(out / "depth" / f"{name}.npz", depth=frame.depth.astype(np.float32))
+    cam = shot.camera
+    inst = [{"class": i.kind, "object_id": i.object_id, "bbox": [round(v, 2) for v in i.bbox], "pixel_count": i.pixel_count,
+             "visible_fraction": round(i.visible_fraction, 4), "mask_rle": rle_encode(i.mask)} for i in labels]  # fmt: skip
+    (out / "labels" / f"{name}.json").write_text(json.dumps({"image": f"images/{name}.jpg", "instances": inst}))
+    yolo = []
+    for i in labels:
+        x0, y0, x1, y1 = i.bbox
+        yolo.append(f"{CLASSES.index(i.kind)} {(x0 + x1) / 2 / cam.width:.6f} {(y0 + y1) / 2 / cam.height:.6f} {(x1 - x0) / cam.width:.6f} {(y1 - y0) / cam.height:.6f}")
+    (out / "labels_yolo" / f"{name}.txt").write_text("\n".join(yolo) + ("\n" if yolo else ""))
+    return {
+        "image": f"images/{name}.jpg", "index": shot.index, "bridge_seed": shot.bridge_seed, "R": shot.pose.R.round(9).tolist(),
+        "t": shot.pose.t.round(9).tolist(), "centre_enu": c.round(6).tolist(), "recorded_gps": [lat, lon, alt],
+        "recorded_enu": recorded.round(4).tolist(), "taken": taken.isoformat(), "exposure_ev": frame.exposure_ev,
+        "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
+                   "k1": cam.k1, "k2": cam.k2, "p1": cam.p1, "p2": cam.p2, "k3": cam.k3, "make": cam.make, "model": cam.model},
+        "labels": [{"class": i["class"], "object_id": i["object_id"], "bbox": i["bbox"], "visible_fraction": i["visible_fraction"],
+                    "pixel_count": i["pixel_count"]} for i in inst],
+    }  # fmt: skip
+
+
+def _job(args: tuple[Shot, str, bool]) -> dict:
+    shot, out, depth = args
+    return render_shot(shot, Path(out), save_depth=depth)
+
+
+def generate(
+    name: str, out: Path, *, seed: int = 0, small: bool = False, workers: int = 1, depth: bool = False,
+    progress: Callable[[Iterator[dict], int], Iterator[dict]] | None = None,
+) -> Path:
+    """Write the named dataset into `out`; renders in `workers` processes."""
+    out = Path(out)
+    for sub in ("images", "labels", "labels_yolo", *(["depth"] if depth else [])):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    shots = plan(name, seed=seed, small=small)
+    for s in sorted({(sh.params, sh.bridge_seed) for sh in shots}, key=lambda x: x[1]):
+        sub = out if len({sh.bridge_seed for sh in shots}) == 1 else out / "twins" / f"bridge_{s[1]}"
+        write_twin(build_bridge(s[0], s[1]), sub)
+    jobs = [(sh, str(out), depth) for sh in shots]
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as ex:
+            it: Iterator[dict] = ex.map(_job, jobs, chunksize=4)
+            records = list(progress(it, len(jobs)) if progress else it)
+    else:
+        it = map(_job, jobs)
+        records = list(progress(it, len(jobs)) if progress else it)
+    (out / "poses.json").write_text(json.dumps({"dataset": name, "seed": seed, "frame": "local ENU metres; x_cam = R x + t (OpenCV)", "images": records}, indent=1))
+    _write_coco(out, records)
+    return out
+
+
+def _write_coco(out: Path, records: list[dict]) -> None:
+    images, anns = [], []
+    for r in records:
+        images.append({"id": r["index"], "file_name": r["image"], "width": r["camera"]["width"], "height": r["camera"]["height"]})
+        lab = json.loads((out / "labels" / (Path(r["image"]).stem + ".json")).read_text())
+        for inst in lab["instances"]:
+            x0, y0, x1, y1 = inst["bbox"]
+            anns.append({"id": len(anns) + 1, "image_id": r["index"], "category_id": CLASSES.index(inst["class"]) + 1,
+                         "bbox": [x0, y0, x1 - x0, y1 - y0], "area": inst["pixel_count"], "iscrowd": 0, "segmentation": inst["mask_rle"],
+                         "object_id": inst["object_id"], "visible_fraction": inst["visible_fraction"]})  # fmt: skip
+    cats = [{"id": i + 1, "name": c} for i, c in enumerate(CLASSES)]
+    (out / "coco.json").write_text(json.dumps({"images": images, "annotations": anns, "categories": cats}))

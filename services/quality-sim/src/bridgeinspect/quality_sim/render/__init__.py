@@ -1,0 +1,1 @@
+"""Capture simulation: camera models, procedural textures, ray-cast rendering and EXIF."""

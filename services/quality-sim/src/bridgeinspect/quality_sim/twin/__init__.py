@@ -1,0 +1,1 @@
+"""Parametric bridge digital twin: geometry, connections, defects and ground truth."""
