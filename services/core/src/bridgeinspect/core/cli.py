@@ -28,6 +28,7 @@ from bridgeinspect.core.errors import from_rpc_error, from_status
 from bridgeinspect.core.server import ServiceDefinition, run_service
 
 TARGET_ENV = "BRIDGEINSPECT_TARGET"
+API_KEY_ENV = "BRIDGEINSPECT_API_KEY"
 
 
 def _methods(definition: ServiceDefinition) -> dict[str, tuple[str, MethodDescriptor]]:
@@ -153,6 +154,32 @@ def _operations(channel: grpc.Channel, ns: argparse.Namespace) -> int:
     return 0
 
 
+class _ApiKey(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor):
+    """Adds the x-api-key metadata entry to every call."""
+
+    def __init__(self, key: str) -> None:
+        self.key = key
+
+    def _details(self, details: Any) -> Any:
+        metadata = list(details.metadata or []) + [("x-api-key", self.key)]
+        return details._replace(metadata=metadata) if hasattr(details, "_replace") else _Details(
+            details.method, details.timeout, metadata, details.credentials, details.wait_for_ready,
+            details.compression)
+
+    def intercept_unary_unary(self, continuation: Any, details: Any, request: Any) -> Any:
+        return continuation(self._details(details), request)
+
+    def intercept_unary_stream(self, continuation: Any, details: Any, request: Any) -> Any:
+        return continuation(self._details(details), request)
+
+
+class _Details(grpc.ClientCallDetails):
+    def __init__(self, method: str, timeout: Any, metadata: Any, credentials: Any, wait_for_ready: Any,
+                 compression: Any) -> None:
+        self.method, self.timeout, self.metadata = method, timeout, metadata
+        self.credentials, self.wait_for_ready, self.compression = credentials, wait_for_ready, compression
+
+
 def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
     """Entry point of `python -m bridgeinspect.<service>` and its console script."""
     argv = sys.argv[1:] if argv is None else argv
@@ -164,6 +191,8 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
     parser.add_argument("--target", default=default_target, help="host:port of the service (%(default)s)")
     parser.add_argument("--timeout", type=float, default=60.0, help="deadline of the call in seconds")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--api-key", default=os.environ.get(API_KEY_ENV, ""),
+                        help=f"tenant API key sent as x-api-key (gateway; default ${API_KEY_ENV})")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("methods", help="list the RPCs")
     call = sub.add_parser("call", help="call one RPC with a protobuf-JSON request")
@@ -180,7 +209,8 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
         for name, (service, method) in sorted(_methods(definition).items()):
             print(f"{service}/{name}({method.input_type.full_name}) -> {method.output_type.full_name}")
         return 0
-    with grpc.insecure_channel(ns.target) as channel:
+    with grpc.insecure_channel(ns.target) as raw:
+        channel = grpc.intercept_channel(raw, _ApiKey(ns.api_key)) if ns.api_key else raw
         try:
             if ns.command == "call":
                 return _call(definition, channel, ns)

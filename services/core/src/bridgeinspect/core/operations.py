@@ -265,8 +265,12 @@ class OperationManager:
             live.cond.notify_all()
 
     # -- lifecycle ----------------------------------------------------------------------------------------
-    def start(self, request: pb_message.Message, *, inspection: str = "", request_id: str = "") -> lro.Operation:
-        """Accept a request: store its operation (PENDING) and queue the handler."""
+    def start(self, request: pb_message.Message, *, inspection: str = "", request_id: str = "",
+              initial_metadata: pb_message.Message | None = None) -> lro.Operation:
+        """Accept a request: store its operation (PENDING) and queue the handler.
+
+        `initial_metadata` (of the spec's metadata type) is merged in first, so clients see it from the start.
+        """
         type_name = request.DESCRIPTOR.full_name
         spec = self._specs.get(type_name)
         if spec is None:
@@ -288,6 +292,8 @@ class OperationManager:
                 return self.get(name)
         op_id = f"{int(time.time() * 1000):013d}-{uuid.uuid4().hex[:12]}"
         metadata = spec.metadata_type()
+        if initial_metadata is not None:
+            metadata.MergeFrom(initial_metadata)
         info: common_pb2.OperationInfo = metadata.info  # type: ignore[attr-defined]
         info.state = State.OPERATION_STATE_PENDING
         info.service = self.service

@@ -38,6 +38,7 @@ class OperationState(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     OPERATION_STATE_SUCCEEDED: _ClassVar[OperationState]
     OPERATION_STATE_FAILED: _ClassVar[OperationState]
     OPERATION_STATE_CANCELLED: _ClassVar[OperationState]
+    OPERATION_STATE_SKIPPED: _ClassVar[OperationState]
 CAMERA_MODEL_UNSPECIFIED: CameraModel
 CAMERA_MODEL_PINHOLE: CameraModel
 CAMERA_MODEL_SIMPLE_RADIAL: CameraModel
@@ -58,6 +59,7 @@ OPERATION_STATE_RUNNING: OperationState
 OPERATION_STATE_SUCCEEDED: OperationState
 OPERATION_STATE_FAILED: OperationState
 OPERATION_STATE_CANCELLED: OperationState
+OPERATION_STATE_SKIPPED: OperationState
 
 class ArtifactRef(_message.Message):
     __slots__ = ("bucket", "key", "sha256", "size_bytes", "media_type", "role")

@@ -1,0 +1,139 @@
+"""The main job on the built-in synthetic bridge, driven through the gateway's HTTP API like a client would.
+
+Creates a tenant, a bridge that is the built-in digital twin, and an inspection; renders a few drone photos
+of the twin locally and uploads them in chunks; starts a pipeline run and follows it through the
+Server-Sent Events feed with a progress bar; writes a summary of every stage to out/demo/summary.json.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import threading
+import time
+import uuid
+from pathlib import Path
+from typing import Any
+
+import httpx
+from tqdm import tqdm
+
+CHUNK = 5 * 1024 * 1024
+TWIN = {"preset": "TWIN_PRESET_STEEL_PLATE_GIRDER", "seed": "7"}
+
+
+class Client:
+    """A thin HTTP client for the gateway."""
+
+    def __init__(self, base: str, key: str) -> None:
+        self.http = httpx.Client(base_url=base, headers={"x-api-key": key}, timeout=60)
+
+    def call(self, method: str, path: str, **kw: Any) -> Any:
+        resp = self.http.request(method, path, **kw)
+        if resp.status_code >= 400:
+            raise RuntimeError(f"{method} {path}: {resp.status_code} {resp.text}")
+        return resp.json() if resp.content else None
+
+
+def render_photos(out: Path, count: int) -> list[Path]:
+    """A few photos of the twin's girder span (the library, not the service: this is the client's camera)."""
+    from bridgeinspect.quality_sim import datasets
+
+    for sub in ("images", "labels", "labels_yolo"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    shots = datasets.plan("girder-span", seed=7, small=True)[:count]
+    paths = []
+    for shot in tqdm(shots, desc="rendering photos", unit="img", file=sys.stderr):
+        record = datasets.render_shot(shot, out)
+        paths.append(out / record["image"])
+    return paths
+
+
+def upload(client: Client, inspection: str, path: Path) -> dict[str, Any]:
+    data = path.read_bytes()
+    body = {"file_name": path.name, "size_bytes": str(len(data)), "sha256": hashlib.sha256(data).hexdigest(),
+            "media_type": "image/jpeg", "chunk_size_bytes": str(CHUNK)}
+    up = client.call("POST", f"/v1/{inspection}/uploads", json=body, params={"request_id": str(uuid.uuid4())})
+    for chunk in up["chunks"]:
+        start, size = int(chunk.get("offset_bytes", 0)), int(chunk["size_bytes"])
+        client.call("PUT", f"/v1/{up['name']}/chunks/{chunk.get('index', 0)}", content=data[start:start + size])
+    return client.call("POST", f"/v1/{up['name']}:commit")
+
+
+def follow_events(base: str, key: str, inspection: str, seen: list[dict[str, Any]], stop: threading.Event) -> None:
+    with httpx.stream("GET", f"{base}/v1/{inspection}/events", headers={"x-api-key": key},
+                      params={"heartbeat_s": 2}, timeout=None) as resp:
+        kind = ""
+        for line in resp.iter_lines():
+            if stop.is_set():
+                return
+            if line.startswith("event: "):
+                kind = line[7:]
+            elif line.startswith("data: "):
+                seen.append({"kind": kind, **json.loads(line[6:])})
+
+
+def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: int = 4) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    admin = httpx.Client(base_url=http, headers={"x-api-key": admin_key}, timeout=60)
+    tenant_id = f"demo-{uuid.uuid4().hex[:6]}"
+    created = admin.post("/v1/tenants", json={"tenant_id": tenant_id, "display_name": "Demo agency"})
+    created.raise_for_status()
+    key = created.json()["api_key"]
+    client = Client(http, key)
+    bridge = client.call("POST", f"/v1/tenants/{tenant_id}/bridges", params={"bridge_id": "twin-1"}, json={
+        "display_name": "Built-in synthetic plate-girder bridge", "structure_type": "steel plate girder",
+        "span_count": 2, "synthetic_twin": TWIN})
+    inspection = client.call("POST", f"/v1/{bridge['name']}/inspections", params={"inspection_id": "demo"},
+                             json={"display_name": "Demo inspection", "inspectors": ["bridgeinspect demo"]})
+    name = inspection["name"]
+    print(f"tenant {tenant_id}, inspection {name}", file=sys.stderr)
+
+    events: list[dict[str, Any]] = []
+    stop = threading.Event()
+    listener = threading.Thread(target=follow_events, args=(http, key, name, events, stop), daemon=True)
+    listener.start()
+    time.sleep(0.5)
+
+    photo_dir = out / "photos"
+    committed = [upload(client, name, p) for p in render_photos(photo_dir, photos)]
+    print(f"uploaded {len(committed)} photos in chunks", file=sys.stderr)
+
+    started = client.call("POST", f"/v1/{name}/runs", params={"run_id": "run-1", "request_id": str(uuid.uuid4())})
+    run_name = started["run"]["name"]
+    bar = tqdm(total=100, desc="pipeline", unit="%", file=sys.stderr, bar_format="{l_bar}{bar}| {n:.0f}% {postfix}")
+    deadline = time.monotonic() + 3600
+    run: dict[str, Any] = started["run"]
+    while time.monotonic() < deadline:
+        run = client.call("GET", f"/v1/{run_name}")
+        progress = run.get("progress", {})
+        bar.n = float(progress.get("percent", 0.0))
+        bar.set_postfix_str(f"{progress.get('stage', '')} {progress.get('message', '')}"[:70])
+        if run.get("state") in ("OPERATION_STATE_SUCCEEDED", "OPERATION_STATE_FAILED", "OPERATION_STATE_CANCELLED"):
+            break
+        time.sleep(1.0)
+    bar.close()
+    time.sleep(1.0)
+    stop.set()
+    artifacts = client.call("GET", f"/v1/{name}/artifacts", params={"page_size": 1000})
+    summary = {
+        "inspection": name,
+        "run": run_name,
+        "state": run.get("state"),
+        "stages": [{"stage": s["stage"], "state": s.get("state"), "service": s.get("service"),
+                    "operation": s.get("operation", ""), "skip_reason": s.get("skip_reason", ""),
+                    "outputs": len(s.get("outputs", []))} for s in run.get("stages", [])],
+        "uploads": [c["file_name"] for c in committed],
+        "artifacts": len(artifacts.get("artifacts", [])),
+        "events_received": {k: sum(1 for e in events if e["kind"] == k) for k in {e["kind"] for e in events}},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    for stage in summary["stages"]:
+        line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28}"
+        print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
+    print(f"run {summary['state']}; {summary['artifacts']} artifacts; events {summary['events_received']}",
+          file=sys.stderr)
+    print(f"summary: {out / 'summary.json'}", file=sys.stderr)
+    print(json.dumps({k: summary[k] for k in ("inspection", "run", "state", "artifacts", "events_received")}))
+    return 0 if summary["state"] == "OPERATION_STATE_SUCCEEDED" else 1

@@ -1,0 +1,89 @@
+"""Artifacts of an inspection: every object stored under it, listed and served by presigned URL."""
+
+from __future__ import annotations
+
+import base64
+from datetime import timedelta
+
+from google.protobuf import timestamp_pb2
+
+from bridgeinspect.core.errors import bad_field, not_found
+from bridgeinspect.gateway import records
+from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
+from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+HIDDEN = ("/uploads/", "/_resource.json", "/staging/")
+
+
+def artifact_id(relative_key: str) -> str:
+    """A resource id for an object key below its inspection (reversible, [a-z0-9] only)."""
+    return "a" + base64.b32encode(relative_key.encode()).decode().lower().rstrip("=")
+
+
+def relative_key(artifact: str) -> str:
+    body = artifact[1:].upper()
+    body += "=" * (-len(body) % 8)
+    try:
+        return base64.b32decode(body).decode()
+    except (ValueError, UnicodeDecodeError):
+        raise bad_field("name", "not an artifact id this API returned", service=SERVICE) from None
+
+
+def _visible(key: str, inspection: str) -> bool:
+    rest = key[len(inspection):]
+    return not any(h in rest for h in HIDDEN) and not rest.endswith("/_resource.json")
+
+
+def _artifact(ctx: GatewayContext, inspection: str, key: str) -> gw.Artifact | None:
+    ref = ctx.store.stat(key)
+    if ref is None:
+        return None
+    rel = key[len(inspection) + 1:]
+    parts = rel.split("/")
+    service = parts[0] if len(parts) > 2 else ("gateway" if parts[0] in ("images", "meshes", "clouds",
+                                                                         "flight-logs") else "")
+    art = gw.Artifact(name=f"{inspection}/artifacts/{artifact_id(rel)}", ref=ref, role=ref.role,
+                      display_name=parts[-1], service=service)
+    if len(parts) > 2 and service not in ("images", "gateway"):
+        art.operation = f"operations/{parts[1]}"
+    return art
+
+
+def list_artifacts(ctx: GatewayContext, tenant: str, req: gw.ListArtifactsRequest) -> gw.ListArtifactsResponse:
+    inspection = get_inspection_doc(ctx, tenant, req.parent)
+    keys = sorted(k for k in ctx.store.list(f"{inspection.name}/") if _visible(k, inspection.name))
+    try:
+        chunk, token = records.page(keys, req.page_size, req.page_token, default=100)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    items = [a for a in (_artifact(ctx, inspection.name, k) for k in chunk) if a is not None]
+    if req.filter:
+        key, _, value = req.filter.partition("=")
+        value = value.strip().strip('"')
+        if key.strip() not in ("role", "service"):
+            raise bad_field("filter", 'supported: role="..." or service="..."', service=SERVICE)
+        items = [a for a in items if getattr(a, key.strip()) == value]
+    return gw.ListArtifactsResponse(artifacts=items, next_page_token=token, total_size=len(keys))
+
+
+def get_artifact(ctx: GatewayContext, tenant: str, req: gw.GetArtifactRequest) -> gw.GetArtifactResponse:
+    require_in_tenant(tenant, req.name, what="artifact")
+    inspection, sep, artifact = req.name.partition("/artifacts/")
+    if not sep or "/" in artifact or not artifact.startswith("a"):
+        raise bad_field("name", "must be {inspection}/artifacts/{artifact}", service=SERVICE)
+    get_inspection_doc(ctx, tenant, inspection)
+    rel = relative_key(artifact)
+    key = f"{inspection}/{rel}"
+    if ".." in rel.split("/") or not _visible(key, inspection):
+        raise not_found("artifact", req.name, service=SERVICE)
+    art = _artifact(ctx, inspection, key)
+    if art is None:
+        raise not_found("artifact", req.name, service=SERVICE)
+    seconds = req.url_ttl.seconds if req.HasField("url_ttl") and req.url_ttl.seconds else ctx.settings.url_ttl_s
+    seconds = min(max(seconds, 10), 3600)
+    url = ctx.store.presigned_get(key, timedelta(seconds=seconds))
+    expire = timestamp_pb2.Timestamp()
+    expire.GetCurrentTime()
+    expire.FromSeconds(expire.seconds + seconds)
+    return gw.GetArtifactResponse(artifact=art, download_url=url, download_url_expire_time=expire)

@@ -1,0 +1,337 @@
+"""Bridges and inspections of a tenant: AIP standard methods over documents in the object store.
+
+Every function takes the caller's tenant (from its API key) and a request message of
+bridgeinspect.gateway.v1, and returns the response message; the gRPC and HTTP fronts both call these.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import uuid
+from dataclasses import dataclass
+
+import grpc
+from google.protobuf import timestamp_pb2
+from google.protobuf import message as pb_message
+
+from bridgeinspect.core.bus import EventBus
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.names import valid_id
+from bridgeinspect.core.storage import ArtifactStore
+from bridgeinspect.core.validation import Violations, check_request
+from bridgeinspect.gateway import records
+from bridgeinspect.gateway.settings import GatewaySettings
+from bridgeinspect.gateway.tenancy import SERVICE, Tenancy, require_in_tenant
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+MAX_DISPLAY_NAME = 200
+MAX_LABELS = 64
+
+
+@dataclass
+class GatewayContext:
+    """Collaborators of the gateway's API implementation."""
+
+    settings: GatewaySettings
+    store: ArtifactStore
+    bus: EventBus | None
+    tenancy: Tenancy
+
+
+def now() -> timestamp_pb2.Timestamp:
+    ts = timestamp_pb2.Timestamp()
+    ts.GetCurrentTime()
+    return ts
+
+
+def new_id() -> str:
+    """A generated resource id: time-ordered, lower-case, starts with a letter."""
+    return "x" + uuid.uuid4().hex[:15]
+
+
+def check_id(v: Violations, field: str, value: str) -> None:
+    if value and not valid_id(value):
+        v.add(field, "must be 1-63 characters of [a-z0-9-], starting with a letter and not ending with '-'")
+
+
+def check_common(v: Violations, field: str, resource: pb_message.Message) -> None:
+    display = getattr(resource, "display_name", "")
+    if len(display) > MAX_DISPLAY_NAME:
+        v.add(f"{field}.display_name", f"must be at most {MAX_DISPLAY_NAME} characters")
+    if "labels" in resource.DESCRIPTOR.fields_by_name and len(resource.labels) > MAX_LABELS:  # type: ignore[attr-defined]
+        v.add(f"{field}.labels", f"at most {MAX_LABELS} labels")
+
+
+def check_geometry(v: Violations, geometry: pb_message.Message, field: str) -> None:
+    """Coordinates in range; the planner checks the geometry's shape when it plans."""
+    region = getattr(geometry, "region", None)
+    vertices = list(getattr(region, "vertices", [])) if region is not None else []
+    for i, p in enumerate(vertices):
+        if not -90 <= p.latitude_deg <= 90:
+            v.add(f"{field}.region.vertices[{i}].latitude_deg", "must be in [-90, 90]")
+        if not -180 <= p.longitude_deg <= 180:
+            v.add(f"{field}.region.vertices[{i}].longitude_deg", "must be in [-180, 180]")
+    if vertices and len(vertices) < 3:
+        v.add(f"{field}.region.vertices", "a polygon needs at least 3 vertices")
+
+
+def _replayed(ctx: GatewayContext, tenant: str, kind: str, request_id: str) -> tuple[str, str | None]:
+    """Idempotency (AIP-155): the key of a request id's record and the name it created, if any."""
+    if not request_id:
+        return "", None
+    try:
+        uuid.UUID(request_id)
+    except ValueError:
+        raise bad_field("request_id", "must be a UUID (AIP-155)", service=SERVICE) from None
+    key = f"_gateway/requests/{tenant}/{kind}/{hashlib.sha256(request_id.encode()).hexdigest()}"
+    if ctx.store.exists(key):
+        return key, ctx.store.get_bytes(key).decode()
+    return key, None
+
+
+def _remember(ctx: GatewayContext, key: str, name: str) -> None:
+    if key:
+        ctx.store.put_bytes(name.encode(), key, media_type="text/plain", role="request_id")
+
+
+def _apply_mask(target: pb_message.Message, source: pb_message.Message, paths: list[str], *,
+                mutable: set[str], field: str) -> None:
+    v = Violations(SERVICE)
+    for path in paths:
+        top = path.split(".")[0]
+        if top not in mutable:
+            v.add("update_mask", f"{path!r} cannot be updated; updatable: {', '.join(sorted(mutable))}")
+    v.raise_if_any()
+    for path in paths:
+        top = path.split(".")[0]
+        fd = target.DESCRIPTOR.fields_by_name[top]
+        if fd.message_type is not None and not fd.message_type.GetOptions().map_entry and not fd.is_repeated:
+            if source.HasField(top):
+                getattr(target, top).CopyFrom(getattr(source, top))
+            else:
+                target.ClearField(top)
+        elif fd.is_repeated:
+            target.ClearField(top)
+            container = getattr(target, top)
+            if fd.message_type is not None and fd.message_type.GetOptions().map_entry:
+                container.update(getattr(source, top))
+            else:
+                container.extend(getattr(source, top))
+        else:
+            setattr(target, top, getattr(source, top))
+
+
+# -- bridges --------------------------------------------------------------------------------------------------
+BRIDGE_MUTABLE = {"display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code",
+                  "structure_type", "span_count", "year_built", "geometry", "labels"}
+
+
+def get_bridge_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Bridge:
+    require_in_tenant(tenant, name, what="bridge")
+    bridge = records.load(ctx.store, gw.Bridge, name)
+    if bridge is None:
+        raise not_found("bridge", name, service=SERVICE)
+    return bridge
+
+
+def create_bridge(ctx: GatewayContext, tenant: str, req: gw.CreateBridgeRequest) -> gw.CreateBridgeResponse:
+    require_in_tenant(tenant, req.parent, what="tenant", field="parent")
+    v = check_request(req, service=SERVICE)
+    if req.parent != f"tenants/{tenant}":
+        v.add("parent", "must be tenants/{tenant}")
+    check_id(v, "bridge_id", req.bridge_id)
+    check_common(v, "bridge", req.bridge)
+    check_geometry(v, req.bridge.geometry, "bridge.geometry")
+    v.raise_if_any()
+    key, previous = _replayed(ctx, tenant, "bridge", req.request_id)
+    if previous:
+        return gw.CreateBridgeResponse(bridge=get_bridge_doc(ctx, tenant, previous))
+    name = f"{req.parent}/bridges/{req.bridge_id or new_id()}"
+    if records.load(ctx.store, gw.Bridge, name) is not None:
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "BRIDGE_EXISTS", f"{name} already exists", SERVICE,
+                           {"resource": name})
+    bridge = gw.Bridge()
+    bridge.CopyFrom(req.bridge)
+    bridge.name = name
+    bridge.inspection_count = 0
+    bridge.create_time.CopyFrom(now())
+    bridge.update_time.CopyFrom(bridge.create_time)
+    if req.validate_only:
+        return gw.CreateBridgeResponse(bridge=bridge)
+    records.save(ctx.store, bridge)
+    _remember(ctx, key, name)
+    return gw.CreateBridgeResponse(bridge=bridge)
+
+
+def get_bridge(ctx: GatewayContext, tenant: str, req: gw.GetBridgeRequest) -> gw.GetBridgeResponse:
+    bridge = get_bridge_doc(ctx, tenant, req.name)
+    bridge.inspection_count = len(records.child_names(ctx.store, bridge.name, "inspections"))
+    return gw.GetBridgeResponse(bridge=bridge)
+
+
+def list_bridges(ctx: GatewayContext, tenant: str, req: gw.ListBridgesRequest) -> gw.ListBridgesResponse:
+    require_in_tenant(tenant, req.parent, what="tenant", field="parent")
+    if req.page_size < 0:
+        raise bad_field("page_size", "must not be negative", service=SERVICE)
+    try:
+        names, token = records.page(records.child_names(ctx.store, req.parent, "bridges"), req.page_size,
+                                    req.page_token)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    bridges = [b for b in (records.load(ctx.store, gw.Bridge, n) for n in names) if b is not None]
+    return gw.ListBridgesResponse(bridges=bridges, next_page_token=token)
+
+
+def update_bridge(ctx: GatewayContext, tenant: str, req: gw.UpdateBridgeRequest) -> gw.UpdateBridgeResponse:
+    current = get_bridge_doc(ctx, tenant, req.bridge.name)
+    if req.bridge.etag and req.bridge.etag != current.etag:
+        raise ServiceError(grpc.StatusCode.ABORTED, "ETAG_MISMATCH",
+                           "the bridge changed since it was read; get it again", SERVICE)
+    # AIP-134: without a mask, every updatable field the request sets is updated.
+    paths = list(req.update_mask.paths) or [f for f in sorted(BRIDGE_MUTABLE) if _is_set(req.bridge, f)]
+    v = Violations(SERVICE)
+    check_common(v, "bridge", req.bridge)
+    check_geometry(v, req.bridge.geometry, "bridge.geometry")
+    v.raise_if_any()
+    _apply_mask(current, req.bridge, paths, mutable=BRIDGE_MUTABLE, field="bridge")
+    if not current.display_name:
+        raise bad_field("bridge.display_name", "is required", service=SERVICE)
+    current.update_time.CopyFrom(now())
+    if not req.validate_only:
+        records.save(ctx.store, current)
+    return gw.UpdateBridgeResponse(bridge=current)
+
+
+def _is_set(msg: pb_message.Message, field: str) -> bool:
+    fd = msg.DESCRIPTOR.fields_by_name[field]
+    value = getattr(msg, field)
+    if fd.is_repeated:
+        return bool(len(value))
+    if fd.message_type is not None:
+        return msg.HasField(field)
+    return bool(value != fd.default_value)
+
+
+def delete_bridge(ctx: GatewayContext, tenant: str, req: gw.DeleteBridgeRequest) -> gw.DeleteBridgeResponse:
+    try:
+        bridge = get_bridge_doc(ctx, tenant, req.name)
+    except ServiceError as exc:
+        if exc.code == grpc.StatusCode.NOT_FOUND and req.allow_missing:
+            return gw.DeleteBridgeResponse()
+        raise
+    if req.etag and req.etag != bridge.etag:
+        raise ServiceError(grpc.StatusCode.ABORTED, "ETAG_MISMATCH", "the bridge changed since it was read",
+                           SERVICE)
+    if records.child_names(ctx.store, bridge.name, "inspections") and not req.force:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "BRIDGE_HAS_INSPECTIONS",
+                           f"{bridge.name} has inspections; delete them or pass force", SERVICE)
+    ctx.store.delete_prefix(f"{bridge.name}/")
+    return gw.DeleteBridgeResponse()
+
+
+# -- inspections ----------------------------------------------------------------------------------------------
+INSPECTION_MUTABLE = {"display_name", "description", "type", "state", "inspection_time", "inspectors",
+                      "conditions", "camera", "previous_inspection", "labels"}
+
+
+def get_inspection_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Inspection:
+    require_in_tenant(tenant, name, what="inspection")
+    inspection = records.load(ctx.store, gw.Inspection, name)
+    if inspection is None:
+        raise not_found("inspection", name, service=SERVICE)
+    return inspection
+
+
+def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspectionRequest
+                      ) -> gw.CreateInspectionResponse:
+    require_in_tenant(tenant, req.parent, what="bridge", field="parent")
+    get_bridge_doc(ctx, tenant, req.parent)
+    v = check_request(req, service=SERVICE)
+    check_id(v, "inspection_id", req.inspection_id)
+    check_common(v, "inspection", req.inspection)
+    v.raise_if_any()
+    key, previous = _replayed(ctx, tenant, "inspection", req.request_id)
+    if previous:
+        return gw.CreateInspectionResponse(inspection=get_inspection_doc(ctx, tenant, previous))
+    name = f"{req.parent}/inspections/{req.inspection_id or new_id()}"
+    if records.load(ctx.store, gw.Inspection, name) is not None:
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "INSPECTION_EXISTS", f"{name} already exists",
+                           SERVICE, {"resource": name})
+    inspection = gw.Inspection()
+    inspection.CopyFrom(req.inspection)
+    inspection.name = name
+    inspection.state = gw.INSPECTION_STATE_OPEN
+    inspection.image_count = 0
+    inspection.create_time.CopyFrom(now())
+    inspection.update_time.CopyFrom(inspection.create_time)
+    if req.validate_only:
+        return gw.CreateInspectionResponse(inspection=inspection)
+    records.save(ctx.store, inspection)
+    _remember(ctx, key, name)
+    return gw.CreateInspectionResponse(inspection=inspection)
+
+
+def get_inspection(ctx: GatewayContext, tenant: str, req: gw.GetInspectionRequest) -> gw.GetInspectionResponse:
+    return gw.GetInspectionResponse(inspection=get_inspection_doc(ctx, tenant, req.name))
+
+
+def list_inspections(ctx: GatewayContext, tenant: str, req: gw.ListInspectionsRequest
+                     ) -> gw.ListInspectionsResponse:
+    get_bridge_doc(ctx, tenant, req.parent)
+    if req.page_size < 0:
+        raise bad_field("page_size", "must not be negative", service=SERVICE)
+    try:
+        names, token = records.page(records.child_names(ctx.store, req.parent, "inspections"), req.page_size,
+                                    req.page_token)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    items = [i for i in (records.load(ctx.store, gw.Inspection, n) for n in names) if i is not None]
+    return gw.ListInspectionsResponse(inspections=items, next_page_token=token)
+
+
+def update_inspection(ctx: GatewayContext, tenant: str, req: gw.UpdateInspectionRequest
+                      ) -> gw.UpdateInspectionResponse:
+    current = get_inspection_doc(ctx, tenant, req.inspection.name)
+    if req.inspection.etag and req.inspection.etag != current.etag:
+        raise ServiceError(grpc.StatusCode.ABORTED, "ETAG_MISMATCH", "the inspection changed since it was read",
+                           SERVICE)
+    paths = list(req.update_mask.paths) or [f for f in sorted(INSPECTION_MUTABLE) if _is_set(req.inspection, f)]
+    if "state" in paths and req.inspection.state not in (gw.INSPECTION_STATE_ARCHIVED, gw.INSPECTION_STATE_OPEN):
+        raise bad_field("inspection.state", "only ARCHIVED (or OPEN to unarchive) can be set", service=SERVICE)
+    v = Violations(SERVICE)
+    check_common(v, "inspection", req.inspection)
+    v.raise_if_any()
+    _apply_mask(current, req.inspection, paths, mutable=INSPECTION_MUTABLE, field="inspection")
+    current.update_time.CopyFrom(now())
+    if not req.validate_only:
+        records.save(ctx.store, current)
+    return gw.UpdateInspectionResponse(inspection=current)
+
+
+def delete_inspection(ctx: GatewayContext, tenant: str, req: gw.DeleteInspectionRequest
+                      ) -> gw.DeleteInspectionResponse:
+    try:
+        inspection = get_inspection_doc(ctx, tenant, req.name)
+    except ServiceError as exc:
+        if exc.code == grpc.StatusCode.NOT_FOUND and req.allow_missing:
+            return gw.DeleteInspectionResponse()
+        raise
+    if req.etag and req.etag != inspection.etag:
+        raise ServiceError(grpc.StatusCode.ABORTED, "ETAG_MISMATCH", "the inspection changed since it was read",
+                           SERVICE)
+    if inspection.state == gw.INSPECTION_STATE_PROCESSING and not req.force:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "INSPECTION_PROCESSING",
+                           f"{inspection.name} has a run in progress; cancel it or pass force", SERVICE)
+    ctx.store.delete_prefix(f"{inspection.name}/")
+    return gw.DeleteInspectionResponse()
+
+
+def set_inspection_fields(ctx: GatewayContext, name: str, **fields: object) -> gw.Inspection | None:
+    """Update gateway-maintained fields (state, image_count, latest_run) of an inspection."""
+    inspection = records.load(ctx.store, gw.Inspection, name)
+    if inspection is None:
+        return None
+    for key, value in fields.items():
+        setattr(inspection, key, value)
+    inspection.update_time.CopyFrom(now())
+    return records.save(ctx.store, inspection)

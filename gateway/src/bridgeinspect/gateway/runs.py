@@ -1,0 +1,106 @@
+"""Runs of an inspection: create (a long-running operation of the gateway), get, list, cancel."""
+
+from __future__ import annotations
+
+import grpc
+from google.longrunning import operations_proto_pb2 as lro
+
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.operations import OperationManager
+from bridgeinspect.core.validation import check_request
+from bridgeinspect.gateway import records
+from bridgeinspect.gateway.pipeline import BY_STAGE, default_stages
+from bridgeinspect.gateway.resources import (
+    GatewayContext,
+    check_id,
+    get_bridge_doc,
+    get_inspection_doc,
+    new_id,
+    now,
+)
+from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.common.v1 import common_pb2
+
+
+def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CreateRunRequest) -> lro.Operation:
+    inspection = get_inspection_doc(ctx, tenant, req.parent)
+    if inspection.state == gw.INSPECTION_STATE_ARCHIVED:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "INSPECTION_ARCHIVED",
+                           f"{inspection.name} is archived", SERVICE)
+    v = check_request(req, service=SERVICE)
+    check_id(v, "run_id", req.run_id)
+    for i, stage in enumerate(req.run.spec.stages):
+        if stage not in BY_STAGE:
+            v.add(f"run.spec.stages[{i}]", "unknown pipeline stage")
+    for i, upload in enumerate(req.run.spec.uploads):
+        if not upload.startswith(f"{inspection.name}/uploads/"):
+            v.add(f"run.spec.uploads[{i}]", "must be an upload of this inspection")
+    v.raise_if_any()
+    if req.request_id:
+        replay = f"_gateway/requests/{tenant}/run/{req.request_id}"
+        if ctx.store.exists(replay):
+            run = records.load(ctx.store, gw.Run, ctx.store.get_bytes(replay).decode())
+            if run is not None:
+                return ops.get(run.operation)
+    if inspection.state == gw.INSPECTION_STATE_PROCESSING and inspection.latest_run:
+        latest = records.load(ctx.store, gw.Run, inspection.latest_run)
+        if latest is not None and latest.state in (common_pb2.OPERATION_STATE_PENDING,
+                                                   common_pb2.OPERATION_STATE_RUNNING):
+            raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "RUN_IN_PROGRESS",
+                               f"{latest.name} is still running; wait for it or cancel it", SERVICE,
+                               {"run": latest.name})
+    bridge = get_bridge_doc(ctx, tenant, inspection.name.rsplit("/inspections/", 1)[0])
+    run = gw.Run()
+    run.CopyFrom(req.run)
+    run.name = f"{inspection.name}/runs/{req.run_id or new_id()}"
+    if records.load(ctx.store, gw.Run, run.name) is not None:
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "RUN_EXISTS", f"{run.name} exists", SERVICE)
+    stages = list(run.spec.stages) or default_stages(bridge, inspection.image_count > 0)
+    del run.stages[:]
+    for stage in stages:
+        run.stages.add(stage=stage, state=common_pb2.OPERATION_STATE_PENDING, service=BY_STAGE[stage].service)
+    run.state = common_pb2.OPERATION_STATE_PENDING
+    run.create_time.CopyFrom(now())
+    records.save(ctx.store, run)
+    op = ops.start(gw.CreateRunRequest(parent=req.parent, run=gw.Run(name=run.name)),
+                   inspection=inspection.name, request_id=req.request_id,
+                   initial_metadata=gw.RunMetadata(run=run.name, stages=run.stages,
+                                                   stages_total=len(run.stages)))
+    run.operation = op.name
+    records.save(ctx.store, run)
+    if req.request_id:
+        ctx.store.put_bytes(run.name.encode(), f"_gateway/requests/{tenant}/run/{req.request_id}",
+                            media_type="text/plain")
+    return ops.get(op.name)
+
+
+def get_run_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Run:
+    require_in_tenant(tenant, name, what="run")
+    run = records.load(ctx.store, gw.Run, name)
+    if run is None:
+        raise not_found("run", name, service=SERVICE)
+    return run
+
+
+def get_run(ctx: GatewayContext, tenant: str, req: gw.GetRunRequest) -> gw.GetRunResponse:
+    return gw.GetRunResponse(run=get_run_doc(ctx, tenant, req.name))
+
+
+def list_runs(ctx: GatewayContext, tenant: str, req: gw.ListRunsRequest) -> gw.ListRunsResponse:
+    get_inspection_doc(ctx, tenant, req.parent)
+    all_names = records.child_names(ctx.store, req.parent, "runs")
+    try:
+        names, token = records.page(all_names, req.page_size, req.page_token)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    runs = [r for r in (records.load(ctx.store, gw.Run, n) for n in names) if r is not None]
+    return gw.ListRunsResponse(runs=runs, next_page_token=token, total_size=len(all_names))
+
+
+def cancel_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CancelRunRequest
+               ) -> gw.CancelRunResponse:
+    run = get_run_doc(ctx, tenant, req.name)
+    if run.operation:
+        ops.cancel(run.operation)
+    return gw.CancelRunResponse(run=get_run_doc(ctx, tenant, req.name))

@@ -1,0 +1,348 @@
+"""Chunked, resumable uploads (init, upload chunks, commit) straight into the object store.
+
+Each chunk is its own object, written whole or not at all, so a dropped connection costs one chunk; which
+chunks exist is read from the store, so a restarted gateway resumes an upload where it stopped. Commit
+composes the chunks server-side, checks size, SHA-256 and content (it must decode as an image for image
+uploads), and only then writes the final object; on any failure nothing but the upload record remains.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+import unicodedata
+from datetime import timedelta
+from pathlib import Path
+from typing import BinaryIO
+
+import grpc
+from google.protobuf import timestamp_pb2
+
+from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.storage import IntegrityError
+from bridgeinspect.core.validation import Violations, check_request
+from bridgeinspect.events.v1 import events_pb2
+from bridgeinspect.gateway import records
+from bridgeinspect.gateway.imaging import ImageCheckError, inspect_image, sniff_image
+from bridgeinspect.gateway.resources import (
+    GatewayContext,
+    check_id,
+    get_inspection_doc,
+    new_id,
+    now,
+    set_inspection_fields,
+)
+from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+MiB = 1024 * 1024
+DEFAULT_CHUNK = 8 * MiB
+MIN_CHUNK = 5 * MiB  # S3 compose needs every part but the last to be at least 5 MiB
+MAX_CHUNK = 64 * MiB
+EXPIRY = timedelta(days=7)
+SHA256 = re.compile(r"^[0-9a-f]{64}$")
+PURPOSES = {
+    gw.UPLOAD_PURPOSE_IMAGE: ("images", "image", {".jpg", ".jpeg", ".png", ".tif", ".tiff"},
+                              {"image/jpeg", "image/png", "image/tiff"}),
+    gw.UPLOAD_PURPOSE_MESH: ("meshes", "mesh", {".ply", ".obj", ".gltf", ".glb"},
+                             {"application/vnd.ply", "model/obj", "model/gltf+json", "model/gltf-binary",
+                              "application/octet-stream"}),
+    gw.UPLOAD_PURPOSE_POINT_CLOUD: ("clouds", "point_cloud", {".ply", ".las", ".laz", ".pcd", ".xyz"},
+                                    {"application/vnd.ply", "application/vnd.las", "application/octet-stream",
+                                     "text/plain"}),
+    gw.UPLOAD_PURPOSE_FLIGHT_LOG: ("flight-logs", "flight_log", {".json", ".csv", ".kml", ".txt"},
+                                   {"application/json", "text/csv", "application/vnd.google-earth.kml+xml",
+                                    "text/plain"}),
+}
+
+
+def file_name_problem(name: str) -> str | None:
+    """Why a file name is refused, or None: a plain base name, no traversal, no control characters."""
+    if not name:
+        return "is required"
+    if len(name.encode()) > 255:
+        return "must be at most 255 bytes"
+    if "/" in name or "\\" in name:
+        return "must be a base name without path separators"
+    if name in (".", "..") or ".." in name:
+        return "must not contain '..'"
+    if name.startswith("."):
+        return "must not start with a dot"
+    if any(unicodedata.category(c).startswith("C") for c in name):
+        return "must not contain control characters"
+    return None
+
+
+def _purpose(upload: gw.Upload) -> int:
+    return upload.purpose or gw.UPLOAD_PURPOSE_IMAGE
+
+
+def final_key(inspection: str, upload: gw.Upload) -> str:
+    folder = PURPOSES[_purpose(upload)][0]
+    return f"{inspection}/{folder}/{upload.file_name}"
+
+
+def chunk_key(upload_name: str, index: int) -> str:
+    return f"{upload_name}/chunks/{index:06d}"
+
+
+def chunk_size(upload: gw.Upload, index: int) -> int:
+    last = upload.chunk_count - 1
+    if index < last:
+        return upload.chunk_size_bytes
+    return upload.size_bytes - upload.chunk_size_bytes * last
+
+
+def _ttl(duration: object, default_s: int) -> timedelta:
+    seconds = duration.seconds if duration is not None and duration.seconds else default_s  # type: ignore[attr-defined]
+    return timedelta(seconds=min(max(seconds, 10), 3600))
+
+
+def _inspection_of(upload_name: str) -> str:
+    return upload_name.rsplit("/uploads/", 1)[0]
+
+
+def _stored_chunks(ctx: GatewayContext, upload: gw.Upload) -> dict[int, int]:
+    """Index -> size of the chunk objects present now (the authority on what arrived)."""
+    out: dict[int, int] = {}
+    prefix = f"{upload.name}/chunks/"
+    for key in ctx.store.list(prefix):
+        try:
+            index = int(key[len(prefix):])
+        except ValueError:
+            continue
+        ref = ctx.store.stat(key)
+        if ref is not None:
+            out[index] = ref.size_bytes
+    return out
+
+
+def refresh(ctx: GatewayContext, upload: gw.Upload, *, with_urls: bool, ttl: timedelta) -> gw.Upload:
+    """Fill chunks, chunks_stored and, for missing chunks, presigned PUT URLs."""
+    del upload.chunks[:]
+    if upload.state != gw.UPLOAD_STATE_RECEIVING:
+        upload.chunks_stored = upload.chunk_count if upload.state == gw.UPLOAD_STATE_COMMITTED else 0
+        return upload
+    stored = _stored_chunks(ctx, upload)
+    expire = timestamp_pb2.Timestamp()
+    expire.GetCurrentTime()
+    expire.FromSeconds(expire.seconds + int(ttl.total_seconds()))
+    count = 0
+    for index in range(upload.chunk_count):
+        size = chunk_size(upload, index)
+        chunk = upload.chunks.add(index=index, offset_bytes=index * upload.chunk_size_bytes, size_bytes=size)
+        chunk.stored = stored.get(index) == size
+        count += chunk.stored
+        if not chunk.stored and with_urls:
+            chunk.put_url = ctx.store.presigned_put(chunk_key(upload.name, index), ttl)
+            chunk.put_url_expire_time.CopyFrom(expire)
+            chunk.put_headers["Content-Length"] = str(size)
+    upload.chunks_stored = count
+    return upload
+
+
+def get_upload_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Upload:
+    require_in_tenant(tenant, name, what="upload")
+    upload = records.load(ctx.store, gw.Upload, name)
+    if upload is None:
+        raise not_found("upload", name, service=SERVICE)
+    return upload
+
+
+def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest) -> gw.CreateUploadResponse:
+    inspection = get_inspection_doc(ctx, tenant, req.parent)
+    if inspection.state == gw.INSPECTION_STATE_ARCHIVED:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "INSPECTION_ARCHIVED",
+                           f"{inspection.name} is archived", SERVICE)
+    spec = req.upload
+    v = check_request(req, service=SERVICE)
+    problem = file_name_problem(spec.file_name)
+    if problem:
+        v.add("upload.file_name", problem)
+    purpose = _purpose(spec)
+    if purpose not in PURPOSES:
+        v.add("upload.purpose", "unknown purpose")
+    else:
+        _, _, extensions, media_types = PURPOSES[purpose]
+        if not problem and Path(spec.file_name).suffix.lower() not in extensions:
+            v.add("upload.file_name", f"must end in one of {', '.join(sorted(extensions))} for this purpose")
+        if spec.media_type and spec.media_type not in media_types:
+            v.add("upload.media_type", f"must be one of {', '.join(sorted(media_types))} for this purpose")
+    if not 1 <= spec.size_bytes <= ctx.settings.max_upload_bytes:
+        v.add("upload.size_bytes", f"must be in [1, {ctx.settings.max_upload_bytes}]")
+    if not SHA256.fullmatch(spec.sha256):
+        v.add("upload.sha256", "must be 64 lower-case hexadecimal characters")
+    if spec.chunk_size_bytes and not MIN_CHUNK <= spec.chunk_size_bytes <= MAX_CHUNK:
+        v.add("upload.chunk_size_bytes", f"must be 0 (8 MiB) or in [{MIN_CHUNK}, {MAX_CHUNK}]")
+    check_id(v, "upload_id", req.upload_id)
+    v.raise_if_any()
+
+    if req.request_id:
+        replay_key = f"_gateway/requests/{tenant}/upload/{req.request_id}"
+        if ctx.store.exists(replay_key):
+            existing = get_upload_doc(ctx, tenant, ctx.store.get_bytes(replay_key).decode())
+            return gw.CreateUploadResponse(upload=refresh(ctx, existing, with_urls=True,
+                                                          ttl=_ttl(req.url_ttl, ctx.settings.url_ttl_s)))
+    upload = gw.Upload()
+    upload.CopyFrom(spec)
+    upload.purpose = purpose
+    upload.name = f"{inspection.name}/uploads/{req.upload_id or new_id()}"
+    if records.load(ctx.store, gw.Upload, upload.name) is not None:
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "UPLOAD_EXISTS", f"{upload.name} exists", SERVICE)
+    if ctx.store.exists(final_key(inspection.name, upload)):
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "FILE_EXISTS",
+                           f"{spec.file_name!r} is already committed to this inspection", SERVICE,
+                           {"file_name": spec.file_name})
+    upload.chunk_size_bytes = spec.chunk_size_bytes or DEFAULT_CHUNK
+    upload.chunk_count = max(1, math.ceil(upload.size_bytes / upload.chunk_size_bytes))
+    upload.state = gw.UPLOAD_STATE_RECEIVING
+    upload.create_time.CopyFrom(now())
+    upload.update_time.CopyFrom(upload.create_time)
+    upload.expire_time.FromSeconds(upload.create_time.seconds + int(EXPIRY.total_seconds()))
+    records.save(ctx.store, upload)
+    if req.request_id:
+        ctx.store.put_bytes(upload.name.encode(), f"_gateway/requests/{tenant}/upload/{req.request_id}",
+                            media_type="text/plain")
+    return gw.CreateUploadResponse(upload=refresh(ctx, upload, with_urls=True,
+                                                  ttl=_ttl(req.url_ttl, ctx.settings.url_ttl_s)))
+
+
+def get_upload(ctx: GatewayContext, tenant: str, req: gw.GetUploadRequest) -> gw.GetUploadResponse:
+    upload = get_upload_doc(ctx, tenant, req.name)
+    return gw.GetUploadResponse(upload=refresh(ctx, upload, with_urls=True,
+                                               ttl=_ttl(req.url_ttl, ctx.settings.url_ttl_s)))
+
+
+def list_uploads(ctx: GatewayContext, tenant: str, req: gw.ListUploadsRequest) -> gw.ListUploadsResponse:
+    get_inspection_doc(ctx, tenant, req.parent)
+    all_names = records.child_names(ctx.store, req.parent, "uploads")
+    try:
+        names, token = records.page(all_names, req.page_size, req.page_token)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    uploads = []
+    for name in names:
+        upload = records.load(ctx.store, gw.Upload, name)
+        if upload is not None:
+            uploads.append(refresh(ctx, upload, with_urls=req.include_urls,
+                                   ttl=timedelta(seconds=ctx.settings.url_ttl_s)))
+    return gw.ListUploadsResponse(uploads=uploads, next_page_token=token, total_size=len(all_names))
+
+
+def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: BinaryIO, length: int) -> gw.Upload:
+    """Store one chunk received through the HTTP API (the body is spooled to disk, never held in memory)."""
+    upload = get_upload_doc(ctx, tenant, name)
+    if upload.state != gw.UPLOAD_STATE_RECEIVING:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "UPLOAD_NOT_RECEIVING",
+                           f"{name} is {gw.UploadState.Name(upload.state)}", SERVICE)
+    if not 0 <= index < upload.chunk_count:
+        raise bad_field("index", f"must be in [0, {upload.chunk_count - 1}]", service=SERVICE)
+    expected = chunk_size(upload, index)
+    if length != expected:
+        raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {length}", service=SERVICE)
+    if index == 0 and _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
+        head = body.read(32)
+        body.seek(0)
+        kind = sniff_image(head)
+        if kind is None:
+            raise ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "NOT_AN_IMAGE",
+                               "the body is not a JPEG, PNG or TIFF image; nothing was stored", SERVICE,
+                               {"file_name": upload.file_name})
+    with tempfile.NamedTemporaryFile(prefix="chunk-", dir=ctx.settings.work_dir if ctx.settings.work_dir.exists()
+                                     else None) as tmp:
+        copied = 0
+        while data := body.read(1024 * 1024):
+            tmp.write(data)
+            copied += len(data)
+        tmp.flush()
+        if copied != expected:
+            raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {copied}", service=SERVICE)
+        ctx.store.put_file(Path(tmp.name), chunk_key(name, index), media_type="application/octet-stream",
+                           role="upload_chunk")
+    refreshed = refresh(ctx, upload, with_urls=False, ttl=timedelta(seconds=ctx.settings.url_ttl_s))
+    _announce(ctx, refreshed)
+    return refreshed
+
+
+def _announce(ctx: GatewayContext, upload: gw.Upload) -> None:
+    if ctx.bus is None:
+        return
+    event = events_pb2.UploadEvent(upload=upload.name, chunks_received=upload.chunks_stored,
+                                   chunk_count=upload.chunk_count,
+                                   committed=upload.state == gw.UPLOAD_STATE_COMMITTED, event_time=now())
+    if upload.HasField("artifact"):
+        event.artifact.CopyFrom(upload.artifact)
+    ctx.bus.publish_event(service="gateway", event="upload", inspection=_inspection_of(upload.name),
+                          message=event)
+
+
+def _fail(ctx: GatewayContext, upload: gw.Upload, err: ServiceError) -> ServiceError:
+    ctx.store.delete_prefix(f"{upload.name}/chunks/")
+    upload.state = gw.UPLOAD_STATE_FAILED
+    upload.error.CopyFrom(err.to_status())
+    upload.update_time.CopyFrom(now())
+    records.save(ctx.store, upload)
+    return err
+
+
+def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest) -> gw.CommitUploadResponse:
+    upload = get_upload_doc(ctx, tenant, req.name)
+    if upload.state == gw.UPLOAD_STATE_COMMITTED:
+        return gw.CommitUploadResponse(upload=refresh(ctx, upload, with_urls=False, ttl=timedelta(0)),
+                                       artifact=upload.artifact)
+    if upload.state != gw.UPLOAD_STATE_RECEIVING:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "UPLOAD_NOT_RECEIVING",
+                           f"{upload.name} is {gw.UploadState.Name(upload.state)}", SERVICE)
+    stored = _stored_chunks(ctx, upload)
+    missing = [i for i in range(upload.chunk_count) if stored.get(i) != chunk_size(upload, i)]
+    if missing:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CHUNKS_MISSING",
+                           f"{len(missing)} chunks missing or short, first {missing[:10]}", SERVICE,
+                           {"missing": ",".join(map(str, missing[:100]))})
+    inspection = _inspection_of(upload.name)
+    target = final_key(inspection, upload)
+    if ctx.store.exists(target):
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "FILE_EXISTS",
+                           f"{upload.file_name!r} is already committed to this inspection", SERVICE)
+    purpose_role = PURPOSES[_purpose(upload)][1]
+    # Compose into a private key first: the final name appears only once the content is verified.
+    staging = f"{upload.name}/staging/{upload.file_name}"
+    try:
+        ref = ctx.store.compose([chunk_key(upload.name, i) for i in range(upload.chunk_count)], staging,
+                                media_type=upload.media_type or "application/octet-stream", role=purpose_role,
+                                expected_sha256=upload.sha256)
+    except IntegrityError as exc:
+        raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "CHECKSUM_MISMATCH", str(exc),
+                                              SERVICE)) from None
+    info = None
+    if _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
+        with tempfile.TemporaryDirectory(prefix="commit-") as tmp:
+            local = ctx.store.download(ref, Path(tmp) / "file")
+            try:
+                info = inspect_image(local)
+            except ImageCheckError as exc:
+                ctx.store.delete(staging)
+                raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "NOT_AN_IMAGE",
+                                                      f"{upload.file_name}: {exc}; nothing was stored",
+                                                      SERVICE)) from None
+    final = ctx.store.compose([staging], target, media_type=upload.media_type or ref.media_type,
+                              role=purpose_role, expected_sha256=upload.sha256)
+    ctx.store.delete(staging)
+    ctx.store.delete_prefix(f"{upload.name}/chunks/")
+    upload.state = gw.UPLOAD_STATE_COMMITTED
+    upload.artifact.CopyFrom(final)
+    if info is not None:
+        upload.image_info.CopyFrom(info)
+    upload.update_time.CopyFrom(now())
+    records.save(ctx.store, upload)
+    images = sum(1 for _ in ctx.store.list(f"{inspection}/images/"))
+    set_inspection_fields(ctx, inspection, image_count=images)
+    _announce(ctx, upload)
+    return gw.CommitUploadResponse(upload=refresh(ctx, upload, with_urls=False, ttl=timedelta(0)),
+                                   artifact=final)
+
+
+def artifact_of(upload: gw.Upload) -> common_pb2.ArtifactRef:
+    return upload.artifact

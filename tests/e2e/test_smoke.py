@@ -1,0 +1,55 @@
+"""The whole stack on loopback: MinIO, Zenoh, seven services and the gateway, driven over HTTP."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "deploy" / "local" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_stack_demo_end_to_end(tmp_path: Path) -> None:
+    stack_mod = _load("stack")
+    demo = _load("demo")
+    stack = stack_mod.Stack(tmp_path / "data", fixed_ports=False, admin_key="e2e-admin-key")
+    stack.up()
+    try:
+        endpoints = stack.endpoints()
+        assert set(endpoints) >= {"minio", "zenoh-router", "gateway", "planner", "quality-sim", "sfm",
+                                  "detector", "mapper", "bolt-tda", "reporter"}
+        from bridgeinspect.core.localstack import grpc_serving
+
+        for proc in [*stack.services, stack.gateway]:
+            assert grpc_serving(proc.address), proc.name
+            import urllib.request
+
+            with urllib.request.urlopen(f"http://127.0.0.1:{proc.metrics_port}/metrics", timeout=5) as r:
+                assert b"bridgeinspect_" in r.read()
+        code = demo.run_demo(http=f"http://127.0.0.1:{stack.gateway.http_port}", admin_key="e2e-admin-key",
+                             out=tmp_path / "out", photos=2)
+        summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+        assert code == 0, summary
+        assert summary["state"] == "OPERATION_STATE_SUCCEEDED"
+        assert len(summary["uploads"]) == 2
+        # Events arrived over SSE from Zenoh: the uploads' and the run's.
+        assert summary["events_received"].get("upload_event", 0) >= 2
+        assert summary["events_received"].get("run_event", 0) >= len(summary["stages"])
+        for stage in summary["stages"]:
+            assert stage["state"] in ("OPERATION_STATE_SUCCEEDED", "OPERATION_STATE_SKIPPED"), stage
+            if stage["state"] == "OPERATION_STATE_SKIPPED":
+                assert stage["skip_reason"], stage
+    finally:
+        stack.down()
