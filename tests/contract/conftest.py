@@ -12,11 +12,12 @@ from bridgeinspect.core.localstack import ServiceProcess
 
 
 @pytest.fixture
-def start_service(service_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[[str, str], ServiceProcess]]:
+def start_service(service_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[..., ServiceProcess]]:
     started: list[ServiceProcess] = []
 
-    def start(name: str, module: str, **env: str) -> ServiceProcess:
-        proc = ServiceProcess(name, module, tmp_path / "logs", {**service_env, **env}).start(timeout_s=90)
+    def start(name: str, module: str, *, grpc_port: int = 0, http_port: int = 0, **env: str) -> ServiceProcess:
+        proc = ServiceProcess(name, module, tmp_path / "logs", {**service_env, **env}, grpc_port=grpc_port,
+                              http_port=http_port).start(timeout_s=90)
         started.append(proc)
         return proc
 

@@ -1,0 +1,594 @@
+"""Benchmark of one service on the shared runtime, against a bare grpcio server measured in the same run.
+
+    python tests/bench/bench_runtime.py planner        # or quality-sim, sfm, ..., gateway
+
+Starts a real MinIO server and Zenoh router (bridgeinspect.core.localstack) in a temporary directory, then
+the service as its own process (`python -m bridgeinspect.<module>`), and measures with bounded loops
+(at most --calls calls or --seconds seconds per loop):
+
+* start-up time from process launch to the gRPC health check answering SERVING;
+* grpc.health.v1 Check latency p50/p95/p99 (ms) and calls/s, with 1 and with 8 client threads;
+* google.longrunning.Operations ListOperations latency p50/p95 (reads the object store; fresh bucket);
+* a validation-error round trip: a malformed request to the service's first RPC, expecting
+  INVALID_ARGUMENT, latency p50/p95 (the gateway's calls carry the API key of a tenant created through its
+  admin HTTP API first, since it authenticates before it validates);
+* the service process's RSS (VmRSS in /proc/<pid>/status) after warm-up and after the loops, and its peak.
+
+Peers, measured with the same client code on the same machine:
+
+* ``baseline``: a bare grpcio server in this process, health servicer only, no interceptors;
+* ``baseline_process``: the same bare server in a child process, like the service (no client/server GIL
+  sharing; its RSS and start-up time compare with the service's).
+
+``ratios`` are ours / baseline (in-process), ``ratios_vs_process_baseline`` ours / baseline_process: they
+show what the shared runtime (interceptor, metrics, logging, ...) costs. A human-readable table goes to
+stderr; the last stdout line is one JSON object. Exit status: 0, or 1 when the benchmark itself failed
+(a service with an entry point that does not start counts as failed; one without an entry point yet,
+such as an unfinished gateway, is reported as {"runtime": {"error": ...}} with status 0).
+Times are never checked against limits: this reports, it does not gate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import importlib.util
+import json
+import os
+import platform
+import signal
+import sys
+import tempfile
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import grpc
+from google.longrunning import operations_grpc_pb2
+from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import message_factory
+from grpc_health.v1 import health, health_pb2, health_pb2_grpc
+
+SERVICES = ("planner", "quality-sim", "sfm", "detector", "mapper", "bolt-tda", "reporter", "gateway")
+GATEWAY_TARGETS = ("planner", "quality_sim", "sfm", "detector", "mapper", "bolt_tda", "reporter")
+GRPC_WORKERS = 16  # the runtime's default (ServiceSettings.grpc_workers); the baseline uses the same
+THREADS = 8
+WARMUP_CALLS = 200
+RPC_TIMEOUT_S = 10.0
+
+
+# ----------------------------------------------------------------------------------------------- stats
+
+def percentile(sorted_values: list[float], q: float) -> float:
+    """Nearest-rank percentile of an ascending list (q in 0..100)."""
+    if not sorted_values:
+        return float("nan")
+    rank = max(1, min(len(sorted_values), int(-(-q * len(sorted_values) // 100))))
+    return sorted_values[rank - 1]
+
+
+def summarise(latencies_s: list[float], elapsed_s: float, quantiles: tuple[int, ...] = (50, 95, 99)) -> dict[str, Any]:
+    lat = sorted(latencies_s)
+    out: dict[str, Any] = {"calls": len(lat), "seconds": round(elapsed_s, 3)}
+    for q in quantiles:
+        out[f"p{q}_ms"] = round(1000 * percentile(lat, q), 4)
+    out["calls_per_s"] = round(len(lat) / elapsed_s, 1) if elapsed_s > 0 else None
+    return out
+
+
+def timed_loop(fn: Callable[[], object], max_calls: int, max_s: float) -> tuple[list[float], float]:
+    """Call fn until max_calls calls or max_s seconds; per-call latencies and total elapsed."""
+    lat: list[float] = []
+    clock = time.perf_counter
+    start = clock()
+    deadline = start + max_s
+    while len(lat) < max_calls:
+        t = clock()
+        fn()
+        done = clock()
+        lat.append(done - t)
+        if done >= deadline:
+            break
+    return lat, clock() - start
+
+
+def threaded_loop(make_fn: Callable[[], Callable[[], object]], threads: int, max_calls: int,
+                  max_s: float) -> tuple[list[float], float]:
+    """`threads` client threads sharing max_calls calls (or max_s seconds); latencies and wall time."""
+    share = [max_calls // threads + (1 if i < max_calls % threads else 0) for i in range(threads)]
+    results: list[list[float]] = [[] for _ in range(threads)]
+    errors: list[BaseException] = []
+    barrier = threading.Barrier(threads + 1)
+    deadline_box: list[float] = [0.0]
+
+    def worker(i: int) -> None:
+        fn = make_fn()
+        clock = time.perf_counter
+        barrier.wait()
+        lat = results[i]
+        try:
+            while len(lat) < share[i]:
+                t = clock()
+                fn()
+                done = clock()
+                lat.append(done - t)
+                if done >= deadline_box[0]:
+                    break
+        except BaseException as exc:  # reported by the caller
+            errors.append(exc)
+
+    pool = [threading.Thread(target=worker, args=(i,), daemon=True) for i in range(threads)]
+    for t in pool:
+        t.start()
+    start = time.perf_counter()
+    deadline_box[0] = start + max_s
+    barrier.wait()
+    for t in pool:
+        t.join(max_s + 30)
+    elapsed = time.perf_counter() - start
+    if errors:
+        raise errors[0]
+    return [x for r in results for x in r], elapsed
+
+
+# ------------------------------------------------------------------------------------------- client side
+
+def health_fn(channel: grpc.Channel) -> Callable[[], object]:
+    stub = health_pb2_grpc.HealthStub(channel)
+    req = health_pb2.HealthCheckRequest(service="")
+
+    def call() -> object:
+        resp = stub.Check(req, timeout=RPC_TIMEOUT_S)
+        if resp.status != health_pb2.HealthCheckResponse.SERVING:
+            raise RuntimeError(f"health check answered {resp.status}")
+        return resp
+
+    return call
+
+
+class HealthBench:
+    """Health Check figures of one target, gathered over interleaved rounds (so drift hits all peers alike)."""
+
+    def __init__(self, address: str) -> None:
+        self.channel = grpc.insecure_channel(address)
+        grpc.channel_ready_future(self.channel).result(timeout=10)
+        self.one = health_fn(self.channel)
+        self.lat: dict[int, list[float]] = {1: [], THREADS: []}
+        self.elapsed: dict[int, float] = {1: 0.0, THREADS: 0.0}
+
+    def warm_up(self) -> None:
+        for _ in range(WARMUP_CALLS):
+            self.one()
+
+    def round(self, calls: int, seconds: float) -> None:
+        lat, el = timed_loop(self.one, calls, seconds)
+        self.lat[1] += lat
+        self.elapsed[1] += el
+        lat, el = threaded_loop(lambda: health_fn(self.channel), THREADS, calls, seconds)
+        self.lat[THREADS] += lat
+        self.elapsed[THREADS] += el
+
+    def figures(self) -> dict[str, Any]:
+        return {f"threads_{n}": summarise(self.lat[n], self.elapsed[n]) for n in (1, THREADS)}
+
+    def close(self) -> None:
+        self.channel.close()
+
+
+def malformed_request(service_module: str, tenant: str = "") -> tuple[str, Any]:
+    """The full method name of the service's first RPC and a request its validation must reject.
+
+    With `tenant` (the gateway, whose resources live in the caller's tenant), `parent` is that tenant and only
+    `request_id` is malformed: a parent outside the tenant is answered NOT_FOUND by design.
+    """
+    pb = importlib.import_module(f"bridgeinspect.{service_module}.v1.{service_module}_pb2")
+    service = next(iter(pb.DESCRIPTOR.services_by_name.values()))
+    method = service.methods[0]
+    request_type = message_factory.GetMessageClass(method.input_type)
+    fields = request_type.DESCRIPTOR.fields_by_name
+    req = request_type()
+    for name in ("inspection", "parent", "name"):
+        if name in fields and fields[name].type == fields[name].TYPE_STRING:
+            setattr(req, name, f"tenants/{tenant}" if tenant and name == "parent" else "not/a/resource")
+            break
+    if "request_id" in fields:
+        req.request_id = "not-a-uuid"
+    return f"/{service.full_name}/{method.name}", req
+
+
+class ServiceRpcBench:
+    """ListOperations (object store read) and a validation-error round trip on the service's first RPC."""
+
+    def __init__(self, channel: grpc.Channel, service_module: str, api_key: str = "", tenant: str = "") -> None:
+        self.ops = operations_grpc_pb2.OperationsStub(channel)
+        self.listed = 0
+        self.method, self.bad = malformed_request(service_module, tenant)
+        self.metadata = (("x-api-key", api_key),) if api_key else None
+        self.stub = channel.unary_unary(self.method, request_serializer=type(self.bad).SerializeToString,
+                                        response_deserializer=lro.Operation.FromString)
+        self.codes: dict[str, int] = {}
+
+    def list_ops(self) -> object:
+        resp = self.ops.ListOperations(lro.ListOperationsRequest(page_size=10), timeout=RPC_TIMEOUT_S)
+        self.listed = max(self.listed, len(resp.operations))
+        return resp
+
+    def invalid(self) -> str:
+        try:
+            self.stub(self.bad, timeout=RPC_TIMEOUT_S, metadata=self.metadata)
+            code = "OK"
+        except grpc.RpcError as err:
+            code = err.code().name
+        self.codes[code] = self.codes.get(code, 0) + 1
+        return code
+
+    def warm_up(self) -> None:
+        for _ in range(20):
+            self.list_ops()
+            self.invalid()
+        self.codes.clear()
+
+    def measure(self, max_calls: int, max_s: float) -> dict[str, Any]:
+        lat, el = timed_loop(self.list_ops, max_calls, max_s)
+        out: dict[str, Any] = {
+            "list_operations": {**summarise(lat, el, (50, 95)), "operations_listed": self.listed}}
+        lat, el = timed_loop(self.invalid, max_calls, max_s)
+        out["validation_error"] = {
+            "rpc": self.method, "expected": "INVALID_ARGUMENT", "codes": dict(self.codes),
+            "as_expected": set(self.codes) == {"INVALID_ARGUMENT"}, **summarise(lat, el, (50, 95)),
+        }
+        return out
+
+
+# ------------------------------------------------------------------------------------------- processes
+
+def rss_mib(pid: int) -> dict[str, float]:
+    """VmRSS and VmHWM (peak) of a process, MiB."""
+    out: dict[str, float] = {}
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "VmHWM"):
+            out[key] = round(int(value.split()[0]) / 1024, 1)
+    return out
+
+
+def wait_serving(address: str, proc: Any, timeout_s: float) -> float:
+    """Poll the health check every 20 ms until SERVING; the monotonic time it first answered."""
+    from bridgeinspect.core.localstack import grpc_serving
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if not proc.alive:
+            raise RuntimeError(f"exited with status {proc.proc.returncode} before SERVING\n{proc.tail(25)}")
+        try:
+            if grpc_serving(address, timeout_s=0.5):
+                return time.monotonic()
+        except grpc.RpcError:
+            pass
+        time.sleep(0.02)
+    raise TimeoutError(f"not SERVING after {timeout_s:.0f}s\n{proc.tail(25)}")
+
+
+def start_process(name: str, args: list[str], log_dir: Path, env: dict[str, str], address: str,
+                  timeout_s: float) -> tuple[Any, float]:
+    """Launch a process (localstack.ManagedProcess); seconds from launch to SERVING."""
+    from bridgeinspect.core.localstack import ManagedProcess
+
+    t0 = time.monotonic()
+    proc = ManagedProcess(name, args, log_dir / f"{name}.log", env).start()
+    try:
+        ready = wait_serving(address, proc, timeout_s)
+    except BaseException:
+        proc.stop(grace_s=5)
+        raise
+    return proc, ready - t0
+
+
+def stop_process(proc: Any) -> dict[str, Any]:
+    t = time.monotonic()
+    code = proc.stop(grace_s=15)
+    return {"stop_s": round(time.monotonic() - t, 3), "exit_code": code}
+
+
+# -------------------------------------------------------------------------------------------- baselines
+
+def bare_server(port: int) -> grpc.Server:
+    """The naive peer: grpcio, the stock health servicer, nothing else (no interceptors)."""
+    server = grpc.server(ThreadPoolExecutor(max_workers=GRPC_WORKERS))
+    servicer = health.HealthServicer()
+    servicer.set("", health_pb2.HealthCheckResponse.SERVING)
+    health_pb2_grpc.add_HealthServicer_to_server(servicer, server)
+    if server.add_insecure_port(f"127.0.0.1:{port}") == 0:
+        raise RuntimeError(f"could not bind 127.0.0.1:{port}")
+    return server
+
+
+def serve_bare(port: int) -> int:
+    """--baseline-server mode: serve the bare server until SIGTERM."""
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    server = bare_server(port)
+    server.start()
+    stop.wait()
+    server.stop(1).wait(2)
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------- service
+
+GATEWAY_ADMIN_KEY = "bench-admin-key"
+GATEWAY_TENANT = "bench"
+
+
+def gateway_api_key(http_port: int, timeout_s: float = 15.0) -> tuple[str, str]:
+    """Create a tenant through the gateway's admin HTTP API: (API key, "") or ("", why it failed)."""
+    import urllib.error
+    import urllib.request
+
+    body = json.dumps({"tenant_id": GATEWAY_TENANT}).encode()
+    deadline = time.monotonic() + timeout_s
+    why = ""
+    while time.monotonic() < deadline:
+        req = urllib.request.Request(f"http://127.0.0.1:{http_port}/v1/tenants", data=body, method="POST",
+                                     headers={"content-type": "application/json", "x-api-key": GATEWAY_ADMIN_KEY})
+        try:
+            with urllib.request.urlopen(req, timeout=5) as resp:  # noqa: S310 - loopback
+                key = json.loads(resp.read()).get("api_key", "")
+                return (key, "") if key else ("", "no api_key in the answer")
+        except urllib.error.HTTPError as err:
+            return "", f"POST /v1/tenants: HTTP {err.code} {err.read()[:200]!r}"
+        except OSError as err:  # HTTP not listening yet
+            why = f"POST /v1/tenants: {err}"
+            time.sleep(0.1)
+    return "", why
+
+
+def service_env(module: str, work: Path, minio: Any, router: Any, grpc_port: int,
+                http_port: int = 0) -> dict[str, str]:
+    from bridgeinspect.core.localstack import free_port, infra_env
+
+    env = {
+        **infra_env(minio, router),
+        "BRIDGEINSPECT_WORK_DIR": str(work / "work"),
+        "BRIDGEINSPECT_GRPC_PORT": str(grpc_port),
+        "BRIDGEINSPECT_METRICS_PORT": str(free_port()),
+        "BRIDGEINSPECT_SHUTDOWN_GRACE_S": "5",
+        "PYTHONUNBUFFERED": "1",
+    }
+    if module == "gateway":
+        env["BRIDGEINSPECT_HTTP_PORT"] = str(http_port or free_port())
+        env["BRIDGEINSPECT_ADMIN_KEY"] = GATEWAY_ADMIN_KEY
+        # Targets nobody listens on: the gateway dials lazily and the benchmark calls none of them.
+        env.update({f"BRIDGEINSPECT_{t.upper()}_TARGET": f"127.0.0.1:{free_port()}" for t in GATEWAY_TARGETS})
+    return env
+
+
+def entry_point_missing(module: str) -> str:
+    try:
+        found = importlib.util.find_spec(f"bridgeinspect.{module}") is not None and \
+            importlib.util.find_spec(f"bridgeinspect.{module}.__main__") is not None
+    except ImportError as exc:
+        return f"bridgeinspect.{module} does not import: {exc}"
+    return "" if found else f"no entry point bridgeinspect.{module}.__main__ yet: service not built"
+
+
+def run_all(service: str, work: Path, max_calls: int, max_s: float, rounds: int) -> dict[str, Any]:
+    """Service, in-process baseline and process baseline, health rounds interleaved; everything stopped after."""
+    from bridgeinspect.core.localstack import MinioServer, ZenohRouter, free_port
+
+    module = service.replace("-", "_")
+    logs = work / "logs"
+    runtime: dict[str, Any] = {}
+    base_in: dict[str, Any] = {"kind": "bare grpcio server in the benchmark process: health servicer only, "
+                                       "no interceptors, same thread-pool size"}
+    base_proc: dict[str, Any] = {"kind": "the same bare grpcio server in a child process"}
+    benches: dict[str, HealthBench] = {}
+    with contextlib.ExitStack() as stack:
+        # Peers first: they are measured even when the service cannot start.
+        port = free_port()
+        server = bare_server(port)
+        server.start()
+        stack.callback(lambda: server.stop(1).wait(2))
+        benches["baseline"] = HealthBench(f"127.0.0.1:{port}")
+        stack.callback(benches["baseline"].close)
+
+        port = free_port()
+        proc, startup = start_process(
+            "baseline", [sys.executable, str(Path(__file__).resolve()), "--baseline-server", str(port)],
+            logs, {"PYTHONUNBUFFERED": "1"}, f"127.0.0.1:{port}", 30)
+        stack.callback(proc.stop, 5)
+        base_proc["startup_s"] = round(startup, 3)
+        benches["baseline_process"] = HealthBench(f"127.0.0.1:{port}")
+        stack.callback(benches["baseline_process"].close)
+
+        svc = None
+        missing = entry_point_missing(module)
+        if missing:
+            runtime = {"error": missing, "not_built": True}
+        else:
+            minio, router = MinioServer(work / "minio"), ZenohRouter(logs)
+            t = time.monotonic()
+            minio.start()
+            stack.callback(minio.stop)
+            infra = {"minio_s": round(time.monotonic() - t, 3)}
+            t = time.monotonic()
+            router.start()
+            stack.callback(router.stop)
+            infra["zenoh_router_s"] = round(time.monotonic() - t, 3)
+            grpc_port, http_port = free_port(), free_port()
+            try:
+                svc, startup = start_process(service, [sys.executable, "-m", f"bridgeinspect.{module}"], logs,
+                                             service_env(module, work, minio, router, grpc_port, http_port),
+                                             f"127.0.0.1:{grpc_port}", 120)
+            except Exception as exc:
+                runtime = {"error": f"{service} did not start: {exc}", "infra_startup": infra}
+            else:
+                stack.callback(svc.stop, 5)
+                runtime = {"startup_s": round(startup, 3), "infra_startup": infra}
+                benches["runtime"] = HealthBench(f"127.0.0.1:{grpc_port}")
+                stack.callback(benches["runtime"].close)
+
+        # Warm-up, then RSS "after warm-up".
+        rpcs = None
+        if "runtime" in benches:
+            api_key = ""
+            if module == "gateway":  # its RPCs need a tenant's API key (validation comes after authentication)
+                api_key, why = gateway_api_key(http_port)
+                runtime["auth"] = {"tenant": GATEWAY_TENANT, "api_key": bool(api_key), **({"error": why} if why else {})}
+            rpcs = ServiceRpcBench(benches["runtime"].channel, module, api_key, GATEWAY_TENANT if api_key else "")
+        for bench in benches.values():
+            bench.warm_up()
+        if rpcs is not None:
+            rpcs.warm_up()
+        if svc is not None:
+            runtime["rss_mib_after_warmup"] = rss_mib(svc.proc.pid).get("VmRSS")
+        base_proc["rss_mib"] = rss_mib(proc.proc.pid).get("VmRSS")
+
+        # Health Check: `rounds` interleaved rounds per target, each max_calls/rounds calls or max_s/rounds s.
+        order = [k for k in ("runtime", "baseline", "baseline_process") if k in benches]
+        for r in range(rounds):
+            for key in (order if r % 2 == 0 else order[::-1]):
+                benches[key].round(max(1, max_calls // rounds), max_s / rounds)
+        if "runtime" in benches:
+            runtime["health"] = benches["runtime"].figures()
+        base_in["health"] = benches["baseline"].figures()
+        base_proc["health"] = benches["baseline_process"].figures()
+
+        if rpcs is not None and svc is not None:
+            runtime.update(rpcs.measure(max_calls, max_s))
+            end = rss_mib(svc.proc.pid)
+            runtime["rss_mib_after_bench"] = end.get("VmRSS")
+            runtime["rss_peak_mib"] = max(v for v in (end.get("VmHWM"), end.get("VmRSS"),
+                                                      runtime["rss_mib_after_warmup"]) if v is not None)
+            runtime.update(stop_process(svc))
+        end = rss_mib(proc.proc.pid)
+        base_proc["rss_peak_mib"] = max(end.get("VmHWM", 0.0), end.get("VmRSS", 0.0), base_proc["rss_mib"] or 0.0)
+        base_proc.update(stop_process(proc))
+    return {"runtime": runtime, "baseline": base_in, "baseline_process": base_proc}
+
+
+# ---------------------------------------------------------------------------------------------- report
+
+def ratio(a: Any, b: Any) -> float | None:
+    try:
+        return round(float(a) / float(b), 3) if b else None
+    except (TypeError, ValueError):
+        return None
+
+
+def ratios(ours: dict[str, Any], base: dict[str, Any], with_memory: bool = False) -> dict[str, Any]:
+    if "health" not in ours or "health" not in base:
+        return {}
+    out: dict[str, Any] = {}
+    for key in ("threads_1", f"threads_{THREADS}"):
+        o, b = ours["health"][key], base["health"][key]
+        out[f"health_p50_{key}"] = ratio(o["p50_ms"], b["p50_ms"])
+        out[f"calls_per_s_{key}"] = ratio(o["calls_per_s"], b["calls_per_s"])
+    if with_memory:
+        out["rss"] = ratio(ours.get("rss_mib_after_warmup"), base.get("rss_mib"))
+        out["startup"] = ratio(ours.get("startup_s"), base.get("startup_s"))
+    return out
+
+
+def machine() -> dict[str, Any]:
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cores": cores, "cpu": model, "python": platform.python_version(), "grpcio": grpc.__version__,
+            "platform": platform.platform()}
+
+
+def table(result: dict[str, Any]) -> str:
+    run, base, proc = result.get("runtime", {}), result.get("baseline", {}), result.get("baseline_process", {})
+    rows: list[tuple[str, Any, Any, Any]] = []
+
+    def h(side: dict[str, Any], key: str, field: str) -> Any:
+        return side.get("health", {}).get(key, {}).get(field)
+
+    for key in ("threads_1", f"threads_{THREADS}"):
+        for field in ("p50_ms", "p95_ms", "p99_ms", "calls_per_s"):
+            rows.append((f"health {key.replace('_', '=')} {field}", h(run, key, field), h(base, key, field),
+                         h(proc, key, field)))
+    for rpc in ("list_operations", "validation_error"):
+        for field in ("p50_ms", "p95_ms", "calls_per_s"):
+            rows.append((f"{rpc} {field}", run.get(rpc, {}).get(field), None, None))
+    rows += [
+        ("RSS after warm-up MiB", run.get("rss_mib_after_warmup"), None, proc.get("rss_mib")),
+        ("RSS peak MiB", run.get("rss_peak_mib"), None, proc.get("rss_peak_mib")),
+        ("start-up to SERVING s", run.get("startup_s"), None, proc.get("startup_s")),
+        ("stop (SIGTERM) s", run.get("stop_s"), None, proc.get("stop_s")),
+    ]
+
+    def fmt(v: Any) -> str:
+        return "-" if v is None else (f"{v:.3f}" if isinstance(v, float) and v < 10 else str(v))
+
+    lines = [f"bench {result['service']} on {result['machine']['cores']} cores "
+             f"({result['machine']['cpu'] or 'cpu ?'}), python {result['machine']['python']}, "
+             f"grpcio {result['machine']['grpcio']}"]
+    if "error" in run:
+        lines.append(f"  runtime: ERROR {run['error'].splitlines()[0]}")
+    lines.append(f"  {'metric':<32} {'ours':>10} {'baseline':>10} {'bl-proc':>10}")
+    for name, a, b, c in rows:
+        lines.append(f"  {name:<32} {fmt(a):>10} {fmt(b):>10} {fmt(c):>10}")
+    for key in ("ratios", "ratios_vs_process_baseline"):
+        if result.get(key):
+            lines.append(f"  {key}: " + ", ".join(f"{k}={fmt(v)}" for k, v in result[key].items()))
+    codes = run.get("validation_error", {}).get("codes")
+    if codes is not None:
+        lines.append(f"  validation error codes: {codes} ({run['validation_error']['rpc']})")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("service", nargs="?", choices=SERVICES)
+    parser.add_argument("--calls", type=int, default=2000, help="most calls per measured loop")
+    parser.add_argument("--seconds", type=float, default=10.0, help="most seconds per measured loop")
+    parser.add_argument("--rounds", type=int, default=4, help="interleaved rounds the health loops are split in")
+    parser.add_argument("--baseline-server", type=int, metavar="PORT", help=argparse.SUPPRESS)
+    ns = parser.parse_args(argv)
+    if ns.baseline_server is not None:
+        return serve_bare(ns.baseline_server)
+    if ns.service is None:
+        parser.error("a service name is required")
+    # SIGTERM (e.g. a CI timeout) unwinds through the clean-up, so no child outlives the benchmark.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+
+    started = time.monotonic()
+    result: dict[str, Any] = {"service": ns.service, "machine": machine(),
+                              "limits": {"calls": ns.calls, "seconds": ns.seconds, "rounds": ns.rounds,
+                                         "threads": THREADS, "warmup_calls": WARMUP_CALLS,
+                                         "grpc_workers": GRPC_WORKERS}}
+    failed = False
+    with tempfile.TemporaryDirectory(prefix=f"bench-{ns.service}-") as tmp:
+        try:
+            result.update(run_all(ns.service, Path(tmp), ns.calls, ns.seconds, max(1, ns.rounds)))
+        except Exception as exc:
+            traceback.print_exc(file=sys.stderr)
+            result["runtime"] = {"error": f"{type(exc).__name__}: {exc}"}
+            failed = True
+    runtime = result["runtime"]
+    failed = failed or ("error" in runtime and not runtime.get("not_built"))
+    result["ratios"] = ratios(runtime, result.get("baseline", {}))
+    result["ratios_vs_process_baseline"] = ratios(runtime, result.get("baseline_process", {}), with_memory=True)
+    result["wall_s"] = round(time.monotonic() - started, 1)
+    print(table(result), file=sys.stderr)
+    sys.stdout.flush()
+    print(json.dumps(result, separators=(",", ":")))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,305 @@
+"""The gateway as its own process on real MinIO and Zenoh: HTTP API, gRPC front, tenancy, uploads, runs."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import threading
+import time
+import uuid
+from collections.abc import Callable
+
+import grpc
+import httpx
+import numpy as np
+import pytest
+from PIL import Image
+
+from bridgeinspect.core.localstack import ServiceProcess, free_port
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.gateway.v1 import gateway_pb2_grpc as gw_grpc
+from tests.contract import harness
+
+ADMIN = "test-admin-key"
+MiB = 1024 * 1024
+
+
+def jpeg_bytes(width: int, height: int, seed: int = 0) -> bytes:
+    """A real JPEG (noise compresses badly, so a 3000 x 2000 frame is several MiB)."""
+    rng = np.random.default_rng(seed)
+    img = Image.fromarray(rng.integers(0, 255, (height, width, 3), dtype=np.uint8))
+    buf = io.BytesIO()
+    img.save(buf, "JPEG", quality=95)
+    return buf.getvalue()
+
+
+@pytest.fixture
+def gateway(start_service) -> Callable[..., ServiceProcess]:
+    def start(http_port: int = 0, **env: str) -> ServiceProcess:
+        return start_service("gateway", "gateway", http_port=http_port or free_port(),
+                             BRIDGEINSPECT_ADMIN_KEY=ADMIN, **env)
+
+    return start
+
+
+def http_of(proc: ServiceProcess, key: str | None = None) -> httpx.Client:
+    headers = {"x-api-key": key} if key else {}
+    client = httpx.Client(base_url=f"http://127.0.0.1:{proc.http_port}", headers=headers, timeout=60)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            client.get("/healthz")
+            return client
+        except httpx.TransportError:
+            time.sleep(0.2)
+    raise TimeoutError("gateway HTTP not up")
+
+
+def new_tenant(proc: ServiceProcess) -> tuple[str, str]:
+    tenant = f"t-{uuid.uuid4().hex[:8]}"
+    resp = http_of(proc, ADMIN).post("/v1/tenants", json={"tenant_id": tenant})
+    assert resp.status_code == 201, resp.text
+    return tenant, resp.json()["api_key"]
+
+
+def make_inspection(client: httpx.Client, tenant: str) -> str:
+    b = client.post(f"/v1/tenants/{tenant}/bridges", params={"bridge_id": "br-1"},
+                    json={"display_name": "Test bridge"})
+    assert b.status_code == 201, b.text
+    i = client.post(f"/v1/{b.json()['name']}/inspections", params={"inspection_id": "in-1"},
+                    json={"display_name": "Test inspection"})
+    assert i.status_code == 201, i.text
+    return i.json()["name"]
+
+
+def create_upload(client: httpx.Client, inspection: str, name: str, data: bytes, chunk: int = 5 * MiB) -> dict:
+    resp = client.post(f"/v1/{inspection}/uploads", json={
+        "file_name": name, "size_bytes": str(len(data)), "sha256": hashlib.sha256(data).hexdigest(),
+        "media_type": "image/jpeg", "chunk_size_bytes": str(chunk)})
+    assert resp.status_code == 201, resp.text
+    return resp.json()
+
+
+def put_chunk(client: httpx.Client, upload: dict, index: int, data: bytes) -> httpx.Response:
+    chunk = upload["chunks"][index]
+    start, size = int(chunk.get("offset_bytes", 0)), int(chunk["size_bytes"])
+    return client.put(f"/v1/{upload['name']}/chunks/{index}", content=data[start:start + size])
+
+
+def test_gateway_serves_health_reflection_operations_and_metrics(gateway, channel_to) -> None:
+    proc = gateway()
+    channel = channel_to(proc)
+    harness.check_health_and_reflection(channel, "bridgeinspect.gateway.v1.InspectionService")
+    harness.check_operations_service(channel)
+    client = http_of(proc)
+    assert client.get("/openapi.json").json()["info"]["title"] == "bridgeinspect gateway"
+    assert client.get("/healthz").json()["store"] is True
+    harness.check_metrics(proc, "ListOperations")
+
+
+def test_tenant_isolation_and_authentication(gateway, channel_to) -> None:
+    proc = gateway()
+    tenant_a, key_a = new_tenant(proc)
+    tenant_b, key_b = new_tenant(proc)
+    a = http_of(proc, key_a)
+    inspection = make_inspection(a, tenant_a)
+    assert a.get(f"/v1/{inspection}").status_code == 200
+
+    b = http_of(proc, key_b)
+    assert b.get(f"/v1/{inspection}").status_code == 404
+    assert b.get(f"/v1/tenants/{tenant_a}/bridges").status_code == 404
+    assert b.get(f"/v1/{inspection}/artifacts").status_code == 404
+    assert b.delete(f"/v1/{inspection.rsplit('/inspections/', 1)[0]}").status_code == 404
+    assert a.get(f"/v1/{inspection}").status_code == 200  # B's attempts changed nothing
+    assert http_of(proc).get(f"/v1/{inspection}").status_code == 401
+    wrong = http_of(proc, "bik_not-a-real-key").get(f"/v1/{inspection}")
+    assert wrong.status_code == 401 and wrong.json()["reason"] == "API_KEY_INVALID"
+    assert http_of(proc, key_a).post("/v1/tenants", json={"tenant_id": "sneaky"}).status_code == 401
+
+    stub = gw_grpc.InspectionServiceStub(channel_to(proc))
+    ok = stub.GetInspection(gw.GetInspectionRequest(name=inspection), metadata=[("x-api-key", key_a)], timeout=10)
+    assert ok.inspection.name == inspection
+    for metadata, code in (([("x-api-key", key_b)], grpc.StatusCode.NOT_FOUND),
+                           ([], grpc.StatusCode.UNAUTHENTICATED),
+                           ([("x-api-key", "bik_wrong")], grpc.StatusCode.UNAUTHENTICATED)):
+        with pytest.raises(grpc.RpcError) as err:
+            stub.GetInspection(gw.GetInspectionRequest(name=inspection), metadata=metadata, timeout=10)
+        assert err.value.code() == code
+
+
+def test_bad_input_names_the_field_and_stores_nothing(gateway) -> None:
+    proc = gateway()
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    inspection = make_inspection(client, tenant)
+    data = jpeg_bytes(64, 48)
+    for bad in ("../../etc/passwd", "..\\evil.jpg", ".hidden.jpg", "a/b.jpg"):
+        resp = client.post(f"/v1/{inspection}/uploads", json={
+            "file_name": bad, "size_bytes": str(len(data)), "sha256": hashlib.sha256(data).hexdigest(),
+            "media_type": "image/jpeg"})
+        assert resp.status_code == 400, (bad, resp.text)
+        body = resp.json()
+        assert body["field_violations"][0]["field"] == "upload.file_name"
+    assert client.get(f"/v1/{inspection}/uploads").json().get("uploads", []) == []
+
+    text = b"this is not an image at all" * 10
+    upload = create_upload(client, inspection, "fake.jpg", text)
+    resp = put_chunk(client, upload, 0, text)
+    assert resp.status_code == 400 and resp.json()["reason"] == "NOT_AN_IMAGE"
+    state = client.get(f"/v1/{upload['name']}").json()
+    assert int(state.get("chunks_stored", 0)) == 0
+    assert client.get(f"/v1/{inspection}/artifacts").json().get("artifacts", []) == []
+
+    resp = client.post(f"/v1/tenants/{tenant}/bridges", json={"display_name": "x" * 300})
+    assert resp.status_code == 400
+    assert resp.json()["field_violations"][0]["field"] == "bridge.display_name"
+    resp = client.post(f"/v1/tenants/{tenant}/bridges", params={"bridge_id": "Bad_Id"}, json={"display_name": "ok"})
+    assert resp.status_code == 400 and resp.json()["field_violations"][0]["field"] == "bridge_id"
+    resp = client.post(f"/v1/tenants/{tenant}/bridges", json={})
+    assert resp.status_code == 400 and resp.json()["field_violations"][0]["field"] == "bridge.display_name"
+
+
+def test_chunked_upload_resumes_after_gateway_is_killed(gateway) -> None:
+    proc = gateway()
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    inspection = make_inspection(client, tenant)
+    data = jpeg_bytes(4000, 3000, seed=1)
+    assert len(data) > 10 * MiB  # three chunks of 5 MiB
+    upload = create_upload(client, inspection, "DJI_0001.JPG", data)
+    assert int(upload["chunk_count"]) == 3
+    assert put_chunk(client, upload, 0, data).status_code == 200
+    assert put_chunk(client, upload, 1, data).status_code == 200
+    proc.kill()  # SIGKILL: a crash, not a graceful stop
+
+    second = gateway(http_port=proc.http_port)
+    client = http_of(second, key)
+    state = client.get(f"/v1/{upload['name']}").json()
+    stored = [bool(c.get("stored")) for c in state["chunks"]]
+    assert stored == [True, True, False]
+    assert state["chunks"][2]["put_url"]  # a fresh URL for the missing chunk
+    assert put_chunk(client, upload, 2, data).status_code == 200
+    committed = client.post(f"/v1/{upload['name']}:commit")
+    assert committed.status_code == 200, committed.text
+    body = committed.json()
+    assert body["state"] == "UPLOAD_STATE_COMMITTED"
+    assert body["artifact"]["sha256"] == hashlib.sha256(data).hexdigest()
+    assert int(body["image_info"]["width_px"]) == 4000
+    arts = client.get(f"/v1/{inspection}/artifacts").json()["artifacts"]
+    assert [a["display_name"] for a in arts] == ["DJI_0001.JPG"]
+    url = client.get(f"/v1/{arts[0]['name']}").json()["download_url"]
+    assert hashlib.sha256(httpx.get(url).content).hexdigest() == hashlib.sha256(data).hexdigest()
+    assert client.get(f"/v1/{inspection}").json()["image_count"] == 1
+
+
+def test_grpc_upload_through_presigned_chunk_urls(gateway, channel_to) -> None:
+    proc = gateway()
+    tenant, key = new_tenant(proc)
+    inspection = make_inspection(http_of(proc, key), tenant)
+    data = jpeg_bytes(320, 240, seed=2)
+    md = [("x-api-key", key)]
+    stub = gw_grpc.UploadServiceStub(channel_to(proc))
+    created = stub.CreateUpload(gw.CreateUploadRequest(parent=inspection, upload=gw.Upload(
+        file_name="img.jpg", size_bytes=len(data), sha256=hashlib.sha256(data).hexdigest(),
+        media_type="image/jpeg"), request_id=str(uuid.uuid4())), metadata=md, timeout=10).upload
+    assert created.chunk_count == 1 and created.chunks[0].put_url
+    put = httpx.put(created.chunks[0].put_url, content=data)
+    assert put.status_code == 200, put.text
+    done = stub.CommitUpload(gw.CommitUploadRequest(name=created.name), metadata=md, timeout=30)
+    assert done.upload.state == gw.UPLOAD_STATE_COMMITTED and done.artifact.size_bytes == len(data)
+
+    fake = b"GIF89a not what we accept" * 4
+    created = stub.CreateUpload(gw.CreateUploadRequest(parent=inspection, upload=gw.Upload(
+        file_name="fake.png", size_bytes=len(fake), sha256=hashlib.sha256(fake).hexdigest(),
+        media_type="image/png")), metadata=md, timeout=10).upload
+    httpx.put(created.chunks[0].put_url, content=fake)
+    with pytest.raises(grpc.RpcError) as err:
+        stub.CommitUpload(gw.CommitUploadRequest(name=created.name), metadata=md, timeout=30)
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
+    info, _ = harness.decode_error(err.value)
+    assert info.reason == "NOT_AN_IMAGE"
+    listed = gw_grpc.ArtifactServiceStub(channel_to(proc)).ListArtifacts(
+        gw.ListArtifactsRequest(parent=inspection), metadata=md, timeout=10)
+    assert [a.display_name for a in listed.artifacts] == ["img.jpg"]
+
+
+def test_list_pagination(gateway) -> None:
+    proc = gateway()
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    for i in range(5):
+        assert client.post(f"/v1/tenants/{tenant}/bridges", params={"bridge_id": f"b-{i}"},
+                           json={"display_name": f"Bridge {i}"}).status_code == 201
+    seen, token = [], ""
+    while True:
+        page = client.get(f"/v1/tenants/{tenant}/bridges", params={"page_size": 2, "page_token": token}).json()
+        seen += [b["name"] for b in page.get("bridges", [])]
+        token = page.get("next_page_token", "")
+        if not token:
+            break
+    assert seen == [f"tenants/{tenant}/bridges/b-{i}" for i in range(5)]
+    rid = str(uuid.uuid4())
+    first = client.post(f"/v1/tenants/{tenant}/bridges", params={"request_id": rid}, json={"display_name": "x"})
+    again = client.post(f"/v1/tenants/{tenant}/bridges", params={"request_id": rid}, json={"display_name": "x"})
+    assert first.json()["name"] == again.json()["name"]
+
+
+def _wait_run(client: httpx.Client, run: str, timeout_s: float = 60) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        body = client.get(f"/v1/{run}").json()
+        if body.get("state") in ("OPERATION_STATE_SUCCEEDED", "OPERATION_STATE_FAILED", "OPERATION_STATE_CANCELLED"):
+            return body
+        time.sleep(0.3)
+    raise TimeoutError(f"{run} did not finish")
+
+
+def test_run_records_unimplemented_stage_as_skipped_and_streams_events(gateway, start_service) -> None:
+    reporter = start_service("reporter", "reporter")
+    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=reporter.address)
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    inspection = make_inspection(client, tenant)
+    events: list[str] = []
+
+    def listen() -> None:
+        with httpx.stream("GET", f"http://127.0.0.1:{proc.http_port}/v1/{inspection}/events",
+                          headers={"x-api-key": key}, params={"max_events": 3}, timeout=30) as resp:
+            events.extend(line for line in resp.iter_lines() if line.startswith("event: "))
+
+    listener = threading.Thread(target=listen)
+    listener.start()
+    time.sleep(1.0)
+    started = client.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}})
+    assert started.status_code == 202, started.text
+    run = _wait_run(client, started.json()["run"]["name"])
+    listener.join(30)
+    assert run["state"] == "OPERATION_STATE_SUCCEEDED"
+    (stage,) = run["stages"]
+    assert stage["state"] == "OPERATION_STATE_SKIPPED" and "not implemented yet" in stage["skip_reason"]
+    assert "event: run_event" in events and "event: operation_event" in events
+    assert client.get(f"/v1/{inspection}").json()["state"] == "INSPECTION_STATE_COMPLETED"
+
+
+def test_run_cancel_and_resume_after_gateway_restart(gateway, start_service) -> None:
+    port = free_port()  # the reporter is down at first: the stage waits and retries
+    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=f"127.0.0.1:{port}")
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    inspection = make_inspection(client, tenant)
+    spec = {"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}}
+
+    first = client.post(f"/v1/{inspection}/runs", json=spec).json()["run"]["name"]
+    time.sleep(1.0)
+    assert client.post(f"/v1/{first}:cancel").status_code == 200
+    assert _wait_run(client, first, 30)["state"] == "OPERATION_STATE_CANCELLED"
+
+    second = client.post(f"/v1/{inspection}/runs", json=spec).json()["run"]["name"]
+    time.sleep(1.0)
+    proc.kill()
+    start_service("reporter", "reporter", grpc_port=port)
+    restarted = gateway(http_port=proc.http_port, BRIDGEINSPECT_REPORTER_TARGET=f"127.0.0.1:{port}")
+    run = _wait_run(http_of(restarted, key), second)
+    assert run["state"] == "OPERATION_STATE_SUCCEEDED", run
+    assert run.get("resume_count") == 1
+    assert run["stages"][0]["state"] == "OPERATION_STATE_SKIPPED"
