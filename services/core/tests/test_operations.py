@@ -55,8 +55,8 @@ def test_operation_succeeds_with_progress_events_and_artifact(store: ArtifactSto
     assert meta.info.progress.percent == 100.0
     time.sleep(0.5)
     keys = {e.key for e in events}
-    assert f"bridgeinspect/v1/acme/inspections/i-1/planner/operation" in keys
-    assert f"bridgeinspect/v1/acme/inspections/i-1/planner/artifact" in keys
+    assert "bridgeinspect/v1/acme/inspections/i-1/planner/operation" in keys
+    assert "bridgeinspect/v1/acme/inspections/i-1/planner/artifact" in keys
     states = [e.message.info.state for e in events if e.type_name.endswith("OperationEvent")]
     assert states[0] == State.OPERATION_STATE_PENDING and states[-1] == State.OPERATION_STATE_SUCCEEDED
     # Another instance (a replica, or this one after restart) reads the same operation from the store.

@@ -11,16 +11,16 @@ from pathlib import Path
 
 import grpc
 import numpy as np
-from bridgeinspect.bolt_tda.pointcloud_io import write_ply
-from bridgeinspect.bolt_tda.synthetic import benchmark_connection
-from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
-from bridgeinspect.common.v1 import common_pb2, domain_pb2, operations_pb2, operations_pb2_grpc
 from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import json_format
 from google.rpc import code_pb2, error_details_pb2
 from scipy.spatial.transform import Rotation
 
+from bridgeinspect.bolt_tda.pointcloud_io import write_ply
+from bridgeinspect.bolt_tda.synthetic import benchmark_connection
+from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
+from bridgeinspect.common.v1 import common_pb2, domain_pb2, operations_pb2, operations_pb2_grpc
 from tests.contract import harness
 
 SERVICE_NAME = "bridgeinspect.bolt_tda.v1.BoltTdaService"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from PIL import ExifTags, Image, ImageOps, UnidentifiedImageError
@@ -64,7 +64,7 @@ def inspect_image(path: Path) -> gw.ImageInfo:
     taken = sub.get(ExifTags.Base.DateTimeOriginal) or exif.get(ExifTags.Base.DateTime)
     if taken:
         try:
-            stamp = datetime.strptime(str(taken).strip("\x00"), "%Y:%m:%d %H:%M:%S").replace(tzinfo=timezone.utc)
+            stamp = datetime.strptime(str(taken).strip("\x00"), "%Y:%m:%d %H:%M:%S").replace(tzinfo=UTC)
             info.capture_time.FromDatetime(stamp)
         except ValueError:
             pass

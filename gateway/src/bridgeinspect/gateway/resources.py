@@ -11,8 +11,8 @@ import uuid
 from dataclasses import dataclass
 
 import grpc
-from google.protobuf import timestamp_pb2
 from google.protobuf import message as pb_message
+from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.bus import EventBus
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found

@@ -5,6 +5,7 @@ from __future__ import annotations
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
 
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import check_request
@@ -20,7 +21,6 @@ from bridgeinspect.gateway.resources import (
 )
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
-from bridgeinspect.common.v1 import common_pb2
 
 
 def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CreateRunRequest) -> lro.Operation:

@@ -22,7 +22,7 @@ from google.protobuf import timestamp_pb2
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.storage import IntegrityError
-from bridgeinspect.core.validation import Violations, check_request
+from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
 from bridgeinspect.gateway import records
 from bridgeinspect.gateway.imaging import ImageCheckError, inspect_image, sniff_image

@@ -7,6 +7,7 @@ token per running instance lets the gateway see which services are up.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import threading
@@ -89,16 +90,9 @@ class EventBus:
 
     def close(self) -> None:
         with self._lock:
-            for token in self._tokens:
-                try:
-                    token.undeclare()  # type: ignore[attr-defined]
-                except Exception:  # already gone with the session
-                    pass
-            for sub in self._subscribers:
-                try:
-                    sub.undeclare()  # type: ignore[attr-defined]
-                except Exception:
-                    pass
+            for declared in [*self._tokens, *self._subscribers]:
+                with contextlib.suppress(Exception):  # already gone with the session
+                    declared.undeclare()  # type: ignore[attr-defined]
             self._tokens.clear()
             self._subscribers.clear()
         self.session.close()

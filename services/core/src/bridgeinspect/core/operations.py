@@ -24,9 +24,8 @@ from pathlib import Path
 import grpc
 from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
-from google.protobuf import any_pb2, empty_pb2, timestamp_pb2
+from google.protobuf import any_pb2, empty_pb2, symbol_database, timestamp_pb2
 from google.protobuf import message as pb_message
-from google.protobuf import symbol_database
 from google.rpc import code_pb2, status_pb2
 
 from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
