@@ -17,15 +17,16 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from bridgeinspect.bolt_tda.connections import analyse_connection, analyse_many  # noqa: E402
-from bridgeinspect.bolt_tda.homology import alpha_h1, rips_h1  # noqa: E402
-from bridgeinspect.bolt_tda.preprocessing import prepare_connection  # noqa: E402
 from synthetic_connections import (  # noqa: E402
     BENCHMARK_POINTS_DENSE,
     BENCHMARK_POINTS_SPARSE,
     benchmark_connection,
     random_connection,
 )
+
+from bridgeinspect.bolt_tda.connections import analyse_connection, analyse_many  # noqa: E402
+from bridgeinspect.bolt_tda.homology import alpha_h1, rips_h1  # noqa: E402
+from bridgeinspect.bolt_tda.preprocessing import prepare_connection  # noqa: E402
 
 CAP_M = 0.021
 

@@ -6,6 +6,14 @@ import json
 
 import numpy as np
 import pytest
+from synthetic_connections import (
+    BENCHMARK_POINTS_DENSE,
+    BENCHMARK_POINTS_SPARSE,
+    benchmark_connection,
+    random_connection,
+    sample_connection,
+)
+
 from bridgeinspect.bolt_tda.bolt_grid import classify_holes, fit_grid
 from bridgeinspect.bolt_tda.connections import (
     AnalysisOptions,
@@ -26,13 +34,6 @@ from bridgeinspect.bolt_tda.plots import barcode_png, persistence_diagram_png
 from bridgeinspect.bolt_tda.pointcloud_io import read_point_cloud, write_ply
 from bridgeinspect.bolt_tda.preprocessing import PointCloudError, fit_plane_ransac
 from bridgeinspect.bolt_tda.robustness import robustness_study
-from synthetic_connections import (
-    BENCHMARK_POINTS_DENSE,
-    BENCHMARK_POINTS_SPARSE,
-    benchmark_connection,
-    random_connection,
-    sample_connection,
-)
 
 
 @pytest.mark.parametrize("n_points", [BENCHMARK_POINTS_DENSE, BENCHMARK_POINTS_SPARSE])

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from bridgeinspect.core.cli import main as cli_main
 from bridgeinspect.bolt_tda.service import DEFINITION
+from bridgeinspect.core.cli import main as cli_main
 
 
 def main(argv: list[str] | None = None) -> int:

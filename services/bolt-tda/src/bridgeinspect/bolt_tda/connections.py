@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import resource
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -19,10 +20,10 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .bolt_grid import classify_holes, fit_grid, plate_angle, present_bolts
+from .bolt_grid import BoltGrid, classify_holes, fit_grid, plate_angle, present_bolts
 from .cycles import Cycle, shortest_cycle
 from .entropy import Threshold, calibrated_threshold, entropy_contributions, significant
-from .homology import H1Diagram, alpha_h1
+from .homology import H1Diagram, alpha_h1, rips_h1
 from .preprocessing import PointCloudError, PreparedConnection, prepare_connection
 
 EnuToWgs84 = Callable[[np.ndarray], np.ndarray]
@@ -33,15 +34,23 @@ EnuToWgs84 = Callable[[np.ndarray], np.ndarray]
 class AnalysisOptions:
     """Options of one analysis (metres, nats)."""
 
-    complex: str = "alpha2d"  # "alpha2d" (projected front layer) or "alpha3d" (the paper's)
+    complex: str = "alpha2d"  # "alpha2d" (projected front layer), "alpha3d" (the paper's) or "rips" (baseline)
+    compare_complexes: tuple[str, ...] = ()  # further complexes computed and summarised, not used to decide
     hole_diameter_range_m: tuple[float, float] = (0.021, 0.028)  # M20-M24, ISO 273 fine..coarse clearance
     max_scale_m: float | None = None  # Alpha radius cap; default 1.5 x the largest expected hole radius
     entropy_threshold: float | None = None  # Th override (nats); default calibrated (see entropy.py)
     lifetime_threshold_m: float | None = None  # l_th override
     min_persistence_m: float = 0.0  # extra floor on a significant feature's lifetime
+    min_scale_m: float = 0.0  # a candidate must die above this Alpha radius
     min_points: int = 200
     max_points: int = 200_000  # above this a region is voxel-downsampled (bounded memory per connection)
     voxel_m: float = 0.0
+    outlier_k: int = 12
+    outlier_std_ratio: float = 6.0  # robust sigmas (median + ratio x 1.4826 MAD)
+    ransac_threshold_m: float = 0.003
+    ransac_iterations: int = 200
+    band_m: float | None = None  # plate-layer half thickness; default from the plane residual (4 sigma, 2.5-6 mm)
+    proud_min_m: float | None = None  # height from which a cluster is a present bolt; default max(band + 2, 6.5) mm
     grid_tol_m: float = 0.02
     pitch_range_m: tuple[float, float] = (0.06, 0.15)  # EN 1993-1-8 minimum pitch is 2.2 d0 (48-57 mm)
     seed: int = 0
@@ -68,6 +77,36 @@ class Hole:
     confidence: float  # 0..1: lifetime between the noise floor (0) and the expected hole lifetime (1)
     grid_site: tuple[int, int] | None
     polygon_enu: np.ndarray  # (k, 3) shortest representative cycle at mid-interval
+    grid_offset_m: float = 0.0  # distance from the centre to its grid site (0 for anomalies)
+    normal_enu: np.ndarray | None = None  # (3,) plate normal
+
+
+@dataclass
+class ComplexSummary:
+    """Persistence on one complex: size, time, S_L (metres), PE (nats), significant count, peak memory."""
+
+    complex: str
+    n_features: int
+    sum_lifetimes_m: float
+    persistent_entropy: float
+    significant_count: int
+    seconds: float
+    n_simplices: int
+    peak_rss_bytes: int
+
+
+@dataclass
+class GridSummary:
+    """The fitted bolt grid in ENU: site (0, 0), unit axes, pitch and gauge (metres), RMS of bolts to sites."""
+
+    rows: int
+    columns: int
+    pitch_m: float
+    gauge_m: float
+    origin_enu: np.ndarray
+    column_axis_enu: np.ndarray
+    row_axis_enu: np.ndarray
+    rms_residual_m: float
 
 
 @dataclass
@@ -87,6 +126,14 @@ class ConnectionResult:
     n_points_complex: int = 0
     seconds: dict[str, float] = field(default_factory=dict)
     error: str | None = None
+    error_kind: str = ""  # with error: "too_few_points", "no_plane", "invalid", "memory" or "failed"
+    n_points_filtered: int = 0  # after outlier removal and crop
+    n_plate: int = 0
+    n_proud: int = 0
+    plane_normal_enu: np.ndarray | None = None
+    plane_rmse_m: float = 0.0
+    grid: GridSummary | None = None
+    complexes: list[ComplexSummary] = field(default_factory=list)
 
     @property
     def persistent_entropy(self) -> float:
@@ -94,15 +141,20 @@ class ConnectionResult:
         return self.threshold.persistent_entropy if self.threshold else 0.0
 
 
-def _diagram(prep: PreparedConnection, opts: AnalysisOptions) -> tuple[H1Diagram, np.ndarray, np.ndarray]:
+def _diagram(
+    prep: PreparedConnection, opts: AnalysisOptions, complex_name: str | None = None
+) -> tuple[H1Diagram, np.ndarray, np.ndarray]:
     """The H1 diagram and, per complex vertex, in-plane (u, v) and world coordinates."""
     front = prep.front_mask
-    if opts.complex == "alpha2d":
+    name = complex_name or opts.complex
+    if name == "alpha2d":
         dg = alpha_h1(prep.uv[front], max_scale_m=opts.scale_cap_m)
-    elif opts.complex == "alpha3d":
+    elif name == "alpha3d":
         dg = alpha_h1(prep.points[front], max_scale_m=opts.scale_cap_m, complex_name="alpha3d")
+    elif name == "rips":
+        dg = rips_h1(prep.uv[front], max_scale_m=opts.scale_cap_m)
     else:
-        raise ValueError(f"unknown complex {opts.complex!r}: expected 'alpha2d' or 'alpha3d'")
+        raise ValueError(f"unknown complex {name!r}: expected 'alpha2d', 'alpha3d' or 'rips'")
     rows = np.flatnonzero(front)[dg.source_index]
     return dg, prep.uv[rows], prep.points[rows]
 
@@ -116,6 +168,57 @@ def _inside_plate(plate_uv: np.ndarray, uv: np.ndarray, *, margin_m: float) -> n
     pr, q = plate_uv @ rot, uv @ rot
     lo, hi = np.percentile(pr, [0.2, 99.8], axis=0)
     return np.all((q >= lo + margin_m) & (q <= hi - margin_m), axis=1)
+
+
+def _peak_rss_bytes() -> int:
+    """Peak resident memory of this process so far (Linux reports KiB)."""
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+def _significant_mask(dg: H1Diagram, th: Threshold, opts: AnalysisOptions) -> np.ndarray:
+    lt = dg.lifetimes_m
+    r_min = opts.hole_diameter_range_m[0] / 2
+    sig = significant(lt, th) & (lt >= opts.min_persistence_m)
+    # A bolt hole is hole-sized: it dies near its radius, not at a few point spacings.
+    sig &= dg.deaths_m >= max(0.6 * r_min, opts.min_scale_m)
+    return sig
+
+
+def _threshold(dg: H1Diagram, prep: PreparedConnection, opts: AnalysisOptions) -> Threshold:
+    return calibrated_threshold(
+        dg.lifetimes_m, min_hole_radius_m=opts.hole_diameter_range_m[0] / 2, spacing_m=prep.spacing_m,
+        lifetime_override_m=opts.lifetime_threshold_m, entropy_override=opts.entropy_threshold,
+    )
+
+
+def _summary(dg: H1Diagram, th: Threshold, sig: np.ndarray) -> ComplexSummary:
+    return ComplexSummary(
+        complex=dg.complex_name, n_features=len(dg.births_m), sum_lifetimes_m=th.total_lifetime_m,
+        persistent_entropy=th.persistent_entropy, significant_count=int(sig.sum()), seconds=dg.seconds,
+        n_simplices=int(dg.n_simplices), peak_rss_bytes=_peak_rss_bytes(),
+    )
+
+
+def _grid_summary(grid: BoltGrid, prep: PreparedConnection, bolts_uv: np.ndarray) -> GridSummary | None:
+    rows, cols = grid.shape
+    if rows == 0 or cols == 0:
+        return None
+    c, s = np.cos(grid.angle_rad), np.sin(grid.angle_rad)
+    plane = prep.plane
+    sites = grid.sites_uv()
+    rms = 0.0
+    if len(bolts_uv):
+        d = np.linalg.norm(bolts_uv[:, None, :] - sites[None, :, :], axis=2).min(axis=1)
+        rms = float(np.sqrt(np.mean(d**2)))
+    return GridSummary(
+        rows=rows, columns=cols,
+        pitch_m=float(np.median(np.diff(grid.columns_m))) if cols > 1 else 0.0,
+        gauge_m=float(np.median(np.diff(grid.rows_m))) if rows > 1 else 0.0,
+        origin_enu=plane.to_world(sites[:1])[0],
+        column_axis_enu=c * plane.u + s * plane.v,
+        row_axis_enu=-s * plane.u + c * plane.v,
+        rms_residual_m=rms,
+    )
 
 
 def analyse_prepared(
@@ -133,13 +236,17 @@ def analyse_prepared(
     lt = dg.lifetimes_m
     spacing = prep.spacing_m
     r_min = opts.hole_diameter_range_m[0] / 2
-    th = calibrated_threshold(
-        lt, min_hole_radius_m=r_min, spacing_m=spacing,
-        lifetime_override_m=opts.lifetime_threshold_m, entropy_override=opts.entropy_threshold,
-    )
-    sig = significant(lt, th) & (lt >= opts.min_persistence_m)
-    # A bolt hole is hole-sized: it dies near its radius, not at a few point spacings.
-    sig &= dg.deaths_m >= 0.6 * r_min
+    th = _threshold(dg, prep, opts)
+    sig = _significant_mask(dg, th, opts)
+    complexes = [_summary(dg, th, sig)]
+    for other in opts.compare_complexes:
+        if other == opts.complex:
+            continue
+        odg, _, _ = _diagram(prep, opts, other)
+        oth = _threshold(odg, prep, opts)
+        complexes.append(_summary(odg, oth, _significant_mask(odg, oth, opts)))
+        del odg
+    t1b = time.perf_counter()
     contrib = entropy_contributions(lt)
     order = np.flatnonzero(sig)[np.argsort(-lt[sig])]
     cycles: list[Cycle] = []
@@ -149,9 +256,8 @@ def analyse_prepared(
             cycles.append(cyc)
     t2 = time.perf_counter()
     # Present bolts: what stands well above the washers (heads and nuts), clustered in the plane.
-    bolts = present_bolts(
-        prep.uv, prep.height_m, min_height_m=max(prep.band_m + 0.002, 0.0065), link_m=max(2.5 * spacing, 0.008)
-    )
+    proud_min = opts.proud_min_m if opts.proud_min_m is not None else max(prep.band_m + 0.002, 0.0065)
+    bolts = present_bolts(prep.uv, prep.height_m, min_height_m=proud_min, link_m=max(2.5 * spacing, 0.008))
     holes_uv = np.array([c.centre_uv for c in cycles]).reshape(-1, 2)
     hint = plate_angle(prep.uv[prep.plate_mask]) if len(bolts) < 4 else None
     grid = fit_grid(bolts, holes_uv, tol_m=opts.grid_tol_m, pitch_range_m=opts.pitch_range_m, angle_hint_rad=hint)
@@ -173,6 +279,13 @@ def analyse_prepared(
         complex=dg.complex_name,
         n_points_input=prep.n_input,
         n_points_complex=dg.n_points,
+        n_points_filtered=len(prep.points),
+        n_plate=int(prep.plate_mask.sum()),
+        n_proud=int(prep.proud_mask.sum()),
+        plane_normal_enu=np.asarray(plane.normal, float),
+        plane_rmse_m=float(np.sqrt(np.mean(prep.height_m[prep.plate_mask] ** 2))) if prep.plate_mask.any() else 0.0,
+        grid=_grid_summary(grid, prep, bolts),
+        complexes=complexes,
     )
     span = max(th.expected_hole_lifetime_m - th.noise_floor_m, 1e-9)
     for cyc, cls in zip(cycles, classes, strict=True):
@@ -191,9 +304,11 @@ def analyse_prepared(
             confidence=float(np.clip((lt[f] - th.noise_floor_m) / span, 0.0, 1.0)),
             grid_site=cls.site,
             polygon_enu=xyz[cyc.vertices] if opts.complex == "alpha3d" else plane.to_world(cyc.polygon_uv),
+            grid_offset_m=float(cls.site_distance_m) if cls.kind == "missing_bolt" else 0.0,
+            normal_enu=np.asarray(plane.normal, float),
         )
         (result.missing_bolts if cls.kind == "missing_bolt" else result.anomalies).append(hole)
-    result.seconds.update(homology=t1 - t0, cycles=t2 - t1, grid=time.perf_counter() - t2)
+    result.seconds.update(homology=t1 - t0, compare=t1b - t1, cycles=t2 - t1b, grid=time.perf_counter() - t2)
     return result
 
 
@@ -209,7 +324,8 @@ def analyse_connection(
     t0 = time.perf_counter()
     prep = prepare_connection(
         points, connection_id=connection_id, min_points=opts.min_points, max_points=opts.max_points,
-        voxel_m=opts.voxel_m, seed=opts.seed,
+        voxel_m=opts.voxel_m, ransac_threshold_m=opts.ransac_threshold_m, ransac_iterations=opts.ransac_iterations,
+        outlier_k=opts.outlier_k, outlier_std_ratio=opts.outlier_std_ratio, band_m=opts.band_m, seed=opts.seed,
     )
     t1 = time.perf_counter()
     res = analyse_prepared(prep, connection_id=connection_id, options=opts, enu_to_wgs84=enu_to_wgs84)
@@ -261,44 +377,95 @@ def crop_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return pts[m]
 
 
-def _worker(connection_id: str, points: np.ndarray, options: AnalysisOptions, enu_to_wgs84: EnuToWgs84 | None) -> ConnectionResult:
+def _limit_memory(max_bytes: int | None) -> tuple[int, int] | None:
+    """Cap this worker's further address-space growth at ``max_bytes`` (soft RLIMIT_AS); returns the old limits."""
+    if not max_bytes:
+        return None
+    try:
+        with open("/proc/self/statm") as fh:
+            current = int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        old = resource.getrlimit(resource.RLIMIT_AS)
+        cap = current + int(max_bytes)
+        if old[1] != resource.RLIM_INFINITY:
+            cap = min(cap, old[1])
+        resource.setrlimit(resource.RLIMIT_AS, (cap, old[1]))
+        return old
+    except (OSError, ValueError):
+        return None
+
+
+def _worker(
+    connection_id: str,
+    points: np.ndarray,
+    options: AnalysisOptions,
+    enu_to_wgs84: EnuToWgs84 | None,
+    max_memory_bytes: int | None = None,
+) -> ConnectionResult:
+    old = _limit_memory(max_memory_bytes)
     try:
         return analyse_connection(points, connection_id=connection_id, options=options, enu_to_wgs84=enu_to_wgs84)
     except PointCloudError as exc:
-        return ConnectionResult(connection_id=connection_id, error=str(exc))
+        return ConnectionResult(connection_id=connection_id, error=str(exc), error_kind=exc.kind)
+    except MemoryError:
+        limit = f" of {max_memory_bytes / 2**20:.0f} MiB" if max_memory_bytes else ""
+        return ConnectionResult(connection_id=connection_id, error_kind="memory",
+                                error=f"connection {connection_id!r}: exceeded the memory limit{limit} per connection")
     except Exception as exc:  # one failure must not stop the others; the message names the connection
-        return ConnectionResult(connection_id=connection_id, error=f"connection {connection_id!r}: {type(exc).__name__}: {exc}")
+        return ConnectionResult(connection_id=connection_id, error_kind="failed",
+                                error=f"connection {connection_id!r}: {type(exc).__name__}: {exc}")
+    finally:
+        if old is not None:
+            resource.setrlimit(resource.RLIMIT_AS, old)
 
 
 def analyse_many(
-    regions: Iterable[tuple[str, np.ndarray]],
+    regions: Iterable[tuple[str, np.ndarray] | tuple[str, np.ndarray, AnalysisOptions]],
     *,
     options: AnalysisOptions | None = None,
     workers: int | None = None,
     enu_to_wgs84: EnuToWgs84 | None = None,
     max_in_flight: int | None = None,
+    max_memory_bytes: int | None = None,
+    start_method: str | None = None,
 ) -> Iterator[ConnectionResult]:
-    """Analyse (connection_id, points) pairs in worker processes; yields results as they complete.
+    """Analyse (connection_id, points[, options]) tuples in worker processes; yields results as they complete.
 
     At most ``max_in_flight`` regions (default 2 x workers) are held by the pool at once, so memory stays
     bounded by the per-connection cap whatever the number of connections. Errors come back as results with
-    ``error`` set. ``enu_to_wgs84`` must be picklable when workers > 1.
+    ``error`` set. ``enu_to_wgs84`` must be picklable when workers > 1. ``max_memory_bytes`` caps each
+    worker's growth per connection (a connection over it fails alone); with it, even one worker runs in a
+    process of its own. ``start_method`` is the multiprocessing start method (default fork where available;
+    a multi-threaded server should pass "forkserver" or "spawn").
     """
     opts = options or AnalysisOptions()
     workers = workers or min(os.cpu_count() or 1, 8)
-    if workers <= 1:
-        for cid, pts in regions:
-            yield _worker(cid, pts, opts, enu_to_wgs84)
+
+    def unpack(item: tuple) -> tuple[str, np.ndarray, AnalysisOptions]:
+        return (item[0], item[1], item[2]) if len(item) > 2 else (item[0], item[1], opts)
+
+    if workers <= 1 and not max_memory_bytes:
+        for item in regions:
+            cid, pts, o = unpack(item)
+            yield _worker(cid, pts, o, enu_to_wgs84)
         return
     limit = max_in_flight or 2 * workers
-    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
+    method = start_method or ("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
+    ctx = multiprocessing.get_context(method)
+    def outcome(f: Future, cid: str) -> ConnectionResult:
+        try:
+            return f.result()
+        except Exception as exc:  # the worker process died (killed, out of memory): this connection fails alone
+            return ConnectionResult(connection_id=cid, error_kind="failed",
+                                    error=f"connection {cid!r}: worker process failed: {type(exc).__name__}: {exc}")
+
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        pending: set[Future] = set()
-        for cid, pts in regions:
-            pending.add(pool.submit(_worker, cid, pts, opts, enu_to_wgs84))
+        pending: dict[Future, str] = {}
+        for item in regions:
+            cid, pts, o = unpack(item)
+            pending[pool.submit(_worker, cid, pts, o, enu_to_wgs84, max_memory_bytes)] = cid
             if len(pending) >= limit:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                yield from (f.result() for f in done)
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                yield from (outcome(f, pending.pop(f)) for f in done)
         while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            yield from (f.result() for f in done)
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            yield from (outcome(f, pending.pop(f)) for f in done)

@@ -24,10 +24,11 @@ from scipy.spatial import cKDTree
 class PointCloudError(ValueError):
     """Input that cannot be analysed; the message names the connection."""
 
-    def __init__(self, connection_id: str, reason: str) -> None:
+    def __init__(self, connection_id: str, reason: str, *, kind: str = "invalid") -> None:
         super().__init__(f"connection {connection_id!r}: {reason}")
         self.connection_id = connection_id
         self.reason = reason
+        self.kind = kind  # "too_few_points", "no_plane" or "invalid" (empty, non-finite, unreadable)
 
 
 def validate_points(points: np.ndarray, *, connection_id: str = "", min_points: int = 200) -> np.ndarray:
@@ -36,13 +37,14 @@ def validate_points(points: np.ndarray, *, connection_id: str = "", min_points: 
     if arr.ndim != 2 or arr.shape[1] < 3:
         raise PointCloudError(connection_id, f"expected an (N, 3) array of points, got shape {arr.shape}")
     if arr.shape[0] == 0:
-        raise PointCloudError(connection_id, "the point cloud is empty")
+        raise PointCloudError(connection_id, "no points (the region is empty)", kind="too_few_points")
     arr = np.asarray(arr[:, :3], dtype=np.float64)
     finite = np.isfinite(arr).all(axis=1)
     if not finite.all():
         raise PointCloudError(connection_id, f"{int((~finite).sum())} of {len(arr)} points are not finite (NaN or inf)")
     if arr.shape[0] < min_points:
-        raise PointCloudError(connection_id, f"too few points: {arr.shape[0]} < {min_points} needed for a connection")
+        raise PointCloudError(connection_id, f"too few points: {arr.shape[0]} < {min_points} needed for a connection",
+                              kind="too_few_points")
     return arr
 
 
@@ -198,28 +200,34 @@ def prepare_connection(
     max_points: int = 200_000,
     voxel_m: float = 0.0,
     ransac_threshold_m: float = 0.003,
+    ransac_iterations: int = 200,
+    outlier_k: int = 12,
+    outlier_std_ratio: float = 6.0,
+    band_m: float | None = None,
     max_proud_m: float = 0.12,
     seed: int = 0,
 ) -> PreparedConnection:
     """Validate, clean, fit the plate plane, crop to the plate and split by height (metres throughout).
 
     Clouds above ``max_points`` are voxel-downsampled to about that many points so that memory per
-    connection stays bounded whatever the input density.
+    connection stays bounded whatever the input density. ``band_m`` overrides the plate layer's half thickness
+    (default: 4 plane-residual sigmas, clipped to 2.5-6 mm).
     """
     pts = validate_points(points, connection_id=connection_id, min_points=min_points)
     n_input = len(pts)
     vox = max(voxel_m, voxel_for_max_points(pts, max_points))
     if vox > 0:
         pts = voxel_downsample(pts, vox)
-    keep = statistical_outlier_mask(pts)
+    keep = statistical_outlier_mask(pts, k=outlier_k, std_ratio=outlier_std_ratio)
     n_out = int((~keep).sum())
     pts = pts[keep]
     if len(pts) < min_points:
-        raise PointCloudError(connection_id, f"too few points after outlier removal: {len(pts)} < {min_points}")
-    plane, inliers = fit_plane_ransac(pts, threshold_m=ransac_threshold_m, seed=seed)
+        raise PointCloudError(connection_id, f"too few points after outlier removal: {len(pts)} < {min_points}",
+                              kind="too_few_points")
+    plane, inliers = fit_plane_ransac(pts, threshold_m=ransac_threshold_m, iterations=ransac_iterations, seed=seed)
     if inliers.sum() < min_points // 2:
-        raise PointCloudError(connection_id, "no plate plane found (too few coplanar points)")
-    band = plate_band_m(plane)
+        raise PointCloudError(connection_id, "no plate plane found (too few coplanar points)", kind="no_plane")
+    band = plate_band_m(plane) if band_m is None else float(band_m)
     h = plane.height(pts)
     uv = plane.to_plane(pts)
     # Crop to the plate: the in-plane extent of the plate layer, and heights a bolt head can reach.
