@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import grpc
 
-from bridgeinspect.detector.v1 import detector_pb2, detector_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.detector.v1 import detector_pb2, detector_pb2_grpc
 
 SERVICE = "detector"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).

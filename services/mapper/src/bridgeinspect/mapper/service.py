@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import grpc
 
-from bridgeinspect.mapper.v1 import mapper_pb2, mapper_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.mapper.v1 import mapper_pb2, mapper_pb2_grpc
 
 SERVICE = "mapper"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).

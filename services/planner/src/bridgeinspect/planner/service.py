@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import grpc
 
-from bridgeinspect.planner.v1 import planner_pb2, planner_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.planner.v1 import planner_pb2, planner_pb2_grpc
 
 SERVICE = "planner"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).

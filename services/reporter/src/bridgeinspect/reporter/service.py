@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import grpc
 
-from bridgeinspect.reporter.v1 import reporter_pb2, reporter_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.reporter.v1 import reporter_pb2, reporter_pb2_grpc
 
 SERVICE = "reporter"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import grpc
 
-from bridgeinspect.sfm.v1 import sfm_pb2, sfm_pb2_grpc
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, with_pending
+from bridgeinspect.sfm.v1 import sfm_pb2, sfm_pb2_grpc
 
 SERVICE = "sfm"
 # RPCs whose algorithms land with later issues answer UNIMPLEMENTED (after request validation).
