@@ -14,7 +14,7 @@ UV_VERSION="0.13.8"
 MINIO_VERSION="v0.0.0-20260212201848-7aac2a2c5b7c"   # MinIO server, Feb 2026
 BUF_VERSION="v1.75.0"
 HEALTH_PROBE_VERSION="v0.4.63"
-APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1)
+APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1 openssl)
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*" >&2; }
 

@@ -10,10 +10,16 @@ import grpc
 import uvicorn
 
 from bridgeinspect.core.bus import BusConfig, EventBus
-from bridgeinspect.core.config import load_settings
 from bridgeinspect.core.logs import configure_logging
 from bridgeinspect.core.operations import OperationSpec
-from bridgeinspect.core.server import Runtime, ServiceApp, ServiceDefinition, _defaults, _retry, build_server
+from bridgeinspect.core.server import (
+    Runtime,
+    ServiceApp,
+    ServiceDefinition,
+    _retry,
+    build_server,
+    settings_or_exit,
+)
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.gateway.grpc_api import add_gateway_services
 from bridgeinspect.gateway.http_api import create_app
@@ -83,7 +89,7 @@ def build_http(app: ServiceApp) -> uvicorn.Server:
 
 def run(argv: list[str] | None = None) -> int:
     """Serve gRPC and HTTP until SIGTERM; in-flight calls finish, runs resume on the next start."""
-    settings = load_settings(GatewaySettings, **_defaults(DEFINITION))
+    settings = settings_or_exit(DEFINITION)
     configure_logging(SERVICE, settings.instance_id, settings.log_level)
     store = ArtifactStore.from_settings(settings)
     _retry("object store", store.ensure_bucket)

@@ -17,15 +17,12 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 ENV_PREFIX = "BRIDGEINSPECT_"
 
 
-class ConfigError(SystemExit):
-    """Raised when the environment holds an invalid configuration; exits with status 2."""
+class ConfigError(ValueError):
+    """The environment holds an invalid configuration; the process prints it and exits with status 2."""
 
     def __init__(self, message: str) -> None:
-        super().__init__(2)
+        super().__init__(message)
         self.message = message
-
-    def __str__(self) -> str:
-        return self.message
 
 
 class ServiceSettings(BaseSettings):

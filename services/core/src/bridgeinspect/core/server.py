@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -24,7 +25,7 @@ from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
 from bridgeinspect.core.bus import BusConfig, EventBus
-from bridgeinspect.core.config import ServiceSettings, load_settings
+from bridgeinspect.core.config import ConfigError, ServiceSettings, load_settings
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.logs import configure_logging, log_context
 from bridgeinspect.core.metrics import Metrics
@@ -259,12 +260,18 @@ def build_server(
     return ServiceApp(definition, runtime, server, health_servicer, port)
 
 
+def settings_or_exit(definition: ServiceDefinition) -> ServiceSettings:
+    """The service's settings; a bad value prints which variable and rule, then exits with status 2."""
+    try:
+        return load_settings(definition.settings_type, **_defaults(definition))
+    except ConfigError as exc:
+        print(f"{definition.name}: {exc.message}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def run_service(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
     """Process entry point: read settings, connect to storage and events, serve until SIGTERM."""
-    settings = load_settings(
-        definition.settings_type,
-        **_defaults(definition),
-    )
+    settings = settings_or_exit(definition)
     configure_logging(definition.name, settings.instance_id, settings.log_level)
     store = ArtifactStore.from_settings(settings)
     _retry("object store", store.ensure_bucket)
