@@ -19,6 +19,9 @@ fi
 echo "== ruff"
 "${PY[@]}" -m ruff check --quiet .
 
+echo "== mypy (shared runtime and gateway)"
+"${PY[@]}" -m mypy services/core/src/bridgeinspect/core gateway/src/bridgeinspect/gateway
+
 echo "== pytest"
 set +e
 "${PY[@]}" -m pytest -p no:cacheprovider tests services/*/tests gateway/tests "$@"

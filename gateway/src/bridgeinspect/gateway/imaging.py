@@ -35,8 +35,8 @@ def _rational(value: object) -> float:
         return 0.0
 
 
-def _dms(values: object, ref: object) -> float:
-    d, m, s = (_rational(v) for v in values)  # type: ignore[union-attr]
+def _dms(values: tuple[object, object, object], ref: object) -> float:
+    d, m, s = (_rational(v) for v in values)
     deg = d + m / 60 + s / 3600
     return -deg if str(ref).upper() in ("S", "W") else deg
 

@@ -547,8 +547,9 @@ class PipelineRunner:
                 status.outputs.extend(_artifact_refs(inputs.outputs[status.stage]))
                 self._finish(ctx, run, index, status, State.OPERATION_STATE_SUCCEEDED)
                 return
-            err = from_status(op.error)
-            if err.reason == "OPERATION_INTERRUPTED" and err.metadata.get("retryable") == "true" and status.attempt < 3:
+            failure = from_status(op.error)
+            if (failure.reason == "OPERATION_INTERRUPTED" and failure.metadata.get("retryable") == "true"
+                    and status.attempt < 3):
                 status.state = State.OPERATION_STATE_PENDING  # the service restarted: run the stage again
                 status.operation = ""
                 self._save(run, ctx)
@@ -556,8 +557,8 @@ class PipelineRunner:
                 return
             status.error.CopyFrom(op.error)
             self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
-            raise ServiceError(err.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {err.message}", "gateway",
-                               {"stage": stage_name(status.stage), "service": definition.service})
+            raise ServiceError(failure.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {failure.message}",
+                               "gateway", {"stage": stage_name(status.stage), "service": definition.service})
 
     def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: int, *,
                 skip: str = "") -> None:

@@ -30,9 +30,11 @@ from google.rpc import code_pb2, status_pb2
 
 from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
 from bridgeinspect.core import names
+from bridgeinspect.core.bus import EventBus
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.logs import log_context
 from bridgeinspect.core.metrics import Metrics
+from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
 from bridgeinspect.events.v1 import events_pb2
 
 log = logging.getLogger(__name__)
@@ -149,7 +151,7 @@ class OperationContext:
             stored = self._manager._load(self.name)
             if stored is not None:
                 meta = _unpack(stored.operation.metadata)
-                if meta.info.cancel_requested:  # type: ignore[attr-defined]
+                if meta.info.cancel_requested:
                     self._live.cancel.set()
                     raise OperationCancelled(self.name)
 
@@ -187,15 +189,15 @@ class OperationManager:
         self,
         *,
         service: str,
-        store: object,
-        bus: object | None,
+        store: ArtifactStore,
+        bus: EventBus | None,
         instance_id: str,
         workers: int = 2,
         metrics: Metrics | None = None,
         work_dir: Path = Path("/tmp/bridgeinspect"),
     ) -> None:
         self.service = service
-        self.store = store  # ArtifactStore; typed loosely so tests can pass a real store of any subclass
+        self.store = store
         self.bus = bus
         self.instance_id = instance_id
         self.metrics = metrics or Metrics(service)
@@ -226,7 +228,7 @@ class OperationManager:
     def _save(self, live: _Live) -> None:
         live.operation.metadata.CopyFrom(_pack(live.metadata))
         stored = operations_pb2.StoredOperation(operation=live.operation, request=_pack(live.request))
-        self.store.put_bytes(  # type: ignore[attr-defined]
+        self.store.put_bytes(
             stored.SerializeToString(), self._key(live.operation.name), media_type="application/x-protobuf",
             role="operation",
         )
@@ -235,8 +237,8 @@ class OperationManager:
     def _load(self, name: str) -> operations_pb2.StoredOperation | None:
         key = self._key(name)
         try:
-            data = self.store.get_bytes(key)  # type: ignore[attr-defined]
-        except KeyError:
+            data = self.store.get_bytes(key)
+        except ArtifactNotFound:
             return None
         stored = operations_pb2.StoredOperation()
         stored.ParseFromString(data)
@@ -256,7 +258,7 @@ class OperationManager:
             )
             if live.operation.HasField("error"):
                 event.error.CopyFrom(live.operation.error)
-            self.bus.publish_event(  # type: ignore[attr-defined]
+            self.bus.publish_event(
                 service=self.service, event="operation", inspection=live.info.inspection, message=event
             )
         with live.cond:
@@ -285,15 +287,15 @@ class OperationManager:
             except ValueError:
                 raise bad_field("request_id", "must be a UUID (AIP-155)", service=self.service) from None
             request_key = self._request_key(inspection, type_name, request_id)
-            existing = self.store.stat(request_key)  # type: ignore[attr-defined]
+            existing = self.store.stat(request_key)
             if existing is not None:
-                name = self.store.get_bytes(request_key).decode()  # type: ignore[attr-defined]
+                name = self.store.get_bytes(request_key).decode()
                 return self.get(name)
         op_id = f"{int(time.time() * 1000):013d}-{uuid.uuid4().hex[:12]}"
         metadata = spec.metadata_type()
         if initial_metadata is not None:
             metadata.MergeFrom(initial_metadata)
-        info: common_pb2.OperationInfo = metadata.info  # type: ignore[attr-defined]
+        info: common_pb2.OperationInfo = metadata.info
         info.state = State.OPERATION_STATE_PENDING
         info.service = self.service
         info.inspection = inspection
@@ -308,7 +310,7 @@ class OperationManager:
             self._live[live.operation.name] = live
         self._notify(live, force_persist=True, force_event=True)
         if request_id:
-            self.store.put_bytes(  # type: ignore[attr-defined]
+            self.store.put_bytes(
                 live.operation.name.encode(), self._request_key(inspection, type_name, request_id),
                 media_type="text/plain", role="operation_request_id",
             )
@@ -395,7 +397,7 @@ class OperationManager:
     def _discard_outputs(self, live: _Live) -> None:
         prefix = self.artifact_prefix(live.info.inspection, live.operation.name.split("/", 1)[1])
         try:
-            removed = self.store.delete_prefix(prefix)  # type: ignore[attr-defined]
+            removed = self.store.delete_prefix(prefix)
             if removed:
                 log.info("removed partial outputs", extra={"fields": {"prefix": prefix, "objects": removed}})
         except Exception:
@@ -426,7 +428,7 @@ class OperationManager:
         """Operations newest first, with AIP-160-style filters `done=true|false` and `inspection="..."`."""
         want_done, want_inspection = _parse_filter(filter_, self.service)
         page_size = 50 if page_size <= 0 else min(page_size, 500)
-        keys = sorted(self.store.list(f"{self._prefix}ops/"), reverse=True)  # type: ignore[attr-defined]
+        keys = sorted(self.store.list(f"{self._prefix}ops/"), reverse=True)
         start = 0
         if page_token:
             try:
@@ -446,7 +448,7 @@ class OperationManager:
                 continue
             if want_inspection is not None:
                 meta = _unpack(op.metadata)
-                if meta.info.inspection != want_inspection:  # type: ignore[attr-defined]
+                if meta.info.inspection != want_inspection:
                     continue
             out.append(op)
             if len(out) == page_size:
@@ -470,9 +472,9 @@ class OperationManager:
         if stored.operation.done:
             return
         meta = _unpack(stored.operation.metadata)
-        meta.info.cancel_requested = True  # type: ignore[attr-defined]
+        meta.info.cancel_requested = True
         stored.operation.metadata.CopyFrom(_pack(meta))
-        self.store.put_bytes(  # type: ignore[attr-defined]
+        self.store.put_bytes(
             stored.SerializeToString(), self._key(name), media_type="application/x-protobuf", role="operation"
         )
 
@@ -481,7 +483,7 @@ class OperationManager:
         if not op.done:
             raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "OPERATION_RUNNING",
                                f"{name} is still running; cancel it first", self.service)
-        self.store.delete(self._key(name))  # type: ignore[attr-defined]
+        self.store.delete(self._key(name))
         with self._lock:
             self._live.pop(name, None)
 
@@ -528,13 +530,13 @@ class OperationManager:
         """Handle operations a dead instance left unfinished: resume or fail them. Returns name -> action."""
         alive = set(alive_instances or ()) - {self.instance_id}
         actions: dict[str, str] = {}
-        for key in list(self.store.list(f"{self._prefix}ops/")):  # type: ignore[attr-defined]
+        for key in list(self.store.list(f"{self._prefix}ops/")):
             name = "operations/" + key.rsplit("/", 1)[1].removesuffix(".pb")
             stored = self._load(name)
             if stored is None or stored.operation.done:
                 continue
             meta = _unpack(stored.operation.metadata)
-            info: common_pb2.OperationInfo = meta.info  # type: ignore[attr-defined]
+            info: common_pb2.OperationInfo = meta.info
             if info.instance_id in alive:
                 continue  # another replica is still running it
             request = _unpack(stored.request)
