@@ -13,7 +13,9 @@ from typing import TypeVar
 from google.protobuf import json_format
 from google.protobuf import message as pb_message
 
+from bridgeinspect.core.errors import bad_field, not_found
 from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
+from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 
 M = TypeVar("M", bound=pb_message.Message)
 DOC = "_resource.json"
@@ -78,3 +80,26 @@ def page(names: list[str], page_size: int, page_token: str, *, default: int = 50
     more = start + size < len(names) and chunk
     token = base64.urlsafe_b64encode(chunk[-1].encode()).decode().rstrip("=") if more else ""
     return chunk, token
+
+
+def get_owned(store: ArtifactStore, tenant: str, cls: type[M], name: str, *, what: str) -> M:
+    """The caller's resource by name; NOT_FOUND when missing or in another tenant."""
+    require_in_tenant(tenant, name, what=what)
+    doc = load(store, cls, name)
+    if doc is None:
+        raise not_found(what, name, service=SERVICE)
+    return doc
+
+
+def list_children(store: ArtifactStore, cls: type[M], parent: str, collection: str, page_size: int,
+                  page_token: str) -> tuple[list[M], str, int]:
+    """One AIP-158 page of a parent's children: (items, next_page_token, total count)."""
+    if page_size < 0:
+        raise bad_field("page_size", "must not be negative", service=SERVICE)
+    names = child_names(store, parent, collection)
+    try:
+        chunk, token = page(names, page_size, page_token)
+    except ValueError as exc:
+        raise bad_field("page_token", str(exc), service=SERVICE) from None
+    items = [doc for doc in (load(store, cls, n) for n in chunk) if doc is not None]
+    return items, token, len(names)

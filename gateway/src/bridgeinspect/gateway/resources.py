@@ -15,7 +15,7 @@ from google.protobuf import message as pb_message
 from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.bus import EventBus
-from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.errors import ServiceError, bad_field
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.core.validation import Violations, check_request
@@ -127,11 +127,7 @@ BRIDGE_MUTABLE = {"display_name", "description", "structure_number", "road_name"
 
 
 def get_bridge_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Bridge:
-    require_in_tenant(tenant, name, what="bridge")
-    bridge = records.load(ctx.store, gw.Bridge, name)
-    if bridge is None:
-        raise not_found("bridge", name, service=SERVICE)
-    return bridge
+    return records.get_owned(ctx.store, tenant, gw.Bridge, name, what="bridge")
 
 
 def create_bridge(ctx: GatewayContext, tenant: str, req: gw.CreateBridgeRequest) -> gw.CreateBridgeResponse:
@@ -171,14 +167,8 @@ def get_bridge(ctx: GatewayContext, tenant: str, req: gw.GetBridgeRequest) -> gw
 
 def list_bridges(ctx: GatewayContext, tenant: str, req: gw.ListBridgesRequest) -> gw.ListBridgesResponse:
     require_in_tenant(tenant, req.parent, what="tenant", field="parent")
-    if req.page_size < 0:
-        raise bad_field("page_size", "must not be negative", service=SERVICE)
-    try:
-        names, token = records.page(records.child_names(ctx.store, req.parent, "bridges"), req.page_size,
-                                    req.page_token)
-    except ValueError as exc:
-        raise bad_field("page_token", str(exc), service=SERVICE) from None
-    bridges = [b for b in (records.load(ctx.store, gw.Bridge, n) for n in names) if b is not None]
+    bridges, token, _ = records.list_children(ctx.store, gw.Bridge, req.parent, "bridges", req.page_size,
+                                              req.page_token)
     return gw.ListBridgesResponse(bridges=bridges, next_page_token=token)
 
 
@@ -235,11 +225,7 @@ INSPECTION_MUTABLE = {"display_name", "description", "type", "state", "inspectio
 
 
 def get_inspection_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Inspection:
-    require_in_tenant(tenant, name, what="inspection")
-    inspection = records.load(ctx.store, gw.Inspection, name)
-    if inspection is None:
-        raise not_found("inspection", name, service=SERVICE)
-    return inspection
+    return records.get_owned(ctx.store, tenant, gw.Inspection, name, what="inspection")
 
 
 def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspectionRequest
@@ -278,14 +264,8 @@ def get_inspection(ctx: GatewayContext, tenant: str, req: gw.GetInspectionReques
 def list_inspections(ctx: GatewayContext, tenant: str, req: gw.ListInspectionsRequest
                      ) -> gw.ListInspectionsResponse:
     get_bridge_doc(ctx, tenant, req.parent)
-    if req.page_size < 0:
-        raise bad_field("page_size", "must not be negative", service=SERVICE)
-    try:
-        names, token = records.page(records.child_names(ctx.store, req.parent, "inspections"), req.page_size,
-                                    req.page_token)
-    except ValueError as exc:
-        raise bad_field("page_token", str(exc), service=SERVICE) from None
-    items = [i for i in (records.load(ctx.store, gw.Inspection, n) for n in names) if i is not None]
+    items, token, _ = records.list_children(ctx.store, gw.Inspection, req.parent, "inspections", req.page_size,
+                                            req.page_token)
     return gw.ListInspectionsResponse(inspections=items, next_page_token=token)
 
 

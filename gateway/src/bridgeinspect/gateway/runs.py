@@ -6,7 +6,7 @@ import grpc
 from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.common.v1 import common_pb2
-from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.gateway import records
@@ -19,7 +19,7 @@ from bridgeinspect.gateway.resources import (
     new_id,
     now,
 )
-from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
+from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 
@@ -76,11 +76,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
 
 
 def get_run_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Run:
-    require_in_tenant(tenant, name, what="run")
-    run = records.load(ctx.store, gw.Run, name)
-    if run is None:
-        raise not_found("run", name, service=SERVICE)
-    return run
+    return records.get_owned(ctx.store, tenant, gw.Run, name, what="run")
 
 
 def get_run(ctx: GatewayContext, tenant: str, req: gw.GetRunRequest) -> gw.GetRunResponse:
@@ -89,13 +85,9 @@ def get_run(ctx: GatewayContext, tenant: str, req: gw.GetRunRequest) -> gw.GetRu
 
 def list_runs(ctx: GatewayContext, tenant: str, req: gw.ListRunsRequest) -> gw.ListRunsResponse:
     get_inspection_doc(ctx, tenant, req.parent)
-    all_names = records.child_names(ctx.store, req.parent, "runs")
-    try:
-        names, token = records.page(all_names, req.page_size, req.page_token)
-    except ValueError as exc:
-        raise bad_field("page_token", str(exc), service=SERVICE) from None
-    runs = [r for r in (records.load(ctx.store, gw.Run, n) for n in names) if r is not None]
-    return gw.ListRunsResponse(runs=runs, next_page_token=token, total_size=len(all_names))
+    runs, token, total = records.list_children(ctx.store, gw.Run, req.parent, "runs", req.page_size,
+                                               req.page_token)
+    return gw.ListRunsResponse(runs=runs, next_page_token=token, total_size=total)
 
 
 def cancel_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CancelRunRequest

@@ -20,7 +20,7 @@ import grpc
 from google.protobuf import timestamp_pb2
 
 from bridgeinspect.common.v1 import common_pb2
-from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.errors import ServiceError, bad_field
 from bridgeinspect.core.storage import IntegrityError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
@@ -34,7 +34,7 @@ from bridgeinspect.gateway.resources import (
     now,
     set_inspection_fields,
 )
-from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
+from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 MiB = 1024 * 1024
@@ -144,11 +144,7 @@ def refresh(ctx: GatewayContext, upload: gw.Upload, *, with_urls: bool, ttl: tim
 
 
 def get_upload_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Upload:
-    require_in_tenant(tenant, name, what="upload")
-    upload = records.load(ctx.store, gw.Upload, name)
-    if upload is None:
-        raise not_found("upload", name, service=SERVICE)
-    return upload
+    return records.get_owned(ctx.store, tenant, gw.Upload, name, what="upload")
 
 
 def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest) -> gw.CreateUploadResponse:
@@ -217,18 +213,11 @@ def get_upload(ctx: GatewayContext, tenant: str, req: gw.GetUploadRequest) -> gw
 
 def list_uploads(ctx: GatewayContext, tenant: str, req: gw.ListUploadsRequest) -> gw.ListUploadsResponse:
     get_inspection_doc(ctx, tenant, req.parent)
-    all_names = records.child_names(ctx.store, req.parent, "uploads")
-    try:
-        names, token = records.page(all_names, req.page_size, req.page_token)
-    except ValueError as exc:
-        raise bad_field("page_token", str(exc), service=SERVICE) from None
-    uploads = []
-    for name in names:
-        upload = records.load(ctx.store, gw.Upload, name)
-        if upload is not None:
-            uploads.append(refresh(ctx, upload, with_urls=req.include_urls,
-                                   ttl=timedelta(seconds=ctx.settings.url_ttl_s)))
-    return gw.ListUploadsResponse(uploads=uploads, next_page_token=token, total_size=len(all_names))
+    items, token, total = records.list_children(ctx.store, gw.Upload, req.parent, "uploads", req.page_size,
+                                                req.page_token)
+    ttl = timedelta(seconds=ctx.settings.url_ttl_s)
+    uploads = [refresh(ctx, u, with_urls=req.include_urls, ttl=ttl) for u in items]
+    return gw.ListUploadsResponse(uploads=uploads, next_page_token=token, total_size=total)
 
 
 def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: BinaryIO, length: int) -> gw.Upload:
