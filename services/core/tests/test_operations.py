@@ -34,7 +34,7 @@ def _wait_done(m: OperationManager, name: str, timeout: float = 10.0):
 
 def test_operation_succeeds_with_progress_events_and_artifact(store: ArtifactStore, bus: EventBus) -> None:
     events: list[Event] = []
-    bus.subscribe("bridgeinspect/v1/acme/**", events.append)
+    bus.subscribe("bridgeinspect/v1/tenants/acme/**", events.append)
     time.sleep(0.3)
 
     def handler(ctx: OperationContext, request: planner_pb2.PlanFlightRequest) -> planner_pb2.PlanFlightResponse:
@@ -55,8 +55,8 @@ def test_operation_succeeds_with_progress_events_and_artifact(store: ArtifactSto
     assert meta.info.progress.percent == 100.0
     time.sleep(0.5)
     keys = {e.key for e in events}
-    assert "bridgeinspect/v1/acme/inspections/i-1/planner/operation" in keys
-    assert "bridgeinspect/v1/acme/inspections/i-1/planner/artifact" in keys
+    assert f"bridgeinspect/v1/{INSPECTION}/planner/operation" in keys
+    assert f"bridgeinspect/v1/{INSPECTION}/planner/artifact" in keys
     states = [e.message.info.state for e in events if e.type_name.endswith("OperationEvent")]
     assert states[0] == State.OPERATION_STATE_PENDING and states[-1] == State.OPERATION_STATE_SUCCEEDED
     # Another instance (a replica, or this one after restart) reads the same operation from the store.

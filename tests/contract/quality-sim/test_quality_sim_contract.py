@@ -5,7 +5,7 @@ from __future__ import annotations
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2
 from tests.contract import harness
 
-PENDING = {"EvaluatePlan": "quality evaluation", "SimulateCapture": "synthetic captures", "GenerateTwin": "digital twin", "GenerateDataset": "datasets", "SamplePointCloud": "point clouds"}
+PENDING = {"EvaluatePlan": "quality evaluation"}
 
 
 def test_quality_sim_contract(start_service, channel_to) -> None:

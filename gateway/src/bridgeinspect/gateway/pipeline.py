@@ -408,6 +408,9 @@ class PipelineRunner:
                 ctx.check_cancelled()
                 self._run_stage(ctx, run, index, status, inputs)
         except BaseException as exc:
+            if isinstance(exc, OperationCancelled) and ctx.shutting_down:
+                records.save(self.g.store, run)  # left RUNNING: the next gateway start resumes it
+                raise
             cancelled = isinstance(exc, OperationCancelled)
             run.state = State.OPERATION_STATE_CANCELLED if cancelled else State.OPERATION_STATE_FAILED
             if isinstance(exc, ServiceError):
@@ -518,7 +521,9 @@ class PipelineRunner:
         while True:
             try:
                 ctx.check_cancelled()
-            except BaseException:
+            except OperationCancelled:
+                if ctx.shutting_down:
+                    raise  # the gateway is stopping: the service keeps working, the next start re-attaches
                 try:
                     stub.CancelOperation(lro.CancelOperationRequest(name=status.operation), timeout=10)
                 finally:

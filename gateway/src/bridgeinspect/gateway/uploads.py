@@ -289,7 +289,7 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
     if missing:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CHUNKS_MISSING",
                            f"{len(missing)} chunks missing or short, first {missing[:10]}", SERVICE,
-                           {"missing": ",".join(map(str, missing[:100]))})
+                           {"missing_chunks": ",".join(map(str, missing[:100]))})
     inspection = _inspection_of(upload.name)
     target = final_key(inspection, upload)
     if ctx.store.exists(target):
@@ -303,7 +303,7 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
                                 media_type=upload.media_type or "application/octet-stream", role=purpose_role,
                                 expected_sha256=upload.sha256)
     except IntegrityError as exc:
-        raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "CHECKSUM_MISMATCH", str(exc),
+        raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "SHA256_MISMATCH", str(exc),
                                               SERVICE)) from None
     info = None
     if _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:

@@ -187,19 +187,27 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
         return run_service(definition, argv[1:])
     parser = argparse.ArgumentParser(prog=f"bridgeinspect-{definition.name}", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    default_target = os.environ.get(TARGET_ENV, f"127.0.0.1:{definition.default_grpc_port}")
-    parser.add_argument("--target", default=default_target, help="host:port of the service (%(default)s)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="deadline of the call in seconds")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--api-key", default=os.environ.get(API_KEY_ENV, ""),
-                        help=f"tenant API key sent as x-api-key (gateway; default ${API_KEY_ENV})")
+    defaults = {"target": os.environ.get(TARGET_ENV, f"127.0.0.1:{definition.default_grpc_port}"),
+                "timeout": 60.0, "quiet": False, "api_key": os.environ.get(API_KEY_ENV, "")}
+
+    def common(p: argparse.ArgumentParser, default: Any) -> None:
+        # The same options before or after the sub-command; SUPPRESS keeps a sub-command from resetting them.
+        p.add_argument("--target", default=default("target"), help="host:port of the service")
+        p.add_argument("--timeout", type=float, default=default("timeout"), help="deadline in seconds")
+        p.add_argument("--quiet", action="store_true", default=default("quiet"), help="no progress bar")
+        p.add_argument("--api-key", default=default("api_key"),
+                       help=f"tenant API key sent as x-api-key (gateway; default ${API_KEY_ENV})")
+
+    common(parser, defaults.get)
+    shared = argparse.ArgumentParser(add_help=False)
+    common(shared, lambda _: argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("methods", help="list the RPCs")
-    call = sub.add_parser("call", help="call one RPC with a protobuf-JSON request")
+    sub.add_parser("methods", help="list the RPCs", parents=[shared])
+    call = sub.add_parser("call", help="call one RPC with a protobuf-JSON request", parents=[shared])
     call.add_argument("method")
     call.add_argument("request", nargs="?", default="{}", help="JSON, @file.json or - for stdin")
     call.add_argument("--no-wait", action="store_true", help="print the operation, do not follow it")
-    ops = sub.add_parser("operations", help="google.longrunning.Operations")
+    ops = sub.add_parser("operations", help="google.longrunning.Operations", parents=[shared])
     ops.add_argument("action", choices=["list", "get", "cancel", "wait", "watch"])
     ops.add_argument("name", nargs="?")
     ops.add_argument("--filter", default="")

@@ -51,26 +51,25 @@ class InspectionName:
 def event_key(*, service: str, event: str, inspection: str = "") -> str:
     """Key expression an event is published on.
 
-    bridgeinspect/v1/{tenant}/inspections/{inspection}/{service}/{event}; "_" stands for tenant and
-    inspection when the work belongs to none.
+    bridgeinspect/v1/{tenant}/bridges/{bridge}/inspections/{inspection}/{service}/{event}; "_" stands for
+    tenant, bridge and inspection when the work belongs to none.
     """
     if inspection:
         name = InspectionName.parse(inspection)
-        return f"{EVENT_ROOT}/{name.tenant}/inspections/{name.inspection}/{service}/{event}"
-    return f"{EVENT_ROOT}/{NO_SCOPE}/inspections/{NO_SCOPE}/{service}/{event}"
+        return f"{EVENT_ROOT}/{name}/{service}/{event}"
+    return f"{EVENT_ROOT}/tenants/{NO_SCOPE}/bridges/{NO_SCOPE}/inspections/{NO_SCOPE}/{service}/{event}"
 
 
 def inspection_events(inspection: str) -> str:
     """Key expression matching every event of one inspection."""
-    name = InspectionName.parse(inspection)
-    return f"{EVENT_ROOT}/{name.tenant}/inspections/{name.inspection}/**"
+    return f"{EVENT_ROOT}/{InspectionName.parse(inspection)}/**"
 
 
 def tenant_events(tenant: str) -> str:
     """Key expression matching every event of one tenant."""
     if not valid_id(tenant):
         raise ValueError(f"tenant id {tenant!r} must match {RESOURCE_ID.pattern}")
-    return f"{EVENT_ROOT}/{tenant}/**"
+    return f"{EVENT_ROOT}/tenants/{tenant}/**"
 
 
 ALL_EVENTS = f"{EVENT_ROOT}/**"

@@ -121,6 +121,11 @@ class OperationContext:
         self._last_cancel_poll = time.monotonic()
 
     @property
+    def shutting_down(self) -> bool:
+        """True once this instance is stopping; a resumable handler should leave its work to the next start."""
+        return self._manager._shutting_down.is_set()
+
+    @property
     def metadata(self) -> pb_message.Message:
         """The operation's metadata message; handlers may set their own counters on it, then call progress."""
         return self._live.metadata

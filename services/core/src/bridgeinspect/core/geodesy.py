@@ -1,0 +1,73 @@
+"""The local ENU frame every contract uses, and its link to WGS84 (pyproj), written once for all services.
+
+Local ENU is the Cartesian frame tangent to the WGS84 ellipsoid at a bridge's georeference origin: x east,
+y north, z up, metres. ENU -> ECEF is the origin's fixed east/north/up rotation plus the origin's ECEF
+position; ECEF <-> geodetic (EPSG:4978 <-> EPSG:4979, ellipsoidal heights) is pyproj's. Exact at any
+distance, unlike a flat-earth approximation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+from pyproj import Transformer
+
+FloatArray = NDArray[np.float64]
+
+
+@lru_cache(maxsize=1)
+def _transformers() -> tuple[Transformer, Transformer]:
+    to_ecef = Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)  # lon, lat, h -> X, Y, Z
+    return to_ecef, Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """A local ENU frame by its WGS84 origin (degrees; ellipsoidal height in metres)."""
+
+    latitude_deg: float
+    longitude_deg: float
+    height_m: float = 0.0
+
+    @classmethod
+    def from_geo_point(cls, point: object) -> LocalFrame:
+        """From a bridgeinspect.common.v1.GeoPoint (or anything with the same fields)."""
+        return cls(float(point.latitude_deg), float(point.longitude_deg), float(point.altitude_m))  # type: ignore[attr-defined]
+
+    def rotation(self) -> FloatArray:
+        """3x3 matrix whose rows are the east, north and up unit vectors in ECEF."""
+        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
+        return np.array([
+            [-np.sin(lon), np.cos(lon), 0.0],
+            [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
+            [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
+        ])
+
+    def origin_ecef(self) -> FloatArray:
+        to_ecef, _ = _transformers()
+        return np.array(to_ecef.transform(self.longitude_deg, self.latitude_deg, self.height_m), dtype=float)
+
+    def enu_to_geodetic(self, enu: FloatArray) -> FloatArray:
+        """(N, 3) ENU metres -> (N, 3) latitude deg, longitude deg, ellipsoidal height m."""
+        p = np.atleast_2d(np.asarray(enu, dtype=float))
+        ecef = p @ self.rotation() + self.origin_ecef()
+        _, to_geo = _transformers()
+        lon, lat, h = to_geo.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
+        return np.column_stack([lat, lon, h])
+
+    def geodetic_to_enu(self, lat_lon_h: FloatArray) -> FloatArray:
+        """(N, 3) latitude deg, longitude deg, ellipsoidal height m -> (N, 3) ENU metres."""
+        q = np.atleast_2d(np.asarray(lat_lon_h, dtype=float))
+        to_ecef, _ = _transformers()
+        x, y, z = to_ecef.transform(q[:, 1], q[:, 0], q[:, 2])
+        return np.asarray((np.column_stack([x, y, z]) - self.origin_ecef()) @ self.rotation().T)
+
+
+def heading_rotation(heading_deg: float) -> FloatArray:
+    """Rotation taking bridge-frame vectors (x along the axis at `heading_deg` clockwise from north, z up) to ENU."""
+    a = np.radians(90.0 - heading_deg)
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
