@@ -23,6 +23,7 @@ from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2_grpc
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import bad_field
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import start_operation
@@ -32,7 +33,6 @@ from bridgeinspect.core.validation import check_request
 from . import requests, responses
 from .connections import AnalysisOptions, ConnectionResult, analyse_many
 from .exports import cycles_to_geojson, cycles_to_ply
-from .georef import EnuFrame
 from .plots import barcode_png, persistence_diagram_png
 from .pointcloud_io import read_point_cloud
 from .preprocessing import PointCloudError
@@ -163,8 +163,7 @@ def _find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) 
         del points  # the regions hold what is analysed
     frame = None
     if req.HasField("georeference"):
-        o = req.georeference.origin
-        frame = EnuFrame(o.latitude_deg, o.longitude_deg, o.altitude_m)
+        frame = LocalFrame.from_geo_point(req.georeference.origin)
     base = requests.analysis_options(req)
     options = {reg.connection_id: requests.connection_options(base, req, reg.source) for reg in regions}
     calibrated = req.options.identification.entropy_threshold == 0
@@ -205,7 +204,7 @@ def _find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) 
         holes = sorted(r.missing_bolts + r.anomalies, key=lambda h: -h.persistence_m)
         for n, h in enumerate(holes, start=1):
             if frame is not None:
-                h.position_wgs84 = frame.enu_to_wgs84(h.position_enu[None, :])[0]
+                h.position_wgs84 = frame.enu_to_lon_lat_h(h.position_enu[None, :])[0]
             target = response.missing_bolts if h.kind == "missing_bolt" else response.anomalies
             target.append(responses.hole_message(h, f"{reg.connection_id}/hole-{n}", reg.element_id))
             all_holes.append(h)
@@ -215,7 +214,7 @@ def _find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) 
     response.cycles_ply.CopyFrom(ctx.put_bytes(cycles_to_ply(all_holes), "missing_bolt_cycles.ply",
                                                role="missing_bolt_cycles_ply", media_type="application/vnd.ply"))
     if frame is not None:
-        geo = json.dumps(cycles_to_geojson(all_holes, frame.enu_to_wgs84)).encode()
+        geo = json.dumps(cycles_to_geojson(all_holes, frame.enu_to_lon_lat_h)).encode()
         response.cycles_geojson.CopyFrom(ctx.put_bytes(geo, "missing_bolt_cycles.geojson",
                                                        role="missing_bolt_cycles_geojson",
                                                        media_type="application/geo+json"))

@@ -58,6 +58,10 @@ class LocalFrame:
         lon, lat, h = to_geo.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
         return np.column_stack([lat, lon, h])
 
+    def enu_to_lon_lat_h(self, enu: FloatArray) -> FloatArray:
+        """(N, 3) ENU metres -> (N, 3) longitude deg, latitude deg, height m (GeoJSON axis order)."""
+        return self.enu_to_geodetic(enu)[:, [1, 0, 2]]
+
     def geodetic_to_enu(self, lat_lon_h: FloatArray) -> FloatArray:
         """(N, 3) latitude deg, longitude deg, ellipsoidal height m -> (N, 3) ENU metres."""
         q = np.atleast_2d(np.asarray(lat_lon_h, dtype=float))
