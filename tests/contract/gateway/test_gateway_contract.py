@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import hashlib
 import io
+import shutil
+import subprocess
 import threading
 import time
 import uuid
 from collections.abc import Callable
+from pathlib import Path
 
 import grpc
 import httpx
@@ -303,3 +306,38 @@ def test_run_cancel_and_resume_after_gateway_restart(gateway, start_service) -> 
     assert run["state"] == "OPERATION_STATE_SUCCEEDED", run
     assert run.get("resume_count") == 1
     assert run["stages"][0]["state"] == "OPERATION_STATE_SKIPPED"
+
+
+def _chromium(*args: str) -> subprocess.CompletedProcess[str]:
+    browser = shutil.which("chromium")
+    assert browser, "chromium is installed by deploy/local/setup.sh"
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--virtual-time-budget=8000"]
+    return subprocess.run([browser, *flags, *args], capture_output=True, text=True, timeout=120)
+
+
+def test_web_viewer_shows_runs_photos_and_artifacts(gateway, start_service, tmp_path) -> None:
+    reporter = start_service("reporter", "reporter")
+    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=reporter.address)
+    tenant, key = new_tenant(proc)
+    client = http_of(proc, key)
+    inspection = make_inspection(client, tenant)
+    data = jpeg_bytes(160, 120, seed=4)
+    upload = create_upload(client, inspection, "P0001.JPG", data)
+    assert put_chunk(client, upload, 0, data).status_code == 200
+    assert client.post(f"/v1/{upload['name']}:commit").status_code == 200
+    started = client.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}})
+    _wait_run(client, started.json()["run"]["name"])
+    url = f"http://127.0.0.1:{proc.http_port}/#tenant={tenant}&key={key}&bridge=br-1&inspection=in-1"
+    dom = _chromium("--dump-dom", url)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    html = dom.stdout
+    assert "Test bridge" in html and "Test inspection" in html
+    assert "build_report" in html and "SKIPPED" in html and "not implemented yet" in html
+    assert "P0001.JPG" in html  # in the artifact table and as a photo thumbnail
+    shot = tmp_path / "viewer.png"
+    _chromium(f"--screenshot={shot}", "--window-size=1400,900", url)
+    assert shot.exists() and shot.stat().st_size > 10_000
+    (ROOT_OUT := Path(__file__).resolve().parents[3] / "out").mkdir(exist_ok=True)
+    shutil.copy(shot, ROOT_OUT / "viewer.png")

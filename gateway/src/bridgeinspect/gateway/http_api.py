@@ -11,11 +11,12 @@ import asyncio
 import json
 import tempfile
 from collections.abc import AsyncIterator, Callable
+from pathlib import Path
 from typing import Any
 
 from fastapi import Body, FastAPI, Header, Query, Request
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse, RedirectResponse, Response, StreamingResponse
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response, StreamingResponse
 from google.protobuf import field_mask_pb2, json_format
 from google.protobuf import message as pb_message
 
@@ -28,6 +29,7 @@ from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant, unauthenti
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 SPOOL_BYTES = 1024 * 1024
+VIEWER = Path(__file__).resolve().parent / "static" / "viewer.html"
 PROBLEM = "application/problem+json"
 
 
@@ -72,6 +74,11 @@ def create_app(gctx: GatewayContext, ops: OperationManager) -> FastAPI:
 
     Key = Header(default=None, alias="x-api-key")
     Auth = Header(default=None, alias="authorization")
+
+    @app.get("/", response_class=HTMLResponse, include_in_schema=False)
+    def viewer() -> HTMLResponse:
+        """The web viewer: bridges, inspections, runs with stage states, photos, artifacts, live events."""
+        return HTMLResponse(VIEWER.read_text(encoding="utf-8"))
 
     @app.get("/healthz", tags=["system"])
     def healthz() -> dict[str, Any]:
