@@ -71,7 +71,7 @@ def test_plan_flight_project1_end_to_end(start_service, channel_to, store) -> No
     w0 = plan.waypoints[0]
     assert abs(w0.position.latitude_deg - FRAME.latitude_deg) < 1e-3 and w0.gimbal_pitch_deg == -90
     assert abs(w0.height_agl_m - 11.8) < 1e-6  # deck top 6.8 m + top offset 5 m
-    top = next(c for c in resp.coverage if c.surface == common_pb2.CAPTURE_SURFACE_UNSPECIFIED + 1)
+    top = next(c for c in resp.coverage if c.surface == domain_pb2.CAPTURE_SURFACE_TOP)
     assert abs(top.gsd_mm_per_px - 5000 / 3648) < 1e-6 and abs(top.waypoint_spacing_m - 1.25) < 1e-9
     bottom = next(c for c in resp.coverage if c.surface == 2)
     assert bottom.removed_by_obstacles > 0 and any("gimbal limit" in w for w in resp.warnings)

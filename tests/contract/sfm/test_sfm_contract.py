@@ -1,13 +1,105 @@
-"""Contract of the sfm service: health, reflection, validation, pending RPCs, operations, metrics, SIGTERM."""
+"""Contract of the sfm service: health, reflection, validation, operations, metrics, SIGTERM; and Reconstruct
+end to end through the real service process on real MinIO and Zenoh."""
 
 from __future__ import annotations
 
-from bridgeinspect.sfm.v1 import sfm_pb2
+import json
+import sys
+import uuid
+from pathlib import Path
+
+import grpc
+import numpy as np
+from google.longrunning import operations_grpc_pb2
+from google.longrunning import operations_proto_pb2 as lro
+
+from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
+from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from tests.contract import harness
 
-PENDING = {"Reconstruct": "structure from motion"}
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "services" / "sfm" / "tests"))
+from synthetic_captures import capture  # noqa: E402
+
+SERVICE_NAME = "bridgeinspect.sfm.v1.SfmService"
+PENDING: dict[str, str] = {}  # Reconstruct is built (issue 5)
+INSPECTION = harness.GOOD_INSPECTION
+ORIGIN = common_pb2.GeoPoint(latitude_deg=-33.8166, longitude_deg=150.8710, altitude_m=30.0)
 
 
 def test_sfm_contract(start_service, channel_to) -> None:
     proc = start_service("sfm", "sfm")
-    harness.run_contract(proc, channel_to(proc), sfm_pb2, "bridgeinspect.sfm.v1.SfmService", PENDING)
+    harness.run_contract(proc, channel_to(proc), pb, SERVICE_NAME, PENDING)
+
+
+def _follow(channel: grpc.Channel, op: lro.Operation, timeout_s: float = 240) -> lro.Operation:
+    watch = operations_pb2_grpc.OperationWatchServiceStub(channel)
+    last = op
+    for update in watch.WatchOperation(operations_pb2.WatchOperationRequest(name=op.name), timeout=timeout_s):
+        last = update.operation
+        if last.done:
+            break
+    assert last.done, "operation did not finish"
+    return operations_grpc_pb2.OperationsStub(channel).GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
+
+
+def test_reconstruct_validation(start_service, channel_to) -> None:
+    proc = start_service("sfm", "sfm")
+    channel = channel_to(proc)
+    one = pb.ReconstructRequest(inspection=INSPECTION, images=[common_pb2.ImageView(
+        image_id="a", image=common_pb2.ArtifactRef(key="x.jpg"))],
+        options=pb.ReconstructOptions(poisson_trim_quantile=0.7, sequential_window=-1))
+    info, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, harness.call, channel, SERVICE_NAME,
+                                           "Reconstruct", one)
+    assert {"images", "options.poisson_trim_quantile", "options.sequential_window"} <= set(fields), fields
+
+
+def test_reconstruct_splice_plate_end_to_end(start_service, channel_to, store, tmp_path: Path) -> None:
+    cap = capture("splice-plate", count=33)
+    views = []
+    for name in cap.names[::2]:  # 17 images keep the contract test short
+        ref = store.put_file(cap.images / name, f"inputs/{name}", media_type="image/jpeg", role="image")
+        views.append(common_pb2.ImageView(image_id=name, image=ref))
+    (tmp_path / "broken.jpg").write_bytes(b"\xff\xd8\xff\xe0 not really a jpeg")
+    views.append(common_pb2.ImageView(image_id="broken.jpg", image=store.put_file(
+        tmp_path / "broken.jpg", "inputs/broken.jpg", media_type="image/jpeg", role="image")))
+    request = pb.ReconstructRequest(
+        inspection=INSPECTION, request_id=str(uuid.uuid4()), images=views,
+        georeference=common_pb2.GeoReference(origin=ORIGIN, heading_deg=90.0),
+        options=pb.ReconstructOptions(dense=pb.DENSE_MODE_OFF, threads=2),
+    )
+    proc = start_service("sfm", "sfm")
+    channel = channel_to(proc)
+    op = _follow(channel, harness.call(channel, SERVICE_NAME, "Reconstruct", request))
+    assert op.HasField("response"), op.error
+    resp = pb.ReconstructResponse()
+    op.response.Unpack(resp)
+    meta = pb.ReconstructMetadata()
+    op.metadata.Unpack(meta)
+    assert meta.info.state == common_pb2.OPERATION_STATE_SUCCEEDED
+    assert meta.images_total == 18 and meta.images_extracted == 17 and meta.pairs_total == 17 * 16 // 2
+    q = resp.quality
+    assert q.total_image_count == 18 and q.registered_image_count >= 16 and q.model_count == 1
+    assert 0 < q.mean_reprojection_error_px < 1.0 and q.mean_track_length > 2 and 0 < q.gps_rmse_m < 3.5
+    assert {t.step for t in q.timings} >= {"intake", "feature_extraction", "matching", "mapping"}
+    assert any(s.image_id == "broken.jpg" and s.reason in ("CORRUPT", "NOT_AN_IMAGE") for s in resp.skipped_images)
+    # Poses in ENU against the twin's ground truth (GPS noise 1 m / 2 m): within metres absolutely, and the
+    # shape within centimetres after a similarity.
+    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
+    gt = cap.centres[[cap.names.index(v.image_id) for v in resp.registered_images]]
+    assert np.sqrt(((est - gt) ** 2).sum(1).mean()) < 2.0
+    from bridgeinspect.sfm.georegistration import alignment_rmse
+
+    assert alignment_rmse(est, gt)[0] < 0.05
+    assert all(abs(v.pose.centre_wgs84.latitude_deg - ORIGIN.latitude_deg) < 1e-3 for v in resp.registered_images)
+    assert resp.cameras[0].intrinsics.model == common_pb2.CAMERA_MODEL_RADIAL
+    m = resp.models[0]
+    assert m.georegistration.inlier_count >= 10 and m.georegistration.rmse_m == q.gps_rmse_m
+    for ref in (m.sparse_model, m.cameras_json, m.sparse_ply, resp.quality_report_json, resp.quality_report_png):
+        stat = store.stat(ref.key)
+        assert stat is not None and stat.sha256 == ref.sha256 and ref.key.startswith(f"{INSPECTION}/sfm/"), ref.key
+    doc = json.loads(store.get_bytes(m.cameras_json.key))
+    assert len(doc["images"]) == m.registered_image_count and "centre_wgs84" in doc["images"][0]
+    assert store.get_bytes(m.sparse_ply.key).startswith(b"ply")
+    assert store.get_bytes(resp.quality_report_png.key)[:4] == b"\x89PNG"
+    report = json.loads(store.get_bytes(resp.quality_report_json.key))
+    assert report["registered_image_count"] == q.registered_image_count and report["matching_strategy"] == "exhaustive"

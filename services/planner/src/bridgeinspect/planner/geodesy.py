@@ -1,0 +1,156 @@
+"""WGS84 <-> local ENU (pyproj, ECEF tangent plane), the bridge frame, and checks of the region polygons.
+
+The local ENU frame has its origin on the ground under the region (x east, y north, z up, metres). The bridge
+frame turns ENU about z so that u runs along the bridge heading and v to its left (z unchanged), the frame of
+every path computation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+from pyproj import Transformer
+from shapely.geometry import Point, Polygon
+from shapely.validation import explain_validity
+
+FloatArray = NDArray[np.float64]
+
+
+class GeometryError(ValueError):
+    """A request field breaks a rule; `field` is the request's field path, `rule` says which rule."""
+
+    def __init__(self, field: str, rule: str) -> None:
+        super().__init__(f"{field}: {rule}")
+        self.field = field
+        self.rule = rule
+
+
+@lru_cache(maxsize=1)
+def _transformers() -> tuple[Transformer, Transformer]:
+    fwd = Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)
+    return fwd, Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
+
+
+@dataclass(frozen=True)
+class EnuFrame:
+    """Local ENU frame at a WGS84 origin (degrees, ellipsoidal metres) with the bridge heading (deg from north)."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float
+    heading_deg: float = 90.0
+
+    def _rotation(self) -> FloatArray:
+        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
+        return np.array([
+            [-np.sin(lon), np.cos(lon), 0.0],
+            [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
+            [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
+        ])  # fmt: skip
+
+    def _origin(self) -> FloatArray:
+        fwd, _ = _transformers()
+        return np.array(fwd.transform(self.longitude_deg, self.latitude_deg, self.altitude_m))
+
+    def to_enu(self, llh: FloatArray) -> FloatArray:
+        """(N,3) latitude deg, longitude deg, ellipsoidal height m -> (N,3) ENU metres."""
+        q = np.atleast_2d(np.asarray(llh, float))
+        fwd, _ = _transformers()
+        x, y, z = fwd.transform(q[:, 1], q[:, 0], q[:, 2])
+        return (np.stack([x, y, z], 1) - self._origin()) @ self._rotation().T
+
+    def to_wgs84(self, enu: FloatArray) -> FloatArray:
+        """(N,3) ENU metres -> (N,3) latitude deg, longitude deg, ellipsoidal height m."""
+        p = np.atleast_2d(np.asarray(enu, float))
+        ecef = p @ self._rotation() + self._origin()
+        _, inv = _transformers()
+        lon, lat, h = inv.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
+        return np.stack([lat, lon, h], 1)
+
+    def bridge_to_enu(self) -> FloatArray:
+        """3x3 rotation taking bridge-frame vectors (u along the heading, v left, z up) to ENU."""
+        a = np.radians(90.0 - self.heading_deg)
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def heading_of(direction_enu: FloatArray) -> float:
+    """Heading in degrees clockwise from north, [0, 360), of an ENU direction (its horizontal part)."""
+    return float(np.degrees(np.arctan2(direction_enu[0], direction_enu[1])) % 360.0)
+
+
+def check_lat_lon(llh: FloatArray, field: str) -> None:
+    """Finite latitudes in [-90, 90] and longitudes in [-180, 180]; raises GeometryError naming `field`."""
+    a = np.atleast_2d(np.asarray(llh, float))
+    for i, (lat, lon, alt) in enumerate(a):
+        if not (np.isfinite(lat) and np.isfinite(lon) and np.isfinite(alt)):
+            raise GeometryError(f"{field}[{i}]", "coordinates must be finite (no NaN or infinity)")
+        if not -90.0 <= lat <= 90.0:
+            raise GeometryError(f"{field}[{i}].latitude_deg", "must be in [-90, 90]")
+        if not -180.0 <= lon <= 180.0:
+            raise GeometryError(f"{field}[{i}].longitude_deg", "must be in [-180, 180]")
+
+
+@dataclass
+class Region:
+    """The inspection region and obstacles in the bridge frame (u, v metres; heights above ground)."""
+
+    polygon: Polygon  # region, bridge frame
+    piers: list[Polygon] = field(default_factory=list)
+    exclusions: list[Polygon] = field(default_factory=list)
+
+    @property
+    def vertices(self) -> FloatArray:
+        return np.asarray(self.polygon.exterior.coords)[:-1]
+
+
+def check_polygon(uv: FloatArray, field: str, *, convex: bool) -> Polygon:
+    """A simple polygon of at least 3 distinct vertices, counter-clockwise; convex when asked."""
+    if len(uv) < 3:
+        raise GeometryError(f"{field}.vertices", "needs at least 3 vertices")
+    poly = Polygon(uv)
+    if not poly.is_valid:
+        raise GeometryError(field, f"must be a simple polygon, not self-intersecting ({explain_validity(poly)})")
+    if poly.area < 1e-6:
+        raise GeometryError(field, "has zero area")
+    if not poly.exterior.is_ccw:
+        poly = Polygon(uv[::-1])
+    if convex and poly.convex_hull.area - poly.area > 1e-6 * max(poly.area, 1.0):
+        raise GeometryError(field, "must be convex (seed 002 assumes a convex inspection region); split a "
+                                   "concave outline into convex regions and plan each")
+    return poly
+
+
+def build_region(region_uv: FloatArray, piers_uv: list[FloatArray], exclusions_uv: list[FloatArray]) -> Region:
+    """Check the polygons (region convex and simple, piers simple and inside it) and return the Region."""
+    poly = check_polygon(region_uv, "geometry.region", convex=True)
+    piers = []
+    for i, p in enumerate(piers_uv):
+        pp = check_polygon(p, f"geometry.piers[{i}]", convex=False)
+        if not poly.buffer(1e-6).contains(pp):
+            raise GeometryError(f"geometry.piers[{i}]", "must lie inside geometry.region")
+        piers.append(pp)
+    excl = [check_polygon(p, f"geometry.exclusion_zones[{i}]", convex=False) for i, p in enumerate(exclusions_uv)]
+    return Region(poly, piers, excl)
+
+
+def inside_any(points_uv: FloatArray, polygons: list[Polygon], margin: float) -> NDArray[np.bool_]:
+    """True for points inside any polygon inflated by `margin` metres."""
+    out = np.zeros(len(points_uv), bool)
+    if not polygons:
+        return out
+    import shapely
+
+    grown = [p.buffer(margin) for p in polygons]
+    pts = shapely.points(np.asarray(points_uv)[:, :2])
+    for g in grown:
+        out |= shapely.contains(g, pts)
+    return out
+
+
+def distance_to_polygon(point_uv: FloatArray, poly: Polygon) -> float:
+    """Horizontal distance in metres from a point to a polygon (0 inside)."""
+    return float(poly.distance(Point(point_uv[0], point_uv[1])))

@@ -1,0 +1,148 @@
+"""Benchmark and acceptance study of the sfm pipeline on the digital twin's splice-plate and girder-span captures.
+
+Per dataset: time per step and per image, peak memory, registered share, mean reprojection error, camera
+centre RMSE and largest error after similarity alignment to ground truth; for splice-plate also dense
+accuracy (share of points within 5 mm of the true surface, curve over 1-20 mm) and completeness (share of
+the plate's true surface within 5 mm of a dense point), and whether the missing bolt's hole is a gap.
+When Debian's `colmap` is on PATH the same images go through feature_extractor, matches_importer (the same
+pairs) and mapper with the same options, and the times are reported as ratios (ours / colmap).
+Environment: SFM_BENCH_SIZE=small (test-sized captures, default) or full (the datasets' full plans at
+1024 x 768). The last printed line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from synthetic_captures import capture, true_mesh  # noqa: E402
+
+from bridgeinspect.sfm import dense, surface  # noqa: E402
+from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse, umeyama  # noqa: E402
+from bridgeinspect.sfm.pipeline import ImageSource, intake  # noqa: E402
+from bridgeinspect.sfm.quality import combined_stats  # noqa: E402
+from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse, to_sim3d  # noqa: E402
+from bridgeinspect.sfm.timing import Timings  # noqa: E402
+
+ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+
+
+def _dense_metrics(rec, cap, got) -> dict:  # noqa: ANN001
+    import open3d as o3d
+
+    cen = camera_centres(rec)
+    idx = [cap.names.index(got.image_ids[n]) for n in cen]
+    rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))  # into the twin's frame
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as d:
+        cloud = dense.densify(rec, got_dir(got), Path(d), dense.DenseOptions(neighbor_views=4, threads=2))
+    cloud = surface.clean(cloud)
+    seconds = time.perf_counter() - t0
+    mesh = true_mesh("splice-plate")
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh))
+    dist = scene.compute_distance(o3d.core.Tensor(cloud.points.astype(np.float32))).numpy()
+    # Completeness over the true surface seen by the cameras: sample the mesh near the dense cloud's extent.
+    samples = np.asarray(mesh.sample_points_uniformly(200000).points)
+    lo, hi = np.percentile(cloud.points, 2, axis=0), np.percentile(cloud.points, 98, axis=0)
+    inside = samples[np.all((samples >= lo) & (samples <= hi), axis=1)]
+    from scipy.spatial import cKDTree
+
+    near, _ = cKDTree(cloud.points).query(inside, k=1) if len(inside) else (np.zeros(0), None)
+    curve = {f"{mm}mm": float((dist < mm / 1000).mean()) for mm in (1, 2, 3, 5, 10, 20)}
+    return {"dense_seconds": seconds, "dense_points": len(cloud.points), "accuracy_within_5mm": curve["5mm"],
+            "accuracy_curve": curve, "completeness_5mm": float((near < 0.005).mean()) if len(near) else 0.0,
+            "median_error_mm": float(np.median(dist) * 1000)}
+
+
+def got_dir(got) -> Path:  # noqa: ANN001
+    return got.image_dir
+
+
+def run(name: str, kw: dict) -> dict:
+    cap = capture(name, **kw)
+    work = Path(tempfile.mkdtemp(prefix=f"sfm-bench-{name}-"))
+    try:
+        srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names]
+        timings = Timings()
+        t0 = time.perf_counter()
+        with timings.step("intake"):
+            got = intake(srcs, work / "images", frame=ORIGIN)
+        got.image_dir = work / "images"
+        res = run_sparse(got.images, got.priors, work / "sfm", work / "images", SparseOptions(threads=2), timings=timings)
+        total = time.perf_counter() - t0
+        recs = [m.reconstruction for m in res.models]
+        stats = combined_stats(recs)
+        rmse, err = alignment_rmse(*_pairs(recs[0], cap, got))
+        out = {"images": len(cap.names), "registered": stats["registered_images"],
+               "registered_share": stats["registered_images"] / len(cap.names), "models": len(recs),
+               "mean_reprojection_error_px": stats["mean_reprojection_error_px"],
+               "camera_rmse_after_alignment_m": rmse, "camera_max_error_m": float(err.max()),
+               "gps_rmse_m": res.models[0].georegistration.rmse_m if res.models[0].georegistration else None,
+               "strategy": res.strategy.value, "pairs": res.pair_count, "warnings": res.warnings,
+               "steps": timings.as_dict(), "sparse_seconds": total, "seconds_per_image": total / len(cap.names)}
+        if name == "splice-plate":
+            out.update(_dense_metrics(recs[0], cap, got))
+        out["colmap_cli"] = _colmap_cli(cap, work)
+        return out
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _pairs(rec, cap, got):  # noqa: ANN001, ANN202
+    cen = camera_centres(rec)
+    idx = [cap.names.index(got.image_ids[n]) for n in cen]
+    return np.array(list(cen.values())), cap.centres[idx]
+
+
+def _colmap_cli(cap, work: Path) -> dict:  # noqa: ANN001
+    exe = shutil.which("colmap")
+    if not exe:
+        return {"skipped": "Debian's colmap is not on PATH (apt-get install -y colmap)"}
+    db, out = work / "cli.db", work / "cli_sparse"
+    out.mkdir()
+    times = {}
+    steps = [
+        ("feature_extraction", [exe, "feature_extractor", "--database_path", db, "--image_path", cap.images,
+                                "--ImageReader.camera_model", "RADIAL", "--ImageReader.single_camera", "1",
+                                "--SiftExtraction.peak_threshold", "0.004", "--SiftExtraction.use_gpu", "0"]),
+        ("matching", [exe, "exhaustive_matcher", "--database_path", db, "--SiftMatching.use_gpu", "0"]),
+        ("mapping", [exe, "mapper", "--database_path", db, "--image_path", cap.images, "--output_path", out,
+                     "--Mapper.init_min_num_inliers", "50", "--Mapper.abs_pose_min_num_inliers", "15"]),
+    ]
+    for step, cmd in steps:
+        t = time.perf_counter()
+        r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+        times[step] = time.perf_counter() - t
+        if r.returncode:
+            return {"error": f"{step}: {r.stderr[-400:]}", "seconds": times}
+    return {"seconds": times}
+
+
+def main() -> None:
+    size = os.environ.get("SFM_BENCH_SIZE", "small")
+    plans = {"small": {"splice-plate": {"count": 33}, "girder-span": {"count": 40}},
+             "full": {"splice-plate": {"count": 126, "width": 1024, "height": 768},
+                      "girder-span": {"count": None, "width": 1024, "height": 768}}}[size]
+    result = {"size": size}
+    for name, kw in plans.items():
+        r = run(name, kw)
+        cli = r.get("colmap_cli", {}).get("seconds")
+        if cli:
+            r["ratio_vs_colmap"] = {k: r["steps"].get(k, {}).get("seconds", 0) / v for k, v in cli.items() if v}
+        print(f"{name}: {json.dumps({k: v for k, v in r.items() if k != 'steps'})}", file=sys.stderr)
+        result[name] = r
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

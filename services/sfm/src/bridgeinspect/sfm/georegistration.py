@@ -1,0 +1,150 @@
+"""Georegistration: local ENU from WGS84, and a robust similarity from the SfM frame to ENU.
+
+The similarity x_enu = s R x_sfm + t is fitted to camera centres and their EXIF GPS positions (Umeyama's
+closed form inside RANSAC, then refitted on the inliers); residuals are reported in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from pyproj import Transformer
+
+
+@lru_cache(maxsize=1)
+def _transformers() -> tuple[Transformer, Transformer]:
+    return (Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True),
+            Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True))
+
+
+@dataclass(frozen=True)
+class EnuFrame:
+    """Local ENU (x east, y north, z up, metres) tangent at a WGS84 origin (degrees, ellipsoidal metres)."""
+
+    latitude_deg: float
+    longitude_deg: float
+    height_m: float = 0.0
+
+    def _rotation(self) -> np.ndarray:
+        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
+        return np.array([
+            [-np.sin(lon), np.cos(lon), 0.0],
+            [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
+            [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
+        ])
+
+    def _origin(self) -> np.ndarray:
+        return np.array(_transformers()[0].transform(self.longitude_deg, self.latitude_deg, self.height_m))
+
+    def wgs84_to_enu(self, lat_lon_h: np.ndarray) -> np.ndarray:
+        """(N, 3) latitude deg, longitude deg, height m -> (N, 3) ENU metres."""
+        q = np.atleast_2d(np.asarray(lat_lon_h, float))
+        x, y, z = _transformers()[0].transform(q[:, 1], q[:, 0], q[:, 2])
+        return (np.column_stack([x, y, z]) - self._origin()) @ self._rotation().T
+
+    def enu_to_wgs84(self, enu: np.ndarray) -> np.ndarray:
+        """(N, 3) ENU metres -> (N, 3) latitude deg, longitude deg, height m."""
+        p = np.atleast_2d(np.asarray(enu, float))
+        ecef = p @ self._rotation() + self._origin()
+        lon, lat, h = _transformers()[1].transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
+        return np.column_stack([lat, lon, h])
+
+
+@dataclass(frozen=True)
+class Similarity:
+    """x_dst = scale * rotation @ x_src + translation."""
+
+    scale: float
+    rotation: np.ndarray
+    translation: np.ndarray
+
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        return self.scale * np.asarray(x, float) @ self.rotation.T + self.translation
+
+    @staticmethod
+    def identity() -> Similarity:
+        return Similarity(1.0, np.eye(3), np.zeros(3))
+
+
+@dataclass(frozen=True)
+class GeoFit:
+    """A robust similarity fit and its residuals over the inliers, metres."""
+
+    transform: Similarity
+    inliers: np.ndarray  # bool per input point
+    rmse_m: float
+    horizontal_rmse_m: float
+    vertical_rmse_m: float
+    residuals_m: np.ndarray  # (N, 3) dst - transform(src) for every point
+
+    @property
+    def inlier_count(self) -> int:
+        return int(self.inliers.sum())
+
+
+def umeyama(src: np.ndarray, dst: np.ndarray, *, with_scale: bool = True) -> Similarity:
+    """Least-squares similarity taking src (N, 3) onto dst (N, 3) (Umeyama 1991)."""
+    mu_s, mu_d = src.mean(0), dst.mean(0)
+    a, b = src - mu_s, dst - mu_d
+    cov = b.T @ a / len(src)
+    u, d, vt = np.linalg.svd(cov)
+    s = np.eye(3)
+    if np.linalg.det(u) * np.linalg.det(vt) < 0:
+        s[2, 2] = -1
+    r = u @ s @ vt
+    var = (a**2).sum() / len(src)
+    scale = float(np.trace(np.diag(d) @ s) / var) if with_scale and var > 0 else 1.0
+    return Similarity(scale, r, mu_d - scale * r @ mu_s)
+
+
+def _residual_stats(res: np.ndarray) -> tuple[float, float, float]:
+    if len(res) == 0:
+        return 0.0, 0.0, 0.0
+    return (float(np.sqrt((res**2).sum(1).mean())), float(np.sqrt((res[:, :2] ** 2).sum(1).mean())),
+            float(np.sqrt((res[:, 2] ** 2).mean())))
+
+
+def robust_similarity(src: np.ndarray, dst: np.ndarray, *, max_error_m: float = 3.0, iterations: int = 500,
+                      seed: int = 0, min_inliers: int = 3) -> GeoFit | None:
+    """RANSAC over minimal 3-point Umeyama fits, refitted on the largest inlier set; None when fewer than
+    min_inliers points agree or the points are degenerate (collinear)."""
+    src, dst = np.asarray(src, float), np.asarray(dst, float)
+    n = len(src)
+    if n < 3:
+        return None
+    rng = np.random.default_rng(seed)
+    best = np.zeros(n, dtype=bool)
+    best_err = np.inf
+    for _ in range(iterations if n > 3 else 1):
+        idx = rng.choice(n, 3, replace=False) if n > 3 else np.arange(3)
+        s3 = src[idx]
+        if np.linalg.matrix_rank(s3 - s3.mean(0), tol=1e-9 * max(1.0, np.abs(s3).max())) < 2:
+            continue
+        t = umeyama(s3, dst[idx])
+        err = np.linalg.norm(dst - t.apply(src), axis=1)
+        inl = err < max_error_m
+        score = np.minimum(err, max_error_m).sum()
+        if inl.sum() > best.sum() or (inl.sum() == best.sum() and score < best_err):
+            best, best_err = inl, score
+    if best.sum() < max(min_inliers, 3):
+        return None
+    for _ in range(3):  # refit on the inliers, re-select
+        t = umeyama(src[best], dst[best])
+        err = np.linalg.norm(dst - t.apply(src), axis=1)
+        new = err < max_error_m
+        if new.sum() < 3 or (new == best).all():
+            break
+        best = new
+    res = dst - t.apply(src)
+    rmse, h, v = _residual_stats(res[best])
+    return GeoFit(t, best, rmse, h, v, res)
+
+
+def alignment_rmse(estimated: np.ndarray, truth: np.ndarray) -> tuple[float, np.ndarray]:
+    """RMSE (metres) of estimated positions after their least-squares similarity onto truth, and the
+    per-point error norms."""
+    t = umeyama(estimated, truth)
+    err = np.linalg.norm(truth - t.apply(estimated), axis=1)
+    return float(np.sqrt((err**2).mean())), err

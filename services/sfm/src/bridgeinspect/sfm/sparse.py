@@ -1,0 +1,341 @@
+"""Sparse reconstruction on pycolmap 4.x: SIFT extraction, matching by strategy, geometric verification,
+incremental (or global) mapping with a radial camera shared per physical camera, GPS pose priors, and
+georegistration of every model to local ENU.
+
+Features and matches live in the COLMAP database on disk (``work/database.db``), never all in RAM. When the
+images split into several models every model is returned, largest first; models that share registered
+images with a larger one are merged into it (``merge.py``) and the rest are returned as they are, each
+georegistered on its own.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pycolmap
+
+from .georegistration import GeoFit, Similarity, robust_similarity
+from .images import ImageInfo
+from .matching import PairingOptions, Strategy, plan_pairs, resolve
+from .timing import Timings
+
+log = logging.getLogger(__name__)
+
+Progress = Callable[[str, int, int, str], None]  # stage, done, total, message; may raise to cancel
+EXTRACT_CHUNK = 8  # images per extraction call (progress granularity)
+MATCH_CHUNKS = 10
+GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
+
+
+class SparseError(Exception):
+    """The sparse pipeline cannot produce a model (too few images, nothing registered)."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.message = message
+
+
+@dataclass(frozen=True)
+class CameraPrior:
+    """Intrinsics prior of one physical camera in COLMAP's parameter order for `model`."""
+
+    camera_id: str
+    model: str  # COLMAP model name, e.g. "RADIAL"
+    width: int
+    height: int
+    params: tuple[float, ...]
+    source: str  # "hint", "exif_sensor", "exif_35mm", "default"
+    fixed: bool = False  # True when the caller gave calibrated intrinsics (still refined unless fixed)
+
+
+@dataclass(frozen=True)
+class InputImage:
+    """One image ready for COLMAP: its upright file (name within the images folder) and its camera."""
+
+    image_id: str
+    file_name: str
+    info: ImageInfo
+    camera_id: str
+    position_enu: np.ndarray | None = None  # GPS in local ENU metres
+
+
+@dataclass(frozen=True)
+class SparseOptions:
+    strategy: Strategy = Strategy.AUTO
+    pairing: PairingOptions = PairingOptions()
+    max_image_size_px: int = 3200
+    max_features: int = 8192
+    mapper: str = "incremental"  # or "global"
+    use_gps_prior: bool = True
+    gps_sigma_h_m: float = 3.0
+    gps_sigma_v_m: float = 5.0
+    georegister: bool = True
+    georegistration_max_error_m: float = 3.0
+    threads: int = -1
+    vocab_tree_path: str = ""
+    min_model_size: int = 3
+    seed: int = 0
+    # Concrete and painted steel are low in contrast: a lower SIFT peak threshold and looser mapper
+    # thresholds than COLMAP's defaults (0.0067; 100 and 30 inliers) keep weakly textured views connected.
+    sift_peak_threshold: float = 0.004
+    init_min_inliers: int = 50
+    abs_pose_min_inliers: int = 15
+    merge: bool = True  # merge models sharing images; False returns every model as it is
+
+
+@dataclass
+class SparseModel:
+    reconstruction: pycolmap.Reconstruction
+    merged_from: list[int] = field(default_factory=list)
+    georegistration: GeoFit | None = None
+
+    @property
+    def registered_names(self) -> set[str]:
+        return {im.name for im in self.reconstruction.images.values() if im.has_pose}
+
+
+@dataclass
+class SparseResult:
+    models: list[SparseModel]
+    strategy: Strategy
+    pair_count: int
+    cluster_labels: np.ndarray
+    gps_prior_used: bool
+    no_features: list[str]  # file names without features
+    warnings: list[str] = field(default_factory=list)
+
+
+def default_camera_prior(camera_id: str, info: ImageInfo, model: str = "RADIAL") -> CameraPrior:
+    """The prior of a camera from EXIF focal length and sensor size, else 1.2 x the longer side."""
+    f, source = info.focal_length_px()
+    return CameraPrior(camera_id, model, info.width, info.height, params_for(model, f, f, info.width / 2, info.height / 2),
+                       source)
+
+
+def params_for(model: str, fx: float, fy: float, cx: float, cy: float,
+               distortion: Sequence[float] = ()) -> tuple[float, ...]:
+    """COLMAP parameters of `model` from pinhole terms and distortion (k1, k2, p1, p2, k3)."""
+    d = list(distortion) + [0.0] * (5 - len(distortion))
+    k1, k2, p1, p2, k3 = d[:5]
+    f = (fx + fy) / 2
+    table = {
+        "SIMPLE_PINHOLE": (f, cx, cy), "PINHOLE": (fx, fy, cx, cy), "SIMPLE_RADIAL": (f, cx, cy, k1),
+        "RADIAL": (f, cx, cy, k1, k2), "OPENCV": (fx, fy, cx, cy, k1, k2, p1, p2),
+        "FULL_OPENCV": (fx, fy, cx, cy, k1, k2, p1, p2, k3, 0.0, 0.0, 0.0),
+    }
+    if model not in table:
+        raise ValueError(f"unsupported camera model {model!r}")
+    return tuple(float(x) for x in table[model])
+
+
+def _write_cameras(db: pycolmap.Database, priors: dict[str, CameraPrior]) -> dict[str, int]:
+    ids = {}
+    for cid, p in priors.items():
+        cam = pycolmap.Camera.create_from_model_name(0, p.model, p.params[0], p.width, p.height)
+        cam.params = np.asarray(p.params, float)
+        cam.has_prior_focal_length = p.source in ("hint", "exif_sensor", "exif_35mm")
+        ids[cid] = db.write_camera(cam)
+    return ids
+
+
+def _extract(database: Path, image_dir: Path, images: list[InputImage], colmap_cam: dict[str, int],
+             options: SparseOptions, progress: Progress) -> None:
+    eo = pycolmap.FeatureExtractionOptions()
+    eo.num_threads = options.threads
+    eo.max_image_size = options.max_image_size_px
+    eo.sift.max_num_features = options.max_features
+    eo.sift.peak_threshold = options.sift_peak_threshold
+    eo.use_gpu = pycolmap.has_cuda
+    by_cam: dict[str, list[str]] = {}
+    for im in images:
+        by_cam.setdefault(im.camera_id, []).append(im.file_name)
+    done = 0
+    progress("feature_extraction", 0, len(images), f"extracting SIFT features from {len(images)} images")
+    for cid, names in by_cam.items():
+        ro = pycolmap.ImageReaderOptions()
+        ro.existing_camera_id = colmap_cam[cid]
+        for k in range(0, len(names), EXTRACT_CHUNK):
+            chunk = names[k : k + EXTRACT_CHUNK]
+            pycolmap.extract_features(database, image_dir, image_names=chunk, camera_mode=pycolmap.CameraMode.SINGLE,
+                                      reader_options=ro, extraction_options=eo)
+            done += len(chunk)
+            progress("feature_extraction", done, len(images), f"features of {done} of {len(images)} images")
+
+
+def _write_priors(db: pycolmap.Database, images: list[InputImage], options: SparseOptions) -> None:
+    """Replace the WGS84 priors COLMAP reads from EXIF with ENU ones (the caller's GPS may override EXIF)."""
+    db.clear_pose_priors()
+    cov = np.diag([options.gps_sigma_h_m**2, options.gps_sigma_h_m**2, options.gps_sigma_v_m**2])
+    for im in images:
+        if im.position_enu is None:
+            continue
+        row = db.read_image_with_name(im.file_name)
+        if row is None:
+            continue
+        prior = pycolmap.PosePrior()
+        prior.corr_data_id = pycolmap.data_t(pycolmap.sensor_t(pycolmap.SensorType.CAMERA, row.camera_id), row.image_id)
+        prior.position = np.asarray(im.position_enu, float)
+        prior.position_covariance = cov
+        prior.coordinate_system = pycolmap.PosePriorCoordinateSystem.CARTESIAN
+        db.write_pose_prior(prior)
+
+
+def _match(database: Path, work: Path, images: list[InputImage], strategy: Strategy, options: SparseOptions,
+           progress: Progress, positions: np.ndarray) -> tuple[int, np.ndarray]:
+    mo = pycolmap.FeatureMatchingOptions()
+    mo.num_threads = options.threads
+    mo.use_gpu = pycolmap.has_cuda
+    vo = pycolmap.TwoViewGeometryOptions()
+    vo.ransac.random_seed = options.seed
+    if strategy is Strategy.VOCAB_TREE:
+        po = pycolmap.VocabTreePairingOptions()
+        po.vocab_tree_path = options.vocab_tree_path
+        po.num_threads = options.threads
+        progress("matching", 0, 0, "vocabulary-tree retrieval and matching")
+        pycolmap.match_vocabtree(database, matching_options=mo, pairing_options=po, verification_options=vo)
+        return -1, np.zeros(len(images), dtype=int)
+    pairs, labels = plan_pairs(strategy, positions, options.pairing)
+    names = [im.file_name for im in images]
+    total = len(pairs)
+    progress("matching", 0, total, f"{total} pairs ({strategy.value}), {len(set(labels.tolist()))} GPS clusters")
+    step = max(1, -(-total // MATCH_CHUNKS))
+    for k in range(0, total, step):
+        chunk = pairs[k : k + step]
+        path = work / f"pairs_{k:07d}.txt"
+        path.write_text("".join(f"{names[i]} {names[j]}\n" for i, j in chunk))
+        po = pycolmap.ImportedPairingOptions()
+        po.match_list_path = path
+        pycolmap.match_image_pairs(database, matching_options=mo, pairing_options=po, verification_options=vo)
+        path.unlink()
+        progress("matching", min(k + step, total), total, f"matched {min(k + step, total)} of {total} pairs")
+    return total, labels
+
+
+def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, use_prior: bool, n_images: int,
+         progress: Progress) -> list[pycolmap.Reconstruction]:
+    out.mkdir(parents=True, exist_ok=True)
+    if options.mapper == "global":
+        go = pycolmap.GlobalPipelineOptions()
+        go.num_threads = options.threads
+        go.random_seed = options.seed
+        go.min_model_size = options.min_model_size
+        progress("mapping", 0, n_images, "global mapping")
+        recs = pycolmap.global_mapping(database, image_dir, out, go)
+    else:
+        o = pycolmap.IncrementalPipelineOptions()
+        o.num_threads = options.threads
+        o.random_seed = options.seed
+        o.min_model_size = options.min_model_size
+        o.multiple_models = True
+        o.extract_colors = True
+        o.use_prior_position = use_prior
+        o.mapper.init_min_num_inliers = options.init_min_inliers
+        o.mapper.abs_pose_min_num_inliers = options.abs_pose_min_inliers
+        o.use_robust_loss_on_prior_position = use_prior
+        registered = [0]
+
+        def next_image() -> None:
+            registered[0] += 1
+            progress("mapping", min(registered[0], n_images), n_images, f"registered {registered[0]} images")
+
+        progress("mapping", 0, n_images, "incremental mapping")
+        recs = pycolmap.incremental_mapping(database, image_dir, out, o, next_image_callback=next_image)
+    return sorted(recs.values(), key=lambda r: -r.num_reg_images())
+
+
+def camera_centres(rec: pycolmap.Reconstruction) -> dict[str, np.ndarray]:
+    """Camera centre per registered image name, in the reconstruction's frame."""
+    return {im.name: np.asarray(im.projection_center(), float) for im in rec.images.values() if im.has_pose}
+
+
+def to_sim3d(t: Similarity) -> pycolmap.Sim3d:
+    return pycolmap.Sim3d(t.scale, pycolmap.Rotation3d(t.rotation), t.translation.reshape(3, 1))
+
+
+def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options: SparseOptions) -> str | None:
+    """Fit and apply the robust similarity to ENU; returns a warning when it cannot be done."""
+    centres = camera_centres(model.reconstruction)
+    names = [n for n in centres if n in gps_by_name]
+    if len(names) < 3:
+        return f"{len(names)} registered images with GPS: too few to georegister (3 needed)"
+    src = np.array([centres[n] for n in names])
+    dst = np.array([gps_by_name[n] for n in names])
+    fit = robust_similarity(src, dst, max_error_m=options.georegistration_max_error_m, seed=options.seed)
+    if fit is None:
+        return "georegistration failed: fewer than 3 GPS positions agree within the inlier threshold"
+    model.reconstruction.transform(to_sim3d(fit.transform))
+    model.georegistration = fit
+    return None
+
+
+def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: Path, image_dir: Path,
+               options: SparseOptions, *, timings: Timings | None = None,
+               progress: Progress | None = None) -> SparseResult:
+    """The sparse pipeline over `images` (capture order) whose upright files are in image_dir."""
+    timings = timings or Timings()
+    progress = progress or (lambda *a: None)
+    if len(images) < 2:
+        raise SparseError("TOO_FEW_IMAGES", f"{len(images)} usable images; at least 2 are needed")
+    work.mkdir(parents=True, exist_ok=True)
+    database = work / "database.db"
+    database.unlink(missing_ok=True)
+    warnings: list[str] = []
+    positions = np.array([im.position_enu if im.position_enu is not None else [np.nan] * 3 for im in images], float)
+    gps_share = float(np.isfinite(positions).all(axis=1).mean())
+    strategy = resolve(options.strategy, len(images), gps_share)
+    if strategy is Strategy.VOCAB_TREE and not options.vocab_tree_path:
+        fallback = resolve(Strategy.AUTO, max(len(images), 60), gps_share)
+        warnings.append(f"no vocabulary tree file given and none bundled; matched {fallback.value} instead")
+        strategy = fallback
+    if strategy in (Strategy.SPATIAL, Strategy.GPS_CLUSTERED) and gps_share < 0.5:
+        warnings.append(f"only {gps_share:.0%} of images carry GPS; {strategy.value} matching falls back to sequential")
+        strategy = Strategy.SEQUENTIAL
+
+    with timings.step("feature_extraction"):
+        db = pycolmap.Database.open(database)
+        colmap_cam = _write_cameras(db, priors)
+        db.close()
+        _extract(database, image_dir, images, colmap_cam, options, progress)
+        db = pycolmap.Database.open(database)
+        no_features = [im.file_name for im in images
+                       if (row := db.read_image_with_name(im.file_name)) is None or db.num_keypoints_for_image(row.image_id) == 0]
+        _write_priors(db, images, options)
+        db.close()
+    ok = np.isfinite(positions).all(axis=1)
+    extent = float(np.ptp(positions[ok][:, :2], axis=0).max()) if ok.sum() >= 2 else 0.0
+    use_prior = options.use_gps_prior and ok.sum() >= 3 and extent > GPS_PRIOR_MIN_EXTENT * options.gps_sigma_h_m
+    if options.use_gps_prior and not use_prior and ok.sum() >= 3:
+        warnings.append(f"GPS priors not used in mapping: the GPS extent ({extent:.1f} m) is under "
+                        f"{GPS_PRIOR_MIN_EXTENT:g} x the horizontal sigma ({options.gps_sigma_h_m:g} m)")
+    with timings.step("matching"):
+        pair_count, labels = _match(database, work, images, strategy, options, progress, positions)
+    with timings.step("mapping"):
+        recs = _map(database, image_dir, work / "sparse", options, use_prior, len(images), progress)
+    recs = [r for r in recs if r.num_reg_images() > 0]
+    if not recs:
+        raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "
+                          f"({pair_count} pairs matched); the images may not overlap")
+    from .merge import merge_models
+
+    with timings.step("merge"):
+        if options.merge:
+            models, merge_warnings = merge_models(recs)
+            warnings.extend(merge_warnings)
+        else:
+            models = [SparseModel(r) for r in recs]
+            if len(recs) > 1:
+                warnings.append(f"images split into {len(recs)} models; all returned (no merging requested)")
+    gps_by_name = {im.file_name: im.position_enu for im in images if im.position_enu is not None}
+    if options.georegister:
+        with timings.step("georegistration"):
+            progress("georegistration", 0, len(models), "robust similarity to local ENU")
+            for k, m in enumerate(models):
+                w = georegister(m, gps_by_name, options)
+                if w:
+                    warnings.append(f"model {k}: {w}")
+    return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings)
