@@ -74,7 +74,18 @@ def follow_events(base: str, key: str, inspection: str, seen: list[dict[str, Any
                 seen.append({"kind": kind, **json.loads(line[6:])})
 
 
-def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: int = 4) -> int:
+def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) -> Any:
+    """The JSON content of the first artifact with `role`, through its presigned URL; None when absent."""
+    for art in artifacts:
+        if art.get("role") == role:
+            url = client.call("GET", f"/v1/{art['name']}")["download_url"]
+            return httpx.get(url, timeout=60).json()
+    return None
+
+
+def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: int = 4,
+             capture_size: tuple[int, int] = (640, 480), stages: list[str] | None = None,
+             sample_spacing_mm: float = 3.0) -> int:
     out.mkdir(parents=True, exist_ok=True)
     admin = httpx.Client(base_url=http, headers={"x-api-key": admin_key}, timeout=60)
     tenant_id = f"demo-{uuid.uuid4().hex[:6]}"
@@ -100,7 +111,14 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     committed = [upload(client, name, p) for p in render_photos(photo_dir, photos)]
     print(f"uploaded {len(committed)} photos in chunks", file=sys.stderr)
 
-    started = client.call("POST", f"/v1/{name}/runs", params={"run_id": "run-1", "request_id": str(uuid.uuid4())})
+    spec: dict[str, Any] = {"spec": {
+        "simulate_capture": {"width_px": capture_size[0], "height_px": capture_size[1]},
+        "sample_point_cloud": {"point_spacing_mm": sample_spacing_mm, "max_view_distance_m": 8.0},
+    }}
+    if stages:
+        spec["spec"]["stages"] = stages
+    started = client.call("POST", f"/v1/{name}/runs", params={"run_id": "run-1", "request_id": str(uuid.uuid4())},
+                          json=spec)
     run_name = started["run"]["name"]
     bar = tqdm(total=100, desc="pipeline", unit="%", file=sys.stderr, bar_format="{l_bar}{bar}| {n:.0f}% {postfix}")
     deadline = time.monotonic() + 3600
@@ -117,6 +135,9 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     time.sleep(1.0)
     stop.set()
     artifacts = client.call("GET", f"/v1/{name}/artifacts", params={"page_size": 1000})
+    listed = artifacts.get("artifacts", [])
+    truth = artifact_json(client, listed, "twin_ground_truth") or {}
+    found = artifact_json(client, listed, "missing_bolts") or {}
     summary = {
         "inspection": name,
         "run": run_name,
@@ -125,13 +146,18 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
                     "operation": s.get("operation", ""), "skip_reason": s.get("skip_reason", ""),
                     "outputs": len(s.get("outputs", []))} for s in run.get("stages", [])],
         "uploads": [c["file_name"] for c in committed],
-        "artifacts": len(artifacts.get("artifacts", [])),
+        "artifacts": len(listed),
+        "twin_missing_bolts_enu": [b["centre"] for b in truth.get("bolts", []) if not b.get("present", True)],
+        "missing_bolts_enu": [[m["position_enu"].get(k, 0.0) for k in ("x", "y", "z")]
+                              for m in found.get("missing_bolts", found.get("missingBolts", []))],
         "events_received": {k: sum(1 for e in events if e["kind"] == k) for k in {e["kind"] for e in events}},
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     for stage in summary["stages"]:
         line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28}"
         print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
+    print(f"missing bolts: {len(summary['missing_bolts_enu'])} found, "
+          f"{len(summary['twin_missing_bolts_enu'])} in the twin's ground truth", file=sys.stderr)
     print(f"run {summary['state']}; {summary['artifacts']} artifacts; events {summary['events_received']}",
           file=sys.stderr)
     print(f"summary: {out / 'summary.json'}", file=sys.stderr)

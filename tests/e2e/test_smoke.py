@@ -38,8 +38,12 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
 
             with urllib.request.urlopen(f"http://127.0.0.1:{proc.metrics_port}/metrics", timeout=5) as r:
                 assert b"bridgeinspect_" in r.read()
+        stages = ["PIPELINE_STAGE_GENERATE_TWIN", "PIPELINE_STAGE_SIMULATE_CAPTURE",
+                  "PIPELINE_STAGE_SAMPLE_POINT_CLOUD", "PIPELINE_STAGE_FIND_MISSING_BOLTS",
+                  "PIPELINE_STAGE_BUILD_REPORT"]
         code = demo.run_demo(http=f"http://127.0.0.1:{stack.gateway.http_port}", admin_key="e2e-admin-key",
-                             out=tmp_path / "out", photos=2)
+                             out=tmp_path / "out", photos=2, capture_size=(320, 240), stages=stages,
+                             sample_spacing_mm=4.0)
         summary = json.loads((tmp_path / "out" / "summary.json").read_text())
         assert code == 0, summary
         assert summary["state"] == "OPERATION_STATE_SUCCEEDED"
@@ -47,9 +51,16 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
         # Events arrived over SSE from Zenoh: the uploads' and the run's.
         assert summary["events_received"].get("upload_event", 0) >= 2
         assert summary["events_received"].get("run_event", 0) >= len(summary["stages"])
-        for stage in summary["stages"]:
-            assert stage["state"] in ("OPERATION_STATE_SUCCEEDED", "OPERATION_STATE_SKIPPED"), stage
-            if stage["state"] == "OPERATION_STATE_SKIPPED":
-                assert stage["skip_reason"], stage
+        states = {s["stage"]: s["state"] for s in summary["stages"]}
+        for stage in stages[:4]:
+            assert states[stage] == "OPERATION_STATE_SUCCEEDED", summary["stages"]
+        # bolt-tda, run by the pipeline on the cloud sampled from the capture, finds the twin's missing bolts
+        # of the photographed span where its ground truth puts them (the capture covers span 0 only).
+        truth, found = summary["twin_missing_bolts_enu"], summary["missing_bolts_enu"]
+        assert truth and found, summary
+        import numpy as np
+
+        recovered = [t for t in truth if min(np.linalg.norm(np.subtract(t, f)) for f in found) < 0.010]
+        assert len(recovered) >= 2, (truth, found)
     finally:
         stack.down()

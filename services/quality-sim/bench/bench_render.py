@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import cv2
 import numpy as np
 import pycolmap
-from bridgeinspect.quality_sim.datasets import plan
+
+from bridgeinspect.quality_sim.datasets import lock_exposure, plan
 from bridgeinspect.quality_sim.render.raycaster import Renderer
 from bridgeinspect.quality_sim.twin.bridges import build_bridge
 
@@ -50,21 +52,25 @@ def main() -> None:
     ap.add_argument("--views", type=int, default=6)
     a = ap.parse_args()
     result: dict = {}
-    shots = plan("girder-span", seed=0)
+    shots = lock_exposure(plan("girder-span", seed=0))
     r = Renderer(build_bridge(shots[0].params, shots[0].bridge_seed), lighting=shots[0].lighting)
     r.render(shots[0].camera, shots[0].pose, shots[0].settings)  # warm-up (ray cache, textures)
     sel = shots[:: max(len(shots) // a.frames, 1)][: a.frames]
     t0 = time.perf_counter()
+    c0 = time.process_time()
     rays = 0
     for s in sel:
         rays += r.render(s.camera, s.pose, s.settings).rays_cast
     dt = time.perf_counter() - t0
     result["girder_span_fps"] = round(len(sel) / dt, 3)
+    result["cpu_s_per_frame"] = round((time.process_time() - c0) / len(sel), 3)
+    result["load_average_1min"] = round(os.getloadavg()[0], 2)
+    result["cpus"] = os.cpu_count()
     result["rays_per_s"] = round(rays / dt)
     result["rays_per_frame"] = round(rays / len(sel))
-    print(f"girder-span 1024x768: {result['girder_span_fps']} frames/s, {result['rays_per_s']:.3g} rays/s ({result['rays_per_frame']} rays/frame)")
+    print(f"girder-span 1024x768: {result['girder_span_fps']} frames/s ({result['cpu_s_per_frame']} CPU s/frame, load {result['load_average_1min']}), {result['rays_per_s']:.3g} rays/s ({result['rays_per_frame']} rays/frame)")
     for name in ("splice-plate", "girder-span"):
-        shots = plan(name, seed=0)
+        shots = lock_exposure(plan(name, seed=0))
         rr = r if name == "girder-span" else Renderer(build_bridge(shots[0].params, shots[0].bridge_seed), lighting=shots[0].lighting)
         start = len(shots) // 3
         imgs = [rr.render(s.camera, s.pose, s.settings).image for s in shots[start : start + a.views]]

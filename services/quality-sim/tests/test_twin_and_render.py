@@ -8,6 +8,7 @@ from datetime import datetime
 
 import numpy as np
 import pytest
+
 from bridgeinspect.quality_sim.datasets import generate, splice_plate_poses
 from bridgeinspect.quality_sim.render.cameras import camera_from_preset, look_at
 from bridgeinspect.quality_sim.render.exif import exif_bytes, jpeg_bytes, read_exif
@@ -141,3 +142,30 @@ def test_georeference_round_trip(bench_bridge):
     p = np.array([[10.0, -20.0, 5.0], [0.0, 0.0, 0.0]])
     assert np.allclose(g.wgs84_to_enu(g.enu_to_wgs84(p)), p, atol=1e-6)
     assert np.allclose(g.enu_to_wgs84(np.zeros(3))[0], [g.latitude_deg, g.longitude_deg, g.height_m], atol=1e-9)
+
+
+def test_point_cloud_sees_only_what_the_cameras_see(tmp_path, bench_bridge, renderer):
+    from bridgeinspect.quality_sim.pointclouds import read_ply, sample_point_cloud, write_ply
+
+    cam = camera_from_preset("generic", width=320, height=240)
+    poses = splice_plate_poses(bench_bridge, count=8)
+    pc = sample_point_cloud(bench_bridge, cam, poses, density=8000.0, noise_m=0.0005, outlier_fraction=0.02, seed=1, renderer=renderer, max_range_m=2.5)
+    assert len(pc) > 3000
+    assert abs(pc.outlier.mean() - 0.02) < 0.005
+    assert (pc.element_id[pc.outlier] == -1).all() and (pc.element_id[~pc.outlier] >= 0).all()
+    conn = next(c for c in bench_bridge.connections if c.kind == "web_splice")
+    n = conn.normal / np.linalg.norm(conn.normal)
+    inl = ~pc.outlier
+    on_conn = inl & (pc.element_id == conn.element_id)
+    assert on_conn.sum() > 500
+    assert ((pc.normals[on_conn] @ n) < -0.9).sum() == 0  # the far plate's outer face is never seen
+    bolts = {int(b) for b in pc.bolt_id[inl] if b >= 0}
+    present = {i for i in conn.bolt_ids if bench_bridge.bolts[i].present}
+    assert len(bolts & present) >= 30 and not bolts & (set(conn.bolt_ids) - present)
+    # every inlier is in front of some camera and near the twin's surface (noise only)
+    hit = renderer.cast(pc.points[inl][:200] + pc.normals[inl][:200] * 0.05, -pc.normals[inl][:200].astype(np.float32))
+    assert np.median(np.abs(hit.t - 0.05)) < 0.002
+    write_ply(pc, tmp_path / "pc.ply")
+    back = read_ply(tmp_path / "pc.ply")
+    assert np.array_equal(back.points, pc.points) and np.array_equal(back.bolt_id, pc.bolt_id)
+    assert np.array_equal(back.colors, pc.colors) and np.array_equal(back.outlier, pc.outlier)

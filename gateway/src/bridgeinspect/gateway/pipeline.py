@@ -87,11 +87,9 @@ def _geo(inputs: StageInputs) -> common_pb2.GeoReference | None:
 
 
 def _twin_source(inputs: StageInputs) -> qs.TwinSource | Skip:
+    """The bridge's twin by its spec: quality-sim rebuilds it deterministically (and caches it)."""
     if not inputs.bridge.HasField("synthetic_twin"):
         return Skip("the bridge is not a synthetic digital twin")
-    twin = inputs.output(Stage.PIPELINE_STAGE_GENERATE_TWIN)
-    if twin is not None and twin.HasField("ground_truth"):  # type: ignore[attr-defined]
-        return qs.TwinSource(ground_truth=twin.ground_truth)  # type: ignore[attr-defined]
     return qs.TwinSource(spec=inputs.bridge.synthetic_twin)
 
 
@@ -190,6 +188,11 @@ def build_sample_point_cloud(inputs: StageInputs) -> pb_message.Message | Skip:
     if isinstance(source, Skip):
         return source
     req = qs.SamplePointCloudRequest(twin=source, options=inputs.spec.sample_point_cloud)
+    twin = inputs.output(Stage.PIPELINE_STAGE_GENERATE_TWIN)
+    if not len(req.options.element_ids) and not req.options.HasField("crop") and twin is not None:
+        # Photogrammetry-density clouds of a whole bridge are huge: by default sample the bolted plates,
+        # which is what bolt-tda and the mapper's connection work need.
+        req.options.element_ids.extend(sorted({c.element_id for c in twin.summary.connections}))  # type: ignore[attr-defined]
     sim = inputs.output(Stage.PIPELINE_STAGE_SIMULATE_CAPTURE)
     plan = _flight_plan(inputs)
     if sim is not None and sim.HasField("cameras_ground_truth"):  # type: ignore[attr-defined]

@@ -88,9 +88,10 @@ def qgc_plans(plan: Plan) -> dict[str, dict]:
     docs = {}
     for m in plan.missions:
         home = plan.frame.to_wgs84(plan.to_enu(m.home))[0]
-        items = []
+        items: list[dict[str, object]] = []
 
-        def item(cmd: int, params: list[float | None], frame: int = MAV_FRAME_MISSION) -> None:
+        def item(cmd: int, params: list[float | None], frame: int = MAV_FRAME_MISSION,
+                 items: list[dict[str, object]] = items) -> None:
             items.append({"type": "SimpleItem", "autoContinue": True, "command": cmd, "doJumpId": len(items) + 1,
                           "frame": frame, "params": params})
 

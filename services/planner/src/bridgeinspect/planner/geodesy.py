@@ -138,16 +138,19 @@ def build_region(region_uv: FloatArray, piers_uv: list[FloatArray], exclusions_u
 
 
 def inside_any(points_uv: FloatArray, polygons: list[Polygon], margin: float) -> NDArray[np.bool_]:
-    """True for points inside any polygon inflated by `margin` metres."""
+    """True for points closer than `margin` metres to (or inside) any polygon.
+
+    Exact distances, not a buffered polygon: a buffer approximates its rounded corners by chords, which lets
+    points a fraction of a millimetre inside the margin through.
+    """
     out = np.zeros(len(points_uv), bool)
     if not polygons:
         return out
     import shapely
 
-    grown = [p.buffer(margin) for p in polygons]
     pts = shapely.points(np.asarray(points_uv)[:, :2])
-    for g in grown:
-        out |= shapely.contains(g, pts)
+    for poly in polygons:
+        out |= shapely.distance(poly, pts) < margin
     return out
 
 

@@ -40,6 +40,7 @@ class Shot:
     pose: Pose
     settings: RenderSettings
     lighting: Lighting
+    group: int = 0  # exposure group (one flight line): one locked exposure per group and bridge
 
 
 def splice_plate_poses(bridge: Bridge, *, count: int = 168, distance: float = 1.4) -> list[Pose]:
@@ -64,26 +65,43 @@ def splice_plate_poses(bridge: Bridge, *, count: int = 168, distance: float = 1.
     return poses
 
 
-def girder_span_poses(bridge: Bridge, *, span: int = 0, spacing: float = 1.2, offset: float = 3.0) -> list[Pose]:
-    """Planner-style path for one span: underside lines per bay looking up, then both sides, obliquely."""
+def girder_span_poses(bridge: Bridge, *, span: int = 0, front_overlap: float = 0.75, offset: float = 3.0,
+                      sensor_along_mm: float = 8.8, focal_mm: float = 8.8, spacing: float | None = None,
+                      with_groups: bool = False) -> list[Pose] | tuple[list[Pose], list[int]]:  # fmt: skip
+    """Planner-style path for one span: underside lines per bay looking up, then both sides, obliquely.
+
+    Waypoint spacing follows the planner's rule, footprint x (1 - front overlap), with the footprint
+    along the row = distance to the inspected surface x sensor size along the row / focal length
+    (`spacing` overrides it). Each flight line is one exposure group.
+    """
     p = bridge.params
     x0 = float(sum(p.span_lengths[:span]))
     x1 = x0 + p.span_lengths[span]
     zb = p.soffit_height - p.girder_depth
-    xs = np.arange(x0 + 1.0, x1 - 1.0 + 1e-9, spacing)
     loc: list[tuple[np.ndarray, np.ndarray]] = []
+    groups: list[int] = []
     ys = np.linspace(-p.deck_width / 2 + 1.0, p.deck_width / 2 - 1.0, max(p.girder_count, 2))
     bays = (ys[:-1] + ys[1:]) / 2
+    z_under = zb - offset + 1.5
+    d_under = p.soffit_height - z_under
+    step_under = spacing or d_under * sensor_along_mm / focal_mm * (1 - front_overlap)
+    xs = np.arange(x0 + 1.0, x1 - 1.0 + 1e-9, step_under)
     for bi, yb in enumerate(bays):
         line = xs if bi % 2 == 0 else xs[::-1]
         for x in line:
-            loc.append((np.array([x, yb, zb - offset + 1.5]), np.array([x + 0.8, yb + 0.6, p.soffit_height])))
-    for sgn in (-1, 1):
-        line = xs if sgn < 0 else xs[::-1]
+            loc.append((np.array([x, yb, z_under]), np.array([x + 0.8, yb + 0.6, p.soffit_height])))
+            groups.append(bi)
+    d_side = offset + 1.5 + 1.0
+    step_side = spacing or d_side * sensor_along_mm / focal_mm * (1 - front_overlap)
+    xs_side = np.arange(x0 + 1.0, x1 - 1.0 + 1e-9, step_side)
+    for k, sgn in enumerate((-1, 1)):
+        line = xs_side if sgn < 0 else xs_side[::-1]
         for x in line:
             yc = sgn * (p.deck_width / 2 + offset + 1.5)
             loc.append((np.array([x, yc, zb + 0.3]), np.array([x + 0.5, sgn * (p.deck_width / 2 - 1.0), zb + p.girder_depth * 0.4])))
-    return [look_at(bridge.to_enu(e[None])[0], bridge.to_enu(t[None])[0]) for e, t in loc]
+            groups.append(len(bays) + k)
+    poses = [look_at(bridge.to_enu(e[None])[0], bridge.to_enu(t[None])[0]) for e, t in loc]
+    return (poses, groups) if with_groups else poses
 
 
 def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int) -> list[Pose]:
@@ -124,11 +142,11 @@ def plan(name: str, *, seed: int = 0, small: bool = False, width: int = 1024, he
         params = preset("default")
         bridge = build_bridge(params, seed)
         cam = camera_from_preset("phantom4pro", width=width, height=height)
-        poses = girder_span_poses(bridge, spacing=6.0 if small else 1.2)
+        poses, groups = girder_span_poses(bridge, spacing=6.0 if small else None, with_groups=True)
         if small:
-            poses = poses[:8]
+            poses, groups = poses[:8], groups[:8]
         light = Lighting()
-        return [Shot(i, params, seed, cam, pz, replace(settings, seed=seed * 100000 + i), light) for i, pz in enumerate(poses)]
+        return [Shot(i, params, seed, cam, pz, replace(settings, seed=seed * 100000 + i), light, g) for i, (pz, g) in enumerate(zip(poses, groups, strict=True))]
     if name in ("detector-train", "detector-val"):
         fam = "train" if name == "detector-train" else "val"
         base = seed * 1000 + (0 if fam == "train" else 500_000)
@@ -193,6 +211,21 @@ def render_shot(shot: Shot, out: Path, *, gps_sigma: tuple[float, float] = (1.0,
     }  # fmt: skip
 
 
+def lock_exposure(shots: list[Shot]) -> list[Shot]:
+    """One metered exposure per (bridge, exposure group), as a drone with locked exposure per flight
+    line would have; shots that already carry an exposure keep it."""
+    out = list(shots)
+    groups: dict[tuple, list[int]] = {}
+    for i, sh in enumerate(shots):
+        if sh.settings.exposure_ev is None:
+            groups.setdefault((sh.params, sh.bridge_seed, sh.lighting, sh.group), []).append(i)
+    for (params, seed, light, _g), idx in groups.items():
+        ev = _renderer(params, seed, light).meter(shots[idx[0]].camera, [shots[i].pose for i in idx])
+        for i in idx:
+            out[i] = replace(shots[i], settings=replace(shots[i].settings, exposure_ev=ev))
+    return out
+
+
 def _job(args: tuple[Shot, str, bool]) -> dict:
     shot, out, depth = args
     return render_shot(shot, Path(out), save_depth=depth)
@@ -200,13 +233,15 @@ def _job(args: tuple[Shot, str, bool]) -> dict:
 
 def generate(
     name: str, out: Path, *, seed: int = 0, small: bool = False, workers: int = 1, depth: bool = False,
-    progress: Callable[[Iterator[dict], int], Iterator[dict]] | None = None,
+    progress: Callable[[Iterator[dict], int], Iterator[dict]] | None = None, width: int = 1024, height: int = 768,
+    limit: int | None = None,
 ) -> Path:
-    """Write the named dataset into `out`; renders in `workers` processes."""
+    """Write the named dataset into `out` (the first `limit` shots when given); renders in `workers` processes."""
     out = Path(out)
     for sub in ("images", "labels", "labels_yolo", *(["depth"] if depth else [])):
         (out / sub).mkdir(parents=True, exist_ok=True)
-    shots = plan(name, seed=seed, small=small)
+    shots = plan(name, seed=seed, small=small, width=width, height=height)
+    shots = lock_exposure(shots[:limit] if limit else shots)
     for s in sorted({(sh.params, sh.bridge_seed) for sh in shots}, key=lambda x: x[1]):
         sub = out if len({sh.bridge_seed for sh in shots}) == 1 else out / "twins" / f"bridge_{s[1]}"
         write_twin(build_bridge(s[0], s[1]), sub)

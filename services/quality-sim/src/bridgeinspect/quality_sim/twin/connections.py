@@ -148,3 +148,33 @@ def emit_plate(
     holes = [Hole(float(a), float(b), hole_radius) for a, b in holes_uv]
     verts, faces = perforated_plate(origin, u, v, width=width, height=height, thickness=thickness, holes=holes)
     builder.add(verts, faces, element=element, material=material)
+
+
+@dataclass(frozen=True)
+class ConnectionBox:
+    """An oriented box around a connection's plates: where its point cloud lies (local ENU metres)."""
+
+    centre: FloatArray
+    axes: FloatArray  # 3x3, columns: along the bolt rows, across them, the plate normal (towards the heads)
+    half_extents: FloatArray  # metres along each axis
+
+
+def connection_box(connection: Connection, bolts: list[Bolt], *, margin_m: float = 0.08,
+                   depth_m: float = 0.06) -> ConnectionBox:
+    """The plate region of a connection from its bolt centres, padded by the plate's edge margin."""
+    n = np.asarray(connection.normal, float)
+    n = n / np.linalg.norm(n)
+    pts = np.array([bolts[i].centre for i in connection.bolt_ids], float)
+    centre = pts.mean(0) if len(pts) else np.asarray(connection.centre, float)
+    flat = (pts - centre) - np.outer((pts - centre) @ n, n)
+    if len(pts) >= 2 and np.linalg.norm(flat) > 0:
+        u = np.linalg.svd(flat, full_matrices=False)[2][0]
+    else:
+        u = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = u - (u @ n) * n
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    axes = np.column_stack([u, v, n])
+    local = flat @ axes[:, :2] if len(pts) else np.zeros((1, 2))
+    half = np.array([np.abs(local[:, 0]).max() + margin_m, np.abs(local[:, 1]).max() + margin_m, depth_m])
+    return ConnectionBox(centre=centre, axes=axes, half_extents=half)
