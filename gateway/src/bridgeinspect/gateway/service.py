@@ -3,24 +3,13 @@
 from __future__ import annotations
 
 import logging
-import signal
 import threading
 
 import grpc
 import uvicorn
 
-from bridgeinspect.core.bus import BusConfig, EventBus
-from bridgeinspect.core.logs import configure_logging
 from bridgeinspect.core.operations import OperationSpec
-from bridgeinspect.core.server import (
-    Runtime,
-    ServiceApp,
-    ServiceDefinition,
-    _retry,
-    build_server,
-    settings_or_exit,
-)
-from bridgeinspect.core.storage import ArtifactStore
+from bridgeinspect.core.server import Companion, Runtime, ServiceApp, ServiceDefinition, run_service
 from bridgeinspect.gateway.grpc_api import add_gateway_services
 from bridgeinspect.gateway.http_api import create_app
 from bridgeinspect.gateway.pipeline import PipelineRunner
@@ -79,35 +68,27 @@ DEFINITION = ServiceDefinition(
 )
 
 
-def build_http(app: ServiceApp) -> uvicorn.Server:
-    settings: GatewaySettings = app.runtime.settings  # type: ignore[assignment]
-    api = create_app(gateway_context(app.runtime), app.runtime.operations)
-    config = uvicorn.Config(api, host=settings.http_host, port=settings.http_port, log_level="warning",
-                            access_log=False, lifespan="off")
-    return uvicorn.Server(config)
+class HttpApi(Companion):
+    """The HTTP API and web viewer, served by uvicorn on its own thread beside the gRPC server."""
+
+    def __init__(self, app: ServiceApp) -> None:
+        settings: GatewaySettings = app.runtime.settings  # type: ignore[assignment]
+        api = create_app(gateway_context(app.runtime), app.runtime.operations)
+        config = uvicorn.Config(api, host=settings.http_host, port=settings.http_port, log_level="warning",
+                                access_log=False, lifespan="off")
+        self.server = uvicorn.Server(config)
+        self.thread = threading.Thread(target=self.server.run, name="http", daemon=True)
+        self.address = f"{settings.http_host}:{settings.http_port}"
+
+    def start(self) -> None:
+        self.thread.start()
+        log.info("http serving", extra={"fields": {"http": self.address}})
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(10)
 
 
 def run(argv: list[str] | None = None) -> int:
     """Serve gRPC and HTTP until SIGTERM; in-flight calls finish, runs resume on the next start."""
-    settings = settings_or_exit(DEFINITION)
-    configure_logging(SERVICE, settings.instance_id, settings.log_level)
-    store = ArtifactStore.from_settings(settings)
-    _retry("object store", store.ensure_bucket)
-    bus = EventBus(BusConfig.from_settings(settings))
-    app = build_server(DEFINITION, settings, store=store, bus=bus)
-    http = build_http(app)
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    http_thread = threading.Thread(target=http.run, name="http", daemon=True)
-    http_thread.start()
-    app.start()
-    log.info("http serving", extra={"fields": {"http": f"{settings.http_host}:{settings.http_port}"}})
-    stop.wait()
-    http.should_exit = True
-    app.stop()
-    http_thread.join(10)
-    bus.close()
-    return 0
-
-
+    return run_service(DEFINITION, argv, companion=HttpApi)

@@ -269,19 +269,38 @@ def settings_or_exit(definition: ServiceDefinition) -> ServiceSettings:
         raise SystemExit(2) from None
 
 
-def run_service(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
-    """Process entry point: read settings, connect to storage and events, serve until SIGTERM."""
+class Companion:
+    """Something a service process runs beside its gRPC server (the gateway's HTTP API, say)."""
+
+    def start(self) -> None:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        raise NotImplementedError
+
+
+def run_service(definition: ServiceDefinition, argv: list[str] | None = None, *,
+                companion: Callable[[ServiceApp], Companion] | None = None) -> int:
+    """Process entry point: read settings, connect to storage and events, serve until SIGTERM.
+
+    `companion` builds something to run beside the gRPC server; it starts first and stops first.
+    """
     settings = settings_or_exit(definition)
     configure_logging(definition.name, settings.instance_id, settings.log_level)
     store = ArtifactStore.from_settings(settings)
     _retry("object store", store.ensure_bucket)
     bus = EventBus(BusConfig.from_settings(settings))
     app = build_server(definition, settings, store=store, bus=bus)
+    extra = companion(app) if companion is not None else None
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
+    if extra is not None:
+        extra.start()
     app.start()
     stop.wait()
+    if extra is not None:
+        extra.stop()
     app.stop()
     bus.close()
     return 0
