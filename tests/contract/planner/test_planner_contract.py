@@ -118,3 +118,47 @@ def test_plan_flight_bad_input_names_field(start_service, channel_to) -> None:
     info, _, _ = harness.expect_error(grpc.StatusCode.FAILED_PRECONDITION, harness.call, channel, SERVICE_NAME,
                                       "PlanFlight", project1(optimize=True))
     assert info.reason == "QUALITY_SIM_NOT_CONFIGURED"
+
+
+def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to, store) -> None:
+    """Closed-loop repair over gRPC: planner -> a real quality-sim process's EvaluatePlan, on a small bridge
+    (16 x 6 m, one pier) against its 20-element block model."""
+    import json as _json
+
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2
+
+    qs = start_service("quality-sim", "quality_sim")
+    proc = start_service("planner", "planner", BRIDGEINSPECT_QUALITY_SIM_TARGET=qs.address)
+    channel = channel_to(proc)
+    req = project1(optimize=True, skip_exports=True, optimize_options=planner_pb2.OptimizeOptions(
+        evaluation=quality_sim_pb2.EvaluatePlanOptions(target_element_count=20, ray_grid_columns=96)))
+    req.geometry.region.CopyFrom(_poly([(0, -3), (16, -3), (16, 3), (0, 3)]))
+    del req.geometry.piers[:]
+    req.geometry.piers.append(_poly([(7.2, -2.7), (8.8, -2.7), (8.8, 2.7), (7.2, 2.7)]))
+    op = _wait(channel, harness.call(channel, SERVICE_NAME, "PlanFlight", req))
+    assert op.HasField("response"), op.error
+    resp = planner_pb2.PlanFlightResponse()
+    op.response.Unpack(resp)
+    o = resp.optimization
+    before, after = o.summary_before, o.summary_after
+    assert o.stop_reason == planner_pb2.OPTIMIZE_STOP_REASON_ALL_SATISFIED, o.unsatisfied_element_ids
+    assert o.iterations >= 1 and before.element_count == after.element_count >= 15 and not o.unsatisfied_element_ids
+    vis = lambda s: next(c.count for c in s.metrics[0].classes if c.quality_class == 3)  # noqa: E731
+    assert vis(after) >= vis(before)
+    for s in (before, after):
+        assert [m.metric for m in s.metrics] == [1, 2, 3]
+        for m in s.metrics:
+            assert sum(c.count for c in m.classes) == m.element_count
+    added = [w for w in resp.plan.waypoints if w.added_by_optimizer]
+    assert len(added) == o.added_waypoint_count == len(o.changed_waypoint_indices)
+    assert all(w.target_element_id for w in added)
+    assert (o.added_flight_time.seconds > 0) == (o.added_waypoint_count > 0)
+    final = _json.loads(store.get_bytes(o.final_evaluation.key))
+    inspection = [e for e in final["elements"] if e["in_roi"]]
+    assert inspection and all(e["visibility_class_name"] == "satisfactory" for e in inspection), \
+        [(e["element_id"], e["observations"]) for e in inspection if e["visibility_class_name"] != "satisfactory"]
+    assert final["summary"]["frame_count"] == sum(w.take_photo for w in resp.plan.waypoints)
+    print("optimize:", o.stop_reason, o.iterations, "iterations, +", o.added_waypoint_count, "waypoints, +",
+          o.added_flight_time.seconds, "s;", "before vis/res/ori satisfactory",
+          [next(c.count for c in m.classes if c.quality_class == 3) for m in before.metrics], "after",
+          [next(c.count for c in m.classes if c.quality_class == 3) for m in after.metrics])

@@ -5,7 +5,7 @@ from __future__ import annotations
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2
 from tests.contract import harness
 
-PENDING = {"EvaluatePlan": "quality evaluation"}
+PENDING: dict[str, str] = {}  # EvaluatePlan is built (issue 4)
 
 
 def test_quality_sim_contract(start_service, channel_to) -> None:
@@ -66,3 +66,74 @@ def test_simulate_capture_renders_jpegs_with_gps_and_labels(start_service, chann
         assert len(bolts) >= 20 and all(0 <= b.box.x_min_px < b.box.x_max_px <= 320 for b in bolts)
     assert any(c.object_class == common_pb2.OBJECT_CLASS_BOLT and c.instances >= 60 for c in resp.label_counts)
     assert store.get_bytes(resp.cameras_ground_truth.key)[:1] == b"{"
+
+
+def test_evaluate_plan_through_the_process(start_service, channel_to, store) -> None:
+    """A small plan (every 6th photo of PlanFlight's plan over the project-1 twin) against a 12-element block model
+    through the real process: Table 4 counts equal the library's, every artifact is in the store, bad thresholds
+    are INVALID_ARGUMENT naming the field."""
+    import uuid
+
+    import grpc
+
+    from bridgeinspect.common.v1 import domain_pb2
+    from bridgeinspect.planner import responses
+    from bridgeinspect.planner import service as planner_service
+    from bridgeinspect.planner.plan import make_plan
+    from bridgeinspect.planner.v1 import planner_pb2
+    from bridgeinspect.quality_sim import evaluation as ev
+    from bridgeinspect.quality_sim import plans, service
+
+    spec = quality_sim_pb2.TwinSpec(preset=quality_sim_pb2.TWIN_PRESET_SEED002_PROJECT_1)
+    geo = plans.twin_geometry(service.twin_from(quality_sim_pb2.TwinSource(spec=spec)))
+    params, frame, region, ops, home = planner_service._checked(planner_pb2.PlanFlightRequest(geometry=geo))
+    full = responses.flight_plan(make_plan(region, params, frame, operators=ops, home=home), geo)
+    plan = domain_pb2.FlightPlan()
+    plan.CopyFrom(full)
+    del plan.waypoints[:]
+    plan.waypoints.extend([w for w in full.waypoints if w.take_photo][::6])
+    req = quality_sim_pb2.EvaluatePlanRequest(
+        inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), flight_plan=plan,
+        prior_model=quality_sim_pb2.PriorModel(block_model_geometry=geo),
+        options=quality_sim_pb2.EvaluatePlanOptions(target_element_count=12, ray_grid_columns=96),
+    )  # fmt: skip
+    proc = start_service("quality-sim", "quality_sim")
+    channel = channel_to(proc)
+    name = "bridgeinspect.quality_sim.v1.QualitySimService"
+    bad = quality_sim_pb2.EvaluatePlanRequest()
+    bad.CopyFrom(req)
+    bad.request_id = str(uuid.uuid4())
+    bad.options.thresholds.orientation_satisfactory_max_deg = 60  # above the acceptable 45
+    _, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, harness.call, channel, name, "EvaluatePlan", bad)
+    assert "options.thresholds.orientation_satisfactory_max_deg" in fields
+    op = _follow(channel, harness.call(channel, name, "EvaluatePlan", req))
+    assert op.HasField("response"), op.error
+    resp = quality_sim_pb2.EvaluatePlanResponse()
+    op.response.Unpack(resp)
+    meta = quality_sim_pb2.EvaluatePlanMetadata()
+    op.metadata.Unpack(meta)
+    frames_n = len(plan.waypoints)
+    assert resp.summary.frame_count == frames_n == meta.frames_total == meta.frames_done
+    # the same evaluation with the library, in this process
+    model = ev.split_target_count(plans.block_model_of(geo, plans.georef_of(plan.georeference)), 12)
+    frames = plans.frames_of_poses([plans.waypoint_pose(w) for w in plan.waypoints], [str(w.index) for w in plan.waypoints])
+    lib = ev.evaluate(model, frames, plans.intrinsics_of(plan.camera), ray_grid_columns=96,
+                      roi_enu=plans.polygon_enu(geo.region, plans.georef_of(plan.georeference)))
+    assert resp.summary.element_count == len(resp.elements) == len(model.element_ids) and 10 <= len(resp.elements) <= 14
+    names = {quality_sim_pb2.QUALITY_CLASS_NOT_MET: "not_met", quality_sim_pb2.QUALITY_CLASS_ACCEPTABLE: "acceptable",
+             quality_sim_pb2.QUALITY_CLASS_SATISFACTORY: "satisfactory"}  # fmt: skip
+    for m, metric in zip(resp.summary.metrics, ev.METRICS, strict=True):
+        assert m.element_count == lib.summary[metric]["element_count"]
+        assert {names[c.quality_class]: c.count for c in m.classes} == {k: lib.summary[metric][k]["count"] for k in names.values()}
+    assert [e.observations for e in resp.elements] == [e.observations for e in lib.elements]
+    ground = [e for e in resp.elements if e.component_type == domain_pb2.COMPONENT_TYPE_GROUND]
+    assert ground and all(not e.in_region_of_interest and e.resolution_class == quality_sim_pb2.QUALITY_CLASS_NOT_EVALUATED for e in ground)
+    assert len(resp.renders) == 3
+    for r in resp.renders:
+        assert store.get_bytes(r.render_png.key)[:4] == b"\x89PNG"
+        assert store.get_bytes(r.mesh_ply.key)[:3] == b"ply"
+        assert r.mesh_gltf.size_bytes > 0
+    doc = __import__("json").loads(store.get_bytes(resp.evaluation_json.key))
+    assert doc["summary"]["frame_count"] == frames_n and len(doc["elements"]) == len(resp.elements)
+    assert store.get_bytes(resp.elements_csv.key).startswith(b"element_id,")
+    assert resp.rays_cast == lib.rays_cast

@@ -156,29 +156,36 @@ def build_generate_twin(inputs: StageInputs) -> pb_message.Message | Skip:
 
 
 def build_plan_flight(inputs: StageInputs) -> pb_message.Message | Skip:
-    if not len(inputs.bridge.geometry.region.vertices):
-        return Skip("the bridge has no geometry (region polygon) to plan over")
-    return planner_pb2.PlanFlightRequest(geometry=inputs.bridge.geometry, options=inputs.spec.plan_flight)
+    """The bridge's geometry, or for a synthetic twin without one the outline GENERATE_TWIN derived from it."""
+    geometry = inputs.bridge.geometry
+    if not len(geometry.region.vertices):
+        twin = inputs.output(Stage.PIPELINE_STAGE_GENERATE_TWIN)
+        if twin is not None and len(twin.summary.geometry.region.vertices):  # type: ignore[attr-defined]
+            geometry = twin.summary.geometry  # type: ignore[attr-defined]
+        else:
+            return Skip("the bridge has no geometry (region polygon) to plan over, and no twin outline")
+    return planner_pb2.PlanFlightRequest(geometry=geometry, options=inputs.spec.plan_flight)
 
 
 def build_evaluate_plan(inputs: StageInputs) -> pb_message.Message | Skip:
+    """The planned flight against the twin (by its spec) for synthetic bridges, else the plan's block model."""
     plan = _flight_plan(inputs)
     if plan is None:
         return Skip("no flight plan from the plan_flight stage")
     req = qs.EvaluatePlanRequest(flight_plan=plan, options=inputs.spec.evaluate_plan)
-    twin = inputs.output(Stage.PIPELINE_STAGE_GENERATE_TWIN)
-    if twin is not None and twin.HasField("ground_truth"):  # type: ignore[attr-defined]
-        req.prior_model.twin.CopyFrom(qs.TwinSource(ground_truth=twin.ground_truth))  # type: ignore[attr-defined]
+    if inputs.bridge.HasField("synthetic_twin"):
+        req.prior_model.twin.CopyFrom(qs.TwinSource(spec=inputs.bridge.synthetic_twin))
     return req
 
 
 def build_simulate_capture(inputs: StageInputs) -> pb_message.Message | Skip:
+    """Along the planned flight when the run asks for it; else the twin's built-in one-span path."""
     source = _twin_source(inputs)
     if isinstance(source, Skip):
         return source
     req = qs.SimulateCaptureRequest(twin=source, options=inputs.spec.simulate_capture)
     plan = _flight_plan(inputs)
-    if plan is not None:
+    if plan is not None and inputs.spec.capture_along_flight_plan:
         req.flight_plan.CopyFrom(plan)
     return req
 

@@ -3,16 +3,20 @@
 The servicer checks each request (contract-level rules, then service rules naming the field) and starts
 a long-running operation; the handlers convert the messages into the pure library's dataclasses, run it,
 upload the outputs through the operation context (under the operation's prefix, removed on failure or
-cancel) and return the response. EvaluatePlan lands with issue 4.
+cancel) and return the response. EvaluatePlan grades a flight plan or pose list against an a-priori model
+(seed 002 Table 4) with the `evaluation` library; flight plans become camera poses through `plans`.
 """
 
 from __future__ import annotations
 
+import csv
 import dataclasses
+import io
 import json
 import time
 from datetime import UTC, datetime, timedelta
 from functools import lru_cache
+from pathlib import Path
 
 import grpc
 import numpy as np
@@ -21,6 +25,7 @@ from google.protobuf import json_format
 from scipy.spatial.transform import Rotation
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.errors import bad_field
 from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import Pending, start_operation, with_pending
@@ -28,6 +33,8 @@ from bridgeinspect.core.validation import Violations, check_request
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2_grpc
 
+from . import evaluation as ev
+from . import plans
 from .datasets import CLASSES, generate, girder_span_poses
 from .pointclouds import sample_point_cloud, write_ply
 from .render.cameras import SENSORS, Camera, Pose, camera_from_preset, look_at, scaled
@@ -40,7 +47,7 @@ from .twin.georef import Georeference
 from .twin.groundtruth import write_twin
 
 SERVICE = "quality-sim"
-PENDING = {"EvaluatePlan": Pending("pre-flight visual quality evaluation of a plan (seed 002 Table 4)", 4)}
+PENDING: dict[str, Pending] = {}  # every RPC is built
 
 PRESETS = {0: "default", 1: "default", 2: "concrete-beam", 3: "seed002-project1", 4: "seed002-project2", 5: "benchmark-35"}
 CAMERA_PRESETS = {"": "phantom4pro", "dji-phantom-4-pro": "phantom4pro", "dji-mavic-3-enterprise": "mavic3e",
@@ -115,10 +122,8 @@ def pose_from(p: common_pb2.CameraPose) -> Pose:
 
 
 def pose_from_waypoint(w: domain_pb2.Waypoint) -> Pose:
-    h, pt = np.radians(w.heading_deg), np.radians(w.gimbal_pitch_deg)
-    eye = np.array([w.position_enu.x, w.position_enu.y, w.position_enu.z])
-    fwd = np.array([np.sin(h) * np.cos(pt), np.cos(h) * np.cos(pt), np.sin(pt)])
-    return look_at(eye, eye + fwd)
+    """The planner's convention: heading / gimbal pitch -> world-to-camera (image right = the heading's right)."""
+    return plans.waypoint_pose(w)
 
 
 def pose_message(pose: Pose, bridge: Bridge) -> common_pb2.CameraPose:
@@ -191,12 +196,116 @@ def _check_twin(v: Violations, twin: pb.TwinSource, field: str) -> None:
         v.add(f"{field}.spec.parameters.span_lengths_m", "every span must be positive")
 
 
+def _check_geometry(v: Violations, g: domain_pb2.BridgeGeometry, field: str) -> None:
+    if len(g.region.vertices) < 3:
+        v.add(f"{field}.region.vertices", "at least 3 vertices")
+    for i, poly in enumerate(g.piers):
+        if len(poly.vertices) < 3:
+            v.add(f"{field}.piers[{i}].vertices", "at least 3 vertices")
+    if not g.deck_bottom_height_m > 0:
+        v.add(f"{field}.deck_bottom_height_m", "must be positive")
+    if not g.deck_bottom_height_m < g.deck_top_height_m:
+        v.add(f"{field}.deck_bottom_height_m", "must be below deck_top_height_m")
+    for i, poly in enumerate([g.region, *g.piers]):
+        for k, p in enumerate(poly.vertices):
+            if not (-90 <= p.latitude_deg <= 90 and -180 <= p.longitude_deg <= 180):
+                name = "region" if i == 0 else f"piers[{i - 1}]"
+                v.add(f"{field}.{name}.vertices[{k}]", "latitude in [-90, 90], longitude in [-180, 180]")
+
+
+def resolved_thresholds(t: pb.QualityThresholds) -> ev.Thresholds:
+    d = ev.Thresholds()
+    return ev.Thresholds(
+        t.visibility_acceptable_min_observations or d.visibility_acceptable,
+        t.visibility_satisfactory_min_observations or d.visibility_satisfactory,
+        t.resolution_satisfactory_max_mm_per_px or d.resolution_satisfactory_mm,
+        t.resolution_acceptable_max_mm_per_px or d.resolution_acceptable_mm,
+        t.orientation_satisfactory_max_deg or d.orientation_satisfactory_deg,
+        t.orientation_acceptable_max_deg or d.orientation_acceptable_deg,
+    )
+
+
+def _check_evaluate(v: Violations, req: pb.EvaluatePlanRequest) -> None:
+    which = req.WhichOneof("viewpoints")
+    if which is None:
+        v.add("viewpoints", "required: one of flight_plan, flight_plan_artifact or viewpoint_list")
+    elif which == "flight_plan":
+        if not plans.photo_waypoints(req.flight_plan):
+            v.add("flight_plan.waypoints", "at least one waypoint with take_photo")
+        if req.flight_plan.HasField("camera") and not plans.known_camera(req.flight_plan.camera):
+            v.add("flight_plan.camera", "intrinsics (width, height, fx) or a known preset")
+    elif which == "flight_plan_artifact" and not req.flight_plan_artifact.key:
+        v.add("flight_plan_artifact.key", "required: a flight plan JSON artifact (role flight_plan)")
+    elif which == "viewpoint_list":
+        if not req.viewpoint_list.viewpoints:
+            v.add("viewpoint_list.viewpoints", "at least one viewpoint")
+        if req.viewpoint_list.HasField("camera") and not plans.known_camera(req.viewpoint_list.camera):
+            v.add("viewpoint_list.camera", "intrinsics (width, height, fx) or a known preset")
+    src = req.prior_model.WhichOneof("source")
+    if src == "twin":
+        _check_twin(v, req.prior_model.twin, "prior_model.twin")
+    elif src == "mesh":
+        key = req.prior_model.mesh.key
+        if not key:
+            v.add("prior_model.mesh.key", "required: a PLY, OBJ or glTF mesh artifact")
+        elif not key.lower().endswith(plans.MESH_SUFFIXES):
+            v.add("prior_model.mesh.key", f"a mesh file ending in one of {', '.join(plans.MESH_SUFFIXES)}")
+    elif src == "block_model_geometry":
+        _check_geometry(v, req.prior_model.block_model_geometry, "prior_model.block_model_geometry")
+    elif which == "viewpoint_list" or (which == "flight_plan" and not req.flight_plan.HasField("geometry")):
+        v.add("prior_model", "required: the viewpoints carry no bridge geometry to build a block model from")
+    o = req.options
+    if o.element_split not in pb.ElementSplit.values():
+        v.add("options.element_split", "unknown element split")
+    if not 0 <= o.target_element_count <= 2000:
+        v.add("options.target_element_count", "in [0, 2000] (0 means 45)")
+    for f in ("min_visible_pixels", "workers"):
+        if getattr(o, f) < 0:
+            v.add(f"options.{f}", "not negative (0 means the default)")
+    if o.ray_grid_columns < 0 or o.ray_grid_columns > MAX_IMAGE_PX:
+        v.add("options.ray_grid_columns", f"in [0, {MAX_IMAGE_PX}] (0 means 192)")
+    if o.max_depth_m < 0:
+        v.add("options.max_depth_m", "not negative (0 means 200 m)")
+    if o.HasField("region_of_interest") and len(o.region_of_interest.vertices) < 3:
+        v.add("options.region_of_interest.vertices", "at least 3 vertices")
+    t = o.thresholds
+    names = ("visibility_acceptable_min_observations", "visibility_satisfactory_min_observations",
+             "resolution_satisfactory_max_mm_per_px", "resolution_acceptable_max_mm_per_px",
+             "orientation_satisfactory_max_deg", "orientation_acceptable_max_deg")
+    bad = False
+    for f in names:
+        if getattr(t, f) < 0:
+            v.add(f"options.thresholds.{f}", "not negative (0 means the Table 4 default)")
+            bad = True
+    for f in ("orientation_satisfactory_max_deg", "orientation_acceptable_max_deg"):
+        if getattr(t, f) > 90:
+            v.add(f"options.thresholds.{f}", "at most 90 degrees")
+            bad = True
+    if not bad:
+        r = resolved_thresholds(t)
+        if r.visibility_acceptable > r.visibility_satisfactory:
+            v.add("options.thresholds.visibility_acceptable_min_observations",
+                  f"must not exceed visibility_satisfactory_min_observations ({r.visibility_satisfactory})")
+        if r.resolution_satisfactory_mm > r.resolution_acceptable_mm:
+            v.add("options.thresholds.resolution_satisfactory_max_mm_per_px",
+                  f"must not exceed resolution_acceptable_max_mm_per_px ({r.resolution_acceptable_mm})")
+        if r.orientation_satisfactory_deg > r.orientation_acceptable_deg:
+            v.add("options.thresholds.orientation_satisfactory_max_deg",
+                  f"must not exceed orientation_acceptable_max_deg ({r.orientation_acceptable_deg})")
+
+
 # --- servicer ----------------------------------------------------------------------------------------
 class QualitySimServicer(with_pending(quality_sim_pb2_grpc.QualitySimServiceServicer, service=SERVICE, pending=PENDING)):  # type: ignore[misc]
     """Validates each request and hands it to the operation manager."""
 
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
+
+    def EvaluatePlan(self, request: pb.EvaluatePlanRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+        v = check_request(request, service=SERVICE)
+        _check_evaluate(v, request)
+        v.raise_if_any()
+        return start_operation(self.runtime, request, service=SERVICE)
 
     def SimulateCapture(self, request: pb.SimulateCaptureRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
         v = check_request(request, service=SERVICE)
@@ -346,6 +455,7 @@ def generate_twin(ctx: OperationContext, req: pb.GenerateTwinRequest) -> pb.Gene
     resp.summary.bolt_count = len(bridge.bolts)
     resp.summary.triangle_count = bridge.mesh.face_count
     resp.summary.connections.extend(connection_regions(bridge))
+    resp.summary.geometry.CopyFrom(plans.twin_geometry(bridge))  # what PlanFlight plans over
     for bolt in bridge.bolts:
         if not bolt.present:
             resp.summary.missing_bolts.add(
@@ -460,8 +570,172 @@ def sample_cloud(ctx: OperationContext, req: pb.SamplePointCloudRequest) -> pb.S
     return resp
 
 
+# --- EvaluatePlan ------------------------------------------------------------------------------------------
+METRIC_ENUM = {"visibility": pb.QUALITY_METRIC_VISIBILITY, "resolution": pb.QUALITY_METRIC_RESOLUTION,
+               "orientation": pb.QUALITY_METRIC_ORIENTATION}
+CLASS_ENUM = {"not_met": pb.QUALITY_CLASS_NOT_MET, "acceptable": pb.QUALITY_CLASS_ACCEPTABLE,
+              "satisfactory": pb.QUALITY_CLASS_SATISFACTORY}
+
+
+def _evaluation_inputs(ctx: OperationContext, req: pb.EvaluatePlanRequest):  # noqa: ANN202
+    """Frames, intrinsics, the plan's ENU frame (or None) and its bridge geometry (or None)."""
+    which = req.WhichOneof("viewpoints")
+    if which == "viewpoint_list":
+        vl = req.viewpoint_list
+        poses = [pose_from(x.pose) for x in vl.viewpoints]
+        ids = [x.viewpoint_id or str(i) for i, x in enumerate(vl.viewpoints)]
+        frame = plans.georef_of(vl.georeference) if vl.HasField("georeference") else None
+        return plans.frames_of_poses(poses, ids), plans.intrinsics_of(vl.camera if vl.HasField("camera") else None), frame, None
+    plan = req.flight_plan
+    if which == "flight_plan_artifact":
+        try:
+            plan = json_format.Parse(ctx.store.get_bytes(req.flight_plan_artifact.key).decode(), domain_pb2.FlightPlan(),
+                                     ignore_unknown_fields=True)  # fmt: skip
+        except json_format.ParseError as exc:
+            raise bad_field("flight_plan_artifact", f"not a flight plan JSON: {exc}", service=SERVICE) from None
+        if not plans.photo_waypoints(plan):
+            raise bad_field("flight_plan_artifact", "the plan has no waypoint with take_photo", service=SERVICE)
+    wps = plans.photo_waypoints(plan)
+    frames = plans.frames_of_poses([plans.waypoint_pose(w) for w in wps], [str(w.index) for w in wps])
+    frame = plans.georef_of(plan.georeference) if plan.HasField("georeference") else None
+    geometry = plan.geometry if plan.HasField("geometry") and len(plan.geometry.region.vertices) >= 3 else None
+    return frames, plans.intrinsics_of(plan.camera if plan.HasField("camera") else None), frame, geometry
+
+
+def _prior_model(ctx: OperationContext, req: pb.EvaluatePlanRequest, frame, geometry):  # noqa: ANN001, ANN202
+    """(model, the model's ENU frame or None) of the request's prior model."""
+    src = req.prior_model.WhichOneof("source")
+    if src == "twin":
+        bridge = twin_from(req.prior_model.twin)
+        return ev.model_from_twin(bridge), bridge.params.georef
+    if src == "mesh":
+        ref = req.prior_model.mesh
+        path = ctx.work_dir() / ("prior" + Path(ref.key).suffix.lower())
+        path.write_bytes(ctx.store.get_bytes(ref.key))
+        try:
+            model = plans.mesh_model(path, own_elements=req.options.element_split == pb.ELEMENT_SPLIT_MODEL_ELEMENTS)
+        except ValueError as exc:
+            raise bad_field("prior_model.mesh", str(exc), service=SERVICE) from None
+        return model, frame
+    geo = req.prior_model.block_model_geometry if src == "block_model_geometry" else geometry
+    if geo is None:
+        raise bad_field("prior_model", "required: the flight plan carries no bridge geometry", service=SERVICE)
+    f = frame or plans.geometry_frame(geo)
+    return plans.block_model_of(geo, f), f
+
+
+def _element_message(e: ev.ElementEvaluation) -> pb.ElementEvaluation:
+    vec = lambda a: common_pb2.Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2]))  # noqa: E731
+    return pb.ElementEvaluation(
+        element_id=e.element_id, component_type=plans.component_type(e.component), in_region_of_interest=e.in_roi,
+        area_m2=e.area_m2, centroid_enu=vec(e.centroid), normal_enu=vec(e.normal), observations=e.observations,
+        visible_pixels=e.visible_pixels, best_resolution_mm_per_px=e.best_resolution_mm,
+        best_resolution_frame=e.best_resolution_frame, best_resolution_depth_m=e.best_resolution_depth_m,
+        best_orientation_deg=e.best_orientation_deg, best_orientation_frame=e.best_orientation_frame,
+        visibility_class=e.visibility_class, resolution_class=e.resolution_class, orientation_class=e.orientation_class,
+    )  # fmt: skip
+
+
+def summary_message(s: dict) -> pb.EvaluationSummary:
+    """evaluation.summary dict -> EvaluationSummary (Table 4)."""
+    out = pb.EvaluationSummary(element_count=s["element_count"], frame_count=s["frame_count"],
+                               region_of_interest_element_count=s["region_of_interest_element_count"],
+                               all_satisfactory=bool(s["all_satisfactory"]))  # fmt: skip
+    for metric, enum in METRIC_ENUM.items():
+        m = out.metrics.add(metric=enum, element_count=s[metric]["element_count"])
+        for name, cls in CLASS_ENUM.items():
+            m.classes.add(quality_class=cls, count=s[metric][name]["count"], percent=s[metric][name]["percent"])
+    return out
+
+
+def _elements_csv(result: ev.Evaluation) -> bytes:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["element_id", "component", "in_roi", "area_m2", "cx", "cy", "cz", "observations", "visible_pixels",
+                "best_resolution_mm_per_px", "best_resolution_frame", "best_resolution_depth_m", "best_orientation_deg",
+                "best_orientation_frame", "visibility", "resolution", "orientation"])  # fmt: skip
+    for e in result.elements:
+        w.writerow([e.element_id, e.component, int(e.in_roi), f"{e.area_m2:.4f}", *(f"{x:.3f}" for x in e.centroid), e.observations,
+                    e.visible_pixels, f"{e.best_resolution_mm:.4f}", e.best_resolution_frame, f"{e.best_resolution_depth_m:.3f}",
+                    f"{e.best_orientation_deg:.3f}", e.best_orientation_frame, ev.CLASS_NAMES[e.visibility_class],
+                    ev.CLASS_NAMES[e.resolution_class], ev.CLASS_NAMES[e.orientation_class]])  # fmt: skip
+    return buf.getvalue().encode()
+
+
+def evaluate_plan(ctx: OperationContext, req: pb.EvaluatePlanRequest) -> pb.EvaluatePlanResponse:
+    o = req.options
+    meta: pb.EvaluatePlanMetadata = ctx.metadata  # type: ignore[assignment]
+    ctx.progress("viewpoints", 1, "reading the viewpoints")
+    frames, cam, frame, geometry = _evaluation_inputs(ctx, req)
+    ctx.progress("model", 3, "building the a-priori model")
+    model, model_frame = _prior_model(ctx, req, frame, geometry)
+    frame = frame or model_frame
+    if o.element_split != pb.ELEMENT_SPLIT_MODEL_ELEMENTS:
+        ctx.progress("split", 6, f"splitting the model into about {o.target_element_count or 45} elements")
+        model = ev.split_target_count(model, o.target_element_count or 45)
+    ctx.check_cancelled()
+    roi = None
+    roi_poly = o.region_of_interest if o.HasField("region_of_interest") else (
+        geometry.region if geometry is not None else (
+            req.prior_model.block_model_geometry.region if req.prior_model.WhichOneof("source") == "block_model_geometry" else None))
+    if roi_poly is not None and frame is not None:
+        roi = plans.polygon_enu(roi_poly, frame)
+    meta.frames_total, meta.element_count = len(frames), len(model.element_ids)
+
+    def progress(done: int, total: int) -> None:
+        ctx.check_cancelled()
+        meta.frames_done = done
+        ctx.progress("cast", 10 + 70 * done / max(total, 1), f"frame {done} of {total}", done=done, total=total)
+
+    result = ev.evaluate(model, frames, cam, thresholds=resolved_thresholds(o.thresholds),
+                         min_visible_pixels=o.min_visible_pixels or 500, ray_grid_columns=o.ray_grid_columns or 192,
+                         full_resolution=o.full_resolution, max_depth_m=o.max_depth_m or 200.0, roi_enu=roi,
+                         excluded_ids=tuple(o.excluded_element_ids), workers=o.workers, progress=progress)  # fmt: skip
+    resp = pb.EvaluatePlanResponse(elements=[_element_message(e) for e in result.elements], summary=summary_message(result.summary),
+                                   rays_cast=result.rays_cast)  # fmt: skip
+    resp.evaluation_duration.FromTimedelta(timedelta(seconds=result.duration_s))
+    ctx.progress("write", 82, "per-element table and summary")
+    doc = {"summary": result.summary, "frame": "local ENU metres; x_cam = R x + t (OpenCV)",
+           "camera": dataclasses.asdict(cam), "duration_s": result.duration_s, "rays_cast": result.rays_cast,
+           "thresholds": dataclasses.asdict(resolved_thresholds(o.thresholds)),
+           "elements": [{**{k: v for k, v in dataclasses.asdict(e).items() if k not in ("centroid", "normal")},
+                         "centroid": e.centroid.round(4).tolist(), "normal": e.normal.round(5).tolist(),
+                         **{f"{m}_class_name": ev.CLASS_NAMES[getattr(e, f"{m}_class")] for m in ev.METRICS}}
+                        for e in result.elements]}  # fmt: skip
+    resp.evaluation_json.CopyFrom(ctx.put_json(doc, "evaluation.json", role="quality_evaluation"))
+    resp.elements_csv.CopyFrom(ctx.put_bytes(_elements_csv(result), "evaluation_elements.csv", role="quality_elements_csv",
+                                             media_type="text/csv"))  # fmt: skip
+    rng = np.random.default_rng(0)
+    palette = rng.integers(40, 230, (len(model.element_ids), 3)).astype(np.uint8)
+    work = ctx.work_dir()
+    ev.write_coloured_ply(model, palette[model.face_element], work / "elements.ply")
+    resp.elements_mesh.CopyFrom(ctx.put_file(work / "elements.ply", "evaluation_elements.ply", role="evaluation_elements_mesh",
+                                             media_type="application/x-ply"))  # fmt: skip
+    if not o.skip_renders:
+        centres = np.array([f.centre for f in frames]) if frames else None
+        for k, metric in enumerate(ev.METRICS):
+            ctx.check_cancelled()
+            ctx.progress("renders", 85 + 5 * k, f"{metric} mesh and render")
+            colours = ev.face_colours(model, result, metric)
+            r = pb.MetricRenders(metric=METRIC_ENUM[metric])
+            ply = work / f"quality_{metric}.ply"
+            ev.write_coloured_ply(model, colours, ply)
+            r.mesh_ply.CopyFrom(ctx.put_file(ply, f"quality_{metric}.ply", role=f"quality_{metric}_ply", media_type="application/x-ply"))
+            glb = work / f"quality_{metric}.glb"
+            if plans.write_gltf(model, colours, glb):
+                r.mesh_gltf.CopyFrom(ctx.put_file(glb, f"quality_{metric}.glb", role=f"quality_{metric}_gltf",
+                                                  media_type="model/gltf-binary"))  # fmt: skip
+            png = ev.render_png(model, result, metric, frame_centres=centres)
+            r.render_png.CopyFrom(ctx.put_bytes(png, f"quality_{metric}.png", role=f"quality_{metric}_png", media_type="image/png"))
+            resp.renders.append(r)
+    s = result.summary
+    ctx.progress("done", 100, "; ".join(f"{m}: " + "/".join(str(s[m][c]["count"]) for c in CLASS_ENUM) for m in ev.METRICS))
+    return resp
+
+
 def register(server: grpc.Server, runtime: Runtime) -> None:
     ops = runtime.operations
+    ops.register(OperationSpec(pb.EvaluatePlanRequest, pb.EvaluatePlanResponse, pb.EvaluatePlanMetadata, evaluate_plan, resumable=True))
     ops.register(OperationSpec(pb.SimulateCaptureRequest, pb.SimulateCaptureResponse, pb.SimulateCaptureMetadata, simulate_capture))
     ops.register(OperationSpec(pb.GenerateTwinRequest, pb.GenerateTwinResponse, pb.GenerateTwinMetadata, generate_twin, resumable=True))
     ops.register(OperationSpec(pb.GenerateDatasetRequest, pb.GenerateDatasetResponse, pb.GenerateDatasetMetadata, generate_dataset))
