@@ -94,6 +94,20 @@ def _cluster_1d(x: np.ndarray, gap_m: float) -> np.ndarray:
     return np.array([g.mean() for g in np.split(xs, cuts)])
 
 
+def _merge_close(x: np.ndarray, lines: np.ndarray, min_gap_m: float) -> np.ndarray:
+    """Merge neighbouring lines closer than ``min_gap_m``: the mean of the coordinates ``x`` of both."""
+    out = [float(v) for v in np.sort(lines)]
+    while len(out) >= 2:
+        gaps = np.diff(out)
+        k = int(np.argmin(gaps))
+        if gaps[k] >= min_gap_m:
+            break
+        lo, hi = out[k] - min_gap_m, out[k + 1] + min_gap_m
+        sel = x[(x >= lo) & (x <= hi)]
+        out[k: k + 2] = [float(sel.mean()) if len(sel) else 0.5 * (out[k] + out[k + 1])]
+    return np.array(out)
+
+
 def _extend_axis(lines: np.ndarray, extra: np.ndarray, *, tol_m: float, pitch_range_m: tuple[float, float]) -> np.ndarray:
     """Add hole coordinates as new lines where a bolt line could be.
 
@@ -164,8 +178,10 @@ def fit_grid(
     grid = BoltGrid(ang, np.zeros(0), np.zeros(0))
     ab = grid.rotate(bolts_uv) if len(bolts_uv) else np.zeros((0, 2))
     hab = grid.rotate(holes_uv) if len(holes_uv) else np.zeros((0, 2))
-    cols = _cluster_1d(ab[:, 0], tol_m)
-    rows = _cluster_1d(ab[:, 1], tol_m)
+    # Bolt lines closer than half the minimum pitch are one line seen twice (head centres biased by partial
+    # views); a spurious close pair would set a tiny pitch and let voids off the pattern add lines.
+    cols = _merge_close(ab[:, 0], _cluster_1d(ab[:, 0], tol_m), 0.5 * pitch_range_m[0])
+    rows = _merge_close(ab[:, 1], _cluster_1d(ab[:, 1], tol_m), 0.5 * pitch_range_m[0])
     cols = _extend_axis(cols, hab[:, 0], tol_m=tol_m, pitch_range_m=pitch_range_m)
     rows = _extend_axis(rows, hab[:, 1], tol_m=tol_m, pitch_range_m=pitch_range_m)
     return BoltGrid(ang, cols, rows)

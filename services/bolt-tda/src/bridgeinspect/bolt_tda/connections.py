@@ -54,6 +54,7 @@ class AnalysisOptions:
     grid_tol_m: float = 0.02
     pitch_range_m: tuple[float, float] = (0.06, 0.15)  # EN 1993-1-8 minimum pitch is 2.2 d0 (48-57 mm)
     seed: int = 0
+    plate_normal_hint: tuple[float, float, float] | None = None  # ENU, away from the member: picks the front sheet
 
     @property
     def scale_cap_m(self) -> float:
@@ -326,6 +327,7 @@ def analyse_connection(
         points, connection_id=connection_id, min_points=opts.min_points, max_points=opts.max_points,
         voxel_m=opts.voxel_m, ransac_threshold_m=opts.ransac_threshold_m, ransac_iterations=opts.ransac_iterations,
         outlier_k=opts.outlier_k, outlier_std_ratio=opts.outlier_std_ratio, band_m=opts.band_m, seed=opts.seed,
+        normal_hint=None if opts.plate_normal_hint is None else np.asarray(opts.plate_normal_hint, float),
     )
     t1 = time.perf_counter()
     res = analyse_prepared(prep, connection_id=connection_id, options=opts, enu_to_wgs84=enu_to_wgs84)

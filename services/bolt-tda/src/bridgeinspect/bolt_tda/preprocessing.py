@@ -84,12 +84,85 @@ class Plane:
         return self.origin + uv[:, :1] * self.u + uv[:, 1:2] * self.v + np.reshape(h, (-1, 1)) * self.normal
 
 
-def fit_plane_ransac(
-    points: np.ndarray, *, threshold_m: float = 0.003, iterations: int = 200, seed: int = 0
-) -> tuple[Plane, np.ndarray]:
-    """RANSAC plane of the dominant planar surface (the plate's front face); returns it and its inlier mask.
+def _refine(points: np.ndarray, inl: np.ndarray, threshold_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares plane of the inliers, twice with a residual-scaled threshold: (centre, normal, inliers)."""
+    for _ in range(2):
+        c = points[inl].mean(axis=0)
+        _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
+        normal = vt[2]
+        res = (points - c) @ normal
+        sigma = 1.4826 * float(np.median(np.abs(res[inl])))
+        inl = np.abs(res) < max(threshold_m, 4 * sigma)
+    c = points[inl].mean(axis=0)
+    _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
+    return c, vt[2], inl
 
-    The normal is oriented so that most off-plane points (the proud bolt heads) have positive height.
+
+def _fill(uv: np.ndarray, cell_m: float) -> tuple[float, float]:
+    """(area of the convex hull, fraction of it covered by occupied cells of side ``cell_m``) of 2D points."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    if len(uv) < 10:
+        return 0.0, 0.0
+    try:
+        area = float(ConvexHull(uv).volume)
+    except QhullError:
+        return 0.0, 0.0
+    cells = len(np.unique(np.floor(uv / cell_m).astype(np.int64), axis=0))
+    return area, min(cells * cell_m**2 / max(area, 1e-12), 1.0)
+
+
+def parallel_sheets(
+    points: np.ndarray, centre: np.ndarray, normal: np.ndarray, inliers: np.ndarray, *,
+    min_offset_m: float = 0.008, max_offset_m: float = 0.1, cell_m: float = 0.01,
+) -> list[tuple[float, np.ndarray]]:
+    """Other plate-sized sheets parallel to a fitted plane: (height, mask) each, nearest first.
+
+    A twin or photogrammetry region often holds several parallel layers: the cover plate on the far face of a
+    web splice, the member behind a plate, the inner plates of a flange splice. A sheet is a 5 mm height slab,
+    at least ``min_offset_m`` off the plane, whose points fill their own convex hull (>= 65 % of it in occupied
+    ``cell_m`` cells, where bolt heads and nuts, separate discs, fill far less) over at least a quarter of
+    the plane's hull area, with at least a fifth as many points as the plane.
+    """
+    u = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][0]
+    v = np.cross(normal, u)
+    rel = points - centre
+    h, uv = rel @ normal, np.column_stack([rel @ u, rel @ v])
+    plane_area, _ = _fill(uv[inliers], cell_m)
+    n_plane = int(inliers.sum())
+    edges = np.arange(-max_offset_m, max_offset_m + 1e-9, 0.001)
+    counts, _ = np.histogram(h, edges)
+    win = np.convolve(counts, np.ones(5, int), mode="same")  # points within +-2.5 mm of each bin centre
+    mid = 0.5 * (edges[:-1] + edges[1:])
+    out: list[tuple[float, np.ndarray]] = []
+    order = np.argsort(-win)
+    taken = np.zeros(len(mid), bool)
+    for k in order:
+        if win[k] < max(n_plane // 5, 50):
+            break
+        if taken[k] or abs(mid[k]) < min_offset_m:
+            continue
+        taken[max(k - 10, 0): k + 11] = True  # one sheet per 1 cm of height
+        m = np.abs(h - mid[k]) <= 0.0025
+        area, fill = _fill(uv[m], cell_m)
+        if fill >= 0.65 and area >= 0.25 * plane_area:
+            out.append((float(mid[k]), m))
+    return sorted(out, key=lambda t: abs(t[0]))
+
+
+def fit_plane_ransac(
+    points: np.ndarray, *, threshold_m: float = 0.003, iterations: int = 200, seed: int = 0,
+    normal_hint: np.ndarray | None = None,
+) -> tuple[Plane, np.ndarray]:
+    """RANSAC plane of the plate's front face; returns it and its inlier mask.
+
+    Layer selection: when the region holds other parallel plate-sized sheets (see :func:`parallel_sheets`),
+    the front face is the outermost sheet: the one furthest along ``normal_hint`` (the plate normal pointing
+    away from the member, when the caller knows it), else the dominant plane if the other sheets all lie on
+    one side of it. The normal then points away from the other sheets. With a single sheet the normal is
+    oriented so that what stands close in front of the plate (washers and heads, up to 30 mm) outweighs what
+    lies close behind it; the hint does not override that, so a plate seen only from its nut side is analysed
+    from that side.
     """
     rng = np.random.default_rng(seed)
     n = len(points)
@@ -102,19 +175,39 @@ def fit_plane_ransac(
     offsets = np.einsum("ij,ij->i", normals, tri[ok, 0])
     # Score all hypotheses at once on the subsample: inlier counts.
     dist = np.abs(sample @ normals.T - offsets[None, :])
-    best = int(np.argmax((dist < threshold_m).sum(axis=0)))
+    score = (dist < threshold_m).sum(axis=0)
+    if normal_hint is not None and np.linalg.norm(normal_hint) > 0:
+        # The caller knows the plate's normal: only planes within 30 degrees of it (a plate edge strip or a
+        # perpendicular member is not the plate), unless none is.
+        hint = np.asarray(normal_hint, float) / np.linalg.norm(normal_hint)
+        aligned = np.abs(normals @ hint) >= np.cos(np.radians(30.0))
+        if aligned.any():
+            score = np.where(aligned, score, -1)
+    best = int(np.argmax(score))
     inl = np.abs(points @ normals[best] - offsets[best]) < threshold_m
-    # Least-squares refinement on the inliers, twice, with a residual-scaled threshold.
-    for _ in range(2):
-        c = points[inl].mean(axis=0)
-        _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
-        normal = vt[2]
-        res = (points - c) @ normal
-        sigma = 1.4826 * float(np.median(np.abs(res[inl])))
-        inl = np.abs(res) < max(threshold_m, 4 * sigma)
-    c = points[inl].mean(axis=0)
-    _, _, vt = np.linalg.svd(points[inl] - c, full_matrices=False)
-    normal, u = vt[2], vt[0]
+    c, normal, inl = _refine(points, inl, threshold_m)
+    sheets = parallel_sheets(points, c, normal, inl)
+    oriented = False
+    if sheets:
+        stack = [inl] + [m for _, m in sheets]  # the dominant plane first, then the other sheets
+        heights = np.array([0.0] + [t for t, _ in sheets])
+        hint = None if normal_hint is None else np.asarray(normal_hint, float)
+        if hint is not None and abs(hint @ normal) > 0.5 * np.linalg.norm(hint) > 0:
+            k = int(np.argmax(np.sign(hint @ normal) * heights))  # the outermost sheet along the hint
+        elif (heights > 0).any() and (heights < 0).any():
+            # The dominant plane lies between other sheets: the outer sheet with more points.
+            hi, lo = int(np.argmax(heights)), int(np.argmin(heights))
+            k = hi if stack[hi].sum() >= stack[lo].sum() else lo
+        else:
+            k = 0
+        if k > 0:
+            c, normal, inl = _refine(points, stack[k], threshold_m)
+        # The normal points away from the rest of the stack (the member and the far layers lie behind).
+        others = np.array([(points[m].mean(axis=0) - c) @ normal for j, m in enumerate(stack) if j != k])
+        if (others > 0).sum() > (others < 0).sum():
+            normal = -normal
+        oriented = True
+    u = np.linalg.svd(points[inl] - c, full_matrices=False)[2][0]
     h = (points - c) @ normal
     # Bolt heads stand proud on the camera side. Count what stands well off the plane *inside* the plate:
     # the plate's own edges (up to its thickness deep, all along its perimeter) and the member seen through
@@ -124,7 +217,9 @@ def fit_plane_ransac(
     lo_a, hi_a = np.percentile(a[inl], [1, 99])
     lo_b, hi_b = np.percentile(b[inl], [1, 99])
     inner = (a > lo_a + 0.015) & (a < hi_a - 0.015) & (b > lo_b + 0.015) & (b < hi_b - 0.015)
-    if np.sum(inner & (h > 0.006)) < np.sum(inner & (h < -0.006)):
+    # Only what is close: a nut side or a member 30 mm or more behind must not outweigh the heads.
+    near = np.abs(h) < 0.03
+    if not oriented and np.sum(inner & near & (h > 0.006)) < np.sum(inner & near & (h < -0.006)):
         normal = -normal
     v = np.cross(normal, u)
     sigma = 1.4826 * float(np.median(np.abs((points[inl] - c) @ normal)))
@@ -206,12 +301,14 @@ def prepare_connection(
     band_m: float | None = None,
     max_proud_m: float = 0.12,
     seed: int = 0,
+    normal_hint: np.ndarray | None = None,
 ) -> PreparedConnection:
     """Validate, clean, fit the plate plane, crop to the plate and split by height (metres throughout).
 
     Clouds above ``max_points`` are voxel-downsampled to about that many points so that memory per
     connection stays bounded whatever the input density. ``band_m`` overrides the plate layer's half thickness
-    (default: 4 plane-residual sigmas, clipped to 2.5-6 mm).
+    (default: 4 plane-residual sigmas, clipped to 2.5-6 mm). ``normal_hint`` (the plate normal pointing away
+    from the member, e.g. a region's ``plate_normal``) picks the front face among parallel sheets.
     """
     pts = validate_points(points, connection_id=connection_id, min_points=min_points)
     n_input = len(pts)
@@ -224,7 +321,8 @@ def prepare_connection(
     if len(pts) < min_points:
         raise PointCloudError(connection_id, f"too few points after outlier removal: {len(pts)} < {min_points}",
                               kind="too_few_points")
-    plane, inliers = fit_plane_ransac(pts, threshold_m=ransac_threshold_m, iterations=ransac_iterations, seed=seed)
+    plane, inliers = fit_plane_ransac(pts, threshold_m=ransac_threshold_m, iterations=ransac_iterations, seed=seed,
+                                      normal_hint=normal_hint)
     if inliers.sum() < min_points // 2:
         raise PointCloudError(connection_id, "no plate plane found (too few coplanar points)", kind="no_plane")
     band = plate_band_m(plane) if band_m is None else float(band_m)

@@ -150,14 +150,21 @@ def analysis_options(req: pb.FindMissingBoltsRequest) -> AnalysisOptions:
 
 def connection_options(base: AnalysisOptions, req: pb.FindMissingBoltsRequest,
                        region: domain_pb2.ConnectionRegion | None) -> AnalysisOptions:
-    """Per-connection options: a known bolt diameter d sets the hole range to (d + 1, d + 4) mm unless given."""
+    """Per-connection options: a known bolt diameter d sets the hole range to (d + 1, d + 4) mm unless given;
+    the region's ``plate_normal`` (away from the member) picks the plate's front face among parallel sheets."""
     ident = req.options.identification
-    if region is None or region.bolt_diameter_mm <= 0:
+    if region is None:
         return base
-    d = region.bolt_diameter_mm
-    lo = ident.expected_hole_diameter_min_mm or d + 1.0
-    hi = ident.expected_hole_diameter_max_mm or d + 4.0
-    return replace(base, hole_diameter_range_m=(lo * MM, max(lo, hi) * MM))
+    changes: dict[str, object] = {}
+    n = region.plate_normal
+    if region.HasField("plate_normal") and math.isfinite(n.x + n.y + n.z) and (n.x, n.y, n.z) != (0.0, 0.0, 0.0):
+        changes["plate_normal_hint"] = (n.x, n.y, n.z)
+    if region.bolt_diameter_mm > 0:
+        d = region.bolt_diameter_mm
+        lo = ident.expected_hole_diameter_min_mm or d + 1.0
+        hi = ident.expected_hole_diameter_max_mm or d + 4.0
+        changes["hole_diameter_range_m"] = (lo * MM, max(lo, hi) * MM)
+    return replace(base, **changes) if changes else base
 
 
 # -- regions ------------------------------------------------------------------------------------------------
