@@ -60,7 +60,7 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
         assert truth and found, summary
         import numpy as np
 
-        recovered = [t for t in truth if min(np.linalg.norm(np.subtract(t, f)) for f in found) < 0.010]
-        assert len(recovered) >= 2, (truth, found)
+        recovered = [t for t in truth if min(np.linalg.norm(np.subtract(t, f)) for f in found) < 0.005]
+        assert len(recovered) >= 2, (truth, found)  # the two web-splice holes the capture sees
     finally:
         stack.down()

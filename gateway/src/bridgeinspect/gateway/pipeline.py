@@ -83,6 +83,9 @@ def _geo(inputs: StageInputs) -> common_pb2.GeoReference | None:
         return geometry.georeference
     if inputs.bridge.synthetic_twin.HasField("georeference"):
         return inputs.bridge.synthetic_twin.georeference
+    twin = inputs.output(Stage.PIPELINE_STAGE_GENERATE_TWIN)
+    if twin is not None and twin.summary.geometry.HasField("georeference"):  # type: ignore[attr-defined]
+        return twin.summary.geometry.georeference  # type: ignore[attr-defined]
     return None
 
 
@@ -129,14 +132,19 @@ def _camera_set(inputs: StageInputs) -> mapper_pb2.CameraSet | None:
 
 
 def _dense_cloud(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
+    """sfm's dense cloud; for a twin, the cloud sampled from it (in the twin's exact frame) comes first.
+
+    A cloud georegistered from EXIF GPS is off by the GPS error (metres), so the twin's connection regions
+    would not line up with it; until sfm's clouds are registered to the twin, the sampled one is used.
+    """
+    sampled = inputs.output(Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD)
+    if sampled is not None and sampled.HasField("point_cloud"):  # type: ignore[attr-defined]
+        return sampled.point_cloud  # type: ignore[attr-defined]
     recon = inputs.output(Stage.PIPELINE_STAGE_RECONSTRUCT)
     if recon is not None:
         for model in recon.models:  # type: ignore[attr-defined]
             if model.HasField("dense_ply"):
                 return model.dense_ply
-    sampled = inputs.output(Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD)
-    if sampled is not None and sampled.HasField("point_cloud"):  # type: ignore[attr-defined]
-        return sampled.point_cloud  # type: ignore[attr-defined]
     return None
 
 
@@ -620,6 +628,6 @@ def default_stages(bridge: gw.Bridge, has_images: bool) -> list[int]:
         stages = [s for s in stages if s not in (Stage.PIPELINE_STAGE_GENERATE_TWIN,
                                                   Stage.PIPELINE_STAGE_SIMULATE_CAPTURE,
                                                   Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD)]
-    if not len(bridge.geometry.region.vertices) and has_images:
+    if not len(bridge.geometry.region.vertices) and not bridge.HasField("synthetic_twin") and has_images:
         stages = [s for s in stages if s not in (Stage.PIPELINE_STAGE_PLAN_FLIGHT, Stage.PIPELINE_STAGE_EVALUATE_PLAN)]
     return stages
