@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from synthetic_captures import capture, true_mesh  # noqa: E402
+from synthetic_captures import capture  # noqa: E402
 
 from bridgeinspect.sfm import dense, surface  # noqa: E402
 from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse, umeyama  # noqa: E402
@@ -37,7 +37,7 @@ ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 
 
 def _dense_metrics(rec, cap, got) -> dict:  # noqa: ANN001
-    import open3d as o3d
+    from dense_truth import dense_metrics
 
     cen = camera_centres(rec)
     idx = [cap.names.index(got.image_ids[n]) for n in cen]
@@ -47,21 +47,9 @@ def _dense_metrics(rec, cap, got) -> dict:  # noqa: ANN001
         cloud = dense.densify(rec, got_dir(got), Path(d), dense.DenseOptions(neighbor_views=4, threads=2))
     cloud = surface.clean(cloud)
     seconds = time.perf_counter() - t0
-    mesh = true_mesh("splice-plate")
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh))
-    dist = scene.compute_distance(o3d.core.Tensor(cloud.points.astype(np.float32))).numpy()
-    # Completeness over the true surface seen by the cameras: sample the mesh near the dense cloud's extent.
-    samples = np.asarray(mesh.sample_points_uniformly(200000).points)
-    lo, hi = np.percentile(cloud.points, 2, axis=0), np.percentile(cloud.points, 98, axis=0)
-    inside = samples[np.all((samples >= lo) & (samples <= hi), axis=1)]
-    from scipy.spatial import cKDTree
-
-    near, _ = cKDTree(cloud.points).query(inside, k=1) if len(inside) else (np.zeros(0), None)
-    curve = {f"{mm}mm": float((dist < mm / 1000).mean()) for mm in (1, 2, 3, 5, 10, 20)}
-    return {"dense_seconds": seconds, "dense_points": len(cloud.points), "accuracy_within_5mm": curve["5mm"],
-            "accuracy_curve": curve, "completeness_5mm": float((near < 0.005).mean()) if len(near) else 0.0,
-            "median_error_mm": float(np.median(dist) * 1000)}
+    out = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
+    out["dense_seconds"] = seconds
+    return out
 
 
 def got_dir(got) -> Path:  # noqa: ANN001
@@ -114,18 +102,30 @@ def _colmap_cli(cap, work: Path) -> dict:  # noqa: ANN001
     steps = [
         ("feature_extraction", [exe, "feature_extractor", "--database_path", db, "--image_path", cap.images,
                                 "--ImageReader.camera_model", "RADIAL", "--ImageReader.single_camera", "1",
-                                "--SiftExtraction.peak_threshold", "0.004", "--SiftExtraction.use_gpu", "0"]),
-        ("matching", [exe, "exhaustive_matcher", "--database_path", db, "--SiftMatching.use_gpu", "0"]),
+                                "--SiftExtraction.peak_threshold", "0.004", "--SiftExtraction.max_num_features", "8192",
+                                "--SiftExtraction.max_image_size", "3200", "--SiftExtraction.num_threads", "2",
+                                "--SiftExtraction.use_gpu", "0"]),
+        ("matching", [exe, "exhaustive_matcher", "--database_path", db, "--SiftMatching.use_gpu", "0",
+                      "--SiftMatching.num_threads", "2"]),
         ("mapping", [exe, "mapper", "--database_path", db, "--image_path", cap.images, "--output_path", out,
-                     "--Mapper.init_min_num_inliers", "50", "--Mapper.abs_pose_min_num_inliers", "15"]),
+                     "--Mapper.init_min_num_inliers", "50", "--Mapper.abs_pose_min_num_inliers", "15",
+                     "--Mapper.num_threads", "2"]),
     ]
+    import resource
+
     for step, cmd in steps:
         t = time.perf_counter()
         r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
         times[step] = time.perf_counter() - t
         if r.returncode:
             return {"error": f"{step}: {r.stderr[-400:]}", "seconds": times}
-    return {"seconds": times}
+    import pycolmap
+
+    models = sorted((pycolmap.Reconstruction(str(p)) for p in out.iterdir() if p.is_dir()), key=lambda m: -m.num_reg_images())
+    reg = models[0].num_reg_images() if models else 0
+    return {"seconds": times, "models": len(models), "registered_largest": reg,
+            "mean_reprojection_error_px": models[0].compute_mean_reprojection_error() if models else None,
+            "peak_memory_bytes_children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}
 
 
 def main() -> None:

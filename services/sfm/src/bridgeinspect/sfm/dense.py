@@ -12,6 +12,7 @@ depth. Reference views' points are concatenated; duplicates are thinned in ``sur
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pycolmap
+
+RECTIFY_ALPHA = 1.0  # cv2.stereoRectify: keep all pixels of both views
+RECTIFIED_CANVAS = 1.5  # rectified image size / dense image size
 
 
 @dataclass(frozen=True)
@@ -29,7 +33,7 @@ class DenseOptions:
     max_triangulation_angle_deg: float = 45.0
     min_views: int = 3
     max_reprojection_error_px: float = 2.0
-    depth_tolerance: float = 0.003  # relative depth agreement between sources
+    depth_tolerance: float = 0.003  # relative depth agreement between sources (tighter keeps fewer, not better, points)
     threads: int = 0
     plane_sweep: bool = False
     cuda: bool = False
@@ -75,7 +79,9 @@ def _views(rec: pycolmap.Reconstruction, max_side: int) -> dict[int, _View]:
         else:
             fx, fy, cx, cy = p[:4]
             d = np.array(list(p[4:8]) + ([p[8]] if len(p) > 8 else []), float) if len(p) > 4 else np.zeros(4)
-        K = np.array([[fx * s, 0, (cx + 0.5) * s - 0.5], [0, fy * s, (cy + 0.5) * s - 0.5], [0, 0, 1.0]])
+        # COLMAP puts the centre of the first pixel at (0.5, 0.5), OpenCV at (0, 0): scale in COLMAP's
+        # convention, then shift half a pixel into OpenCV's (remap and SGBM index pixels from 0).
+        K = np.array([[fx * s, 0, cx * s - 0.5], [0, fy * s, cy * s - 0.5], [0, 0, 1.0]])
         pose = im.cam_from_world()
         out[iid] = _View(iid, im.name, K, d, np.asarray(pose.rotation.matrix(), float), np.asarray(pose.translation, float),
                          (round(cam.width * s), round(cam.height * s)), s)
@@ -132,9 +138,12 @@ def pair_points(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray
     """World points (N, 3) from one rectified pair with a left-right consistency check."""
     R_rel = src.R @ ref.R.T
     T_rel = src.t - R_rel @ ref.t
-    size = ref.size
-    R1, R2, P1, P2, _, _, _ = cv2.stereoRectify(ref.K, ref.dist, src.K, src.dist, size, R_rel, T_rel.reshape(3, 1), alpha=0,
-                                                flags=cv2.CALIB_ZERO_DISPARITY)
+    # alpha=1 keeps every pixel of both views in the rectified pair (alpha=0 crops to the common valid area
+    # and, for the oblique pairs of a close-range capture, throws most of the overlap away); the larger
+    # canvas keeps the rectified focal length near the original one.
+    size = (int(ref.size[0] * RECTIFIED_CANVAS), int(ref.size[1] * RECTIFIED_CANVAS))
+    R1, R2, P1, P2, _, _, _ = cv2.stereoRectify(ref.K, ref.dist, src.K, src.dist, ref.size, R_rel, T_rel.reshape(3, 1),
+                                                alpha=RECTIFY_ALPHA, newImageSize=size, flags=cv2.CALIB_ZERO_DISPARITY)
     vertical = abs(P2[1, 3]) > abs(P2[0, 3])
     b = P2[1, 3] if vertical else P2[0, 3]  # -f * baseline for a source to the right (below)
     if b > 0:
@@ -258,9 +267,14 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         if len(maps) < need:
             continue
         stack = np.stack(maps)
-        med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
-        agree = (np.abs(stack - med) <= options.depth_tolerance * med).sum(0)
-        fused = np.where(agree >= need, med, np.nan)
+        with warnings.catch_warnings():  # pixels no source saw are all-NaN columns
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
+        close = np.abs(stack - med) <= options.depth_tolerance * med
+        agree = close.sum(0)
+        # The mean of the agreeing sources' depths: less noise than one source, no outlier pulls it.
+        mean = np.where(close, stack, 0.0).sum(0) / np.maximum(agree, 1)
+        fused = np.where(agree >= need, mean, np.nan)
         clouds.append(_backproject(ref, fused, image(iid)))
     progress(len(refs), len(refs), "fused")
     if not clouds:

@@ -31,6 +31,9 @@ class Strategy(StrEnum):
 EXHAUSTIVE_BELOW = 60  # images
 GPS_SHARE_FOR_CLUSTERED = 0.8
 WITHIN_CLUSTER_EXHAUSTIVE_MAX = 80  # images; larger clusters match their spatial neighbours only
+# Spatial neighbours per image inside a large cluster (on top of the capture-order window): bounds the
+# matching time of a long flight (a 160-image span: about 2,000 pairs instead of 3,400 with 30).
+LARGE_CLUSTER_NEIGHBORS = 12
 
 
 @dataclass(frozen=True)
@@ -130,7 +133,8 @@ def gps_clustered_pairs(positions: np.ndarray, labels: np.ndarray, *, window: in
         if len(members) <= WITHIN_CLUSTER_EXHAUSTIVE_MAX:
             pairs.update((int(members[a]), int(members[b])) for a, b in exhaustive_pairs(len(members)))
         else:
-            local = spatial_pairs(positions[members], neighbors=spatial_neighbors, max_distance_m=spatial_max_distance_m)
+            local = spatial_pairs(positions[members], neighbors=min(spatial_neighbors, LARGE_CLUSTER_NEIGHBORS),
+                                  max_distance_m=spatial_max_distance_m)
             pairs.update((int(members[a]), int(members[b])) for a, b in local)
     # Neighbouring clusters also get their spatially closest cross pairs, so tracks link them.
     for c in np.unique(labels)[:-1]:

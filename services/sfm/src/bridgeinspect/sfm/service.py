@@ -247,7 +247,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "MODEL_SPLIT",
                            f"the images split into {len(models)} models of {sizes} images", service=SERVICE)
-    meta.images_registered = sum(m.reconstruction.num_reg_images() for m in models)
+    meta.images_registered = len(set().union(*(m.registered_names for m in models)))
     ctx.progress("georegistration", 77, f"{meta.images_registered} of {n} images registered in {len(models)} models")
 
     by_file = {im.file_name: im for im in got.images}
@@ -324,7 +324,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
     stats = quality.combined_stats([m.reconstruction for m in models])
     q = response.quality
     q.total_image_count = n
-    q.registered_image_count = int(stats["registered_images"])
+    q.registered_image_count = len(registered)  # distinct images: overlapping models share some
     q.model_count = len(models)
     q.mean_reprojection_error_px = stats["mean_reprojection_error_px"]
     q.mean_track_length = stats["mean_track_length"]

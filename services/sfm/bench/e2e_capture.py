@@ -1,0 +1,185 @@
+"""The gateway's Reconstruct input, end to end without gRPC: SimulateCapture of the twin's default path, then
+sfm's Reconstruct operation on exactly what the gateway sends (ImageViews with image refs, capture time,
+recorded position and camera_id "sim-camera"; the capture's FULL_OPENCV camera; the twin's georeference).
+
+Both operations run in-process with a local-folder store and a plain operation context. The capture is
+rendered once and cached (``BRIDGEINSPECT_SFM_CACHE``, default /tmp/bridgeinspect-sfm-cache). Usage:
+
+    python services/sfm/bench/e2e_capture.py [--width 640 --height 480 --seed 7 --count 0 --dense]
+
+The last printed line is one JSON object (time, registered, models, camera errors against the truth).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bridgeinspect.common.v1 import common_pb2
+
+CACHE = Path(os.environ.get("BRIDGEINSPECT_SFM_CACHE", "/tmp/bridgeinspect-sfm-cache"))
+
+
+class LocalStore:
+    """The subset of the artifact store the two operations use, on a local folder."""
+
+    def __init__(self, root: Path, read_also: Path | None = None) -> None:
+        self.root = root
+        self.read_also = read_also  # a second folder whose objects may be read (the capture's)
+
+    def _path(self, key: str) -> Path:
+        path = self.root / key
+        return path if path.exists() or self.read_also is None else self.read_also / key
+
+    def _ref(self, key: str, data: bytes, media_type: str, role: str) -> common_pb2.ArtifactRef:
+        path = self.root / key
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+        return common_pb2.ArtifactRef(key=key, sha256=hashlib.sha256(data).hexdigest(), size_bytes=len(data),
+                                      media_type=media_type, role=role)
+
+    def put_bytes(self, data: bytes, key: str, *, media_type: str = "", role: str = "") -> common_pb2.ArtifactRef:
+        return self._ref(key, data, media_type, role)
+
+    def put_json(self, obj: object, key: str, *, role: str = "") -> common_pb2.ArtifactRef:
+        return self._ref(key, json.dumps(obj).encode(), "application/json", role)
+
+    def put_file(self, path: Path, key: str, *, media_type: str | None = None, role: str = "") -> common_pb2.ArtifactRef:
+        return self._ref(key, Path(path).read_bytes(), media_type or "", role)
+
+    def get_bytes(self, key: str) -> bytes:
+        return self._path(key).read_bytes()
+
+    def download(self, ref: common_pb2.ArtifactRef, path: Path) -> None:
+        shutil.copyfile(self._path(ref.key), path)
+
+
+class Context:
+    """A plain operation context: progress printed every 10 %, never cancelled."""
+
+    def __init__(self, store: LocalStore, work: Path, metadata, prefix: str) -> None:  # noqa: ANN001
+        self.store, self._work, self.metadata, self.prefix = store, work, metadata, prefix
+        self.stages: dict[str, float] = {}
+        self._t0 = time.perf_counter()
+        self._last = -10.0
+
+    def work_dir(self) -> Path:
+        self._work.mkdir(parents=True, exist_ok=True)
+        return self._work
+
+    def check_cancelled(self) -> None:
+        pass
+
+    def progress(self, stage: str, percent: float, message: str = "", *, done: int = 0, total: int = 0) -> None:
+        self.stages.setdefault(stage, time.perf_counter() - self._t0)
+        if percent - self._last >= 10 or stage not in self.stages:
+            self._last = percent
+            print(f"  [{time.perf_counter() - self._t0:6.1f} s] {percent:5.1f} % {stage}: {message}", file=sys.stderr)
+
+    def put_bytes(self, data: bytes, name: str, *, role: str, media_type: str) -> common_pb2.ArtifactRef:
+        return self.store.put_bytes(data, self.prefix + name, media_type=media_type, role=role)
+
+    def put_json(self, obj: object, name: str, *, role: str) -> common_pb2.ArtifactRef:
+        return self.store.put_json(obj, self.prefix + name, role=role)
+
+    def put_file(self, path: Path, name: str, *, role: str, media_type: str | None = None) -> common_pb2.ArtifactRef:
+        return self.store.put_file(path, self.prefix + name, role=role, media_type=media_type)
+
+
+def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
+    """SimulateCapture of the default twin (its built-in girder-span path), cached; returns (store, response)."""
+    from bridgeinspect.quality_sim import service as qs_service
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+
+    root = CACHE / f"simulate-capture-default-s{seed}-{width}x{height}"
+    store = LocalStore(root)
+    done = root / "response.pb"
+    if done.exists():
+        return store, qs.SimulateCaptureResponse.FromString(done.read_bytes())
+    req = qs.SimulateCaptureRequest(twin=qs.TwinSource(spec=qs.TwinSpec(seed=seed)),
+                                    options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
+    ctx = Context(store, root / "work", qs.SimulateCaptureMetadata(), "capture/")
+    t0 = time.perf_counter()
+    resp = qs_service.simulate_capture(ctx, req)
+    print(f"rendered {len(resp.images)} images in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    shutil.rmtree(root / "work", ignore_errors=True)
+    done.write_bytes(resp.SerializeToString())
+    return store, resp
+
+
+def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False):  # noqa: ANN001, ANN201
+    """The ReconstructRequest as the gateway builds it from a SimulateCapture."""
+    from bridgeinspect.quality_sim.service import twin_from
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+    from bridgeinspect.sfm.v1 import sfm_pb2 as pb
+
+    views = [im.view for im in sim.images][: count or None]
+    req = pb.ReconstructRequest(images=views, options=pb.ReconstructOptions(
+        dense=pb.DENSE_MODE_AUTO if dense else pb.DENSE_MODE_OFF))
+    req.cameras.append(sim.camera)
+    g = twin_from(qs.TwinSource(spec=qs.TwinSpec(seed=seed))).params.georef
+    req.georeference.origin.CopyFrom(common_pb2.GeoPoint(latitude_deg=g.latitude_deg, longitude_deg=g.longitude_deg,
+                                                         altitude_m=g.height_m))
+    return req
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--width", type=int, default=640)
+    ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--count", type=int, default=0, help="first N images only (0: all)")
+    ap.add_argument("--dense", action="store_true")
+    ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
+    a = ap.parse_args()
+    from bridgeinspect.sfm import service
+    from bridgeinspect.sfm.georegistration import alignment_rmse
+    from bridgeinspect.sfm.v1 import sfm_pb2 as pb
+
+    store, sim = simulated_capture(a.width, a.height, a.seed)
+    req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense)
+    work = Path(tempfile.mkdtemp(prefix="sfm-e2e-"))
+    if a.corrupt:
+        for k in range(a.corrupt):
+            v = req.images[(k * 37 + 5) % len(req.images)]
+            bad = LocalStore(work / "store").put_bytes(b"\xff\xd8\xff\xe0 not really a jpeg", f"bad/{v.image_id}.jpg", media_type="image/jpeg")
+            v.image.CopyFrom(bad)
+    ctx = Context(LocalStore(work / "store", read_also=store.root), work / "op", pb.ReconstructMetadata(), "sfm/op/")
+    t0 = time.perf_counter()
+    resp = service.reconstruct(ctx, req)
+    seconds = time.perf_counter() - t0
+    truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
+    names = [v.image_id for v in resp.registered_images if v.image_id in truth]
+    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
+    gt = np.array([[truth[n].x, truth[n].y, truth[n].z] for n in names])
+    q = resp.quality
+    out = {"images": len(req.images), "registered": q.registered_image_count, "models": q.model_count,
+           "seconds": seconds, "seconds_per_image": seconds / len(req.images),
+           "mean_reprojection_error_px": q.mean_reprojection_error_px, "gps_rmse_m": q.gps_rmse_m,
+           "skipped": [f"{s.image_id}:{s.reason}" for s in resp.skipped_images],
+           "timings_s": {t.step: t.duration.ToTimedelta().total_seconds() for t in q.timings},
+           "warnings": list(q.warnings)}
+    if len(names) >= 3:
+        rmse, err = alignment_rmse(est, gt)
+        abs_err = np.linalg.norm(est - gt, axis=1)
+        out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
+                   camera_absolute_rmse_m=float(np.sqrt((abs_err**2).mean())))
+    report = json.loads(ctx.store.get_bytes(resp.quality_report_json.key))
+    out["strategy"], out["pairs"] = report.get("matching_strategy"), report.get("pairs_matched")
+    if a.dense:
+        out["dense_points"] = [m.dense_point_count for m in resp.models]
+    shutil.rmtree(work, ignore_errors=True)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
