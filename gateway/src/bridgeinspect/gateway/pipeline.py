@@ -224,6 +224,9 @@ def build_reconstruct(inputs: StageInputs) -> pb_message.Message | Skip:
     req = sfm_pb2.ReconstructRequest(images=views, options=inputs.spec.reconstruct)
     if inputs.inspection.HasField("camera"):
         req.cameras.append(inputs.inspection.camera)
+    sim = inputs.output(Stage.PIPELINE_STAGE_SIMULATE_CAPTURE)
+    if sim is not None and sim.HasField("camera"):  # type: ignore[attr-defined]
+        req.cameras.append(sim.camera)  # type: ignore[attr-defined]
     geo = _geo(inputs)
     if geo is not None:
         req.georeference.CopyFrom(geo)
