@@ -185,3 +185,17 @@ def run_contract(proc: ServiceProcess, channel: grpc.Channel, service_module: ob
     check_operations_service(channel)
     check_metrics(proc, service_desc.methods[0].name)
     check_graceful_stop(proc)
+
+
+def follow(channel: grpc.Channel, op: lro.Operation, timeout_s: float = 180) -> lro.Operation:
+    """Follow an operation on the OperationWatchService stream to its end; the result agrees with GetOperation."""
+    last = op
+    watch = operations_pb2_grpc.OperationWatchServiceStub(channel)
+    for update in watch.WatchOperation(operations_pb2.WatchOperationRequest(name=op.name), timeout=timeout_s):
+        last = update.operation
+        if last.done:
+            break
+    assert last.done, f"{op.name} did not finish in {timeout_s} s"
+    got = operations_grpc_pb2.OperationsStub(channel).GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
+    assert got.done and got.SerializeToString() == last.SerializeToString()
+    return got

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import grpc
 import numpy as np
-from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import json_format
 from google.rpc import code_pb2, error_details_pb2
@@ -20,7 +19,7 @@ from scipy.spatial.transform import Rotation
 from bridgeinspect.bolt_tda.pointcloud_io import write_ply
 from bridgeinspect.bolt_tda.synthetic import benchmark_connection
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
-from bridgeinspect.common.v1 import common_pb2, domain_pb2, operations_pb2, operations_pb2_grpc
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from tests.contract import harness
 
 SERVICE_NAME = "bridgeinspect.bolt_tda.v1.BoltTdaService"
@@ -38,18 +37,8 @@ def _start(channel: grpc.Channel, request: pb.FindMissingBoltsRequest) -> lro.Op
     return harness.call(channel, SERVICE_NAME, "FindMissingBolts", request)
 
 
-def _follow(channel: grpc.Channel, op: lro.Operation, timeout_s: float = 90) -> lro.Operation:
-    """Follow the operation on the OperationWatchService stream to its end, then read it with GetOperation."""
-    watch = operations_pb2_grpc.OperationWatchServiceStub(channel)
-    last = op
-    for update in watch.WatchOperation(operations_pb2.WatchOperationRequest(name=op.name), timeout=timeout_s):
-        last = update.operation
-        if last.done:
-            break
-    assert last.done, "operation did not finish"
-    got = operations_grpc_pb2.OperationsStub(channel).GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
-    assert got.done and got.SerializeToString() == last.SerializeToString()
-    return got
+def _follow(channel, op, timeout_s: float = 90):
+    return harness.follow(channel, op, timeout_s)
 
 
 def _box(conn, depth_m: float = 0.04) -> common_pb2.BoundingBox3D:

@@ -14,19 +14,7 @@ def test_quality_sim_contract(start_service, channel_to) -> None:
 
 
 def _follow(channel, op, timeout_s: float = 180):
-    from google.longrunning import operations_grpc_pb2
-    from google.longrunning import operations_proto_pb2 as lro
-
-    from bridgeinspect.common.v1 import operations_pb2, operations_pb2_grpc
-
-    last = op
-    for update in operations_pb2_grpc.OperationWatchServiceStub(channel).WatchOperation(
-            operations_pb2.WatchOperationRequest(name=op.name), timeout=timeout_s):  # fmt: skip
-        last = update.operation
-        if last.done:
-            break
-    assert last.done, "operation did not finish"
-    return operations_grpc_pb2.OperationsStub(channel).GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
+    return harness.follow(channel, op, timeout_s)
 
 
 def test_simulate_capture_renders_jpegs_with_gps_and_labels(start_service, channel_to, store) -> None:

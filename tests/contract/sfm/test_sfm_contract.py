@@ -10,10 +10,8 @@ from pathlib import Path
 
 import grpc
 import numpy as np
-from google.longrunning import operations_grpc_pb2
-from google.longrunning import operations_proto_pb2 as lro
 
-from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from tests.contract import harness
 
@@ -31,15 +29,8 @@ def test_sfm_contract(start_service, channel_to) -> None:
     harness.run_contract(proc, channel_to(proc), pb, SERVICE_NAME, PENDING)
 
 
-def _follow(channel: grpc.Channel, op: lro.Operation, timeout_s: float = 240) -> lro.Operation:
-    watch = operations_pb2_grpc.OperationWatchServiceStub(channel)
-    last = op
-    for update in watch.WatchOperation(operations_pb2.WatchOperationRequest(name=op.name), timeout=timeout_s):
-        last = update.operation
-        if last.done:
-            break
-    assert last.done, "operation did not finish"
-    return operations_grpc_pb2.OperationsStub(channel).GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
+def _follow(channel, op, timeout_s: float = 240):
+    return harness.follow(channel, op, timeout_s)
 
 
 def test_reconstruct_validation(start_service, channel_to) -> None:
