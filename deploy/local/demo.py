@@ -83,6 +83,10 @@ def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) ->
     return None
 
 
+def _distance(a: list[float], b: list[float]) -> float:
+    return float(sum((x - y) ** 2 for x, y in zip(a, b, strict=True)) ** 0.5)
+
+
 def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: int = 4,
              capture_size: tuple[int, int] = (640, 480), stages: list[str] | None = None,
              sample_spacing_mm: float = 3.0) -> int:
@@ -156,8 +160,12 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     for stage in summary["stages"]:
         line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28}"
         print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
-    print(f"missing bolts: {len(summary['missing_bolts_enu'])} found, "
-          f"{len(summary['twin_missing_bolts_enu'])} in the twin's ground truth", file=sys.stderr)
+    found, truth = summary["missing_bolts_enu"], summary["twin_missing_bolts_enu"]
+    within = [t for t in truth if found and min(_distance(t, f) for f in found) < 0.005]
+    summary["missing_bolts_matching_truth_5mm"] = len(within)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"missing bolts: {len(found)} reported by bolt-tda, {len(within)} of the twin's {len(truth)} "
+          "found within 5 mm (the capture covers the first span only)", file=sys.stderr)
     print(f"run {summary['state']}; {summary['artifacts']} artifacts; events {summary['events_received']}",
           file=sys.stderr)
     print(f"summary: {out / 'summary.json'}", file=sys.stderr)
