@@ -34,7 +34,10 @@ fi
 # 2. uv, pinned.
 if ! command -v uv >/dev/null 2>&1 || [ "$(uv --version | awk '{print $2}')" != "$UV_VERSION" ]; then
   log "installing uv $UV_VERSION"
-  python3.11 -m pip install -q "uv==$UV_VERSION"
+  # Debian's own Python marks itself externally managed (PEP 668); uv is a standalone binary, so installing
+  # it there is safe.
+  python3.11 -m pip install -q "uv==$UV_VERSION" 2>/dev/null \
+    || python3.11 -m pip install -q --break-system-packages "uv==$UV_VERSION"
 fi
 
 # 3. The Python workspace, exactly as locked.
