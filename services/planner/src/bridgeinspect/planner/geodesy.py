@@ -8,13 +8,13 @@ every path computation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from pyproj import Transformer
 from shapely.geometry import Point, Polygon
 from shapely.validation import explain_validity
+
+from bridgeinspect.core.geodesy import LocalFrame, heading_rotation
 
 FloatArray = NDArray[np.float64]
 
@@ -28,53 +28,33 @@ class GeometryError(ValueError):
         self.rule = rule
 
 
-@lru_cache(maxsize=1)
-def _transformers() -> tuple[Transformer, Transformer]:
-    fwd = Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)
-    return fwd, Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
-
-
 @dataclass(frozen=True)
 class EnuFrame:
-    """Local ENU frame at a WGS84 origin (degrees, ellipsoidal metres) with the bridge heading (deg from north)."""
+    """Local ENU frame at a WGS84 origin (degrees, ellipsoidal metres) with the bridge heading (deg from north).
+
+    The conversions are the shared ones of bridgeinspect.core.geodesy.
+    """
 
     latitude_deg: float
     longitude_deg: float
     altitude_m: float
     heading_deg: float = 90.0
 
-    def _rotation(self) -> FloatArray:
-        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
-        return np.array([
-            [-np.sin(lon), np.cos(lon), 0.0],
-            [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
-            [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
-        ])  # fmt: skip
-
-    def _origin(self) -> FloatArray:
-        fwd, _ = _transformers()
-        return np.array(fwd.transform(self.longitude_deg, self.latitude_deg, self.altitude_m))
+    @property
+    def _frame(self) -> LocalFrame:
+        return LocalFrame(self.latitude_deg, self.longitude_deg, self.altitude_m)
 
     def to_enu(self, llh: FloatArray) -> FloatArray:
         """(N,3) latitude deg, longitude deg, ellipsoidal height m -> (N,3) ENU metres."""
-        q = np.atleast_2d(np.asarray(llh, float))
-        fwd, _ = _transformers()
-        x, y, z = fwd.transform(q[:, 1], q[:, 0], q[:, 2])
-        return (np.stack([x, y, z], 1) - self._origin()) @ self._rotation().T
+        return self._frame.geodetic_to_enu(llh)
 
     def to_wgs84(self, enu: FloatArray) -> FloatArray:
         """(N,3) ENU metres -> (N,3) latitude deg, longitude deg, ellipsoidal height m."""
-        p = np.atleast_2d(np.asarray(enu, float))
-        ecef = p @ self._rotation() + self._origin()
-        _, inv = _transformers()
-        lon, lat, h = inv.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
-        return np.stack([lat, lon, h], 1)
+        return self._frame.enu_to_geodetic(enu)
 
     def bridge_to_enu(self) -> FloatArray:
         """3x3 rotation taking bridge-frame vectors (u along the heading, v left, z up) to ENU."""
-        a = np.radians(90.0 - self.heading_deg)
-        c, s = np.cos(a), np.sin(a)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return heading_rotation(self.heading_deg)
 
 
 def heading_of(direction_enu: FloatArray) -> float:

@@ -7,49 +7,25 @@ closed form inside RANSAC, then refitted on the inliers); residuals are reported
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-from pyproj import Transformer
+
+from bridgeinspect.core.geodesy import LocalFrame
 
 
-@lru_cache(maxsize=1)
-def _transformers() -> tuple[Transformer, Transformer]:
-    return (Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True),
-            Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True))
+class EnuFrame(LocalFrame):
+    """Local ENU (x east, y north, z up, metres) tangent at a WGS84 origin (degrees, ellipsoidal metres).
 
-
-@dataclass(frozen=True)
-class EnuFrame:
-    """Local ENU (x east, y north, z up, metres) tangent at a WGS84 origin (degrees, ellipsoidal metres)."""
-
-    latitude_deg: float
-    longitude_deg: float
-    height_m: float = 0.0
-
-    def _rotation(self) -> np.ndarray:
-        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
-        return np.array([
-            [-np.sin(lon), np.cos(lon), 0.0],
-            [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
-            [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
-        ])
-
-    def _origin(self) -> np.ndarray:
-        return np.array(_transformers()[0].transform(self.longitude_deg, self.latitude_deg, self.height_m))
+    The conversions are the shared ones of bridgeinspect.core.geodesy.
+    """
 
     def wgs84_to_enu(self, lat_lon_h: np.ndarray) -> np.ndarray:
         """(N, 3) latitude deg, longitude deg, height m -> (N, 3) ENU metres."""
-        q = np.atleast_2d(np.asarray(lat_lon_h, float))
-        x, y, z = _transformers()[0].transform(q[:, 1], q[:, 0], q[:, 2])
-        return (np.column_stack([x, y, z]) - self._origin()) @ self._rotation().T
+        return self.geodetic_to_enu(lat_lon_h)
 
     def enu_to_wgs84(self, enu: np.ndarray) -> np.ndarray:
         """(N, 3) ENU metres -> (N, 3) latitude deg, longitude deg, height m."""
-        p = np.atleast_2d(np.asarray(enu, float))
-        ecef = p @ self._rotation() + self._origin()
-        lon, lat, h = _transformers()[1].transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
-        return np.column_stack([lat, lon, h])
+        return self.enu_to_geodetic(enu)
 
 
 @dataclass(frozen=True)

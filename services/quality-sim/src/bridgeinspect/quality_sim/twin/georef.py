@@ -3,18 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
-import numpy as np
-from pyproj import Transformer
+from bridgeinspect.core.geodesy import LocalFrame, heading_rotation
 
 from .meshing import FloatArray
-
-
-@lru_cache(maxsize=1)
-def _transformers() -> tuple[Transformer, Transformer]:
-    fwd = Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)  # lon, lat, h -> ECEF
-    return fwd, Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
 
 
 @dataclass(frozen=True)
@@ -29,37 +21,18 @@ class Georeference:
     height_m: float = 30.0
     heading_deg: float = 90.0
 
-    def _ecef_rotation(self) -> FloatArray:
-        lat, lon = np.radians(self.latitude_deg), np.radians(self.longitude_deg)
-        return np.array(
-            [
-                [-np.sin(lon), np.cos(lon), 0.0],
-                [-np.sin(lat) * np.cos(lon), -np.sin(lat) * np.sin(lon), np.cos(lat)],
-                [np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)],
-            ]
-        )
-
-    def _origin_ecef(self) -> FloatArray:
-        fwd, _ = _transformers()
-        return np.array(fwd.transform(self.longitude_deg, self.latitude_deg, self.height_m))
+    @property
+    def _frame(self) -> LocalFrame:
+        return LocalFrame(self.latitude_deg, self.longitude_deg, self.height_m)
 
     def enu_to_wgs84(self, enu: FloatArray) -> FloatArray:
-        """(N,3) ENU metres -> (N,3) latitude deg, longitude deg, ellipsoidal height m."""
-        p = np.atleast_2d(np.asarray(enu, float))
-        ecef = p @ self._ecef_rotation() + self._origin_ecef()
-        _, inv = _transformers()
-        lon, lat, h = inv.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
-        return np.stack([lat, lon, h], 1)
+        """(N,3) ENU metres -> (N,3) latitude deg, longitude deg, ellipsoidal height m (core geodesy)."""
+        return self._frame.enu_to_geodetic(enu)
 
     def wgs84_to_enu(self, llh: FloatArray) -> FloatArray:
-        """(N,3) latitude deg, longitude deg, ellipsoidal height m -> (N,3) ENU metres."""
-        q = np.atleast_2d(np.asarray(llh, float))
-        fwd, _ = _transformers()
-        x, y, z = fwd.transform(q[:, 1], q[:, 0], q[:, 2])
-        return (np.stack([x, y, z], 1) - self._origin_ecef()) @ self._ecef_rotation().T
+        """(N,3) latitude deg, longitude deg, ellipsoidal height m -> (N,3) ENU metres (core geodesy)."""
+        return self._frame.geodetic_to_enu(llh)
 
     def bridge_to_enu_rotation(self) -> FloatArray:
         """Rotation taking bridge-frame vectors (x along the axis, z up) to ENU."""
-        a = np.radians(90.0 - self.heading_deg)
-        c, s = np.cos(a), np.sin(a)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return heading_rotation(self.heading_deg)
