@@ -14,6 +14,7 @@ from collections.abc import AsyncIterator, Callable
 from pathlib import Path
 from typing import Any
 
+import grpc
 from fastapi import Body, FastAPI, Header, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response, StreamingResponse
@@ -288,7 +289,7 @@ def create_app(gctx: GatewayContext, ops: OperationManager) -> FastAPI:
         name = insp_name(tenant, bridge, inspection)
         await run_in_threadpool(resources.get_inspection_doc, gctx, t, name)
         if gctx.bus is None:
-            raise ServiceError(__import__("grpc").StatusCode.UNAVAILABLE, "EVENTS_UNAVAILABLE",
+            raise ServiceError(grpc.StatusCode.UNAVAILABLE, "EVENTS_UNAVAILABLE",
                                "the event bus is not configured", SERVICE)
         feed = EventFeed(gctx.bus, name)
 

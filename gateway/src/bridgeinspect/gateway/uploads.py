@@ -19,7 +19,6 @@ from typing import BinaryIO
 import grpc
 from google.protobuf import timestamp_pb2
 
-from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, bad_field
 from bridgeinspect.core.storage import IntegrityError
 from bridgeinspect.core.validation import check_request
@@ -331,7 +330,3 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
     _announce(ctx, upload)
     return gw.CommitUploadResponse(upload=refresh(ctx, upload, with_urls=False, ttl=timedelta(0)),
                                    artifact=final)
-
-
-def artifact_of(upload: gw.Upload) -> common_pb2.ArtifactRef:
-    return upload.artifact

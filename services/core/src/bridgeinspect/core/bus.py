@@ -11,7 +11,7 @@ import contextlib
 import json
 import logging
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import zenoh
@@ -147,8 +147,3 @@ class EventBus:
             if len(parts) >= 5:
                 alive.setdefault(parts[3], []).append(parts[4])
         return alive
-
-
-def watch_keys(bus: EventBus, key_exprs: Iterable[str], callback: Callable[[Event], None]) -> list[object]:
-    """Subscribe one callback to several key expressions."""
-    return [bus.subscribe(k, callback) for k in key_exprs]

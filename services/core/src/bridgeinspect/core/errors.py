@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import grpc
 from google.protobuf import any_pb2
-from google.rpc import code_pb2, error_details_pb2, status_pb2
+from google.rpc import error_details_pb2, status_pb2
 from grpc_status import rpc_status
 
 DOMAIN_SUFFIX = ".bridgeinspect.dev"
@@ -165,7 +165,3 @@ def from_rpc_error(err: grpc.RpcError) -> ServiceError:
         return from_status(status)
     code = err.code()  # type: ignore[attr-defined]
     return ServiceError(code, code.name, err.details() or code.name, "core")  # type: ignore[attr-defined]
-
-
-def status_code_name(code: int) -> str:
-    return code_pb2.Code.Name(code) if code in code_pb2.Code.values() else str(code)
