@@ -22,6 +22,15 @@ if [[ ! " ${SERVICES[*]} " =~ " ${service} " ]] || [ -z "$service" ]; then
 fi
 if [ "$service" = gateway ]; then dir="$ROOT/gateway"; else dir="$ROOT/services/$service"; fi
 
+# Peers a benchmark compares against, installed here rather than in setup.sh so the test command stays lean:
+# sfm runs the same images through Debian's COLMAP 3.8 command-line tools.
+if [ "$service" = sfm ] && ! command -v colmap >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
+  echo "== bench sfm: apt-get install colmap (the peer of bench_sfm.py)" >&2
+  { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends colmap; } >&2 \
+    || echo "== bench sfm: colmap could not be installed; bench_sfm.py reports the comparison as skipped" >&2
+fi
+
 exec 3>&2  # our stderr, for the streams below
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT

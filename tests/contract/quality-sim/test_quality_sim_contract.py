@@ -125,3 +125,64 @@ def test_evaluate_plan_through_the_process(start_service, channel_to, store) -> 
     assert doc["summary"]["frame_count"] == frames_n and len(doc["elements"]) == len(resp.elements)
     assert store.get_bytes(resp.elements_csv.key).startswith(b"element_id,")
     assert resp.rays_cast == lib.rays_cast
+
+
+def _bad_request_fields(status) -> list[str]:  # noqa: ANN001
+    from google.rpc import error_details_pb2
+
+    fields: list[str] = []
+    for detail in status.details:
+        if detail.Is(error_details_pb2.BadRequest.DESCRIPTOR):
+            bad = error_details_pb2.BadRequest()
+            detail.Unpack(bad)
+            fields += [v.field for v in bad.field_violations]
+    return fields
+
+
+def test_twin_given_as_an_earlier_ground_truth(start_service, channel_to, store) -> None:
+    """GenerateTwin's ground-truth document stands for the twin in SimulateCapture; a document whose
+    fingerprint no longer matches what its spec builds, or one without a spec, fails naming twin.ground_truth."""
+    import json
+    import uuid
+
+    from bridgeinspect.common.v1 import common_pb2, domain_pb2
+    from bridgeinspect.quality_sim.datasets import splice_plate_poses
+    from bridgeinspect.quality_sim.service import bridge_params, pose_message
+    from bridgeinspect.quality_sim.twin.bridges import build_bridge
+
+    svc = "bridgeinspect.quality_sim.v1.QualitySimService"
+    spec = quality_sim_pb2.TwinSpec(preset=quality_sim_pb2.TWIN_PRESET_SEED000_SPLICE_PLATE, seed=3)
+    proc = start_service("quality-sim", "quality_sim")
+    channel = channel_to(proc)
+    op = _follow(channel, harness.call(channel, svc, "GenerateTwin", quality_sim_pb2.GenerateTwinRequest(
+        inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), spec=spec)))  # fmt: skip
+    assert op.HasField("response"), op.error
+    twin = quality_sim_pb2.GenerateTwinResponse()
+    op.response.Unpack(twin)
+    doc = json.loads(store.get_bytes(twin.ground_truth.key))
+    assert int(doc["twin_spec"]["seed"]) == 3 and len(doc["fingerprint"]) == 64
+
+    bridge = build_bridge(bridge_params(spec), 3)
+    vl = domain_pb2.ViewpointList(camera=common_pb2.Camera(preset="generic"))
+    vl.viewpoints.add(viewpoint_id="vp0", pose=pose_message(splice_plate_poses(bridge, count=12)[5], bridge))
+
+    def capture(source: quality_sim_pb2.TwinSource):  # noqa: ANN202
+        req = quality_sim_pb2.SimulateCaptureRequest(
+            inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), twin=source, viewpoint_list=vl,
+            options=quality_sim_pb2.SimulateCaptureOptions(width_px=160, height_px=120))  # fmt: skip
+        return _follow(channel, harness.call(channel, svc, "SimulateCapture", req))
+
+    by_doc = capture(quality_sim_pb2.TwinSource(ground_truth=twin.ground_truth))
+    by_spec = capture(quality_sim_pb2.TwinSource(spec=spec))
+    assert by_doc.HasField("response") and by_spec.HasField("response"), (by_doc.error, by_spec.error)
+    a, b = quality_sim_pb2.SimulateCaptureResponse(), quality_sim_pb2.SimulateCaptureResponse()
+    by_doc.response.Unpack(a)
+    by_spec.response.Unpack(b)
+    assert a.images[0].view.image.sha256 == b.images[0].view.image.sha256  # the same twin, the same photo
+
+    stale = store.put_json({**doc, "fingerprint": "0" * 64}, "tenants/t1/stale_ground_truth.json")
+    no_spec = store.put_json({k: v for k, v in doc.items() if k != "twin_spec"}, "tenants/t1/no_spec_ground_truth.json")
+    for ref in (stale, no_spec):
+        op = capture(quality_sim_pb2.TwinSource(ground_truth=ref))
+        assert op.HasField("error") and op.error.code == 3, op
+        assert "twin.ground_truth" in _bad_request_fields(op.error), op.error

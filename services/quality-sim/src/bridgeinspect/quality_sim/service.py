@@ -44,7 +44,7 @@ from .render.raycaster import Renderer, RenderSettings
 from .twin.bridges import Bridge, build_bridge, preset
 from .twin.connections import connection_box
 from .twin.georef import Georeference
-from .twin.groundtruth import write_twin
+from .twin.groundtruth import fingerprint, write_twin
 
 SERVICE = "quality-sim"
 PENDING: dict[str, Pending] = {}  # every RPC is built
@@ -93,6 +93,30 @@ def _bridge_cached(spec_bytes: bytes) -> Bridge:
 
 def twin_from(source: pb.TwinSource) -> Bridge:
     return _bridge_cached(source.spec.SerializeToString(deterministic=True))
+
+
+def resolve_twin(ctx: OperationContext, source: pb.TwinSource, field: str) -> None:
+    """Turn a twin given as an earlier GenerateTwin's ground-truth document into the spec recorded in it
+    (in place), after checking that the spec still rebuilds the same twin (fingerprint of mesh and bolts)."""
+    if source.WhichOneof("source") != "ground_truth":
+        return
+    key = source.ground_truth.key
+    try:
+        doc = json.loads(ctx.store.get_bytes(key))
+    except Exception as exc:  # noqa: BLE001 - missing object, not JSON: both are the caller's input
+        raise bad_field(f"{field}.ground_truth", f"cannot read {key!r} as a twin ground-truth JSON: {exc}", service=SERVICE) from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("twin_spec"), dict):
+        raise bad_field(f"{field}.ground_truth", "the document records no twin_spec (written by GenerateTwin from schema 1 with spec)", service=SERVICE)
+    try:
+        spec = json_format.ParseDict(doc["twin_spec"], pb.TwinSpec())
+    except json_format.ParseError as exc:
+        raise bad_field(f"{field}.ground_truth", f"its twin_spec is not a TwinSpec: {exc}", service=SERVICE) from None
+    v = Violations(service=SERVICE)
+    _check_twin(v, pb.TwinSource(spec=spec), f"{field}.ground_truth.twin_spec")
+    v.raise_if_any()
+    if doc.get("fingerprint") and doc["fingerprint"] != fingerprint(twin_from(pb.TwinSource(spec=spec))):
+        raise bad_field(f"{field}.ground_truth", "its spec no longer rebuilds the same twin (fingerprint differs): regenerate it", service=SERVICE)
+    source.spec.CopyFrom(spec)
 
 
 def camera_from(cam: common_pb2.Camera | None, width: int, height: int) -> Camera:
@@ -187,7 +211,8 @@ def connection_regions(bridge: Bridge, element_ids: set[int] | None = None) -> l
 
 def _check_twin(v: Violations, twin: pb.TwinSource, field: str) -> None:
     if twin.WhichOneof("source") == "ground_truth":
-        v.add(f"{field}.ground_truth", "not supported yet: give the twin as a spec (the spec rebuilds it deterministically)")
+        if not twin.ground_truth.key:
+            v.add(f"{field}.ground_truth.key", "required: the twin_ground_truth artifact of an earlier GenerateTwin")
     elif twin.WhichOneof("source") is None:
         v.add(field, "required: a twin spec")
     elif twin.spec.preset not in PRESETS:
@@ -367,6 +392,7 @@ class QualitySimServicer(with_pending(quality_sim_pb2_grpc.QualitySimServiceServ
 def simulate_capture(ctx: OperationContext, req: pb.SimulateCaptureRequest) -> pb.SimulateCaptureResponse:
     o = req.options
     ctx.progress("twin", 1, "building the twin")
+    resolve_twin(ctx, req.twin, "twin")
     bridge = twin_from(req.twin)
     poses, ids, plan_cam = _viewpoints(ctx, req, "viewpoints", bridge)
     cam_msg = o.camera if o.HasField("camera") else plan_cam
@@ -449,7 +475,7 @@ def generate_twin(ctx: OperationContext, req: pb.GenerateTwinRequest) -> pb.Gene
     meta: pb.GenerateTwinMetadata = ctx.metadata  # type: ignore[assignment]
     meta.elements_built, meta.defects_placed = len(bridge.elements), len(bridge.defects)
     ctx.progress("write", 60, "writing ground truth and meshes")
-    paths = write_twin(bridge, ctx.work_dir() / "twin")
+    paths = write_twin(bridge, ctx.work_dir() / "twin", json_format.MessageToDict(req.spec))
     resp = pb.GenerateTwinResponse()
     resp.summary.resolved_spec.CopyFrom(req.spec)
     resp.summary.bolt_count = len(bridge.bolts)
@@ -530,6 +556,7 @@ def generate_dataset(ctx: OperationContext, req: pb.GenerateDatasetRequest) -> p
 
 def sample_cloud(ctx: OperationContext, req: pb.SamplePointCloudRequest) -> pb.SamplePointCloudResponse:
     o = req.options
+    resolve_twin(ctx, req.twin, "twin")
     bridge = twin_from(req.twin)
     poses, _, plan_cam = _viewpoints(ctx, req, "visibility", bridge)
     cam = camera_from(plan_cam, plan_cam.intrinsics.width_px if plan_cam else 0,
@@ -606,6 +633,7 @@ def _prior_model(ctx: OperationContext, req: pb.EvaluatePlanRequest, frame, geom
     """(model, the model's ENU frame or None) of the request's prior model."""
     src = req.prior_model.WhichOneof("source")
     if src == "twin":
+        resolve_twin(ctx, req.prior_model.twin, "prior_model.twin")
         bridge = twin_from(req.prior_model.twin)
         return ev.model_from_twin(bridge), bridge.params.georef
     if src == "mesh":

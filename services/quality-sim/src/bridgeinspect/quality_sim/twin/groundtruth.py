@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import asdict
 from pathlib import Path
@@ -18,8 +19,10 @@ def _r(a: np.ndarray, nd: int = 5) -> list:
     return np.round(np.asarray(a, float), nd).tolist()
 
 
-def ground_truth_document(bridge: Bridge) -> dict:
-    """Every element, connection, bolt and defect of the twin, in local ENU metres."""
+def ground_truth_document(bridge: Bridge, spec: dict | None = None) -> dict:
+    """Every element, connection, bolt and defect of the twin, in local ENU metres.
+
+    spec: the twin's spec as protobuf JSON (TwinSpec); recorded so the document alone rebuilds the twin."""
     m = bridge.mesh
     elements = []
     for e in bridge.elements:
@@ -46,6 +49,8 @@ def ground_truth_document(bridge: Bridge) -> dict:
         "frame": "local ENU metres (x east, y north, z up)",
         "georeference": asdict(g),
         "seed": bridge.seed,
+        "twin_spec": spec,
+        "fingerprint": fingerprint(bridge),
         "structure": bridge.params.structure,
         "span_lengths_m": list(bridge.params.span_lengths),
         "deck_width_m": bridge.params.deck_width,
@@ -56,12 +61,26 @@ def ground_truth_document(bridge: Bridge) -> dict:
     }
 
 
-def write_twin(bridge: Bridge, folder: Path) -> dict[str, Path]:
+def fingerprint(bridge: Bridge) -> str:
+    """SHA-256 over the mesh and the bolt table: equal for two builds of the same twin, so a ground-truth
+    document can be checked against the twin its spec rebuilds (a code change that alters the twin shows)."""
+    h = hashlib.sha256()
+    m = bridge.mesh
+    h.update(np.round(m.vertices, 5).astype(np.float64).tobytes())
+    h.update(m.faces.astype(np.int64).tobytes())
+    h.update(m.element_ids.astype(np.int64).tobytes())
+    for b in bridge.bolts:
+        h.update(f"{b.id}:{b.connection_id}:{b.present}:{np.round(b.centre, 5).tolist()}".encode())
+    h.update(str(len(bridge.defects)).encode())
+    return h.hexdigest()
+
+
+def write_twin(bridge: Bridge, folder: Path, spec: dict | None = None) -> dict[str, Path]:
     """Write ground_truth.json, twin.ply and twin.gltf into folder; returns the paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = {"ground_truth": folder / "ground_truth.json", "ply": folder / "twin.ply", "gltf": folder / "twin.gltf"}
-    paths["ground_truth"].write_text(json.dumps(ground_truth_document(bridge), indent=1))
+    paths["ground_truth"].write_text(json.dumps(ground_truth_document(bridge, spec), indent=1))
     write_ply(bridge.mesh, paths["ply"])
     write_gltf(bridge.mesh, paths["gltf"], [e.name for e in bridge.elements])
     return paths
