@@ -14,12 +14,11 @@ blue (uint8), element_id bolt_id defect_id (int32), outlier (uint8).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from .render.cameras import Camera, Pose
 from .render.raycaster import _SRGB_LUT, Renderer
@@ -76,7 +75,6 @@ def sample_point_cloud(
     r = renderer or Renderer(bridge)
     mesh = bridge.mesh
     rng = np.random.default_rng(seed)
-    centres = np.array([p.centre for p in poses])
     faces = np.arange(mesh.face_count)
     if element_ids is not None:  # only the requested elements (e.g. a connection's plates)
         faces = faces[np.isin(mesh.element_ids, np.fromiter(element_ids, np.int64))]
@@ -88,52 +86,34 @@ def sample_point_cloud(
         tri, fi = tri[inside], fi[inside]
     cen = tri.mean(1)
     rad = np.linalg.norm(tri - cen[:, None], axis=2).max(1)
-    near = cKDTree(centres).query(cen, k=1)[0] <= max_range_m + rad
-    tri, fi = tri[near], fi[near]
+    # Pieces grouped into 2 m cells (points of a cell stored together): a camera tests cells against its
+    # frustum, then only the points of the cells it can see. Cells no min_views cameras see get no points.
+    _, cell = np.unique(np.floor(cen / CELL_M).astype(np.int64), axis=0, return_inverse=True)
+    cell = cell.ravel()
+    order = np.argsort(cell, kind="stable")
+    tri, fi, cen, rad, cell = tri[order], fi[order], cen[order], rad[order], cell[order]
+    cc, cr = _cell_spheres(cell, cen, rad)
+    cover = np.zeros(cc.shape[0], np.int32)
+    for pose in poses:
+        cover += in_frustum(camera, pose, cc, cr, max_range_m)
+    near = np.flatnonzero(cover[cell] >= min_views)
+    tri, fi, cen, rad, cell = tri[near], fi[near], cen[near], rad[near], cell[near]
     areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     counts = rng.poisson(areas * density)
-    sel = np.repeat(np.arange(fi.size), counts)
-    t3 = tri[sel]
-    fi = fi[sel]
+    piece = np.repeat(np.arange(fi.size), counts)
+    t3 = tri[piece]
+    fi = fi[piece]
     a, b = rng.random(fi.size), rng.random(fi.size)
     flip = a + b > 1
     a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
     pts = t3[:, 0] + a[:, None] * (t3[:, 1] - t3[:, 0]) + b[:, None] * (t3[:, 2] - t3[:, 0])
     del t3
+    per_cell = np.bincount(cell, weights=counts, minlength=cc.shape[0]).astype(np.int64)
+    starts = np.concatenate([[0], np.cumsum(per_cell)[:-1]])
     fn = mesh.face_normals()[fi]
-    views = np.zeros(fi.size, np.int32)
-    facing_ok = np.cos(np.radians(max_incidence_deg))
-    normal_out = fn.copy()
-    tree = cKDTree(pts) if pts.shape[0] else None
-    for pose in poses:
-        if tree is None:
-            break
-        c = pose.centre
-        todo = np.asarray(tree.query_ball_point(c, max_range_m), np.int64)
-        todo = todo[views[todo] < min_views] if todo.size else todo
-        if todo.size == 0:
-            continue
-        v = c - pts[todo]
-        dist = np.linalg.norm(v, axis=1)
-        cosang = (fn[todo] * v).sum(1) / np.maximum(dist, 1e-9)
-        pc = pose.to_camera(pts[todo])
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = camera.fx * pc[:, 0] / z + camera.cx
-            w = camera.fy * pc[:, 1] / z + camera.cy
-        ok = (z > 0.05) & (np.abs(cosang) > facing_ok)
-        ok &= (u >= 0) & (u < camera.width) & (w >= 0) & (w < camera.height)
-        cand = todo[ok]
-        if cand.size == 0:
-            continue
-        d = (pts[cand] - c) / dist[ok][:, None]
-        # unoccluded: the first hit along the ray from the camera is (about) the point itself
-        h = r.cast(c.astype(np.float32), d.astype(np.float32))
-        vis = np.abs(h.t - dist[ok]) < 2e-3 + 1e-4 * dist[ok]
-        got = cand[vis]
-        first = views[got] == 0
-        views[got] += 1
-        normal_out[got[first]] *= np.where(cosang[ok][vis][first] < 0, -1.0, 1.0)[:, None]  # towards the camera side
+    views, sign = count_views(r, camera, poses, pts, fn, fi, min_views=min_views, max_range_m=max_range_m,
+                              max_incidence_deg=max_incidence_deg, cells=(starts, per_cell, cc, cr))  # fmt: skip
+    normal_out = fn * sign[:, None]  # towards the side the first camera saw
     keep = np.flatnonzero(views >= min_views)
     fi, pts, nrm = fi[keep], pts[keep], normal_out[keep]
     colors = _colors(r, pts, nrm, fi, 1.0 / np.sqrt(max(density, 1e-6)))
@@ -158,6 +138,126 @@ def sample_point_cloud(
         defect_id=np.concatenate([mesh.defect_ids[fi].astype(np.int32), minus]),
         outlier=np.concatenate([np.zeros(pts.shape[0], bool), np.ones(n_out, bool)]),
     )
+
+
+CELL_M = 2.0  # edge of the cells that group sampled points for frustum tests, metres
+
+
+def in_frustum(camera: Camera, pose: Pose, centres: NDArray[np.float64], radii: NDArray[np.float64], max_range_m: float) -> NDArray[np.bool_]:
+    """Whether spheres (centres (N,3) ENU m, radii m) reach into the camera's pinhole frustum within range."""
+    p = pose.to_camera(centres)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    ok = (z > 0.05 - radii) & (np.sqrt((p * p).sum(1)) <= max_range_m + radii)
+    for a, b, c in ((camera.fx, 0.0, camera.cx + 0.5), (-camera.fx, 0.0, camera.width - 0.5 - camera.cx),
+                    (0.0, camera.fy, camera.cy + 0.5), (0.0, -camera.fy, camera.height - 0.5 - camera.cy)):  # fmt: skip
+        ok &= (a * x + b * y + c * z) / np.sqrt(a * a + b * b + c * c) >= -radii
+    return ok
+
+
+def _cell_spheres(cell: NDArray[np.int64], cen: NDArray[np.float64], rad: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bounding spheres (centres (C,3), radii (C,)) of the pieces of each cell."""
+    n = int(cell.max()) + 1 if cell.size else 0
+    cnt = np.maximum(np.bincount(cell, minlength=n), 1)
+    cc = np.stack([np.bincount(cell, weights=cen[:, k], minlength=n) for k in range(3)], 1) / cnt[:, None]
+    cr = np.zeros(n)
+    np.maximum.at(cr, cell, np.linalg.norm(cen - cc[cell], axis=1) + rad)
+    return cc, cr
+
+
+def _ranges(starts: NDArray[np.int64], counts: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Concatenation of arange(s, s + c) for each start and count."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, np.int64)
+    ends = np.cumsum(counts)
+    return np.arange(total, dtype=np.int64) + np.repeat(starts - (ends - counts), counts)
+
+
+def count_views(
+    r: Renderer, camera: Camera, poses: list[Pose], pts: NDArray[np.float64], normals: NDArray[np.float64],
+    faces: NDArray[np.int64], *, min_views: int = 1, max_range_m: float = 12.0, max_incidence_deg: float = 80.0,
+    cells: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
+    """How many cameras see each point (counting stops at min_views) and the sign (+1/-1) that turns each
+    normal towards the first camera that saw it.
+
+    A camera sees a point inside its (pinhole) frame, within range, facing it within max_incidence_deg and
+    unoccluded (points on `faces`, the mesh triangle of each). Occlusion is decided against the camera's
+    depth map (one primary ray per pixel) where that is unambiguous: its pixel's ray hits the point's own
+    triangle at the point's depth (within 2 mm + 0.1 mm/m + the depth change a surface at that incidence
+    makes over a pixel) -> seen; every pixel of its 3x3 neighbourhood is nearer by more than twice that ->
+    hidden. The remaining points (depth edges, triangle borders, sub-pixel parts) get an exact ray from the
+    camera centre, as every point did before. cells: (first point, point count, sphere centre, sphere radius)
+    of groups of nearby points stored together; a camera then only looks at the cells inside its frustum.
+    """
+    import cv2  # the renderer's dependency already
+
+    n = pts.shape[0]
+    views = np.zeros(n, np.int32)
+    sign = np.ones(n, np.float64)
+    if n == 0 or not poses:
+        return views, sign
+    if cells is None:
+        lo, hi = pts.min(0), pts.max(0)
+        cells = (np.zeros(1, np.int64), np.array([n]), ((lo + hi) / 2)[None], np.array([np.linalg.norm(hi - lo) / 2]))
+    starts, counts, cc, cr = cells
+    pin = replace(camera, k1=0.0, k2=0.0, p1=0.0, p2=0.0, k3=0.0)
+    dirs_cam = r.camera_rays(pin)
+    cos_max = np.float32(np.cos(np.radians(max_incidence_deg)))
+    tan_cap = np.float32(np.tan(np.radians(max_incidence_deg)))
+    X = [np.ascontiguousarray(pts[:, k], np.float32) for k in range(3)]  # structure of arrays: fast columns
+    N = [np.ascontiguousarray(normals[:, k], np.float32) for k in range(3)]
+    open_cells = counts > 0  # cells with a point still short of min_views
+    filled = np.flatnonzero(open_cells)
+    kernel = np.ones((3, 3), np.uint8)
+    for k, pose in enumerate(poses):
+        vis_cells = np.flatnonzero(open_cells & in_frustum(pin, pose, cc, cr, max_range_m))
+        if vis_cells.size == 0:
+            continue
+        look = _ranges(starts[vis_cells], counts[vis_cells])
+        look = look[views[look] < min_views]
+        if look.size == 0:
+            continue
+        c = pose.centre.astype(np.float32)
+        R, t = pose.R.astype(np.float32), pose.t.astype(np.float32)
+        x, y, zz = (np.take(a, look) for a in X)
+        cam = [R[i, 0] * x + R[i, 1] * y + R[i, 2] * zz + t[i] for i in range(3)]
+        vx, vy, vz = c[0] - x, c[1] - y, c[2] - zz
+        dist = np.sqrt(vx * vx + vy * vy + vz * vz)
+        cosang = (np.take(N[0], look) * vx + np.take(N[1], look) * vy + np.take(N[2], look) * vz) / np.maximum(dist, np.float32(1e-9))
+        z = cam[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.float32(pin.fx) * cam[0] / z + np.float32(pin.cx)
+            w = np.float32(pin.fy) * cam[1] / z + np.float32(pin.cy)
+        ok = (z > 0.05) & (dist <= max_range_m) & (np.abs(cosang) > cos_max)
+        ok &= (u > -0.5) & (u < pin.width - 0.5) & (w > -0.5) & (w < pin.height - 0.5)
+        sel = np.flatnonzero(ok)
+        if sel.size:
+            hit = r.cast(c, dirs_cam @ R)
+            depth = np.where(hit.prim >= 0, hit.t * dirs_cam[:, 2], np.inf).astype(np.float32).reshape(pin.height, pin.width)
+            prim_pix = hit.prim.reshape(pin.height, pin.width)
+            far = cv2.dilate(np.where(np.isfinite(depth), depth, np.float32(1e9)), kernel)
+            iu = np.rint(u[sel]).astype(np.int64).clip(0, pin.width - 1)
+            iv = np.rint(w[sel]).astype(np.int64).clip(0, pin.height - 1)
+            zs, ds = z[sel], dist[sel]
+            ca = np.abs(cosang[sel])
+            tan_inc = np.minimum(np.sqrt(np.maximum(1 - ca * ca, 0)) / np.maximum(ca, np.float32(1e-6)), tan_cap)
+            tol = np.float32(2e-3) + np.float32(1e-4) * ds + zs / np.float32(pin.fx) * tan_inc
+            seen = (prim_pix[iv, iu] == faces[look[sel]]) & (np.abs(zs - depth[iv, iu]) <= tol)
+            hidden = far[iv, iu] < zs - 2 * tol
+            amb = np.flatnonzero(~seen & ~hidden)
+            if amb.size:  # exact: the first hit along the ray from the camera is (about) the point itself
+                q = sel[amb]
+                d = np.stack([-vx[q], -vy[q], -vz[q]], 1) / dist[q][:, None]
+                h = r.cast(c, d.astype(np.float32))
+                seen[amb] = np.abs(h.t - dist[q]) < 2e-3 + 1e-4 * dist[q]
+            got = look[sel[seen]]
+            first = views[got] == 0
+            views[got] += 1
+            sign[got[first]] = np.where(cosang[sel[seen]][first] < 0, -1.0, 1.0)
+        if k % 8 == 7:  # close cells whose points all have min_views
+            open_cells[filled] &= np.add.reduceat((views < min_views).astype(np.int64), starts[filled]) > 0
+    return views, sign
 
 
 def _colors(r: Renderer, pts: NDArray[np.float64], nrm: NDArray[np.float64], fi: NDArray[np.int64], footprint: float) -> NDArray[np.uint8]:
