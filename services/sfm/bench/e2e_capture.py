@@ -140,6 +140,7 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=0, help="first N images only (0: all)")
     ap.add_argument("--dense", action="store_true")
     ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
+    ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
     from bridgeinspect.sfm import service
     from bridgeinspect.sfm.georegistration import alignment_rmse
@@ -155,8 +156,20 @@ def main() -> None:
             v.image.CopyFrom(bad)
     ctx = Context(LocalStore(work / "store", read_also=store.root), work / "op", pb.ReconstructMetadata(), "sfm/op/")
     t0 = time.perf_counter()
-    resp = service.reconstruct(ctx, req)
-    seconds = time.perf_counter() - t0
+    if a.keep:  # the operation's own scratch folder, kept for mapping studies
+        try:
+            resp = service._reconstruct(ctx, req)  # noqa: SLF001
+            seconds = time.perf_counter() - t0
+            keep = Path(a.keep)
+            shutil.rmtree(keep, ignore_errors=True)
+            keep.mkdir(parents=True)
+            shutil.copytree(ctx.work_dir() / "images", keep / "images")
+            shutil.copyfile(ctx.work_dir() / "sfm" / "database.db", keep / "database.db")
+        finally:
+            shutil.rmtree(ctx.work_dir(), ignore_errors=True)
+    else:
+        resp = service.reconstruct(ctx, req)
+        seconds = time.perf_counter() - t0
     truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
     names = [v.image_id for v in resp.registered_images if v.image_id in truth]
     est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
@@ -173,6 +186,26 @@ def main() -> None:
         abs_err = np.linalg.norm(est - gt, axis=1)
         out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
                    camera_absolute_rmse_m=float(np.sqrt((abs_err**2).mean())))
+    if names:  # camera orientation in ENU against the truth (georegistration only, no alignment)
+        from scipy.spatial.transform import Rotation
+
+        quat = {im.view.image_id: im.view.pose.rotation for im in sim.images}
+
+        def rot(q):  # noqa: ANN001, ANN202
+            return Rotation.from_quat([q.x, q.y, q.z, q.w])
+
+        ang = np.degrees([(rot(v.pose.rotation) * rot(quat[v.image_id]).inv()).magnitude()
+                          for v in resp.registered_images if v.image_id in quat])
+        out.update(rotation_error_median_deg=float(np.median(ang)), rotation_error_max_deg=float(ang.max()))
+    per_model = []  # each model aligned to the truth on its own: the SfM itself, without the GPS tie between models
+    for m in resp.models:
+        doc = json.loads(ctx.store.get_bytes(m.cameras_json.key))
+        ids = [e["image_id"] for e in doc["images"] if e["image_id"] in truth]
+        if len(ids) >= 3:
+            e = np.array([e["centre_enu"] for e in doc["images"] if e["image_id"] in truth])
+            rmse_k, err_k = alignment_rmse(e, np.array([[truth[n].x, truth[n].y, truth[n].z] for n in ids]))
+            per_model.append({"images": len(ids), "rmse_m": round(rmse_k, 4), "max_m": round(float(err_k.max()), 4)})
+    out["per_model_camera_error"] = per_model
     report = json.loads(ctx.store.get_bytes(resp.quality_report_json.key))
     out["strategy"], out["pairs"] = report.get("matching_strategy"), report.get("pairs_matched")
     if a.dense:

@@ -1,47 +1,197 @@
-"""Merging models that share registered images (COLMAP's models may overlap by up to 20 images).
+"""Merging the models COLMAP's mapper returns when the images split into pieces.
 
-A piece is brought into the base model's frame by a robust similarity between the camera centres of the
-shared images, then its images and 3D points join the base (image ids are the database's, common to every
-model). Pieces with fewer than MIN_SHARED shared images stay separate models.
+Two models are brought into one frame by a robust similarity between 3D points that are the same scene point
+in both: points observed by the same keypoint of an image registered in both, and points observed by the two
+keypoints of a verified match (from the database) between an image of one and an image of the other. Where the
+pieces share an image but hardly any 3D points (each was grown from the opposite side of a weakly textured
+view), the shared image's pose gives the rotation and translation and the ratio of point depths at nearby
+pixels of that image gives the scale. The piece's images and 3D points then join the base (image ids are the
+database's, common to every model) and the merged model is re-triangulated from the database and bundle
+adjusted, so that tracks cross the seam. Models that cannot be merged stay separate models.
 """
 
 from __future__ import annotations
 
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 import pycolmap
 
-from .georegistration import robust_similarity
+from .georegistration import Similarity, robust_similarity, umeyama
 
-MIN_SHARED = 3
+log = logging.getLogger(__name__)
+
+MIN_POINTS = 12  # 3D-3D correspondences agreeing with the similarity, pieces sharing an image
+MIN_INLIER_SHARE = 0.3
+MIN_POINTS_UNSHARED = 100  # the same, pieces sharing no image
+MIN_DEPTH_PAIRS = 8
+DEPTH_PAIR_RADIUS_PX = 60.0
+MIN_MATCHES = 15  # verified inliers of a pair used to find correspondences
 
 
-def _centres(rec: pycolmap.Reconstruction) -> dict[int, np.ndarray]:
-    return {i: np.asarray(im.projection_center(), float) for i, im in rec.images.items() if im.has_pose}
+@dataclass(frozen=True)
+class Alignment:
+    transform: Similarity  # piece frame -> base frame
+    method: str  # "points" or "shared_image"
+    support: int  # agreeing 3D-3D correspondences, or depth pairs
 
 
-def merge_into(base: pycolmap.Reconstruction, piece: pycolmap.Reconstruction) -> int | None:
-    """Merge `piece` into `base` in place; returns the number of shared images used, or None if too few."""
-    cb, cp = _centres(base), _centres(piece)
-    shared = sorted(set(cb) & set(cp))
-    if len(shared) < MIN_SHARED:
+def read_matches(database: Path, min_matches: int = MIN_MATCHES) -> dict[tuple[int, int], np.ndarray]:
+    """Verified inlier matches by image pair (a < b), (n, 2) keypoint indices into a's and b's keypoints."""
+    db = pycolmap.Database.open(database)
+    try:
+        pair_ids, geometries = db.read_two_view_geometries()
+    finally:
+        db.close()
+    out = {}
+    for pid, g in zip(pair_ids, geometries, strict=True):
+        m = np.asarray(g.inlier_matches)
+        if len(m) >= min_matches:
+            a, b = pycolmap.pair_id_to_image_pair(pid)
+            out[(a, b) if a < b else (b, a)] = m if a < b else m[:, ::-1]
+    return out
+
+
+Partners = dict[int, list[tuple[int, np.ndarray]]]
+
+
+def by_image(matches: dict[tuple[int, int], np.ndarray]) -> Partners:
+    """The verified matches of each image: (other image, (n, 2) this image's and the other's keypoint indices)."""
+    out: Partners = {}
+    for (i, j), m in matches.items():
+        out.setdefault(i, []).append((j, m))
+        out.setdefault(j, []).append((i, m[:, ::-1]))
+    return out
+
+
+def _registered(rec: pycolmap.Reconstruction) -> set[int]:
+    return {i for i, im in rec.images.items() if im.has_pose}
+
+
+def point_correspondences(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction,
+                          partners: Partners) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) piece points and (n, 3) base points that are the same scene point."""
+    rp, rb = _registered(piece), _registered(base)
+    ids: set[tuple[int, int]] = set()
+    for iid in rp & rb:
+        for a, b in zip(piece.image(iid).points2D, base.image(iid).points2D, strict=True):
+            if a.has_point3D() and b.has_point3D():
+                ids.add((a.point3D_id, b.point3D_id))
+    for u in rp:
+        for v, mm in partners.get(u, ()):
+            if v == u or v not in rb:
+                continue
+            pu, pv = piece.image(u).points2D, base.image(v).points2D
+            for ku, kv in mm:
+                if pu[int(ku)].has_point3D() and pv[int(kv)].has_point3D():
+                    ids.add((pu[int(ku)].point3D_id, pv[int(kv)].point3D_id))
+    ids_sorted = sorted(ids)
+    src = np.array([piece.point3D(a).xyz for a, _ in ids_sorted], float).reshape(-1, 3)
+    dst = np.array([base.point3D(b).xyz for _, b in ids_sorted], float).reshape(-1, 3)
+    return src, dst
+
+
+def _align_points(src: np.ndarray, dst: np.ndarray, min_points: int, min_share: float) -> Alignment | None:
+    if len(src) < min_points:
         return None
-    src, dst = np.array([cp[i] for i in shared]), np.array([cb[i] for i in shared])
-    spread = float(np.linalg.norm(dst - dst.mean(0), axis=1).mean()) or 1.0
-    fit = robust_similarity(src, dst, max_error_m=0.1 * spread, min_inliers=MIN_SHARED)
-    if fit is None:
+    spread = float(np.median(np.linalg.norm(dst - np.median(dst, axis=0), axis=1))) or 1.0
+    fit = robust_similarity(src, dst, max_error_m=0.03 * spread, min_inliers=min_points, iterations=1000)
+    if fit is None or fit.inlier_count < max(min_points, min_share * len(src)):
         return None
+    return Alignment(fit.transform, "points", fit.inlier_count)
+
+
+def _camera_points(rec: pycolmap.Reconstruction, iid: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel positions (n, 2) and depths (n,) of the 3D points an image observes."""
+    im = rec.image(iid)
+    pose = im.cam_from_world()
+    xy, depth = [], []
+    for p in im.points2D:
+        if p.has_point3D():
+            z = (pose * rec.point3D(p.point3D_id).xyz)[2]
+            if z > 0:
+                xy.append(p.xy)
+                depth.append(z)
+    return np.asarray(xy, float).reshape(-1, 2), np.asarray(depth, float)
+
+
+def _align_shared_image(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction) -> Alignment | None:
+    """Rotation and translation from a shared image's two poses, scale from the depths of points seen at
+    nearby pixels of that image; checked against every other shared image's centre."""
+    from scipy.spatial import cKDTree
+
+    shared = sorted(_registered(piece) & _registered(base))
+    best: Alignment | None = None
+    for iid in shared:
+        xy_p, d_p = _camera_points(piece, iid)
+        xy_b, d_b = _camera_points(base, iid)
+        if len(d_p) < 3 or len(d_b) < 3:
+            continue
+        dist, k = cKDTree(xy_p).query(xy_b, distance_upper_bound=DEPTH_PAIR_RADIUS_PX)
+        ok = np.isfinite(dist)
+        if ok.sum() < MIN_DEPTH_PAIRS or (best is not None and ok.sum() <= best.support):
+            continue
+        scale = float(np.median(d_b[ok] / d_p[k[ok]]))
+        tp, tb = piece.image(iid).cam_from_world(), base.image(iid).cam_from_world()
+        rp, rb = tp.rotation.matrix(), tb.rotation.matrix()
+        rot = rb.T @ rp
+        trans = rb.T @ (scale * np.asarray(tp.translation) - np.asarray(tb.translation))
+        best = Alignment(Similarity(scale, rot, trans), "shared_image", int(ok.sum()))
+    if best is None:
+        return None
+    if len(shared) >= 2:  # the other shared images must agree (5 % of their spread)
+        cp = np.array([piece.image(i).projection_center() for i in shared])
+        cb = np.array([base.image(i).projection_center() for i in shared])
+        err = np.linalg.norm(best.transform.apply(cp) - cb, axis=1)
+        extent = float(np.linalg.norm(cb - cb.mean(0), axis=1).max()) or 1.0
+        if err.max() > 0.05 * extent:
+            return None
+    return best
+
+
+def align(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction, partners: Partners) -> Alignment | None:
+    """The similarity taking `piece` into `base`'s frame, or None when they cannot be tied together.
+
+    Pieces that share no registered image need MIN_POINTS_UNSHARED agreeing points: the mapper has already
+    declined to join them over the same matches, and a repeated structure (the next bay of identical girders)
+    gives a few dozen false matches that agree with one false similarity."""
+    shared = sorted(_registered(piece) & _registered(base))
+    src, dst = point_correspondences(piece, base, partners)
+    if not shared:
+        found = _align_points(src, dst, MIN_POINTS_UNSHARED, 0.5)
+        return found
+    found = _align_points(src, dst, MIN_POINTS, MIN_INLIER_SHARE)
+    if found is None:
+        found = _align_shared_image(piece, base)
+    if found is None and len(shared) >= 3:  # camera centres, as a last resort
+        cp = np.array([piece.image(i).projection_center() for i in shared])
+        cb = np.array([base.image(i).projection_center() for i in shared])
+        spread = float(np.linalg.norm(cb - cb.mean(0), axis=1).mean()) or 1.0
+        fit = robust_similarity(cp, cb, max_error_m=0.1 * spread, min_inliers=3)
+        if fit is not None and fit.inlier_count >= 3:
+            found = Alignment(umeyama(cp[fit.inliers], cb[fit.inliers]), "camera_centres", fit.inlier_count)
+    return found
+
+
+def merge_into(base: pycolmap.Reconstruction, piece: pycolmap.Reconstruction, transform: Similarity) -> int:
+    """Add `piece` (moved by `transform`) to `base` in place; returns the number of images added."""
     from .sparse import to_sim3d
 
-    piece.transform(to_sim3d(fit.transform))
+    piece = pycolmap.Reconstruction(piece)
+    piece.transform(to_sim3d(transform))
     for cam_id, cam in piece.cameras.items():
         if not base.exists_camera(cam_id):
             base.add_camera_with_trivial_rig(cam)
+    added = 0
     for img_id, im in piece.images.items():
         if not im.has_pose or base.exists_image(img_id):
             continue
         new = pycolmap.Image(name=im.name, keypoints=np.array([p.xy for p in im.points2D]).reshape(-1, 2),
                              camera_id=im.camera_id, image_id=img_id)
         base.add_image_with_trivial_frame(new, im.cam_from_world())
+        added += 1
     for p in piece.points3D.values():
         elems = []
         for e in p.track.elements:
@@ -52,27 +202,58 @@ def merge_into(base: pycolmap.Reconstruction, piece: pycolmap.Reconstruction) ->
                 elems.append(pycolmap.TrackElement(e.image_id, e.point2D_idx))
         if len(elems) >= 2:
             base.add_point3D(p.xyz, pycolmap.Track(elems), p.color)
-    return len(shared)
+    return added
 
 
-def merge_models(recs: list[pycolmap.Reconstruction]) -> tuple[list, list[str]]:
-    """Models (largest first) after merging overlapping pieces, and human-readable findings."""
+def weld(rec: pycolmap.Reconstruction, database: Path, image_dir: Path, work: Path,
+         options: pycolmap.IncrementalPipelineOptions) -> pycolmap.Reconstruction:
+    """Re-triangulate a merged model from the database's matches (tracks now cross the seams) and bundle
+    adjust it; the model as it was when that fails."""
+    work.mkdir(parents=True, exist_ok=True)
+    try:
+        out = pycolmap.triangulate_points(rec, database, image_dir, work, clear_points=False, options=options,
+                                          refine_intrinsics=False)
+    except Exception as exc:  # noqa: BLE001 - COLMAP raises plain RuntimeErrors
+        log.warning("re-triangulating a merged model failed: %s", exc)
+        return rec
+    return out if out.num_reg_images() >= rec.num_reg_images() else rec
+
+
+def merge_models(recs: list[pycolmap.Reconstruction], database: Path | None = None) -> tuple[list, list[str]]:
+    """Models (largest first) after merging pieces that can be tied together, and human-readable findings.
+
+    A piece is merged into the first (largest) model it aligns with; passes repeat until nothing changes, so a
+    piece that only ties to another piece joins once that one has joined."""
     from .sparse import SparseModel
 
-    models = [SparseModel(recs[0], merged_from=[])]
+    partners = by_image(read_matches(database)) if database is not None and len(recs) > 1 else {}
+    models = [SparseModel(pycolmap.Reconstruction(r), merged_from=[]) for r in recs]
+    sources = [[k] for k in range(len(recs))]
     warnings: list[str] = []
-    for k, rec in enumerate(recs[1:], start=1):
-        done = False
-        for m in models:
-            n = merge_into(m.reconstruction, rec)
-            if n is not None:
-                m.merged_from = m.merged_from or [models.index(m)]
-                m.merged_from.append(k)
-                warnings.append(f"model {k} ({rec.num_reg_images()} images) merged through {n} shared images")
-                done = True
+    changed = True
+    while changed and len(models) > 1:
+        changed = False
+        for k in range(1, len(models)):
+            piece = models[k].reconstruction
+            for b in range(k):
+                found = align(piece, models[b].reconstruction, partners)
+                if found is None:
+                    continue
+                n_shared = len(_registered(piece) & _registered(models[b].reconstruction))
+                added = merge_into(models[b].reconstruction, piece, found.transform)
+                warnings.append(f"model {'+'.join(map(str, sources[k]))} ({piece.num_reg_images()} images) merged into "
+                                f"model {'+'.join(map(str, sources[b]))}: {found.support} {found.method.replace('_', ' ')} "
+                                f"correspondences, {n_shared} shared images, {added} images added")
+                sources[b].extend(sources[k])
+                del models[k], sources[k]
+                changed = True
                 break
-        if not done:
-            models.append(SparseModel(rec))
+            if changed:
+                break
+    for m, src in zip(models, sources, strict=True):
+        m.merged_from = sorted(src) if len(src) > 1 else []
+    order = sorted(range(len(models)), key=lambda i: -models[i].reconstruction.num_reg_images())
+    models = [models[i] for i in order]
     if len(recs) > 1:
         warnings.insert(0, f"images split into {len(recs)} models; {len(models)} returned after merging")
     return models, warnings

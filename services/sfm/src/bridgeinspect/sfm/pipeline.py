@@ -140,4 +140,6 @@ def _prior(cam_id: str, info: ImageInfo, hint: CameraHint | None, model: str) ->
     fy = (hint.fy or hint.fx) * sy
     cx = hint.cx * sx if hint.cx else info.width / 2
     cy = hint.cy * sy if hint.cy else info.height / 2
-    return replace(base, params=params_for(model, fx, fy, cx, cy, hint.distortion), source="hint")
+    # A hint with distortion is a calibration: mapping holds that camera as given (see SparseOptions.refine_intrinsics).
+    calibrated = any(abs(float(k)) > 0 for k in hint.distortion)
+    return replace(base, params=params_for(model, fx, fy, cx, cy, hint.distortion), source="hint", fixed=calibrated)

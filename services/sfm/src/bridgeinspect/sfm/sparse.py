@@ -3,9 +3,13 @@ incremental (or global) mapping with a radial camera shared per physical camera,
 georegistration of every model to local ENU.
 
 Features and matches live in the COLMAP database on disk (``work/database.db``), never all in RAM. When the
-images split into several models every model is returned, largest first; models that share registered
-images with a larger one are merged into it (``merge.py``) and the rest are returned as they are, each
-georegistered on its own.
+images split into several models every model is returned, largest first, and the split is reported: pieces
+that share registered images, or many verified matches, are merged (``merge.py``) and re-triangulated; the rest
+(flight lines that see no common surface, say) are returned as they are, each georegistered on its own.
+
+Intrinsics: a focal length known from a hint or EXIF is held through mapping, and a camera the caller
+calibrated (a hint with distortion) is held entirely (SparseOptions.refine_intrinsics); a straight flight line
+over a flat soffit cannot separate focal length from depth, and a refined focal length drifts and splits it.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from .georegistration import GeoFit, Similarity, robust_similarity
+from .georegistration import GeoFit, Similarity, _residual_stats, level_roll, robust_similarity
 from .images import ImageInfo
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
 from .timing import Timings
@@ -50,7 +54,7 @@ class CameraPrior:
     height: int
     params: tuple[float, ...]
     source: str  # "hint", "exif_sensor", "exif_35mm", "default"
-    fixed: bool = False  # True when the caller gave calibrated intrinsics (still refined unless fixed)
+    fixed: bool = False  # True when the caller gave calibrated intrinsics (focal length and distortion): held in mapping
 
 
 @dataclass(frozen=True)
@@ -80,11 +84,30 @@ class SparseOptions:
     vocab_tree_path: str = ""
     min_model_size: int = 3
     seed: int = 0
-    # Concrete and painted steel are low in contrast: a lower SIFT peak threshold and looser mapper
-    # thresholds than COLMAP's defaults (0.0067; 100 and 30 inliers) keep weakly textured views connected.
-    sift_peak_threshold: float = 0.004
+    # Concrete and painted steel are low in contrast: a lower SIFT peak threshold than COLMAP's (0.0067) keeps
+    # weakly textured views connected. SIFT starts at the image's own resolution (first octave 0), not COLMAP's
+    # doubled one (-1): on the twin's 640 x 480 girder captures the doubled octave adds ~1,400 features per image
+    # that almost never match, and costs 4-5 x the extraction and matching time for the same inliers.
+    sift_peak_threshold: float = 0.002
+    sift_first_octave: int = 0
+    sift_domain_size_pooling: bool = False  # DSP-SIFT: ~30 % more inliers on low texture, ~3 x extraction time
     init_min_inliers: int = 50
-    abs_pose_min_inliers: int = 15
+    abs_pose_min_inliers: int = 10
+    abs_pose_min_inlier_ratio: float = 0.1
+    # Image pairs with fewer verified inliers are left out of mapping (they stay in the database and may still
+    # merge models, where a similarity over many 3D points must agree). Repeated girders, bays and cross frames
+    # give false pairs with up to ~22 inliers that glue one flight line onto the next; true pairs that weak
+    # add little that the neighbouring pairs do not.
+    mapper_min_matches: int = 25
+    # Triangulate points seen in two images too: along a flight line with 75 % forward overlap most tracks are
+    # two or three views long, and the two-view ones hold the line straight (girder-span: 0.06 m against 0.13 m
+    # camera RMSE, the worst camera 0.13 m against 0.29 m).
+    two_view_tracks: bool = True
+    # "auto": the focal length is held where the prior is known (a caller's hint or EXIF focal length and sensor),
+    # a hinted camera with distortion is held entirely, the rest is refined. A drone's straight flight line over a
+    # flat soffit cannot tell focal length from depth: refined, it drifts by 2 x and more and breaks the model.
+    # "all" refines every camera; "none" holds them all.
+    refine_intrinsics: str = "auto"
     merge: bool = True  # merge models sharing images; False returns every model as it is
 
 
@@ -150,6 +173,8 @@ def _extract(database: Path, image_dir: Path, images: list[InputImage], colmap_c
     eo.max_image_size = options.max_image_size_px
     eo.sift.max_num_features = options.max_features
     eo.sift.peak_threshold = options.sift_peak_threshold
+    eo.sift.first_octave = options.sift_first_octave
+    eo.sift.domain_size_pooling = options.sift_domain_size_pooling
     eo.use_gpu = pycolmap.has_cuda
     by_cam: dict[str, list[str]] = {}
     for im in images:
@@ -216,27 +241,63 @@ def _match(database: Path, work: Path, images: list[InputImage], strategy: Strat
     return total, labels
 
 
-def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, use_prior: bool, n_images: int,
-         progress: Progress) -> list[pycolmap.Reconstruction]:
+@dataclass(frozen=True)
+class Refinement:
+    """Which intrinsics bundle adjustment refines: focal length, distortion, and the cameras held entirely."""
+
+    focal: bool
+    extra: bool
+    constant: frozenset[int]  # COLMAP camera ids
+
+
+def refinement(priors: dict[str, CameraPrior], colmap_cam: dict[str, int], mode: str) -> Refinement:
+    if mode == "none":
+        return Refinement(False, False, frozenset(colmap_cam.values()))
+    if mode == "all":
+        return Refinement(True, True, frozenset())
+    if mode != "auto":
+        raise ValueError(f"unknown intrinsics refinement {mode!r}")
+    free = [p for p in priors.values() if not p.fixed]
+    return Refinement(focal=any(p.source == "default" for p in free), extra=True,
+                      constant=frozenset(colmap_cam[c] for c, p in priors.items() if p.fixed))
+
+
+def incremental_options(options: SparseOptions, refine: Refinement, use_prior: bool) -> pycolmap.IncrementalPipelineOptions:
+    o = pycolmap.IncrementalPipelineOptions()
+    o.num_threads = options.threads
+    o.random_seed = options.seed
+    o.min_model_size = options.min_model_size
+    o.min_num_matches = options.mapper_min_matches
+    o.multiple_models = True
+    o.extract_colors = True
+    o.use_prior_position = use_prior
+    o.use_robust_loss_on_prior_position = use_prior
+    o.mapper.init_min_num_inliers = options.init_min_inliers
+    o.mapper.abs_pose_min_num_inliers = options.abs_pose_min_inliers
+    o.mapper.abs_pose_min_inlier_ratio = options.abs_pose_min_inlier_ratio
+    o.triangulation.ignore_two_view_tracks = not options.two_view_tracks
+    o.ba_refine_focal_length = o.mapper.abs_pose_refine_focal_length = refine.focal
+    o.ba_refine_extra_params = o.mapper.abs_pose_refine_extra_params = refine.extra
+    o.constant_cameras = o.mapper.constant_cameras = set(refine.constant)
+    return o
+
+
+def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, refine: Refinement, use_prior: bool,
+         n_images: int, progress: Progress) -> list[pycolmap.Reconstruction]:
     out.mkdir(parents=True, exist_ok=True)
     if options.mapper == "global":
         go = pycolmap.GlobalPipelineOptions()
         go.num_threads = options.threads
         go.random_seed = options.seed
         go.min_model_size = options.min_model_size
+        go.min_num_matches = options.mapper_min_matches
+        ba = go.mapper.bundle_adjustment
+        # The global pipeline holds no camera on its own: a calibrated (held) camera holds every distortion.
+        ba.refine_focal_length, ba.refine_extra_params = refine.focal, refine.extra and not refine.constant
         progress("mapping", 0, n_images, "global mapping")
         recs = pycolmap.global_mapping(database, image_dir, out, go)
     else:
-        o = pycolmap.IncrementalPipelineOptions()
-        o.num_threads = options.threads
-        o.random_seed = options.seed
-        o.min_model_size = options.min_model_size
-        o.multiple_models = True
-        o.extract_colors = True
-        o.use_prior_position = use_prior
-        o.mapper.init_min_num_inliers = options.init_min_inliers
-        o.mapper.abs_pose_min_num_inliers = options.abs_pose_min_inliers
-        o.use_robust_loss_on_prior_position = use_prior
+        o = incremental_options(options, refine, use_prior)
         registered = [0]
 
         def next_image() -> None:
@@ -258,17 +319,27 @@ def to_sim3d(t: Similarity) -> pycolmap.Sim3d:
 
 
 def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options: SparseOptions) -> str | None:
-    """Fit and apply the robust similarity to ENU; returns a warning when it cannot be done."""
-    centres = camera_centres(model.reconstruction)
-    names = [n for n in centres if n in gps_by_name]
-    if len(names) < 3:
-        return f"{len(names)} registered images with GPS: too few to georegister (3 needed)"
-    src = np.array([centres[n] for n in names])
-    dst = np.array([gps_by_name[n] for n in names])
-    fit = robust_similarity(src, dst, max_error_m=options.georegistration_max_error_m, seed=options.seed)
+    """Fit and apply the robust similarity to ENU; returns a warning when it cannot be done.
+
+    A model whose cameras lie on one flight line leaves the rotation about that line to GPS noise; it is levelled
+    by the cameras' image axes instead (georegistration.level_roll)."""
+    rec = model.reconstruction
+    images = [im for im in rec.images.values() if im.has_pose and im.name in gps_by_name]
+    if len(images) < 3:
+        return f"{len(images)} registered images with GPS: too few to georegister (3 needed)"
+    src = np.array([im.projection_center() for im in images], float)
+    dst = np.array([gps_by_name[im.name] for im in images], float)
+    fit = robust_similarity(src, dst, max_error_m=options.georegistration_max_error_m, seed=options.seed, adaptive=True)
     if fit is None:
         return "georegistration failed: fewer than 3 GPS positions agree within the inlier threshold"
-    model.reconstruction.transform(to_sim3d(fit.transform))
+    rot = np.array([im.cam_from_world().rotation.matrix() for im in images])
+    sigma = float(np.hypot(options.gps_sigma_h_m, options.gps_sigma_v_m) / np.sqrt(2))
+    leveled = level_roll(fit.transform, src, rot[:, 0, :], rot[:, 1, :], sigma)
+    if leveled is not fit.transform:
+        res = dst - leveled.apply(src)
+        rmse, h, v = _residual_stats(res[fit.inliers])
+        fit = GeoFit(leveled, fit.inliers, rmse, h, v, res)
+    rec.transform(to_sim3d(fit.transform))
     model.georegistration = fit
     return None
 
@@ -315,17 +386,28 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     with timings.step("matching"):
         pair_count, labels = _match(database, work, images, strategy, options, progress, positions)
     with timings.step("mapping"):
-        recs = _map(database, image_dir, work / "sparse", options, use_prior, len(images), progress)
+        refine = refinement(priors, colmap_cam, options.refine_intrinsics)
+        recs = _map(database, image_dir, work / "sparse", options, refine, use_prior, len(images), progress)
     recs = [r for r in recs if r.num_reg_images() > 0]
     if not recs:
         raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "
                           f"({pair_count} pairs matched); the images may not overlap")
-    from .merge import merge_models
+    from .merge import merge_models, weld
 
     with timings.step("merge"):
         if options.merge:
-            models, merge_warnings = merge_models(recs)
+            progress("merge", 0, len(recs), f"merging {len(recs)} models")
+            models, merge_warnings = merge_models(recs, database)
             warnings.extend(merge_warnings)
+            o = incremental_options(options, refine, use_prior)
+            for k, m in enumerate(models):
+                if m.merged_from:
+                    m.reconstruction = weld(m.reconstruction, database, image_dir, work / "weld" / str(k), o)
+            if len(models) > 1:
+                sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
+                warnings.append(f"{len(models)} models ({sizes} images) share no image and too few verified matches "
+                                "to be merged; all are returned, each georegistered on its own, so they agree "
+                                "with each other only to GPS accuracy")
         else:
             models = [SparseModel(r) for r in recs]
             if len(recs) > 1:
