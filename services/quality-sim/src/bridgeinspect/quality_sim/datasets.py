@@ -41,6 +41,7 @@ class Shot:
     settings: RenderSettings
     lighting: Lighting
     group: int = 0  # exposure group (one flight line): one locked exposure per group and bridge
+    aim: tuple[str, int] | None = None  # detector datasets: (class, object id) the view is aimed at
 
 
 def splice_plate_poses(bridge: Bridge, *, count: int = 168, distance: float = 1.4) -> list[Pose]:
@@ -104,26 +105,101 @@ def girder_span_poses(bridge: Bridge, *, span: int = 0, front_overlap: float = 0
     return (poses, groups) if with_groups else poses
 
 
-def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int) -> list[Pose]:
-    """Random inspection views aimed at bolts and defects, 1.5-7 m away."""
-    targets = [b.centre for b in bridge.bolts if b.present][:: max(len(bridge.bolts) // 40, 1)]
+# Detector datasets: views are drawn class first (weights below, renormalised over the classes a
+# bridge has), then a target of that class uniformly, then a distance for that class's size and a
+# viewpoint from which the target is not hidden by other geometry.
+# Bolts come in groups (one view of a splice labels dozens) and every exposed rebar sits in a
+# spall, so those two need fewer views of their own.
+DETECTOR_CLASS_WEIGHTS: dict[str, float] = {
+    "bolt": 0.8, "crack": 0.8, "spall": 0.6, "exposed_rebar": 1.4, "efflorescence": 1.0, "corrosion": 1.2,
+}  # fmt: skip
+# Defects per random bridge of the detector datasets (both families): more of the rarer classes than
+# random_params gives, so that views of them see other instances and each class has many objects.
+DETECTOR_DEFECT_COUNTS: tuple[tuple[str, int], ...] = (
+    ("crack", 14), ("spall", 8), ("exposed_rebar", 8), ("efflorescence", 10), ("corrosion", 12),
+)  # fmt: skip
+DETECTOR_DISTANCES: dict[str, tuple[float, float]] = {  # metres from the target; small or recessed things closer
+    "bolt": (1.5, 5.0), "crack": (1.2, 4.5), "spall": (1.5, 5.5), "exposed_rebar": (1.2, 4.0),
+    "efflorescence": (2.0, 7.0), "corrosion": (1.5, 6.0),
+}  # fmt: skip
+DETECTOR_VIEW_TRIES = 12  # viewpoints tried per view before accepting a hidden target
+
+
+@dataclass(frozen=True)
+class DetectorTarget:
+    """What one detector view is aimed at: a bolt or a defect, its point and outward normal (ENU)."""
+
+    cls: str
+    object_id: int
+    point: np.ndarray
+    normal: np.ndarray
+
+
+def detector_targets(bridge: Bridge) -> dict[str, list[DetectorTarget]]:
+    """Aim points per class: every present bolt (its head centre, axis), every defect (its outline centre, surface normal)."""
+    out: dict[str, list[DetectorTarget]] = {c: [] for c in CLASSES}
+    for b in bridge.bolts:
+        if b.present:
+            out["bolt"].append(DetectorTarget("bolt", b.id, np.asarray(b.centre, float), b.axis / np.linalg.norm(b.axis)))
     for d in bridge.defects:
         s = bridge.surfaces[d.surface]
-        targets.append(s.to_3d(d.outline_uv.mean(0)[None])[0])
-    normals = [b.axis for b in bridge.bolts if b.present][:: max(len(bridge.bolts) // 40, 1)]
-    normals += [bridge.surfaces[d.surface].normal for d in bridge.defects]
-    poses = []
+        n = s.normal / np.linalg.norm(s.normal)
+        out[d.cls].append(DetectorTarget(d.cls, d.id, s.to_3d(d.outline_uv.mean(0)[None])[0], n))
+    return {c: t for c, t in out.items() if t}
+
+
+def _sight_lines(bridge: Bridge) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """Distances (N,) from eyes (N,3) along unit directions (N,3) to the first surface of the twin."""
+    import open3d as o3d
+    import open3d.core as o3c
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3c.Tensor(bridge.mesh.vertices.astype(np.float32)), o3c.Tensor(bridge.mesh.faces.astype(np.uint32)))
+
+    def first_hit(eyes: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        rays = np.concatenate([eyes, dirs], 1).astype(np.float32)
+        return scene.cast_rays(o3c.Tensor(rays))["t_hit"].numpy().astype(float)
+
+    return first_hit
+
+
+def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int, *, weights: dict[str, float] | None = None,
+                   with_aims: bool = False) -> list[Pose] | tuple[list[Pose], list[tuple[str, int]]]:  # fmt: skip
+    """Random inspection views aimed at bolts and defects, class-balanced (`weights`, default
+    DETECTOR_CLASS_WEIGHTS) at class-specific distances (DETECTOR_DISTANCES).
+
+    DETECTOR_VIEW_TRIES candidate eyes are drawn per view (jittered about the target's normal, kept
+    above 0.5 m); the first from which the target is not hidden (the sight line meets no other
+    geometry first and does not start inside a part) is used, else the first. `with_aims` also
+    returns (class, object id) per view.
+    """
+    targets = detector_targets(bridge)
+    w = weights or DETECTOR_CLASS_WEIGHTS
+    classes = [c for c in CLASSES if c in targets and w.get(c, 0) > 0]
+    p = np.array([w[c] for c in classes], float)
+    p /= p.sum()
+    first_hit = _sight_lines(bridge)
+    poses, aims = [], []
     for _ in range(count):
-        k = int(rng.integers(len(targets)))
-        n = normals[k] / np.linalg.norm(normals[k])
-        dist = rng.uniform(1.5, 7.0)
-        jitter = rng.normal(0, 0.45, 3)
-        dirv = n + jitter
-        dirv /= np.linalg.norm(dirv)
-        eye = targets[k] + dist * dirv
-        eye[2] = max(eye[2], 0.5)
-        poses.append(look_at(eye, targets[k] + rng.normal(0, 0.3, 3)))
-    return poses
+        cls = classes[int(rng.choice(len(classes), p=p))]
+        tg = targets[cls][int(rng.integers(len(targets[cls])))]
+        lo, hi = DETECTOR_DISTANCES.get(cls, (1.5, 7.0))
+        eyes = []
+        for _try in range(DETECTOR_VIEW_TRIES):
+            dirv = tg.normal + rng.normal(0, 0.45, 3)
+            dirv /= np.linalg.norm(dirv)
+            eye = tg.point + rng.uniform(lo, hi) * dirv
+            eye[2] = max(eye[2], 0.5)
+            eyes.append(eye)
+        e = np.array(eyes)
+        to = tg.point - e
+        dist = np.linalg.norm(to, axis=1)
+        hit = first_hit(e, to / dist[:, None])
+        clear = np.flatnonzero(hit > dist - 0.08)  # a bolt head stands ~4 cm proud of its centre
+        eye = e[clear[0]] if clear.size else e[0]
+        poses.append(look_at(eye, tg.point + rng.normal(0, 0.3, 3)))
+        aims.append((cls, tg.object_id))
+    return (poses, aims) if with_aims else poses
 
 
 def plan(name: str, *, seed: int = 0, small: bool = False, width: int = 1024, height: int = 768) -> list[Shot]:
@@ -149,19 +225,33 @@ def plan(name: str, *, seed: int = 0, small: bool = False, width: int = 1024, he
         return [Shot(i, params, seed, cam, pz, replace(settings, seed=seed * 100000 + i), light, g) for i, (pz, g) in enumerate(zip(poses, groups, strict=True))]
     if name in ("detector-train", "detector-val"):
         fam = "train" if name == "detector-train" else "val"
-        base = seed * 1000 + (0 if fam == "train" else 500_000)
         n_bridges, per = (2, 3) if small else (40, 60)
-        shots: list[Shot] = []
-        for bi in range(n_bridges):
-            rng = np.random.default_rng(base + bi)
-            params = random_params(rng, family=fam)
-            bridge = build_bridge(params, base + bi)
-            cam = camera_from_preset(str(rng.choice(["phantom4pro", "mavic3e", "zenmuse_h20"])), width=width, height=height)
-            light = Lighting(sun_azimuth_deg=float(rng.uniform(0, 360)), sun_elevation_deg=float(rng.uniform(25, 70)))
-            for pz in detector_poses(bridge, rng, per):
-                shots.append(Shot(len(shots), params, base + bi, cam, pz, replace(settings, seed=base * 7 + len(shots)), light))
-        return shots
+        return detector_shots(fam, seed=seed, bridges=range(n_bridges), per=per, width=width, height=height)
     raise KeyError(f"unknown dataset {name!r}; choose from {DATASETS}")
+
+
+def detector_shots(family: str, *, seed: int = 0, bridges: range | list[int] = range(40), per: int = 60,
+                   width: int = 1024, height: int = 768) -> list[Shot]:  # fmt: skip
+    """Shots of a detector dataset ('train' or 'val' family): `per` views of each random bridge in `bridges`.
+
+    Train and val draw bridges from different seeds (val from seed x 1000 + 500000 on) and parameter
+    ranges (`random_params(family=)`). Shot index = bridge number x `per` + view number, so a subset
+    of bridges gives the same shots as the whole dataset.
+    """
+    base = seed * 1000 + (0 if family == "train" else 500_000)
+    settings = RenderSettings(seed=seed)
+    shots: list[Shot] = []
+    for bi in bridges:
+        rng = np.random.default_rng(base + bi)
+        params = replace(random_params(rng, family=family), defect_counts=DETECTOR_DEFECT_COUNTS)
+        bridge = build_bridge(params, base + bi)
+        cam = camera_from_preset(str(rng.choice(["phantom4pro", "mavic3e", "zenmuse_h20"])), width=width, height=height)
+        light = Lighting(sun_azimuth_deg=float(rng.uniform(0, 360)), sun_elevation_deg=float(rng.uniform(25, 70)))
+        poses, aims = detector_poses(bridge, rng, per, with_aims=True)
+        for j, (pz, aim) in enumerate(zip(poses, aims, strict=True)):
+            k = bi * per + j
+            shots.append(Shot(k, params, base + bi, cam, pz, replace(settings, seed=base * 7 + k), light, aim=aim))
+    return shots
 
 
 _WORKER: dict = {}
@@ -204,6 +294,7 @@ def render_shot(shot: Shot, out: Path, *, gps_sigma: tuple[float, float] = (1.0,
         "image": f"images/{name}.jpg", "index": shot.index, "bridge_seed": shot.bridge_seed, "R": shot.pose.R.round(9).tolist(),
         "t": shot.pose.t.round(9).tolist(), "centre_enu": c.round(6).tolist(), "recorded_gps": [lat, lon, alt],
         "recorded_enu": recorded.round(4).tolist(), "taken": taken.isoformat(), "exposure_ev": frame.exposure_ev,
+        **({"aimed_at": {"class": shot.aim[0], "object_id": shot.aim[1]}} if shot.aim else {}),
         "camera": {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
                    "k1": cam.k1, "k2": cam.k2, "p1": cam.p1, "p2": cam.p2, "k3": cam.k3, "make": cam.make, "model": cam.model},
         "labels": [{"class": i["class"], "object_id": i["object_id"], "bbox": i["bbox"], "visible_fraction": i["visible_fraction"],

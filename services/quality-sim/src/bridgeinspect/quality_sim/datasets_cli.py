@@ -23,12 +23,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--small", action="store_true", help="tiny images and few shots (tests)")
     ap.add_argument("--depth", action="store_true", help="also write depth maps (npz, metres)")
+    ap.add_argument("--width", type=int, default=1024, help="image width, px (default 1024; --small overrides)")
+    ap.add_argument("--height", type=int, default=768, help="image height, px (default 768)")
+    ap.add_argument("--limit", type=int, default=None, help="only the first N shots")
     a = ap.parse_args(argv)
 
     def bar(it: Iterator[dict], total: int) -> Iterator[dict]:
         return iter(tqdm(it, total=total, desc=a.name, unit="img"))
 
-    generate(a.name, a.out, seed=a.seed, small=a.small, workers=a.workers, depth=a.depth, progress=bar)
+    generate(a.name, a.out, seed=a.seed, small=a.small, workers=a.workers, depth=a.depth, progress=bar, width=a.width,
+             height=a.height, limit=a.limit)  # fmt: skip
     return 0
 
 

@@ -314,7 +314,9 @@ def _material(mat: Material, u: F32, v: F32, ax: NDArray[np.int8], detail: F32, 
     if mat == Material.STEEL_PAINT:
         wear = np.clip((mid * 0.6 + coarse * 0.3 + 0.3 * grain - 0.85) * 2.0, 0, 1)
         paint = _mix((0.36, 0.42, 0.44), (0.28, 0.32, 0.33), 0.5 + 0.3 * coarse + 0.15 * mid)
-        rust = _mix((0.36, 0.17, 0.07), (0.20, 0.09, 0.04), 0.5 + 0.5 * fine)
+        # Worn topcoat shows grey primer and dark mill scale, not rust: rust on steel is a labelled defect
+        # (corrosion), and unlabelled orange wear would contradict the detector's labels.
+        rust = _mix((0.50, 0.50, 0.48), (0.17, 0.18, 0.19), 0.5 + 0.5 * fine)
         grime = 1 + 0.16 * grain + 0.12 * fine
         rust -= paint
         rust *= wear
