@@ -124,6 +124,8 @@ def _sparse_options(req: pb.ReconstructRequest, vocab_path: str) -> SparseOption
         gps_sigma_v_m=o.gps_prior_vertical_sigma_m or 5.0, georegister=not o.disable_georegistration,
         georegistration_max_error_m=o.georegistration_max_error_m or 3.0, threads=o.threads or -1,
         vocab_tree_path=vocab_path, merge=o.multi_model_policy != pb.MULTI_MODEL_POLICY_RETURN_ALL,
+        max_images_per_submodel=o.max_images_per_submodel or 1500,
+        submodel_overlap_images=o.submodel_overlap_images or 30,
     )
 
 

@@ -25,6 +25,7 @@ import pycolmap
 from .georegistration import GeoFit, Similarity, _residual_stats, level_roll, robust_similarity
 from .images import ImageInfo
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
+from .splitmerge import Submodel, split
 from .timing import Timings
 
 log = logging.getLogger(__name__)
@@ -109,6 +110,11 @@ class SparseOptions:
     # "all" refines every camera; "none" holds them all.
     refine_intrinsics: str = "auto"
     merge: bool = True  # merge models sharing images; False returns every model as it is
+    # Split-merge (splitmerge.py): more images than this are mapped as GPS-compact sub-models of at most this
+    # many images, each with `submodel_overlap_images` of every neighbour's nearest images, then merged through
+    # those. The mapper's database cache then holds one sub-model's features and matches, not the capture's.
+    max_images_per_submodel: int = 1500
+    submodel_overlap_images: int = 30
 
 
 @dataclass
@@ -283,10 +289,13 @@ def incremental_options(options: SparseOptions, refine: Refinement, use_prior: b
 
 
 def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, refine: Refinement, use_prior: bool,
-         n_images: int, progress: Progress) -> list[pycolmap.Reconstruction]:
+         n_images: int, progress: Progress, image_names: list[str] | None = None) -> list[pycolmap.Reconstruction]:
+    """Map the database's images (only `image_names` when given); models largest first."""
     out.mkdir(parents=True, exist_ok=True)
     if options.mapper == "global":
         go = pycolmap.GlobalPipelineOptions()
+        if image_names:
+            go.image_names = image_names
         go.num_threads = options.threads
         go.random_seed = options.seed
         go.min_model_size = options.min_model_size
@@ -298,6 +307,8 @@ def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, ref
         recs = pycolmap.global_mapping(database, image_dir, out, go)
     else:
         o = incremental_options(options, refine, use_prior)
+        if image_names:
+            o.image_names = image_names
         registered = [0]
 
         def next_image() -> None:
@@ -344,6 +355,30 @@ def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options:
     return None
 
 
+def _map_submodels(parts: list[Submodel], images: list[InputImage], database: Path, image_dir: Path, work: Path,
+                   options: SparseOptions, refine: Refinement, use_prior: bool,
+                   progress: Progress) -> list[pycolmap.Reconstruction]:
+    """Map every sub-model on its own (here one after another; each is the unit one replica runs) and return all
+    their pieces for merging, largest first."""
+    total = sum(len(p.images) for p in parts)
+    done = 0
+    recs: list[pycolmap.Reconstruction] = []
+    for p in parts:
+        names = [images[i].file_name for i in p.images]
+        offset = done
+
+        def sub_progress(stage: str, k: int, n: int, message: str, p: Submodel = p, offset: int = offset) -> None:
+            progress(stage, offset + k, total, f"sub-model {p.index + 1} of {len(parts)}: {message}")
+
+        got = _map(database, image_dir, work / "sparse" / f"sub{p.index:03d}", options, refine, use_prior,
+                   len(names), sub_progress, image_names=names)
+        log.info("sub-model %d: %d images, %s registered", p.index, len(names),
+                 "+".join(str(r.num_reg_images()) for r in got) or "none")
+        recs.extend(got)
+        done += len(names)
+    return sorted(recs, key=lambda r: -r.num_reg_images())
+
+
 def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: Path, image_dir: Path,
                options: SparseOptions, *, timings: Timings | None = None,
                progress: Progress | None = None) -> SparseResult:
@@ -387,7 +422,14 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
         pair_count, labels = _match(database, work, images, strategy, options, progress, positions)
     with timings.step("mapping"):
         refine = refinement(priors, colmap_cam, options.refine_intrinsics)
-        recs = _map(database, image_dir, work / "sparse", options, refine, use_prior, len(images), progress)
+        parts = split(positions, options.max_images_per_submodel, options.submodel_overlap_images)
+        if len(parts) == 1:
+            recs = _map(database, image_dir, work / "sparse", options, refine, use_prior, len(images), progress)
+        else:
+            recs = _map_submodels(parts, images, database, image_dir, work, options, refine, use_prior, progress)
+            sizes = ", ".join(f"{len(p.core)}+{len(p.overlap)}" for p in parts)
+            warnings.append(f"split-merge: {len(images)} images mapped as {len(parts)} sub-models "
+                            f"(own+shared images: {sizes}), merged through the shared images")
     recs = [r for r in recs if r.num_reg_images() > 0]
     if not recs:
         raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "
@@ -395,7 +437,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     from .merge import merge_models, weld
 
     with timings.step("merge"):
-        if options.merge:
+        if options.merge or len(parts) > 1:  # sub-models are this pipeline's own cut: always merged back
             progress("merge", 0, len(recs), f"merging {len(recs)} models")
             models, merge_warnings = merge_models(recs, database)
             warnings.extend(merge_warnings)
