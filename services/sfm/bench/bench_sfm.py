@@ -1,13 +1,20 @@
 """Benchmark and acceptance study of the sfm pipeline on the digital twin's splice-plate and girder-span captures.
 
 Per dataset: time per step and per image, peak memory, registered share, mean reprojection error, camera
-centre RMSE and largest error after similarity alignment to ground truth; for splice-plate also dense
-accuracy (share of points within 5 mm of the true surface, curve over 1-20 mm) and completeness (share of
-the plate's true surface within 5 mm of a dense point), and whether the missing bolt's hole is a gap.
+centre RMSE and largest error after similarity alignment to ground truth. For splice-plate also the dense
+acceptance (issue #5), per dense resolution: accuracy (share of dense points within 1-20 mm of the true
+surface), completeness (share of the seen plate face within 1-10 mm of a dense point), whether the missing
+bolt's hole is a gap (points inside it against the plate's density around it and at control discs on the
+plain plate beside it), the dense step's wall and CPU time, and the accuracy after a similarity ICP onto the
+truth (diagnostic: what is left is stereo error, what it removes is the camera-centre alignment's). A dense
+resolution other than the sparse capture's renders the same shots at that size and runs the sparse step on
+them too (the service's defaults: full-resolution features and dense).
 When Debian's `colmap` is on PATH the same images go through feature_extractor, matches_importer (the same
 pairs) and mapper with the same options, and the times are reported as ratios (ours / colmap).
 Environment: SFM_BENCH_SIZE=small (test-sized captures, default) or full (the datasets' full plans at
-1024 x 768). The last printed line is one JSON object.
+1024 x 768); SFM_BENCH_DENSE: comma-separated dense resolutions for splice-plate (default 640x480,1024x768
+for small, 1024x768 for full; empty: no dense); SFM_BENCH_DATASETS: comma-separated datasets (default all).
+The last printed line is one JSON object.
 """
 
 from __future__ import annotations
@@ -36,24 +43,54 @@ from bridgeinspect.sfm.timing import Timings  # noqa: E402
 ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 
 
-def _dense_metrics(rec, cap, got) -> dict:  # noqa: ANN001
-    from dense_truth import dense_metrics
+DENSE = dense.DenseOptions(neighbor_views=4, threads=2)
 
-    cen = camera_centres(rec)
-    idx = [cap.names.index(got.image_ids[n]) for n in cen]
-    rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))  # into the twin's frame
-    t0 = time.perf_counter()
+
+def _dense_metrics(rec, cap, got, image_dir: Path) -> dict:  # noqa: ANN001
+    """Dense cloud of a sparse model in the twin's frame (aligned by its camera centres) against the truth."""
+    import pycolmap
+    from dense_truth import accuracy_curve, dense_metrics, refit_to_truth
+
+    rec = pycolmap.Reconstruction(rec)
+    est, truth = _pairs(rec, cap, got)
+    rmse, _ = alignment_rmse(est, truth)
+    rec.transform(to_sim3d(umeyama(est, truth)))  # into the twin's frame
+    cam = next(iter(rec.cameras.values()))
+    t0, c0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory() as d:
-        cloud = dense.densify(rec, got_dir(got), Path(d), dense.DenseOptions(neighbor_views=4, threads=2))
+        cloud = dense.densify(rec, image_dir, Path(d), DENSE)
+    t1, c1 = time.perf_counter(), time.process_time()
+    raw = len(cloud.points)
     cloud = surface.clean(cloud)
-    seconds = time.perf_counter() - t0
-    out = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
-    out["dense_seconds"] = seconds
+    t2 = time.perf_counter()
+    out = {"dense_images": rec.num_reg_images(), "dense_resolution": f"{cam.width}x{cam.height}",
+           "camera_alignment_rmse_m": rmse, "dense_seconds": t1 - t0, "dense_cpu_seconds": c1 - c0,
+           "clean_seconds": t2 - t1, "raw_points": raw}
+    out.update(dense_metrics(cloud.points, np.array(list(camera_centres(rec).values()))))
+    moved, info = refit_to_truth(cloud.points)
+    out["after_icp_to_truth"] = {"accuracy_curve": accuracy_curve(moved), **info}
     return out
 
 
-def got_dir(got) -> Path:  # noqa: ANN001
-    return got.image_dir
+def _dense_study(name: str, kw: dict, size: tuple[int, int]) -> dict:
+    """The dense acceptance at another resolution: the same shots rendered at `size`, sparse and dense on them."""
+    cap = capture(name, **{**kw, "width": size[0], "height": size[1]})
+    work = Path(tempfile.mkdtemp(prefix=f"sfm-bench-dense-{name}-"))
+    try:
+        srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names]
+        got = intake(srcs, work / "images", frame=ORIGIN)
+        t0 = time.perf_counter()
+        res = run_sparse(got.images, got.priors, work / "sfm", work / "images", SparseOptions(threads=2))
+        sparse_seconds = time.perf_counter() - t0
+        return {"sparse_seconds": sparse_seconds, **_dense_metrics(res.models[0].reconstruction, cap, got, work / "images")}
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _dense_sizes() -> list[tuple[int, int]]:
+    size = os.environ.get("SFM_BENCH_SIZE", "small")
+    spec = os.environ.get("SFM_BENCH_DENSE", "640x480,1024x768" if size == "small" else "1024x768")
+    return [(int(s.split("x")[0]), int(s.split("x")[1])) for s in spec.split(",") if s.strip()]
 
 
 def run(name: str, kw: dict) -> dict:
@@ -65,7 +102,6 @@ def run(name: str, kw: dict) -> dict:
         t0 = time.perf_counter()
         with timings.step("intake"):
             got = intake(srcs, work / "images", frame=ORIGIN)
-        got.image_dir = work / "images"
         res = run_sparse(got.images, got.priors, work / "sfm", work / "images", SparseOptions(threads=2), timings=timings)
         total = time.perf_counter() - t0
         recs = [m.reconstruction for m in res.models]
@@ -79,7 +115,11 @@ def run(name: str, kw: dict) -> dict:
                "strategy": res.strategy.value, "pairs": res.pair_count, "warnings": res.warnings,
                "steps": timings.as_dict(), "sparse_seconds": total, "seconds_per_image": total / len(cap.names)}
         if name == "splice-plate":
-            out.update(_dense_metrics(recs[0], cap, got))
+            out["dense"] = {}
+            for size in _dense_sizes():
+                here = size == (kw.get("width", 640), kw.get("height", 480))
+                out["dense"][f"{size[0]}x{size[1]}"] = (_dense_metrics(recs[0], cap, got, work / "images") if here
+                                                        else _dense_study(name, kw, size))
         out["colmap_cli"] = _colmap_cli(cap, work)
         return out
     finally:
@@ -133,8 +173,11 @@ def main() -> None:
     plans = {"small": {"splice-plate": {"count": 33}, "girder-span": {"count": 40}},
              "full": {"splice-plate": {"count": 126, "width": 1024, "height": 768},
                       "girder-span": {"count": None, "width": 1024, "height": 768}}}[size]
+    only = [n for n in os.environ.get("SFM_BENCH_DATASETS", "").split(",") if n]
     result = {"size": size}
     for name, kw in plans.items():
+        if only and name not in only:
+            continue
         r = run(name, kw)
         cli = r.get("colmap_cli", {}).get("seconds")
         if cli:

@@ -83,24 +83,86 @@ def visible_face_samples(truth: Truth, centres: np.ndarray, *, step_m: float = 0
     return pts[seen >= min_views]
 
 
+HOLE_R = 0.012  # M22: 24 mm hole
+
+
+def _disc_count(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, radius: float, front: float,
+                back: float) -> int:
+    d = points - centre
+    along = d @ axis
+    radial = np.linalg.norm(d - np.outer(along, axis), axis=1)
+    return int(((radial < radius) & (along < front) & (along > -back)).sum())
+
+
+def control_sites(truth: Truth, bolt: object) -> np.ndarray:
+    """Plain plate face next to a bolt: the centres of the four bolt-grid cells around it (half the pitch
+    from it along both plate axes), clear of every bolt head and washer, on the plate face."""
+    conn = next(c for c in truth.bridge.connections if c.kind == "web_splice")
+    local = _plate_local(np.array([truth.bridge.bolts[i].centre for i in conn.bolt_ids]), truth)
+    us, vs = np.unique(np.round(local[:, 0], 4)), np.unique(np.round(local[:, 1], 4))
+    pitch_u, pitch_v = float(np.median(np.diff(us))), float(np.median(np.diff(vs)))
+    c = _plate_local(np.asarray(bolt.centre)[None], truth)[0]
+    sites = [c + [su * pitch_u / 2, sv * pitch_v / 2, 0.0] for su in (-1, 1) for sv in (-1, 1)]
+    return truth.centre + np.array(sites) @ truth.axes.T
+
+
 def hole_check(points: np.ndarray, truth: Truth) -> list[dict]:
     """Per missing bolt: dense points inside its hole (radius 0.8 x hole radius, from 5 mm in front of the plate
-    face to the far side of the splice) against the points expected there from the cloud's density on the
-    plate face around it (an annulus 30-60 mm from the bolt axis)."""
+    face to the far side of the splice) against (a) the points expected there from the cloud's density on the
+    plate face around it (an annulus 30-60 mm from the bolt axis) and (b) the same disc count at control sites
+    on the plain plate face beside it (the four bolt-grid cell centres around the hole). The hole is a gap
+    when it holds at most a tenth of either."""
     out = []
     for b in truth.missing:
         axis = b.axis / np.linalg.norm(b.axis)
         d = points - b.centre
         along = d @ axis
         radial = np.linalg.norm(d - np.outer(along, axis), axis=1)
-        hole_r = 0.012  # M22: 24 mm hole
-        inside = (radial < 0.8 * hole_r) & (along < 0.005) & (along > -b.grip - 0.005)
+        r = 0.8 * HOLE_R
+        inside = int(((radial < r) & (along < 0.005) & (along > -b.grip - 0.005)).sum())
         ring = (radial > 0.030) & (radial < 0.060) & (np.abs(along) < 0.004)
         density = ring.sum() / (np.pi * (0.060**2 - 0.030**2))
-        expected = density * np.pi * (0.8 * hole_r) ** 2
-        out.append({"bolt_id": int(b.id), "points_in_hole": int(inside.sum()), "expected_if_solid": float(expected),
-                    "gap": bool(expected >= 10 and inside.sum() <= 0.1 * expected)})
+        expected = density * np.pi * r**2
+        controls = [_disc_count(points, s, axis, r, 0.005, b.grip + 0.005) for s in control_sites(truth, b)]
+        control = float(np.median(controls))
+        out.append({"bolt_id": int(b.id), "points_in_hole": inside, "expected_if_solid": float(expected),
+                    "control_discs": controls, "hole_over_control": inside / control if control else None,
+                    "gap": bool(expected >= 10 and control >= 10 and inside <= 0.1 * expected
+                                and inside <= 0.1 * control)})
     return out
+
+
+def refit_to_truth(points: np.ndarray, *, iterations: int = 6, max_distance_m: float = 0.01,
+                   sample: int = 400_000) -> tuple[np.ndarray, dict]:
+    """A diagnostic, not the acceptance: the cloud after a similarity ICP onto the true surface (closest points
+    within max_distance_m), and that similarity's size. What remains is stereo error; what it removes is the
+    error of aligning the reconstruction to the twin by its camera centres."""
+    from bridgeinspect.sfm.georegistration import umeyama
+
+    truth = splice_truth()
+    import open3d as o3d
+
+    rng = np.random.default_rng(0)
+    sub = points[rng.choice(len(points), min(sample, len(points)), replace=False)]
+    total = None
+    for _ in range(iterations):
+        closest = truth.scene.compute_closest_points(o3d.core.Tensor(sub.astype(np.float32)))["points"].numpy().astype(float)
+        ok = np.linalg.norm(sub - closest, axis=1) < max_distance_m
+        t = umeyama(sub[ok], closest[ok])
+        sub = t.apply(sub)
+        total = t if total is None else type(t)(t.scale * total.scale, t.rotation @ total.rotation,
+                                                 t.scale * t.rotation @ total.translation + t.translation)
+    moved = total.apply(points)
+    centre = points.mean(0)
+    info = {"scale_ppm": (total.scale - 1) * 1e6,
+            "rotation_deg": float(np.degrees(np.arccos(np.clip((np.trace(total.rotation) - 1) / 2, -1, 1)))),
+            "shift_at_centroid_mm": float(np.linalg.norm(total.apply(centre[None])[0] - centre) * 1000)}
+    return moved, info
+
+
+def accuracy_curve(points: np.ndarray) -> dict:
+    dist = np.abs(signed_distances(points, splice_truth()))
+    return {f"{mm}mm": float((dist < mm / 1000).mean()) for mm in (1, 2, 3, 5, 10, 20)}
 
 
 def dense_metrics(points: np.ndarray, centres: np.ndarray) -> dict:
@@ -115,7 +177,7 @@ def dense_metrics(points: np.ndarray, centres: np.ndarray) -> dict:
     on_plate = (np.abs(local[:, 0]) < truth.half[0]) & (np.abs(local[:, 1]) < truth.half[1])
     face = visible_face_samples(truth, centres)
     near, _ = cKDTree(points).query(face, k=1) if len(points) else (np.full(len(face), np.inf), None)
-    comp = {f"{mm}mm": float((near < mm / 1000).mean()) for mm in (2, 5, 10)}
+    comp = {f"{mm}mm": float((near < mm / 1000).mean()) for mm in (1, 2, 5, 10)}
     return {"dense_points": int(len(points)), "accuracy_within_5mm": curve["5mm"], "accuracy_curve": curve,
             "median_error_mm": float(np.median(dist) * 1000), "median_signed_error_mm": float(np.median(sd) * 1000),
             "plate_points": int(on_plate.sum()),

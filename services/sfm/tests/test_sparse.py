@@ -130,12 +130,14 @@ def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(true_mesh("splice-plate")))
     dist = scene.compute_distance(o3d.core.Tensor(cloud.points.astype(np.float32))).numpy()
-    assert (dist < 0.010).mean() > 0.97 and (dist < 0.005).mean() > 0.72
-    # Completeness over the plate face the cameras see (alpha=1 rectification keeps the oblique overlap).
+    assert (dist < 0.010).mean() > 0.995 and (dist < 0.005).mean() > 0.9
+    # Completeness over the plate face six views see. Depth edges and openings are eroded so that the plate is not
+    # smeared into the bolt holes, which costs coverage near every bolt head: measured 81 % at 10 mm with six
+    # views (92 % with every view, asserted in test_dense_twin.py).
     from dense_truth import dense_metrics
 
     m = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
-    assert m["completeness_curve"]["10mm"] > 0.9 and m["completeness_5mm"] > 0.6, m
+    assert m["completeness_curve"]["10mm"] > 0.75 and m["completeness_5mm"] > 0.6, m
     assert abs(m["median_signed_error_mm"]) < 1.5, m
     path, triangles = surface.mesh(cloud, tmp_path / "mesh.ply", depth=8)
     assert triangles > 1000 and path.read_bytes().startswith(b"ply")

@@ -1,13 +1,20 @@
-"""Dense reconstruction on the CPU: rectified pairs, OpenCV StereoSGBM, left-right and multi-view consistency,
-fusion into one coloured cloud with normals. With CUDA, pycolmap's PatchMatch stereo and fusion instead.
+"""Dense reconstruction on the CPU: rectified pairs, OpenCV StereoSGBM, left-right and multi-view
+consistency, fusion into one coloured cloud with normals. With CUDA, pycolmap's PatchMatch stereo and
+fusion instead.
 
 Per reference view: source views are the registered images sharing the most sparse points with it at a
-triangulation angle in [min_angle, 45] degrees. Each (reference, source) pair is rectified with
-cv2.stereoRectify (vertical pairs are transposed so SGBM always searches along rows), matched with SGBM in
-both directions, and disparities that disagree by more than 1 px between the two directions are dropped.
-The surviving points are projected into the reference view as one depth map per source; a pixel is kept
-when at least min_views - 1 sources agree on its depth (multi-view geometric consistency), with the median
-depth. Reference views' points are concatenated; duplicates are thinned in ``surface.clean``.
+triangulation angle in [min_angle, max_angle] degrees. Each (reference, source) pair is rectified with its
+own rotations (the baseline is the x axis, so SGBM always searches along rows with the reference as the
+left image) at the reference's focal length, on canvases cropped to where the sparse points say the scene
+is: OpenCV's stereoRectify with alpha=1 shrinks the oblique pairs of a close-range orbit to a quarter of
+their resolution or less. SGBM (light smoothing, so that small openings are not bridged) runs in both
+directions; disparities that disagree by more than lr_max_diff_px are dropped, and so are pixels next to a
+disparity discontinuity (plate edges, bolt heads: mixed pixels). The disparity is then sampled at every
+reference pixel (no rounding) and turned into depth along that pixel's ray.
+
+A reference pixel is kept when at least min_views - 1 sources agree on its depth within depth_tolerance
+(relative), with the baseline-weighted mean of the agreeing depths. Reference views' points are
+concatenated; duplicates are thinned in ``surface.clean``.
 """
 
 from __future__ import annotations
@@ -15,14 +22,14 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pycolmap
 
-RECTIFY_ALPHA = 1.0  # cv2.stereoRectify: keep all pixels of both views
-RECTIFIED_CANVAS = 1.5  # rectified image size / dense image size
+MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs are cropped to the scene)
 
 
 @dataclass(frozen=True)
@@ -33,11 +40,26 @@ class DenseOptions:
     max_triangulation_angle_deg: float = 45.0
     min_views: int = 3
     max_reprojection_error_px: float = 2.0
-    depth_tolerance: float = 0.003  # relative depth agreement between sources (tighter keeps fewer, not better, points)
+    depth_tolerance: float = 0.003  # relative depth agreement between sources
     threads: int = 0
     plane_sweep: bool = False
     cuda: bool = False
     max_reference_views: int = 0  # 0: every registered image
+    sgbm_block: int = 5
+    sgbm_p1: int = 4  # times block^2: half of OpenCV's suggestion for one channel (8, 32), so that SGBM does not
+    sgbm_p2: int = 12  # bridge small openings (an empty bolt hole is 8-13 px) with the plate's disparity
+    uniqueness: int = 10
+    speckle_window: int = 100
+    speckle_range: int = 2
+    lr_max_diff_px: float = 1.0
+    edge_jump_px: float = 2.0  # a disparity step above this within 3 x 3 pixels is a discontinuity
+    # Pixels removed (besides one) around invalid areas at least gap_min_px across. An empty bolt hole seen
+    # obliquely shows its inner wall, which SGBM smooths into a sloping surface inside the hole; only a thin
+    # sliver of it fails the left-right check. On the splice-plate capture at 1024 x 768, (gap 3, erosion 1)
+    # left 8 % of the solid plate's density in the hole and covered 89.5 % of the plate at 5 mm; (5, 2) left
+    # 10 % (not a gap) and covered 87.6 %; (3, 2) left 3 % but covered 81 %.
+    edge_erosion_px: int = 1
+    gap_min_px: int = 3
 
 
 @dataclass
@@ -61,6 +83,19 @@ class _View:
     @property
     def centre(self) -> np.ndarray:
         return -self.R.T @ self.t
+
+    @property
+    def focal(self) -> float:
+        return float(0.5 * (self.K[0, 0] + self.K[1, 1]))
+
+    @cached_property
+    def rays(self) -> np.ndarray:
+        """(H, W, 3) camera-frame ray (x, y, 1) of every pixel of the (distorted) image."""
+        w, h = self.size
+        u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        xy = cv2.undistortPoints(np.stack([u.ravel(), v.ravel()], 1).reshape(-1, 1, 2), self.K, self.dist,
+                                 criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-9)).reshape(h, w, 2)
+        return np.concatenate([xy, np.ones((h, w, 1))], 2)
 
 
 def _views(rec: pycolmap.Reconstruction, max_side: int) -> dict[int, _View]:
@@ -125,97 +160,204 @@ def _load(image_dir: Path, v: _View) -> np.ndarray:
     return img
 
 
-def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int) -> np.ndarray:
-    block = 5
-    m = cv2.StereoSGBM_create(minDisparity=dmin, numDisparities=ndisp, blockSize=block, P1=8 * 3 * block**2,
-                              P2=32 * 3 * block**2, disp12MaxDiff=-1, uniquenessRatio=10, speckleWindowSize=100,
-                              speckleRange=2, mode=cv2.STEREO_SGBM_MODE_SGBM)
-    return m.compute(left, right).astype(np.float32) / 16.0
+def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
+    b = o.sgbm_block
+    m = cv2.StereoSGBM_create(minDisparity=dmin, numDisparities=ndisp, blockSize=b, P1=o.sgbm_p1 * b * b,
+                              P2=o.sgbm_p2 * b * b, disp12MaxDiff=-1, uniquenessRatio=o.uniqueness,
+                              speckleWindowSize=o.speckle_window, speckleRange=o.speckle_range,
+                              mode=cv2.STEREO_SGBM_MODE_SGBM)
+    d = m.compute(left, right).astype(np.float32) / 16.0
+    d[d < dmin] = np.nan
+    return d
 
 
-def pair_points(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
-                depth_range: tuple[float, float]) -> np.ndarray:
-    """World points (N, 3) from one rectified pair with a left-right consistency check."""
-    R_rel = src.R @ ref.R.T
-    T_rel = src.t - R_rel @ ref.t
-    # alpha=1 keeps every pixel of both views in the rectified pair (alpha=0 crops to the common valid area
-    # and, for the oblique pairs of a close-range capture, throws most of the overlap away); the larger
-    # canvas keeps the rectified focal length near the original one.
-    size = (int(ref.size[0] * RECTIFIED_CANVAS), int(ref.size[1] * RECTIFIED_CANVAS))
-    R1, R2, P1, P2, _, _, _ = cv2.stereoRectify(ref.K, ref.dist, src.K, src.dist, ref.size, R_rel, T_rel.reshape(3, 1),
-                                                alpha=RECTIFY_ALPHA, newImageSize=size, flags=cv2.CALIB_ZERO_DISPARITY)
-    vertical = abs(P2[1, 3]) > abs(P2[0, 3])
-    b = P2[1, 3] if vertical else P2[0, 3]  # -f * baseline for a source to the right (below)
-    if b > 0:
-        return np.zeros((0, 3))  # the source lies left of (above) the reference: the reverse pair covers it
-    f = P1[0, 0]
-    m1 = cv2.initUndistortRectifyMap(ref.K, ref.dist, R1, P1, size, cv2.CV_32FC1)
-    m2 = cv2.initUndistortRectifyMap(src.K, src.dist, R2, P2, size, cv2.CV_32FC1)
+@dataclass
+class _Rectified:
+    R1: np.ndarray  # reference camera -> rectified frame
+    R2: np.ndarray  # source camera -> rectified frame
+    f: float
+    c1: tuple[float, float]  # principal point (cx, cy) of the reference canvas
+    c2: tuple[float, float]
+    size: tuple[int, int]  # canvas width, height (both views)
+    baseline: float  # model units
+
+    def depth(self, d: np.ndarray) -> np.ndarray:
+        """Rectified-frame depth of a canvas disparity (reference x minus source x)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self.f * self.baseline / (d - (self.c1[0] - self.c2[0]))
+
+    def disparity(self, z: np.ndarray) -> np.ndarray:
+        return self.f * self.baseline / z + (self.c1[0] - self.c2[0])
+
+
+def _rect_points(v: _View, R: np.ndarray, f: float, rays: np.ndarray) -> np.ndarray:
+    r = rays @ R.T
+    ok = r[:, 2] > 0.05 * np.linalg.norm(r, axis=1)
+    return f * r[ok, :2] / r[ok, 2:]
+
+
+def _border_rays(v: _View, n: int = 24) -> np.ndarray:
+    w, h = v.size
+    t = np.linspace(0, 1, n)
+    uv = np.concatenate([np.c_[t * (w - 1), 0 * t], np.c_[t * (w - 1), 0 * t + h - 1], np.c_[0 * t, t * (h - 1)],
+                         np.c_[0 * t + w - 1, t * (h - 1)]])
+    xy = cv2.undistortPoints(uv.reshape(-1, 1, 2), v.K, v.dist).reshape(-1, 2)
+    return np.c_[xy, np.ones(len(xy))]
+
+
+def rectify(ref: _View, src: _View, scene: np.ndarray) -> _Rectified | None:
+    """Rectification with the baseline as x axis (source to the right), at the reference's focal length, on
+    canvases cropped to the scene (world points `scene`, e.g. the reference's sparse points)."""
+    e = src.centre - ref.centre
+    base = float(np.linalg.norm(e))
+    if base <= 0:
+        return None
+    e /= base
+    z = ref.R[2] + src.R[2]
+    z = z - (z @ e) * e
+    if np.linalg.norm(z) < 0.2:  # the source is (nearly) in front of or behind the reference
+        return None
+    z /= np.linalg.norm(z)
+    Rw = np.stack([e, np.cross(z, e), z])  # world -> rectified (rows x, y, z)
+    R1, R2 = Rw @ ref.R.T, Rw @ src.R.T
+    f = ref.focal
+    boxes = []
+    for v, R in ((ref, R1), (src, R2)):
+        border = _rect_points(v, R, f, _border_rays(v))
+        cam = scene @ v.R.T + v.t
+        pts = _rect_points(v, R, f, cam[cam[:, 2] > 0] / cam[cam[:, 2] > 0, 2:])
+        if len(border) < 8 or len(pts) < 10:
+            return None
+        lo, hi = np.percentile(pts, 1, axis=0), np.percentile(pts, 99, axis=0)
+        pad = 0.15 * (hi - lo) + 16
+        blo, bhi = border.min(0), border.max(0)
+        lo, hi = np.maximum(lo - pad, blo), np.minimum(hi + pad, bhi)
+        boxes.append((lo, hi))
+    (lo1, hi1), (lo2, hi2) = boxes
+    y0, y1 = max(lo1[1], lo2[1]), min(hi1[1], hi2[1])
+    wmax, hmax = MAX_CANVAS * ref.size[0], MAX_CANVAS * ref.size[1]
+    if y1 - y0 < 16:
+        return None
+    if y1 - y0 > hmax:
+        yc = 0.5 * (y0 + y1)
+        y0, y1 = yc - hmax / 2, yc + hmax / 2
+    xs = []
+    for lo, hi in ((lo1, hi1), (lo2, hi2)):
+        x0, x1 = lo[0], hi[0]
+        if x1 - x0 > wmax:
+            xc = 0.5 * (x0 + x1)
+            x0, x1 = xc - wmax / 2, xc + wmax / 2
+        xs.append((x0, x1))
+    w = int(np.ceil(max(x1 - x0 for x0, x1 in xs))) + 1
+    h = int(np.ceil(y1 - y0)) + 1
+    return _Rectified(R1, R2, f, (-xs[0][0], -y0), (-xs[1][0], -y0), (w, h), base)
+
+
+def _maps(v: _View, R: np.ndarray, rect: _Rectified, c: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    P = np.array([[rect.f, 0, c[0]], [0, rect.f, c[1]], [0, 0, 1.0]])
+    return cv2.initUndistortRectifyMap(v.K, v.dist, R, P, rect.size, cv2.CV_32FC1)
+
+
+def _edges(disp: np.ndarray, jump: float, erosion: int, min_gap: int = 5) -> np.ndarray:
+    """Pixels to drop: within a pixel of an invalid pixel or of a disparity step above `jump` inside a 3 x 3
+    window (mixed pixels at bolt heads and plate edges), and within erosion + 1 pixels of an invalid area at
+    least min_gap pixels across (an occlusion or an opening such as an empty bolt hole, into which block
+    matching fattens the plate; single left-right failures in texture are not worth that margin)."""
+    valid = np.isfinite(disp)
+    k3 = np.ones((3, 3), np.uint8)
+    hi = cv2.dilate(np.where(valid, disp, -1e6).astype(np.float32), k3)
+    lo = cv2.erode(np.where(valid, disp, 1e6).astype(np.float32), k3)
+    near = cv2.dilate((~valid | (hi - lo > jump)).astype(np.uint8), k3)
+    gaps = cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN, np.ones((min_gap, min_gap), np.uint8))
+    r = erosion + 1
+    return (near | cv2.dilate(gaps, np.ones((2 * r + 1, 2 * r + 1), np.uint8))) > 0
+
+
+def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
+               o: DenseOptions) -> tuple[np.ndarray, float] | None:
+    """Depth map (H, W) of the reference's pixels from one source (NaN where unknown), and the baseline."""
+    rect = rectify(ref, src, scene)
+    if rect is None:
+        return None
+    m1, m2 = _maps(ref, rect.R1, rect, rect.c1), _maps(src, rect.R2, rect, rect.c2)
     L = cv2.cvtColor(cv2.remap(img_ref, *m1, cv2.INTER_LINEAR), cv2.COLOR_BGR2GRAY)
     Rr = cv2.cvtColor(cv2.remap(img_src, *m2, cv2.INTER_LINEAR), cv2.COLOR_BGR2GRAY)
-    valid_l = cv2.remap(np.ones(img_ref.shape[:2], np.uint8), *m1, cv2.INTER_NEAREST) > 0
-    if vertical:
-        L, Rr, valid_l = L.T.copy(), Rr.T.copy(), valid_l.T.copy()
-    fb = -b
-    d_lo = max(0.0, fb / depth_range[1] * 0.8)
-    d_hi = fb / depth_range[0] * 1.25
-    dmin = int(np.floor(d_lo))
-    ndisp = int(np.ceil((d_hi - dmin) / 16.0)) * 16
-    ndisp = int(min(max(ndisp, 16), 256))
+    inside = cv2.remap(np.full(img_ref.shape[:2], 255, np.uint8), *m1, cv2.INTER_NEAREST, borderValue=0) > 0
+    # Disparity range from the scene points in front of both views.
+    cam = scene @ (rect.R1 @ ref.R).T + rect.R1 @ ref.t
+    zr = cam[cam[:, 2] > 0, 2]
+    if len(zr) < 10:
+        return None
+    dl, dh = rect.disparity(np.percentile(zr, 99)), rect.disparity(np.percentile(zr, 1))
+    span = dh - dl
+    dmin = int(np.floor(dl - 0.25 * span - 8))
+    ndisp = int(min(max(int(np.ceil((dh + 0.25 * span + 8 - dmin) / 16.0)) * 16, 16), 512))
+    # SGBM needs minDisparity + numDisparities inside the canvas (less half a block): a canvas narrower than
+    # the scene's disparity range (a pair at a wide angle to a deep scene) is searched only as far as it goes.
     room = L.shape[1] - 8 - dmin
     if room < 16:
-        return np.zeros((0, 3))
+        return None
     ndisp = min(ndisp, room // 16 * 16)
-    disp = _sgbm(L, Rr, dmin, ndisp)
-    # Right-to-left disparity by mirroring both images.
-    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), dmin, ndisp)[:, ::-1]
+    disp = _sgbm(L, Rr, dmin, ndisp, o)
+    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), dmin, ndisp, o)[:, ::-1]
     h, w = disp.shape
-    ys, xs = np.nonzero((disp > dmin) & valid_l)
-    d = disp[ys, xs]
-    xr = np.round(xs - d).astype(int)
-    ok = (xr >= 0) & (xr < w)
-    ys, xs, d, xr = ys[ok], xs[ok], d[ok], xr[ok]
-    ok = np.abs(disp_r[ys, xr] - d) <= 1.0
-    ys, xs, d = ys[ok], xs[ok], d[ok]
-    if vertical:
-        xs, ys = ys, xs
-    z = fb / d
-    cx, cy = P1[0, 2], P1[1, 2]
-    pts_rect = np.column_stack([(xs - cx) * z / f, (ys - cy) * z / f, z])
-    pts_ref = pts_rect @ R1  # rectified -> reference camera (R1 rotates reference into rectified)
-    keep = (pts_ref[:, 2] > depth_range[0] * 0.7) & (pts_ref[:, 2] < depth_range[1] * 1.4)
-    return (pts_ref[keep] - ref.t) @ ref.R  # camera -> world
-
-
-def _depth_map(ref: _View, world: np.ndarray) -> np.ndarray:
-    w, h = ref.size
-    cam = world @ ref.R.T + ref.t
-    z = cam[:, 2]
-    uv = cam[:, :2] / z[:, None] @ ref.K[:2, :2].T + ref.K[:2, 2]
-    u, v = np.round(uv[:, 0]).astype(int), np.round(uv[:, 1]).astype(int)
-    ok = (u >= 0) & (u < w) & (v >= 0) & (v < h) & (z > 0)
-    depth = np.full((h, w), np.inf, np.float32)
-    np.minimum.at(depth, (v[ok], u[ok]), z[ok].astype(np.float32))
-    depth[np.isinf(depth)] = np.nan
-    return depth
+    X, Y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    back = cv2.remap(disp_r, X - np.nan_to_num(disp, nan=1e6), Y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                     borderValue=np.nan)
+    ok = inside & (np.abs(back - disp) <= o.lr_max_diff_px)
+    disp[~ok] = np.nan
+    disp[_edges(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
+    # Sample at each reference pixel: its ray in the rectified frame gives canvas coordinates and depth.
+    r = ref.rays @ rect.R1.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mx = (rect.f * r[..., 0] / r[..., 2] + rect.c1[0]).astype(np.float32)
+        my = (rect.f * r[..., 1] / r[..., 2] + rect.c1[1]).astype(np.float32)
+    ds = cv2.remap(disp, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
+    z = rect.depth(ds) / r[..., 2]  # depth along the reference's optical axis
+    z[~(z > 0)] = np.nan
+    return z.astype(np.float32), rect.baseline
 
 
 def _backproject(ref: _View, depth: np.ndarray, img: np.ndarray) -> Cloud:
+    pts_cam = ref.rays * depth[..., None]
     v, u = np.nonzero(np.isfinite(depth))
-    z = depth[v, u].astype(float)
-    # Pixels are those of the undistorted reference image (the pair points were projected without distortion).
-    x = np.column_stack([(u - ref.K[0, 2]) / ref.K[0, 0] * z, (v - ref.K[1, 2]) / ref.K[1, 1] * z, z])
+    x = pts_cam[v, u]
     world = (x - ref.t) @ ref.R
-    und = cv2.undistort(img, ref.K, ref.dist)
-    colors = und[v, u][:, ::-1]
-    # Normals from the depth map's gradient (camera frame), oriented towards the camera.
-    gz_y, gz_x = np.gradient(np.nan_to_num(depth, nan=0.0))
-    fx, fy = ref.K[0, 0], ref.K[1, 1]
-    n_cam = np.column_stack([-gz_x[v, u] * fx / z, -gz_y[v, u] * fy / z, np.ones_like(z)])
-    n_cam[:, :2] = -n_cam[:, :2] * -1
-    n_cam /= np.linalg.norm(n_cam, axis=1, keepdims=True)
-    n_cam *= -np.sign((n_cam * x).sum(1, keepdims=True) + 1e-12)
-    return Cloud(world, colors.astype(np.uint8), n_cam @ ref.R)
+    colors = img[v, u][:, ::-1]
+    # Normals from the point map's neighbours (cross product of the horizontal and vertical differences),
+    # the viewing direction where a neighbour is missing; oriented towards the camera.
+    p = np.pad(pts_cam, ((1, 1), (1, 1), (0, 0)), constant_values=np.nan)
+    dx = p[1:-1, 2:] - p[1:-1, :-2]
+    dy = p[2:, 1:-1] - p[:-2, 1:-1]
+    n = np.cross(dx[v, u], dy[v, u])
+    bad = ~np.isfinite(n).all(1) | (np.linalg.norm(np.nan_to_num(n), axis=1) == 0)
+    n[bad] = -x[bad]
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n *= -np.sign((n * x).sum(1, keepdims=True) + 1e-12)
+    return Cloud(world, colors.astype(np.uint8), n @ ref.R)
+
+
+def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.ndarray], scene: np.ndarray,
+                    options: DenseOptions) -> np.ndarray | None:
+    """Fused depth map of one reference view from its sources (NaN where fewer than min_views - 1 agree)."""
+    need = max(options.min_views - 1, 1)
+    maps, weights = [], []
+    for src in sources:
+        got = pair_depth(ref, src, image(ref.image_id), image(src.image_id), scene, options)
+        if got is not None:
+            maps.append(got[0])
+            weights.append(got[1] ** 2)  # depth precision grows with the baseline
+    if len(maps) < need:
+        return None
+    stack = np.stack(maps)
+    with warnings.catch_warnings():  # pixels no source saw are all-NaN columns
+        warnings.simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
+    close = np.abs(stack - med) <= options.depth_tolerance * med
+    agree = close.sum(0)
+    wts = np.asarray(weights, np.float32)[:, None, None] * close
+    mean = (np.where(close, stack, 0.0) * wts).sum(0) / np.maximum(wts.sum(0), 1e-12)
+    return np.where(agree >= need, mean, np.nan).astype(np.float32)
 
 
 def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: DenseOptions,
@@ -231,16 +373,12 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
     refs = sorted(views)
     if options.max_reference_views:
         refs = refs[:: max(1, len(refs) // options.max_reference_views)][: options.max_reference_views]
-    # Depth range per view from its sparse points.
-    depth_ranges: dict[int, tuple[float, float]] = {}
+    scenes: dict[int, np.ndarray] = {}
     for iid in refs:
         im = rec.images[iid]
         pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
-        if len(pts) < 10:
-            continue
-        z = (pts @ views[iid].R.T + views[iid].t)[:, 2]
-        depth_ranges[iid] = (float(np.percentile(z, 1)) * 0.8, float(np.percentile(z, 99)) * 1.25)
-    clouds = []
+        if len(pts) >= 10:
+            scenes[iid] = pts
     cache: dict[int, np.ndarray] = {}
 
     def image(i: int) -> np.ndarray:
@@ -251,31 +389,15 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         return cache[i]
 
     need = max(options.min_views - 1, 1)
+    clouds = []
     for k, iid in enumerate(refs):
         progress(k, len(refs), f"dense view {k + 1} of {len(refs)}")
-        if iid not in depth_ranges or len(neighbors.get(iid, [])) < need:
+        if iid not in scenes or len(neighbors.get(iid, [])) < need:
             continue
-        ref = views[iid]
-        maps = []
-        for j in neighbors[iid]:
-            pts = pair_points(ref, views[j], image(iid), image(j), depth_ranges[iid])
-            if len(pts) == 0:
-                # The source lies left of the reference: match it the other way round and keep the points.
-                pts = pair_points(views[j], ref, image(j), image(iid), depth_ranges[iid])
-            if len(pts):
-                maps.append(_depth_map(ref, pts))
-        if len(maps) < need:
-            continue
-        stack = np.stack(maps)
-        with warnings.catch_warnings():  # pixels no source saw are all-NaN columns
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
-        close = np.abs(stack - med) <= options.depth_tolerance * med
-        agree = close.sum(0)
-        # The mean of the agreeing sources' depths: less noise than one source, no outlier pulls it.
-        mean = np.where(close, stack, 0.0).sum(0) / np.maximum(agree, 1)
-        fused = np.where(agree >= need, mean, np.nan)
-        clouds.append(_backproject(ref, fused, image(iid)))
+        fused = reference_depth(views[iid], [views[j] for j in neighbors[iid]], image, scenes[iid], options)
+        if fused is not None:
+            clouds.append(_backproject(views[iid], fused, image(iid)))
+        views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: keep only the current reference's
     progress(len(refs), len(refs), "fused")
     if not clouds:
         return None

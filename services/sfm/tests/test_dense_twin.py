@@ -1,0 +1,53 @@
+"""CPU dense reconstruction of the splice-plate twin capture (33 images, 640 x 480, every view a reference)
+against the twin's true surface: the issue #5 acceptance measures at test size. The 1024 x 768 acceptance
+(the dataset's resolution, where the missing bolt's hole is a gap) runs in bench/bench_sfm.py."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from synthetic_captures import capture
+
+from bridgeinspect.sfm.georegistration import EnuFrame, umeyama
+from bridgeinspect.sfm.pipeline import ImageSource, intake
+from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse, to_sim3d
+
+
+@pytest.fixture(scope="module")
+def splice_dense(tmp_path_factory):  # noqa: ANN201
+    from bridgeinspect.sfm import dense, surface
+
+    tmp = tmp_path_factory.mktemp("dense-twin")
+    cap = capture("splice-plate", count=33)
+    srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names]
+    got = intake(srcs, tmp / "images", frame=EnuFrame(-33.8166, 150.8710, 30.0))
+    res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=2))
+    rec = res.models[0].reconstruction
+    cen = camera_centres(rec)
+    idx = [cap.names.index(got.image_ids[n]) for n in cen]
+    rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))  # into the twin's frame
+    done: list[tuple[int, int]] = []
+    cloud = dense.densify(rec, tmp / "images", Path(tmp / "work"), dense.DenseOptions(neighbor_views=4, threads=2),
+                          progress=lambda d, n, m: done.append((d, n)))
+    return rec, surface.clean(cloud), done
+
+
+@pytest.mark.slow
+def test_dense_accuracy_completeness_and_hole_at_640(splice_dense) -> None:  # noqa: ANN001
+    from dense_truth import dense_metrics
+
+    rec, cloud, done = splice_dense
+    assert done[-1] == (rec.num_reg_images(), rec.num_reg_images())
+    m = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
+    acc, comp = m["accuracy_curve"], m["completeness_curve"]
+    # Measured: 95.4 % within 5 mm, 100 % within 10 mm; completeness 85.5 % at 5 mm, 95.1 % at 10 mm.
+    assert acc["5mm"] > 0.92 and acc["10mm"] > 0.995, m
+    assert comp["5mm"] > 0.8 and comp["10mm"] > 0.9, m
+    assert abs(m["median_signed_error_mm"]) < 2.0, m  # mostly the camera-centre alignment's scale
+    # At 2.9 mm per pixel the 24 mm hole (8 px) is thinned (about half the plate's density), not a gap.
+    hole = m["missing_bolt_holes"][0]
+    assert hole["hole_over_control"] < 0.9, hole
+    assert np.allclose(np.linalg.norm(cloud.normals, axis=1), 1.0, atol=1e-3)
