@@ -33,6 +33,10 @@ log = logging.getLogger(__name__)
 Progress = Callable[[str, int, int, str], None]  # stage, done, total, message; may raise to cancel
 EXTRACT_CHUNK = 8  # images per extraction call (progress granularity)
 MATCH_CHUNKS = 10
+# Pairs per matching call, at most: COLMAP's matcher caches the features of every image a call touches (up to
+# its block size, 1,225 images), so calls of pairs / MATCH_CHUNKS grow its memory with the capture
+# (bench/bench_scale.py: 1,000 images, 1,345 pairs a call: +129 MiB over extraction; 337 pairs a call: +55 MiB).
+MATCH_MAX_PAIRS = 300
 GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
 
 
@@ -234,7 +238,7 @@ def _match(database: Path, work: Path, images: list[InputImage], strategy: Strat
     names = [im.file_name for im in images]
     total = len(pairs)
     progress("matching", 0, total, f"{total} pairs ({strategy.value}), {len(set(labels.tolist()))} GPS clusters")
-    step = max(1, -(-total // MATCH_CHUNKS))
+    step = max(1, min(-(-total // MATCH_CHUNKS), MATCH_MAX_PAIRS))
     for k in range(0, total, step):
         chunk = pairs[k : k + step]
         path = work / f"pairs_{k:07d}.txt"
@@ -275,6 +279,9 @@ def incremental_options(options: SparseOptions, refine: Refinement, use_prior: b
     o.min_model_size = options.min_model_size
     o.min_num_matches = options.mapper_min_matches
     o.multiple_models = True
+    # COLMAP stops after 50 models by default and leaves the rest unregistered: a 2,067-image capture of 13 spans
+    # (flight lines that see nothing of each other) lost 255 images that way. Every piece is mapped and returned.
+    o.max_num_models = 1_000_000
     o.extract_colors = True
     o.use_prior_position = use_prior
     o.use_robust_loss_on_prior_position = use_prior
