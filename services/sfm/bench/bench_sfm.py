@@ -137,35 +137,61 @@ def _colmap_cli(cap, work: Path) -> dict:  # noqa: ANN001
     if not exe:
         return {"skipped": "Debian's colmap is not on PATH (apt-get install -y colmap)"}
     db, out = work / "cli.db", work / "cli_sparse"
+    o = SparseOptions(threads=2)  # the options our run used, passed to the CLI where COLMAP 3.8 has them
     out.mkdir()
     times = {}
     steps = [
         ("feature_extraction", [exe, "feature_extractor", "--database_path", db, "--image_path", cap.images,
                                 "--ImageReader.camera_model", "RADIAL", "--ImageReader.single_camera", "1",
-                                "--SiftExtraction.peak_threshold", "0.004", "--SiftExtraction.max_num_features", "8192",
-                                "--SiftExtraction.max_image_size", "3200", "--SiftExtraction.num_threads", "2",
-                                "--SiftExtraction.use_gpu", "0"]),
+                                "--SiftExtraction.peak_threshold", str(o.sift_peak_threshold),
+                                "--SiftExtraction.first_octave", str(o.sift_first_octave),
+                                "--SiftExtraction.max_num_features", str(o.max_features),
+                                "--SiftExtraction.max_image_size", str(o.max_image_size_px),
+                                "--SiftExtraction.num_threads", "2", "--SiftExtraction.use_gpu", "0"]),
+        # Both datasets are under 60 images, where our auto strategy is exhaustive too.
         ("matching", [exe, "exhaustive_matcher", "--database_path", db, "--SiftMatching.use_gpu", "0",
                       "--SiftMatching.num_threads", "2"]),
+        # Our mapper's options: the EXIF focal length held, two-view tracks kept, weak pairs left out.
         ("mapping", [exe, "mapper", "--database_path", db, "--image_path", cap.images, "--output_path", out,
-                     "--Mapper.init_min_num_inliers", "50", "--Mapper.abs_pose_min_num_inliers", "15",
-                     "--Mapper.num_threads", "2"]),
+                     "--Mapper.init_min_num_inliers", str(o.init_min_inliers),
+                     "--Mapper.abs_pose_min_num_inliers", str(o.abs_pose_min_inliers),
+                     "--Mapper.abs_pose_min_inlier_ratio", str(o.abs_pose_min_inlier_ratio),
+                     "--Mapper.min_num_matches", str(o.mapper_min_matches),
+                     "--Mapper.tri_ignore_two_view_tracks", str(int(not o.two_view_tracks)),
+                     "--Mapper.ba_refine_focal_length", "0", "--Mapper.num_threads", "2"]),
     ]
-    import resource
-
+    peaks = {}
     for step, cmd in steps:
         t = time.perf_counter()
-        r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+        code, err, peaks[step] = _run_measured([str(c) for c in cmd])
         times[step] = time.perf_counter() - t
-        if r.returncode:
-            return {"error": f"{step}: {r.stderr[-400:]}", "seconds": times}
+        if code:
+            return {"error": f"{step}: {err[-400:]}", "seconds": times}
     import pycolmap
 
     models = sorted((pycolmap.Reconstruction(str(p)) for p in out.iterdir() if p.is_dir()), key=lambda m: -m.num_reg_images())
     reg = models[0].num_reg_images() if models else 0
     return {"seconds": times, "models": len(models), "registered_largest": reg,
             "mean_reprojection_error_px": models[0].compute_mean_reprojection_error() if models else None,
-            "peak_memory_bytes_children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}
+            "peak_memory_bytes": peaks, "peak_memory_bytes_max": max(peaks.values())}
+
+
+def _run_measured(cmd: list[str]) -> tuple[int, str, int]:
+    """Run a command; its exit code, stderr tail and peak RSS in bytes (VmHWM read from /proc while it runs:
+    getrusage's children maximum would report this Python process's size at the fork)."""
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, text=True)
+        peak = 0
+        while proc.poll() is None:
+            try:
+                for line in Path(f"/proc/{proc.pid}/status").read_text().splitlines():
+                    if line.startswith("VmHWM:"):
+                        peak = max(peak, int(line.split()[1]) * 1024)
+            except (FileNotFoundError, ProcessLookupError, ValueError):
+                pass
+            time.sleep(0.05)
+        err.seek(0)
+        return proc.returncode, err.read()[-2000:], peak
 
 
 def main() -> None:
