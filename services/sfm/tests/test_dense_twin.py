@@ -46,7 +46,14 @@ def test_dense_accuracy_completeness_and_hole_at_640(splice_dense) -> None:  # n
     # Measured: 95.4 % within 5 mm, 100 % within 10 mm; completeness 85.5 % at 5 mm, 95.1 % at 10 mm.
     assert acc["5mm"] > 0.92 and acc["10mm"] > 0.995, m
     assert comp["5mm"] > 0.8 and comp["10mm"] > 0.9, m
-    assert abs(m["median_signed_error_mm"]) < 2.0, m  # mostly the camera-centre alignment's scale
+    # Measured -1.5 to -1.75 mm: the sparse model's own points lie about 1.2 mm behind the surface (its refined
+    # distortion and the camera-centre alignment), stereo adds a few tenths of a millimetre.
+    from dense_truth import signed_distances, splice_truth
+
+    sd = signed_distances(np.array([p.xyz for p in rec.points3D.values()]), splice_truth())
+    sparse_offset_mm = float(np.median(sd[np.abs(sd) < 0.02])) * 1000
+    assert abs(m["median_signed_error_mm"] - sparse_offset_mm) < 1.0, (m, sparse_offset_mm)
+    assert abs(m["median_signed_error_mm"]) < 2.5, m
     # At 2.9 mm per pixel the 24 mm hole (8 px) is thinned (about half the plate's density), not a gap.
     hole = m["missing_bolt_holes"][0]
     assert hole["hole_over_control"] < 0.9, hole

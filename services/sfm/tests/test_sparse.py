@@ -106,7 +106,7 @@ def test_girder_span_gps_clustered(tmp_path: Path) -> None:
 
 
 def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None:  # noqa: ANN001
-    """CPU SGBM dense cloud of 6 reference views, in the twin's frame, against its true surface."""
+    """CPU SGBM dense cloud of 8 reference views, in the twin's frame, against its true surface."""
     import open3d as o3d
     from synthetic_captures import true_mesh
 
@@ -121,9 +121,9 @@ def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None
     rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))
     done: list[int] = []
     cloud = dense.densify(rec, _image_dir(res), tmp_path,
-                          dense.DenseOptions(neighbor_views=4, threads=2, max_reference_views=6),
+                          dense.DenseOptions(neighbor_views=4, threads=2, max_reference_views=8),
                           progress=lambda d, n, m: done.append(d))
-    assert cloud is not None and done[-1] == 6
+    assert cloud is not None and done[-1] == 8
     cloud = surface.clean(cloud)
     assert len(cloud.points) > 10000 and cloud.colors.dtype == np.uint8
     assert np.allclose(np.linalg.norm(cloud.normals, axis=1), 1.0, atol=1e-3)
@@ -131,14 +131,20 @@ def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None
     scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(true_mesh("splice-plate")))
     dist = scene.compute_distance(o3d.core.Tensor(cloud.points.astype(np.float32))).numpy()
     assert (dist < 0.010).mean() > 0.995 and (dist < 0.005).mean() > 0.9
-    # Completeness over the plate face six views see. Depth edges and openings are eroded so that the plate is not
-    # smeared into the bolt holes, which costs coverage near every bolt head: measured 81 % at 10 mm with six
-    # views (92 % with every view, asserted in test_dense_twin.py).
-    from dense_truth import dense_metrics
+    # Completeness over the plate face eight views see. Depth edges and openings are eroded so that the plate is
+    # not smeared into the bolt holes, which costs coverage near every bolt head: measured 77 % at 5 mm and
+    # 90-91 % at 10 mm with eight views (85 % / 95 % with every view, asserted in test_dense_twin.py).
+    from dense_truth import dense_metrics, signed_distances, splice_truth
 
     m = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
-    assert m["completeness_curve"]["10mm"] > 0.75 and m["completeness_5mm"] > 0.6, m
-    assert abs(m["median_signed_error_mm"]) < 1.5, m
+    assert m["completeness_curve"]["10mm"] > 0.8 and m["completeness_5mm"] > 0.7, m
+    # The sparse model's own points lie about 1.2 mm behind the true surface (its refined distortion and the
+    # camera-centre alignment); stereo adds -0.5 to -0.7 mm to that at 640 x 480. Measured: -1.7 to -1.9 mm.
+    sparse = np.array([p.xyz for p in rec.points3D.values()])
+    sd = signed_distances(sparse, splice_truth())
+    sparse_offset_mm = float(np.median(sd[np.abs(sd) < 0.02])) * 1000
+    assert abs(m["median_signed_error_mm"] - sparse_offset_mm) < 1.0, (m, sparse_offset_mm)
+    assert abs(m["median_signed_error_mm"]) < 2.5, m
     path, triangles = surface.mesh(cloud, tmp_path / "mesh.ply", depth=8)
     assert triangles > 1000 and path.read_bytes().startswith(b"ply")
 
