@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from e2e_capture import CACHE, Context, LocalStore, gateway_request  # noqa: E402
+from e2e_capture import CACHE, Context, LocalStore, camera_errors, gateway_request  # noqa: E402
 
 SPAN_M = 30.0
 
@@ -233,32 +233,6 @@ def database_figures(db: Path) -> dict:
     return out
 
 
-def _camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
-    """Camera centres against the twin's truth: all registered images (one similarity) and per model."""
-    from bridgeinspect.sfm.georegistration import alignment_rmse
-
-    truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
-    regs = [v for v in resp.registered_images if v.image_id in truth]
-    out: dict = {}
-    if len(regs) >= 3:
-        est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in regs])
-        gt = np.array([[truth[v.image_id].x, truth[v.image_id].y, truth[v.image_id].z] for v in regs])
-        rmse, err = alignment_rmse(est, gt)
-        out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
-                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())))
-    per_model = []
-    for m in resp.models:
-        doc = json.loads(store.get_bytes(m.cameras_json.key))
-        ents = [e for e in doc["images"] if e["image_id"] in truth]
-        if len(ents) >= 3:
-            e = np.array([x["centre_enu"] for x in ents])
-            g = np.array([[truth[x["image_id"]].x, truth[x["image_id"]].y, truth[x["image_id"]].z] for x in ents])
-            r, er = alignment_rmse(e, g)
-            per_model.append({"images": len(ents), "rmse_m": round(r, 4), "max_m": round(float(er.max()), 4)})
-    out["per_model_camera_error"] = per_model
-    return out
-
-
 def _patch_sparse(max_num_models: int, match_chunks: int) -> dict:
     """The experiment switches: patch the sparse pipeline in this process (nothing on disk changes)."""
     from bridgeinspect.sfm import sparse
@@ -361,7 +335,7 @@ def main() -> None:
         "mean_reprojection_error_px": q.mean_reprojection_error_px, "gps_rmse_m": q.gps_rmse_m,
         "skipped": len(resp.skipped_images), "warnings": list(q.warnings),
     }
-    out.update(_camera_errors(resp, sim, ctx.store))
+    out.update(camera_errors(resp, sim, ctx.store))
     shutil.rmtree(work, ignore_errors=True)
     print(f"{n} images: {out['registered']} registered in {out['models']} models {out['models_images']}; "
           f"{seconds:.0f} s ({seconds / n:.2f} s/image, CPU {out['cpu_s']:.0f} s)")

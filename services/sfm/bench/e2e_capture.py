@@ -116,6 +116,33 @@ def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
     return store, resp
 
 
+def camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
+    """Camera centres against the twin's truth: all registered images (one similarity), and each model aligned on
+    its own (the SfM itself, without the GPS tie between models)."""
+    from bridgeinspect.sfm.georegistration import alignment_rmse
+
+    truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
+    regs = [v for v in resp.registered_images if v.image_id in truth]
+    out: dict = {}
+    if len(regs) >= 3:
+        est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in regs])
+        gt = np.array([[truth[v.image_id].x, truth[v.image_id].y, truth[v.image_id].z] for v in regs])
+        rmse, err = alignment_rmse(est, gt)
+        out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
+                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())))
+    per_model = []
+    for m in resp.models:
+        doc = json.loads(store.get_bytes(m.cameras_json.key))
+        ents = [e for e in doc["images"] if e["image_id"] in truth]
+        if len(ents) >= 3:
+            e = np.array([x["centre_enu"] for x in ents])
+            g = np.array([[truth[x["image_id"]].x, truth[x["image_id"]].y, truth[x["image_id"]].z] for x in ents])
+            r, er = alignment_rmse(e, g)
+            per_model.append({"images": len(ents), "rmse_m": round(r, 4), "max_m": round(float(er.max()), 4)})
+    out["per_model_camera_error"] = per_model
+    return out
+
+
 def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False):  # noqa: ANN001, ANN201
     """The ReconstructRequest as the gateway builds it from a SimulateCapture."""
     from bridgeinspect.quality_sim.service import twin_from
@@ -143,7 +170,6 @@ def main() -> None:
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
     from bridgeinspect.sfm import service
-    from bridgeinspect.sfm.georegistration import alignment_rmse
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     store, sim = simulated_capture(a.width, a.height, a.seed)
@@ -170,10 +196,6 @@ def main() -> None:
     else:
         resp = service.reconstruct(ctx, req)
         seconds = time.perf_counter() - t0
-    truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
-    names = [v.image_id for v in resp.registered_images if v.image_id in truth]
-    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
-    gt = np.array([[truth[n].x, truth[n].y, truth[n].z] for n in names])
     q = resp.quality
     out = {"images": len(req.images), "registered": q.registered_image_count, "models": q.model_count,
            "seconds": seconds, "seconds_per_image": seconds / len(req.images),
@@ -181,12 +203,8 @@ def main() -> None:
            "skipped": [f"{s.image_id}:{s.reason}" for s in resp.skipped_images],
            "timings_s": {t.step: t.duration.ToTimedelta().total_seconds() for t in q.timings},
            "warnings": list(q.warnings)}
-    if len(names) >= 3:
-        rmse, err = alignment_rmse(est, gt)
-        abs_err = np.linalg.norm(est - gt, axis=1)
-        out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
-                   camera_absolute_rmse_m=float(np.sqrt((abs_err**2).mean())))
-    if names:  # camera orientation in ENU against the truth (georegistration only, no alignment)
+    out.update(camera_errors(resp, sim, ctx.store))
+    if resp.registered_images:  # camera orientation in ENU against the truth (georegistration only, no alignment)
         from scipy.spatial.transform import Rotation
 
         quat = {im.view.image_id: im.view.pose.rotation for im in sim.images}
@@ -197,15 +215,6 @@ def main() -> None:
         ang = np.degrees([(rot(v.pose.rotation) * rot(quat[v.image_id]).inv()).magnitude()
                           for v in resp.registered_images if v.image_id in quat])
         out.update(rotation_error_median_deg=float(np.median(ang)), rotation_error_max_deg=float(ang.max()))
-    per_model = []  # each model aligned to the truth on its own: the SfM itself, without the GPS tie between models
-    for m in resp.models:
-        doc = json.loads(ctx.store.get_bytes(m.cameras_json.key))
-        ids = [e["image_id"] for e in doc["images"] if e["image_id"] in truth]
-        if len(ids) >= 3:
-            e = np.array([e["centre_enu"] for e in doc["images"] if e["image_id"] in truth])
-            rmse_k, err_k = alignment_rmse(e, np.array([[truth[n].x, truth[n].y, truth[n].z] for n in ids]))
-            per_model.append({"images": len(ids), "rmse_m": round(rmse_k, 4), "max_m": round(float(err_k.max()), 4)})
-    out["per_model_camera_error"] = per_model
     report = json.loads(ctx.store.get_bytes(resp.quality_report_json.key))
     out["strategy"], out["pairs"] = report.get("matching_strategy"), report.get("pairs_matched")
     if a.dense:

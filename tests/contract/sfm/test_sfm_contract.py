@@ -42,6 +42,12 @@ def test_reconstruct_validation(start_service, channel_to) -> None:
     info, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, harness.call, channel, SERVICE_NAME,
                                            "Reconstruct", one)
     assert {"images", "options.poisson_trim_quantile", "options.sequential_window"} <= set(fields), fields
+    sweep = pb.ReconstructRequest(inspection=INSPECTION, images=[common_pb2.ImageView(
+        image_id=n, image=common_pb2.ArtifactRef(key=f"{n}.jpg")) for n in ("a", "b")],
+        options=pb.ReconstructOptions(dense=pb.DENSE_MODE_CPU_PLANE_SWEEP))
+    info, _, message = harness.expect_error(grpc.StatusCode.UNIMPLEMENTED, harness.call, channel, SERVICE_NAME,
+                                            "Reconstruct", sweep)
+    assert "DENSE_MODE_CPU_PLANE_SWEEP" in message, message
 
 
 def test_reconstruct_splice_plate_end_to_end(start_service, channel_to, store, tmp_path: Path) -> None:

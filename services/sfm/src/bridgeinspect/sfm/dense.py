@@ -42,7 +42,6 @@ class DenseOptions:
     max_reprojection_error_px: float = 2.0
     depth_tolerance: float = 0.003  # relative depth agreement between sources
     threads: int = 0
-    plane_sweep: bool = False
     cuda: bool = False
     max_reference_views: int = 0  # 0: every registered image
     sgbm_block: int = 5
@@ -190,7 +189,7 @@ class _Rectified:
         return self.f * self.baseline / z + (self.c1[0] - self.c2[0])
 
 
-def _rect_points(v: _View, R: np.ndarray, f: float, rays: np.ndarray) -> np.ndarray:
+def _rect_points(R: np.ndarray, f: float, rays: np.ndarray) -> np.ndarray:
     r = rays @ R.T
     ok = r[:, 2] > 0.05 * np.linalg.norm(r, axis=1)
     return f * r[ok, :2] / r[ok, 2:]
@@ -223,9 +222,9 @@ def rectify(ref: _View, src: _View, scene: np.ndarray) -> _Rectified | None:
     f = ref.focal
     boxes = []
     for v, R in ((ref, R1), (src, R2)):
-        border = _rect_points(v, R, f, _border_rays(v))
+        border = _rect_points(R, f, _border_rays(v))
         cam = scene @ v.R.T + v.t
-        pts = _rect_points(v, R, f, cam[cam[:, 2] > 0] / cam[cam[:, 2] > 0, 2:])
+        pts = _rect_points(R, f, cam[cam[:, 2] > 0] / cam[cam[:, 2] > 0, 2:])
         if len(border) < 8 or len(pts) < 10:
             return None
         lo, hi = np.percentile(pts, 1, axis=0), np.percentile(pts, 99, axis=0)

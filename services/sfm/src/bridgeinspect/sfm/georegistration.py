@@ -82,7 +82,7 @@ ADAPTIVE_K = 2.5
 LINE_ROLL_MAX_RAD = 0.035
 
 
-def _residual_stats(res: np.ndarray) -> tuple[float, float, float]:
+def residual_stats(res: np.ndarray) -> tuple[float, float, float]:
     if len(res) == 0:
         return 0.0, 0.0, 0.0
     return (float(np.sqrt((res**2).sum(1).mean())), float(np.sqrt((res[:, :2] ** 2).sum(1).mean())),
@@ -129,7 +129,7 @@ def robust_similarity(src: np.ndarray, dst: np.ndarray, *, max_error_m: float = 
             break
         best = new
     res = dst - t.apply(src)
-    rmse, h, v = _residual_stats(res[best])
+    rmse, h, v = residual_stats(res[best])
     return GeoFit(t, best, rmse, h, v, res)
 
 

@@ -93,6 +93,10 @@ def _check(request: pb.ReconstructRequest) -> None:
     if o.matching == pb.MATCHING_STRATEGY_VOCAB_TREE and o.HasField("vocab_tree"):
         v.check(bool(o.vocab_tree.key), "options.vocab_tree.key", "is required when vocab_tree is set")
     v.raise_if_any()
+    if o.dense == pb.DENSE_MODE_CPU_PLANE_SWEEP:
+        raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "PLANE_SWEEP_UNIMPLEMENTED",
+                           "options.dense: DENSE_MODE_CPU_PLANE_SWEEP is not built yet; DENSE_MODE_CPU_SGM (or "
+                           "DENSE_MODE_AUTO) runs the CPU multi-view stereo", service=SERVICE)
     if o.dense == pb.DENSE_MODE_CUDA_PATCH_MATCH and not _cuda():
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CUDA_UNAVAILABLE",
                            "options.dense: DENSE_MODE_CUDA_PATCH_MATCH needs CUDA, which this replica lacks",
@@ -273,8 +277,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
     backend = pb.DENSE_MODE_OFF
     if do_dense:
         backend = pb.DENSE_MODE_CUDA_PATCH_MATCH if (dense_mode == pb.DENSE_MODE_CUDA_PATCH_MATCH or
-                                                     (dense_mode == pb.DENSE_MODE_AUTO and _cuda())) else (
-            pb.DENSE_MODE_CPU_PLANE_SWEEP if dense_mode == pb.DENSE_MODE_CPU_PLANE_SWEEP else pb.DENSE_MODE_CPU_SGM)
+                                                     (dense_mode == pb.DENSE_MODE_AUTO and _cuda())) else pb.DENSE_MODE_CPU_SGM
     warnings = list(result.warnings)
     centres_plot, gps_plot = [], []
     for k, m in enumerate(models):
@@ -391,7 +394,7 @@ def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model, work: Path,
         image_size_px=o.dense_image_size_px or 1600, neighbor_views=o.dense_neighbor_views or 6,
         min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0, min_views=o.fusion_min_views or 3,
         max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0, threads=o.threads or 0,
-        plane_sweep=backend == pb.DENSE_MODE_CPU_PLANE_SWEEP, cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH,
+        cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH,
     )
 
     def progress(done: int, total: int, message: str) -> None:

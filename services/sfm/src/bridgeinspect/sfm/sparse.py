@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from .georegistration import GeoFit, Similarity, _residual_stats, level_roll, robust_similarity
+from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
 from .splitmerge import Submodel, split
@@ -355,7 +355,7 @@ def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options:
     leveled = level_roll(fit.transform, src, rot[:, 0, :], rot[:, 1, :], sigma)
     if leveled is not fit.transform:
         res = dst - leveled.apply(src)
-        rmse, h, v = _residual_stats(res[fit.inliers])
+        rmse, h, v = residual_stats(res[fit.inliers])
         fit = GeoFit(leveled, fit.inliers, rmse, h, v, res)
     rec.transform(to_sim3d(fit.transform))
     model.georegistration = fit
