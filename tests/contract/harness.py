@@ -92,20 +92,25 @@ def check_pending(channel: grpc.Channel, service_name: str, method: str, request
     assert capability_word.lower() in message.lower(), message
 
 
-def check_operations_service(channel: grpc.Channel) -> None:
+def check_operations_service(channel: grpc.Channel, metadata: tuple[tuple[str, str], ...] = ()) -> None:
+    """The shared Operations and watch services answer (with `metadata`, e.g. the gateway's API key)."""
+    md = list(metadata)
     ops = operations_grpc_pb2.OperationsStub(channel)
-    listed = ops.ListOperations(lro.ListOperationsRequest(page_size=10), timeout=5)
+    listed = ops.ListOperations(lro.ListOperationsRequest(page_size=10), timeout=5, metadata=md)
     assert isinstance(listed, lro.ListOperationsResponse)
     missing = f"operations/{uuid.uuid4().hex}"
-    expect_error(grpc.StatusCode.NOT_FOUND, ops.GetOperation, lro.GetOperationRequest(name=missing))
-    expect_error(grpc.StatusCode.NOT_FOUND, ops.CancelOperation, lro.CancelOperationRequest(name=missing))
-    _, fields, _ = expect_error(grpc.StatusCode.INVALID_ARGUMENT, ops.ListOperations,
-                                lro.ListOperationsRequest(filter="colour=red"))
+    expect_error(grpc.StatusCode.NOT_FOUND, lambda: ops.GetOperation(lro.GetOperationRequest(name=missing),
+                                                                      timeout=5, metadata=md))
+    expect_error(grpc.StatusCode.NOT_FOUND, lambda: ops.CancelOperation(lro.CancelOperationRequest(name=missing),
+                                                                         timeout=5, metadata=md))
+    _, fields, _ = expect_error(grpc.StatusCode.INVALID_ARGUMENT, lambda: ops.ListOperations(
+        lro.ListOperationsRequest(filter="colour=red"), timeout=5, metadata=md))
     assert fields == ["filter"]
     watch = operations_pb2_grpc.OperationWatchServiceStub(channel)
 
     def first_watch() -> None:
-        next(iter(watch.WatchOperation(operations_pb2.WatchOperationRequest(name=missing), timeout=5)))
+        next(iter(watch.WatchOperation(operations_pb2.WatchOperationRequest(name=missing), timeout=5,
+                                       metadata=md)))
 
     expect_error(grpc.StatusCode.NOT_FOUND, first_watch)
 

@@ -3,97 +3,38 @@
 from __future__ import annotations
 
 import hashlib
-import io
 import shutil
 import subprocess
 import threading
 import time
 import uuid
-from collections.abc import Callable
 from pathlib import Path
 
 import grpc
 import httpx
-import numpy as np
 import pytest
-from PIL import Image
 
-from bridgeinspect.core.localstack import ServiceProcess, free_port
+from bridgeinspect.core.localstack import free_port
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.gateway.v1 import gateway_pb2_grpc as gw_grpc
 from tests.contract import harness
-
-ADMIN = "test-admin-key"
-MiB = 1024 * 1024
-
-
-def jpeg_bytes(width: int, height: int, seed: int = 0) -> bytes:
-    """A real JPEG (noise compresses badly, so a 3000 x 2000 frame is several MiB)."""
-    rng = np.random.default_rng(seed)
-    img = Image.fromarray(rng.integers(0, 255, (height, width, 3), dtype=np.uint8))
-    buf = io.BytesIO()
-    img.save(buf, "JPEG", quality=95)
-    return buf.getvalue()
-
-
-@pytest.fixture
-def gateway(start_service) -> Callable[..., ServiceProcess]:
-    def start(http_port: int = 0, **env: str) -> ServiceProcess:
-        return start_service("gateway", "gateway", http_port=http_port or free_port(),
-                             BRIDGEINSPECT_ADMIN_KEY=ADMIN, **env)
-
-    return start
-
-
-def http_of(proc: ServiceProcess, key: str | None = None) -> httpx.Client:
-    headers = {"x-api-key": key} if key else {}
-    client = httpx.Client(base_url=f"http://127.0.0.1:{proc.http_port}", headers=headers, timeout=60)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            client.get("/healthz")
-            return client
-        except httpx.TransportError:
-            time.sleep(0.2)
-    raise TimeoutError("gateway HTTP not up")
-
-
-def new_tenant(proc: ServiceProcess) -> tuple[str, str]:
-    tenant = f"t-{uuid.uuid4().hex[:8]}"
-    resp = http_of(proc, ADMIN).post("/v1/tenants", json={"tenant_id": tenant})
-    assert resp.status_code == 201, resp.text
-    return tenant, resp.json()["api_key"]
-
-
-def make_inspection(client: httpx.Client, tenant: str) -> str:
-    b = client.post(f"/v1/tenants/{tenant}/bridges", params={"bridge_id": "br-1"},
-                    json={"display_name": "Test bridge"})
-    assert b.status_code == 201, b.text
-    i = client.post(f"/v1/{b.json()['name']}/inspections", params={"inspection_id": "in-1"},
-                    json={"display_name": "Test inspection"})
-    assert i.status_code == 201, i.text
-    return i.json()["name"]
-
-
-def create_upload(client: httpx.Client, inspection: str, name: str, data: bytes, chunk: int = 5 * MiB) -> dict:
-    resp = client.post(f"/v1/{inspection}/uploads", json={
-        "file_name": name, "size_bytes": str(len(data)), "sha256": hashlib.sha256(data).hexdigest(),
-        "media_type": "image/jpeg", "chunk_size_bytes": str(chunk)})
-    assert resp.status_code == 201, resp.text
-    return resp.json()
-
-
-def put_chunk(client: httpx.Client, upload: dict, index: int, data: bytes) -> httpx.Response:
-    chunk = upload["chunks"][index]
-    start, size = int(chunk.get("offset_bytes", 0)), int(chunk["size_bytes"])
-    return client.put(f"/v1/{upload['name']}/chunks/{index}", content=data[start:start + size])
+from tests.contract.gateway_helpers import (
+    MiB,
+    create_upload,
+    http_of,
+    jpeg_bytes,
+    make_inspection,
+    new_tenant,
+    put_chunk,
+)
 
 
 def test_gateway_serves_health_reflection_operations_and_metrics(gateway, channel_to) -> None:
     proc = gateway()
     channel = channel_to(proc)
     harness.check_health_and_reflection(channel, "bridgeinspect.gateway.v1.InspectionService")
-    harness.check_operations_service(channel)
+    _, key = new_tenant(proc)
+    harness.check_operations_service(channel, (("x-api-key", key),))
     client = http_of(proc)
     assert client.get("/openapi.json").json()["info"]["title"] == "bridgeinspect gateway"
     assert client.get("/healthz").json()["store"] is True
@@ -206,7 +147,7 @@ def test_grpc_upload_through_presigned_chunk_urls(gateway, channel_to) -> None:
         file_name="img.jpg", size_bytes=len(data), sha256=hashlib.sha256(data).hexdigest(),
         media_type="image/jpeg"), request_id=str(uuid.uuid4())), metadata=md, timeout=10).upload
     assert created.chunk_count == 1 and created.chunks[0].put_url
-    put = httpx.put(created.chunks[0].put_url, content=data)
+    put = httpx.put(created.chunks[0].put_url, content=data, headers=dict(created.chunks[0].put_headers))
     assert put.status_code == 200, put.text
     done = stub.CommitUpload(gw.CommitUploadRequest(name=created.name), metadata=md, timeout=30)
     assert done.upload.state == gw.UPLOAD_STATE_COMMITTED and done.artifact.size_bytes == len(data)
@@ -215,7 +156,7 @@ def test_grpc_upload_through_presigned_chunk_urls(gateway, channel_to) -> None:
     created = stub.CreateUpload(gw.CreateUploadRequest(parent=inspection, upload=gw.Upload(
         file_name="fake.png", size_bytes=len(fake), sha256=hashlib.sha256(fake).hexdigest(),
         media_type="image/png")), metadata=md, timeout=10).upload
-    httpx.put(created.chunks[0].put_url, content=fake)
+    httpx.put(created.chunks[0].put_url, content=fake, headers=dict(created.chunks[0].put_headers))
     with pytest.raises(grpc.RpcError) as err:
         stub.CommitUpload(gw.CommitUploadRequest(name=created.name), metadata=md, timeout=30)
     assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT

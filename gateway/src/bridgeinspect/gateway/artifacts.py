@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import base64
+import re
+import unicodedata
 from datetime import timedelta
 
 from google.protobuf import timestamp_pb2
@@ -21,13 +23,36 @@ def artifact_id(relative_key: str) -> str:
     return "a" + base64.b32encode(relative_key.encode()).decode().lower().rstrip("=")
 
 
+MAX_KEY_BYTES = 1024  # S3's limit on an object key
+ARTIFACT_ID = re.compile(r"^a[a-z2-7]{1,1700}$")
+
+
+def key_problem(rel: str) -> str | None:
+    """Why a relative object key is not one this API lists, or None: plain segments, no traversal."""
+    if not rel or len(rel.encode()) > MAX_KEY_BYTES:
+        return f"keys are 1-{MAX_KEY_BYTES} bytes"
+    if "\\" in rel or any(unicodedata.category(c).startswith("C") for c in rel):
+        return "keys hold no backslash or control character"
+    if any(seg in ("", ".", "..") for seg in rel.split("/")):
+        return "keys have no empty, '.' or '..' segment (and no leading '/')"
+    return None
+
+
 def relative_key(artifact: str) -> str:
+    """The object key below the inspection that an artifact id stands for; INVALID_ARGUMENT for any id this API
+    would not have issued (not canonical base32, or decoding to a key with traversal or odd characters)."""
+    refused = bad_field("name", "not an artifact id this API returned", service=SERVICE)
+    if not ARTIFACT_ID.fullmatch(artifact):
+        raise refused
     body = artifact[1:].upper()
     body += "=" * (-len(body) % 8)
     try:
-        return base64.b32decode(body).decode()
+        rel = base64.b32decode(body).decode()
     except (ValueError, UnicodeDecodeError):
-        raise bad_field("name", "not an artifact id this API returned", service=SERVICE) from None
+        raise refused from None
+    if artifact_id(rel) != artifact or key_problem(rel) is not None:
+        raise refused
+    return rel
 
 
 def _visible(key: str, inspection: str) -> bool:
@@ -75,7 +100,7 @@ def get_artifact(ctx: GatewayContext, tenant: str, req: gw.GetArtifactRequest) -
     get_inspection_doc(ctx, tenant, inspection)
     rel = relative_key(artifact)
     key = f"{inspection}/{rel}"
-    if ".." in rel.split("/") or not _visible(key, inspection):
+    if not _visible(key, inspection):
         raise not_found("artifact", req.name, service=SERVICE)
     art = _artifact(ctx, inspection, key)
     if art is None:

@@ -7,25 +7,34 @@ bridgeinspect.gateway.v1, and returns the response message; the gRPC and HTTP fr
 from __future__ import annotations
 
 import hashlib
+import re
 import uuid
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import grpc
 from google.protobuf import message as pb_message
 from google.protobuf import timestamp_pb2
+from google.protobuf.descriptor import FieldDescriptor
 
 from bridgeinspect.core.bus import EventBus
-from bridgeinspect.core.errors import ServiceError, bad_field
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.core.validation import Violations, check_request
-from bridgeinspect.gateway import records
+from bridgeinspect.gateway import open_uploads, records
 from bridgeinspect.gateway.settings import GatewaySettings
 from bridgeinspect.gateway.tenancy import SERVICE, Tenancy, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
-MAX_DISPLAY_NAME = 200
 MAX_LABELS = 64
+LABEL_KEY = re.compile(r"^[a-z][a-z0-9_-]{0,62}$")
+# Free-text limits (characters) stated in gateway.proto; any other string of a resource is at most the default.
+TEXT_LIMITS = {"display_name": 200, "description": 10_000, "structure_number": 200, "road_name": 200,
+               "jurisdiction": 200, "bridge_code": 200, "structure_type": 200, "inspectors": 200,
+               "conditions": 2_000, "name": 2_048, "previous_inspection": 2_048}
+DEFAULT_TEXT_LIMIT = 1_000
+MAX_TEXT_ITEMS = 50
 
 
 @dataclass
@@ -54,12 +63,46 @@ def check_id(v: Violations, field: str, value: str) -> None:
         v.add(field, "must be 1-63 characters of [a-z0-9-], starting with a letter and not ending with '-'")
 
 
+def check_text(v: Violations, field: str, msg: pb_message.Message, depth: int = 0) -> None:
+    """Every string of a resource within its limit (TEXT_LIMITS, else DEFAULT_TEXT_LIMIT), nested ones too."""
+    if depth > 8:
+        return
+    for fd in msg.DESCRIPTOR.fields:
+        path = f"{field}.{fd.name}"
+        value = getattr(msg, fd.name)
+        if fd.message_type is not None and fd.message_type.GetOptions().map_entry:
+            continue  # labels have their own rules (check_labels)
+        if fd.type == FieldDescriptor.TYPE_STRING:
+            limit = TEXT_LIMITS.get(fd.name, DEFAULT_TEXT_LIMIT)
+            items = list(value) if fd.is_repeated else [value]
+            if fd.is_repeated and len(items) > MAX_TEXT_ITEMS:
+                v.add(path, f"at most {MAX_TEXT_ITEMS} entries")
+            for i, item in enumerate(items[:MAX_TEXT_ITEMS]):
+                if len(item) > limit:
+                    v.add(f"{path}[{i}]" if fd.is_repeated else path, f"must be at most {limit} characters")
+        elif fd.type == FieldDescriptor.TYPE_MESSAGE:
+            if fd.is_repeated:
+                for i, item in enumerate(value):
+                    check_text(v, f"{path}[{i}]", item, depth + 1)
+            elif msg.HasField(fd.name):
+                check_text(v, path, value, depth + 1)
+
+
+def check_labels(v: Violations, field: str, labels: Mapping[str, str]) -> None:
+    if len(labels) > MAX_LABELS:
+        v.add(field, f"at most {MAX_LABELS} labels")
+    for key, value in list(labels.items())[:MAX_LABELS]:
+        if not LABEL_KEY.fullmatch(key):
+            v.add(f"{field}.{key[:63]}", "label keys are 1-63 characters of [a-z0-9_-], starting with a letter")
+        if len(value) > 63:
+            v.add(f"{field}.{key[:63]}", "label values are at most 63 characters")
+
+
 def check_common(v: Violations, field: str, resource: pb_message.Message) -> None:
-    display = getattr(resource, "display_name", "")
-    if len(display) > MAX_DISPLAY_NAME:
-        v.add(f"{field}.display_name", f"must be at most {MAX_DISPLAY_NAME} characters")
-    if "labels" in resource.DESCRIPTOR.fields_by_name and len(resource.labels) > MAX_LABELS:  # type: ignore[attr-defined]
-        v.add(f"{field}.labels", f"at most {MAX_LABELS} labels")
+    """Text limits and label rules of a bridge, inspection or run given by a client."""
+    check_text(v, field, resource)
+    if "labels" in resource.DESCRIPTOR.fields_by_name:
+        check_labels(v, f"{field}.labels", resource.labels)  # type: ignore[attr-defined]
 
 
 def check_geometry(v: Violations, geometry: pb_message.Message, field: str) -> None:
@@ -203,6 +246,9 @@ def _is_set(msg: pb_message.Message, field: str) -> bool:
 
 
 def delete_bridge(ctx: GatewayContext, tenant: str, req: gw.DeleteBridgeRequest) -> gw.DeleteBridgeResponse:
+    # allow_missing answers OK for a missing bridge of the caller's tenant only: another tenant's name is
+    # NOT_FOUND, as it is for every other method.
+    require_in_tenant(tenant, req.name, what="bridge")
     try:
         bridge = get_bridge_doc(ctx, tenant, req.name)
     except ServiceError as exc:
@@ -216,6 +262,7 @@ def delete_bridge(ctx: GatewayContext, tenant: str, req: gw.DeleteBridgeRequest)
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "BRIDGE_HAS_INSPECTIONS",
                            f"{bridge.name} has inspections; delete them or pass force", SERVICE)
     ctx.store.delete_prefix(f"{bridge.name}/")
+    open_uploads.remove_under(ctx.store, bridge.name)
     return gw.DeleteBridgeResponse()
 
 
@@ -236,6 +283,7 @@ def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspection
     check_id(v, "inspection_id", req.inspection_id)
     check_common(v, "inspection", req.inspection)
     v.raise_if_any()
+    check_previous(ctx, tenant, req.parent, req.inspection.previous_inspection, this="")
     key, previous = _replayed(ctx, tenant, "inspection", req.request_id)
     if previous:
         return gw.CreateInspectionResponse(inspection=get_inspection_doc(ctx, tenant, previous))
@@ -255,6 +303,20 @@ def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspection
     records.save(ctx.store, inspection)
     _remember(ctx, key, name)
     return gw.CreateInspectionResponse(inspection=inspection)
+
+
+def check_previous(ctx: GatewayContext, tenant: str, bridge: str, previous: str, *, this: str) -> None:
+    """A previous inspection must be an existing inspection of the same bridge (NOT_FOUND across tenants)."""
+    if not previous:
+        return
+    field = "inspection.previous_inspection"
+    require_in_tenant(tenant, previous, what="inspection", field=field)
+    if not previous.startswith(f"{bridge}/inspections/"):
+        raise bad_field(field, f"must be an inspection of {bridge}", service=SERVICE)
+    if previous == this:
+        raise bad_field(field, "must not be the inspection itself", service=SERVICE)
+    if records.load(ctx.store, gw.Inspection, previous) is None:
+        raise not_found("inspection", previous, service=SERVICE)
 
 
 def get_inspection(ctx: GatewayContext, tenant: str, req: gw.GetInspectionRequest) -> gw.GetInspectionResponse:
@@ -281,6 +343,9 @@ def update_inspection(ctx: GatewayContext, tenant: str, req: gw.UpdateInspection
     v = Violations(SERVICE)
     check_common(v, "inspection", req.inspection)
     v.raise_if_any()
+    if "previous_inspection" in paths:
+        check_previous(ctx, tenant, current.name.rsplit("/inspections/", 1)[0], req.inspection.previous_inspection,
+                       this=current.name)
     _apply_mask(current, req.inspection, paths, mutable=INSPECTION_MUTABLE, field="inspection")
     current.update_time.CopyFrom(now())
     if not req.validate_only:
@@ -290,6 +355,7 @@ def update_inspection(ctx: GatewayContext, tenant: str, req: gw.UpdateInspection
 
 def delete_inspection(ctx: GatewayContext, tenant: str, req: gw.DeleteInspectionRequest
                       ) -> gw.DeleteInspectionResponse:
+    require_in_tenant(tenant, req.name, what="inspection")
     try:
         inspection = get_inspection_doc(ctx, tenant, req.name)
     except ServiceError as exc:
@@ -303,6 +369,7 @@ def delete_inspection(ctx: GatewayContext, tenant: str, req: gw.DeleteInspection
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "INSPECTION_PROCESSING",
                            f"{inspection.name} has a run in progress; cancel it or pass force", SERVICE)
     ctx.store.delete_prefix(f"{inspection.name}/")
+    open_uploads.remove_under(ctx.store, inspection.name)
     return gw.DeleteInspectionResponse()
 
 

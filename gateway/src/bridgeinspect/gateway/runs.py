@@ -7,12 +7,14 @@ from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.gateway import records
 from bridgeinspect.gateway.pipeline import BY_STAGE, default_stages
 from bridgeinspect.gateway.resources import (
     GatewayContext,
+    check_common,
     check_id,
     get_bridge_doc,
     get_inspection_doc,
@@ -30,11 +32,14 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
                            f"{inspection.name} is archived", SERVICE)
     v = check_request(req, service=SERVICE)
     check_id(v, "run_id", req.run_id)
+    check_common(v, "run", req.run)
     for i, stage in enumerate(req.run.spec.stages):
         if stage not in BY_STAGE:
             v.add(f"run.spec.stages[{i}]", "unknown pipeline stage")
     for i, upload in enumerate(req.run.spec.uploads):
-        if not upload.startswith(f"{inspection.name}/uploads/"):
+        # Another tenant's or inspection's upload is refused by name before anything is read.
+        prefix, _, upload_id = upload.partition(f"{inspection.name}/uploads/")
+        if prefix or not valid_id(upload_id):
             v.add(f"run.spec.uploads[{i}]", "must be an upload of this inspection")
     v.raise_if_any()
     if req.request_id:

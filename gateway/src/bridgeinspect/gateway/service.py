@@ -4,18 +4,27 @@ from __future__ import annotations
 
 import logging
 import threading
+from collections.abc import Callable, Mapping
 
 import grpc
 import uvicorn
 
 from bridgeinspect.core.operations import OperationSpec
-from bridgeinspect.core.server import Companion, Runtime, ServiceApp, ServiceDefinition, run_service
+from bridgeinspect.core.server import (
+    Companion,
+    Companions,
+    Runtime,
+    ServiceApp,
+    ServiceDefinition,
+    run_service,
+)
 from bridgeinspect.gateway.grpc_api import add_gateway_services
 from bridgeinspect.gateway.http_api import create_app
 from bridgeinspect.gateway.pipeline import PipelineRunner
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.settings import GatewaySettings
 from bridgeinspect.gateway.tenancy import SERVICE, Tenancy
+from bridgeinspect.gateway.uploads import UploadSweeper
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 log = logging.getLogger(__name__)
@@ -49,9 +58,18 @@ class Channels:
 
 
 def gateway_context(runtime: Runtime) -> GatewayContext:
-    settings: GatewaySettings = runtime.settings  # type: ignore[assignment]
-    return GatewayContext(settings=settings, store=runtime.store, bus=runtime.bus,
-                          tenancy=Tenancy(runtime.store, settings.admin_key))
+    """The one GatewayContext of a process (shared by gRPC, HTTP and the authenticator, so one key cache)."""
+    if "gateway" not in runtime.shared:
+        settings: GatewaySettings = runtime.settings  # type: ignore[assignment]
+        runtime.shared["gateway"] = GatewayContext(settings=settings, store=runtime.store, bus=runtime.bus,
+                                                   tenancy=Tenancy(runtime.store, settings.admin_key))
+    gctx: GatewayContext = runtime.shared["gateway"]
+    return gctx
+
+
+def authenticator(runtime: Runtime) -> Callable[[Mapping[str, str]], str]:
+    """The API-key check of every gRPC call the gateway serves (health and reflection excepted)."""
+    return gateway_context(runtime).tenancy.authenticate_headers
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:
@@ -64,7 +82,7 @@ def register(server: grpc.Server, runtime: Runtime) -> None:
 
 DEFINITION = ServiceDefinition(
     name=SERVICE, grpc_services=GRPC_SERVICES, register=register, settings_type=GatewaySettings,
-    default_grpc_port=50060, default_metrics_port=9160,
+    default_grpc_port=50060, default_metrics_port=9160, authenticator=authenticator,
 )
 
 
@@ -89,6 +107,12 @@ class HttpApi(Companion):
         self.thread.join(10)
 
 
+def companions(app: ServiceApp) -> Companion:
+    """What runs beside the gateway's gRPC server: the HTTP API and the sweeper of expired uploads."""
+    gctx = gateway_context(app.runtime)
+    return Companions(HttpApi(app), UploadSweeper(gctx, gctx.settings.upload_sweep_interval_s))
+
+
 def run(argv: list[str] | None = None) -> int:
     """Serve gRPC and HTTP until SIGTERM; in-flight calls finish, runs resume on the next start."""
-    return run_service(DEFINITION, argv, companion=HttpApi)
+    return run_service(DEFINITION, argv, companion=companions)

@@ -24,6 +24,13 @@ class GatewaySettings(ServiceSettings):
     reporter_target: str = Field(default="127.0.0.1:50067")
     url_ttl_s: int = Field(default=900, ge=10, le=3600, description="Default presigned URL lifetime.")
     max_upload_bytes: int = Field(default=5 * 1024**3, ge=1, description="Largest single upload.")
+    max_tenant_upload_bytes_in_flight: int = Field(
+        default=50 * 1024**3, ge=1, description="Most bytes a tenant's uploads still receiving may declare together."
+    )
+    upload_expiry_s: int = Field(default=7 * 24 * 3600, ge=60, le=30 * 24 * 3600,
+                                 description="Lifetime of an uncommitted upload; then its chunks are deleted.")
+    upload_sweep_interval_s: float = Field(default=300.0, ge=0.1, le=86400,
+                                           description="How often expired uploads are swept.")
 
     def target(self, service: str) -> str:
         return str(getattr(self, f"{service.replace('-', '_')}_target"))

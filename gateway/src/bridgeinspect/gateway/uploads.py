@@ -8,9 +8,14 @@ uploads), and only then writes the final object; on any failure nothing but the 
 
 from __future__ import annotations
 
+import base64
+import hashlib
+import logging
 import math
 import re
 import tempfile
+import threading
+import time
 import unicodedata
 from datetime import timedelta
 from pathlib import Path
@@ -19,12 +24,14 @@ from typing import BinaryIO
 import grpc
 from google.protobuf import timestamp_pb2
 
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, bad_field
+from bridgeinspect.core.server import Companion
 from bridgeinspect.core.storage import IntegrityError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
-from bridgeinspect.gateway import records
-from bridgeinspect.gateway.imaging import ImageCheckError, inspect_image, sniff_image
+from bridgeinspect.gateway import open_uploads, records
+from bridgeinspect.gateway.imaging import EXTENSIONS, MEDIA_TYPES, ImageCheckError, inspect_image, sniff_image
 from bridgeinspect.gateway.resources import (
     GatewayContext,
     check_id,
@@ -36,11 +43,11 @@ from bridgeinspect.gateway.resources import (
 from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
+log = logging.getLogger(__name__)
 MiB = 1024 * 1024
 DEFAULT_CHUNK = 8 * MiB
 MIN_CHUNK = 5 * MiB  # S3 compose needs every part but the last to be at least 5 MiB
 MAX_CHUNK = 64 * MiB
-EXPIRY = timedelta(days=7)
 SHA256 = re.compile(r"^[0-9a-f]{64}$")
 PURPOSES = {
     gw.UPLOAD_PURPOSE_IMAGE: ("images", "image", {".jpg", ".jpeg", ".png", ".tif", ".tiff"},
@@ -94,6 +101,31 @@ def chunk_size(upload: gw.Upload, index: int) -> int:
     return upload.size_bytes - upload.chunk_size_bytes * last
 
 
+def chunk_sha256(upload: gw.Upload, index: int) -> str:
+    """The chunk's declared SHA-256 (hex), or "" when the client did not declare it."""
+    if upload.chunk_sha256:
+        return upload.chunk_sha256[index]
+    return upload.sha256 if upload.chunk_count == 1 else ""
+
+
+def put_headers(upload: gw.Upload, index: int) -> dict[str, str]:
+    """Headers signed into a chunk's presigned URL: its exact length and, when known, its checksum."""
+    headers = {"Content-Length": str(chunk_size(upload, index))}
+    sha = chunk_sha256(upload, index)
+    if sha:
+        headers["x-amz-checksum-sha256"] = base64.b64encode(bytes.fromhex(sha)).decode()
+    return headers
+
+
+def check_chunk_length(upload: gw.Upload, index: int, length: int) -> None:
+    """INVALID_ARGUMENT unless `index` is a chunk of the upload and `length` its exact size."""
+    if not 0 <= index < upload.chunk_count:
+        raise bad_field("index", f"must be in [0, {upload.chunk_count - 1}]", service=SERVICE)
+    expected = chunk_size(upload, index)
+    if length != expected:
+        raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {length}", service=SERVICE)
+
+
 def _ttl(duration: object, default_s: int) -> timedelta:
     seconds = duration.seconds if duration is not None and duration.seconds else default_s  # type: ignore[attr-defined]
     return timedelta(seconds=min(max(seconds, 10), 3600))
@@ -135,9 +167,10 @@ def refresh(ctx: GatewayContext, upload: gw.Upload, *, with_urls: bool, ttl: tim
         chunk.stored = stored.get(index) == size
         count += chunk.stored
         if not chunk.stored and with_urls:
-            chunk.put_url = ctx.store.presigned_put(chunk_key(upload.name, index), ttl)
+            headers = put_headers(upload, index)
+            chunk.put_url = ctx.store.presigned_put(chunk_key(upload.name, index), ttl, headers=headers)
             chunk.put_url_expire_time.CopyFrom(expire)
-            chunk.put_headers["Content-Length"] = str(size)
+            chunk.put_headers.update(headers)
     upload.chunks_stored = count
     return upload
 
@@ -171,6 +204,13 @@ def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest)
         v.add("upload.sha256", "must be 64 lower-case hexadecimal characters")
     if spec.chunk_size_bytes and not MIN_CHUNK <= spec.chunk_size_bytes <= MAX_CHUNK:
         v.add("upload.chunk_size_bytes", f"must be 0 (8 MiB) or in [{MIN_CHUNK}, {MAX_CHUNK}]")
+    if spec.chunk_sha256:
+        count = max(1, math.ceil(spec.size_bytes / (spec.chunk_size_bytes or DEFAULT_CHUNK)))
+        if len(spec.chunk_sha256) != count:
+            v.add("upload.chunk_sha256", f"must have one entry per chunk ({count})")
+        for i, sha in enumerate(spec.chunk_sha256[:count]):
+            if not SHA256.fullmatch(sha):
+                v.add(f"upload.chunk_sha256[{i}]", "must be 64 lower-case hexadecimal characters")
     check_id(v, "upload_id", req.upload_id)
     v.raise_if_any()
 
@@ -195,7 +235,16 @@ def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest)
     upload.state = gw.UPLOAD_STATE_RECEIVING
     upload.create_time.CopyFrom(now())
     upload.update_time.CopyFrom(upload.create_time)
-    upload.expire_time.FromSeconds(upload.create_time.seconds + int(EXPIRY.total_seconds()))
+    upload.expire_time.FromSeconds(upload.create_time.seconds + ctx.settings.upload_expiry_s)
+    in_flight = open_uploads.bytes_in_flight(ctx.store, tenant)
+    limit = ctx.settings.max_tenant_upload_bytes_in_flight
+    if in_flight + upload.size_bytes > limit:
+        raise ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, "UPLOAD_BYTES_IN_FLIGHT",
+                           f"upload.size_bytes: the tenant's uploads still receiving declare {in_flight} bytes; "
+                           f"with this one they would pass the limit of {limit} bytes. Commit or let uploads "
+                           "expire first", SERVICE, {"field": "upload.size_bytes", "limit_bytes": str(limit),
+                                                     "in_flight_bytes": str(in_flight)})
+    open_uploads.add(ctx.store, upload)
     records.save(ctx.store, upload)
     if req.request_id:
         ctx.store.put_bytes(upload.name.encode(), f"_gateway/requests/{tenant}/upload/{req.request_id}",
@@ -225,11 +274,8 @@ def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: Bin
     if upload.state != gw.UPLOAD_STATE_RECEIVING:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "UPLOAD_NOT_RECEIVING",
                            f"{name} is {gw.UploadState.Name(upload.state)}", SERVICE)
-    if not 0 <= index < upload.chunk_count:
-        raise bad_field("index", f"must be in [0, {upload.chunk_count - 1}]", service=SERVICE)
+    check_chunk_length(upload, index, length)
     expected = chunk_size(upload, index)
-    if length != expected:
-        raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {length}", service=SERVICE)
     if index == 0 and _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
         head = body.read(32)
         body.seek(0)
@@ -240,13 +286,19 @@ def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: Bin
                                {"file_name": upload.file_name})
     with tempfile.NamedTemporaryFile(prefix="chunk-", dir=ctx.settings.work_dir if ctx.settings.work_dir.exists()
                                      else None) as tmp:
-        copied = 0
+        copied, sha = 0, hashlib.sha256()
         while data := body.read(1024 * 1024):
             tmp.write(data)
+            sha.update(data)
             copied += len(data)
         tmp.flush()
         if copied != expected:
             raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {copied}", service=SERVICE)
+        declared = chunk_sha256(upload, index)
+        if declared and sha.hexdigest() != declared:
+            raise ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "SHA256_MISMATCH",
+                               f"chunk {index} does not match its declared upload.chunk_sha256[{index}]; "
+                               "nothing was stored", SERVICE, {"field": f"upload.chunk_sha256[{index}]"})
         ctx.store.put_file(Path(tmp.name), chunk_key(name, index), media_type="application/octet-stream",
                            role="upload_chunk")
     refreshed = refresh(ctx, upload, with_urls=False, ttl=timedelta(seconds=ctx.settings.url_ttl_s))
@@ -266,8 +318,16 @@ def _announce(ctx: GatewayContext, upload: gw.Upload) -> None:
                           message=event)
 
 
+def discard_bytes(ctx: GatewayContext, upload_name: str) -> None:
+    """Delete an upload's chunks and staging object (its record stays) and drop it from the open index."""
+    ctx.store.delete_prefix(f"{upload_name}/chunks/")
+    ctx.store.delete_prefix(f"{upload_name}/staging/")
+    open_uploads.remove(ctx.store, upload_name)
+
+
 def _fail(ctx: GatewayContext, upload: gw.Upload, err: ServiceError) -> ServiceError:
-    ctx.store.delete_prefix(f"{upload.name}/chunks/")
+    discard_bytes(ctx, upload.name)
+    open_uploads.remove(ctx.store, upload.name)
     upload.state = gw.UPLOAD_STATE_FAILED
     upload.error.CopyFrom(err.to_status())
     upload.update_time.CopyFrom(now())
@@ -295,30 +355,25 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
         raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "FILE_EXISTS",
                            f"{upload.file_name!r} is already committed to this inspection", SERVICE)
     purpose_role = PURPOSES[_purpose(upload)][1]
-    # Compose into a private key first: the final name appears only once the content is verified.
+    # Compose into a private key first: the final name appears only once the content is verified, and the
+    # staging object goes whatever happens (a refused image, an unexpected error, a lost store connection).
     staging = f"{upload.name}/staging/{upload.file_name}"
     try:
-        ref = ctx.store.compose([chunk_key(upload.name, i) for i in range(upload.chunk_count)], staging,
-                                media_type=upload.media_type or "application/octet-stream", role=purpose_role,
-                                expected_sha256=upload.sha256)
-    except IntegrityError as exc:
-        raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "SHA256_MISMATCH", str(exc),
-                                              SERVICE)) from None
-    info = None
-    if _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
-        with tempfile.TemporaryDirectory(prefix="commit-") as tmp:
-            local = ctx.store.download(ref, Path(tmp) / "file")
-            try:
-                info = inspect_image(local)
-            except ImageCheckError as exc:
-                ctx.store.delete(staging)
-                raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "NOT_AN_IMAGE",
-                                                      f"{upload.file_name}: {exc}; nothing was stored",
-                                                      SERVICE)) from None
-    final = ctx.store.compose([staging], target, media_type=upload.media_type or ref.media_type,
-                              role=purpose_role, expected_sha256=upload.sha256)
-    ctx.store.delete(staging)
-    ctx.store.delete_prefix(f"{upload.name}/chunks/")
+        try:
+            ref = ctx.store.compose([chunk_key(upload.name, i) for i in range(upload.chunk_count)], staging,
+                                    media_type=upload.media_type or "application/octet-stream", role=purpose_role,
+                                    expected_sha256=upload.sha256)
+        except IntegrityError as exc:
+            raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "SHA256_MISMATCH", str(exc),
+                                                  SERVICE)) from None
+        info = None
+        if _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
+            info = _check_image(ctx, upload, ref)
+        final = ctx.store.compose([staging], target, media_type=upload.media_type or ref.media_type,
+                                  role=purpose_role, expected_sha256=upload.sha256)
+    finally:
+        ctx.store.delete_prefix(f"{upload.name}/staging/")
+    discard_bytes(ctx, upload.name)
     upload.state = gw.UPLOAD_STATE_COMMITTED
     upload.artifact.CopyFrom(final)
     if info is not None:
@@ -330,3 +385,73 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
     _announce(ctx, upload)
     return gw.CommitUploadResponse(upload=refresh(ctx, upload, with_urls=False, ttl=timedelta(0)),
                                    artifact=final)
+
+
+def _check_image(ctx: GatewayContext, upload: gw.Upload, staged: common_pb2.ArtifactRef) -> gw.ImageInfo:
+    """Decode the staged image; refuse (and fail the upload) when it is not one or not what it says it is."""
+    with tempfile.TemporaryDirectory(prefix="commit-") as tmp:
+        local = ctx.store.download(staged, Path(tmp) / "file")
+        try:
+            checked = inspect_image(local)
+        except ImageCheckError as exc:
+            raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "NOT_AN_IMAGE",
+                                                  f"{upload.file_name}: {exc}; nothing was stored", SERVICE,
+                                                  {"file_name": upload.file_name})) from None
+    problems = []
+    if upload.media_type and upload.media_type != MEDIA_TYPES[checked.kind]:
+        problems.append(f"upload.media_type is {upload.media_type!r} but the file is {MEDIA_TYPES[checked.kind]}")
+    if Path(upload.file_name).suffix.lower() not in EXTENSIONS[checked.kind]:
+        problems.append(f"upload.file_name ends in {Path(upload.file_name).suffix!r} but the file is "
+                        f"{checked.kind.upper()}")
+    if problems:
+        raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "MEDIA_TYPE_MISMATCH",
+                                              "; ".join(problems) + "; nothing was stored", SERVICE,
+                                              {"file_name": upload.file_name, "decoded": checked.kind}))
+    return checked.info
+
+
+def sweep_expired(ctx: GatewayContext, *, now_s: float | None = None) -> list[str]:
+    """Expire open uploads past their expire_time: chunks and staging deleted, state EXPIRED; returns names.
+
+    Safe on any number of replicas at once: every step is idempotent. Entries whose upload is already
+    committed or failed, or whose inspection was deleted, lose their leftover bytes too.
+    """
+    now_s = time.time() if now_s is None else now_s
+    swept = []
+    for entry in list(open_uploads.entries(ctx.store)):
+        if entry.expire_s > now_s:
+            continue
+        upload = records.load(ctx.store, gw.Upload, entry.upload)
+        discard_bytes(ctx, entry.upload)
+        if upload is not None and upload.state == gw.UPLOAD_STATE_RECEIVING:
+            upload.state = gw.UPLOAD_STATE_EXPIRED
+            upload.update_time.CopyFrom(now())
+            records.save(ctx.store, upload)
+        swept.append(entry.upload)
+    return swept
+
+
+class UploadSweeper(Companion):
+    """Runs sweep_expired every `interval_s` seconds on a daemon thread beside the gateway's servers."""
+
+    def __init__(self, ctx: GatewayContext, interval_s: float) -> None:
+        self.ctx = ctx
+        self.interval_s = interval_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="upload-sweeper", daemon=True)
+
+    def _loop(self) -> None:
+        while not self._stop.wait(self.interval_s):
+            try:
+                swept = sweep_expired(self.ctx)
+                if swept:
+                    log.info("expired uploads", extra={"fields": {"uploads": swept}})
+            except Exception:
+                log.exception("upload sweep failed; retried at the next interval")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5)

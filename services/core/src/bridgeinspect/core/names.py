@@ -16,6 +16,32 @@ def valid_id(value: str) -> bool:
     return bool(RESOURCE_ID.fullmatch(value)) and not value.endswith("-")
 
 
+ID_RULE = "must be 1-63 characters of [a-z0-9-], starting with a letter and not ending with '-' (AIP-122)"
+
+
+def parse_name(name: str, collections: tuple[str, ...], *, free_last: bool = False) -> dict[str, str]:
+    """Split `name` (e.g. "tenants/t/bridges/b") into {collection: id}, checking the AIP-122 grammar.
+
+    `collections` is the pattern's collection ids in order; every id segment must be a valid resource id,
+    except the last one when `free_last` (its owner checks it, e.g. the gateway's artifact ids). Raises
+    ValueError naming the rule the name breaks, before the name can reach storage.
+    """
+    expected = "/".join(f"{c}/{{{c.removesuffix('s')}}}" for c in collections)
+    if len(name) > 2048:
+        raise ValueError(f"must be at most 2048 characters, in the form {expected}")
+    parts = name.split("/")
+    if len(parts) != 2 * len(collections) or any(parts[2 * i] != c for i, c in enumerate(collections)):
+        raise ValueError(f"must be {expected}")
+    out: dict[str, str] = {}
+    for i, collection in enumerate(collections):
+        value = parts[2 * i + 1]
+        last = i == len(collections) - 1
+        if not (free_last and last) and not valid_id(value):
+            raise ValueError(f"{collection.removesuffix('s')} id {value[:80]!r} {ID_RULE}")
+        out[collection] = value
+    return out
+
+
 @dataclass(frozen=True)
 class InspectionName:
     """tenants/{tenant}/bridges/{bridge}/inspections/{inspection}."""

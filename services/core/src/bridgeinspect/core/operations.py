@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import re
 import threading
 import time
 import uuid
@@ -43,6 +44,7 @@ State = common_pb2.OperationState
 PERSIST_INTERVAL_S = 1.0
 EVENT_INTERVAL_S = 0.2
 CANCEL_POLL_S = 2.0
+OPERATION_NAME = re.compile(r"operations/[A-Za-z0-9-]{1,100}")
 TERMINAL = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_FAILED, State.OPERATION_STATE_CANCELLED}
 
 
@@ -422,17 +424,23 @@ class OperationManager:
             live = self._live.get(name)
         if live is not None:
             return self._snapshot(live)
-        if not name.startswith("operations/") or "/" in name.split("/", 1)[1]:
-            raise bad_field("name", "must be operations/{id}", service=self.service)
+        if not OPERATION_NAME.fullmatch(name):
+            raise bad_field("name", "must be operations/{id}, an id this service returned", service=self.service)
         stored = self._load(name)
         if stored is None:
             raise not_found("operation", name, service=self.service)
         return stored.operation
 
-    def list(self, *, filter_: str = "", page_size: int = 0, page_token: str = "") -> tuple[list[lro.Operation], str]:
-        """Operations newest first, with AIP-160-style filters `done=true|false` and `inspection="..."`."""
+    def list(self, *, filter_: str = "", page_size: int = 0, page_token: str = "", scope: str | None = None
+             ) -> tuple[list[lro.Operation], str]:
+        """Operations newest first, with AIP-160-style filters `done=true|false` and `inspection="..."`.
+
+        `scope`, when given, keeps only operations whose inspection starts with it (a tenant's prefix).
+        """
         want_done, want_inspection = _parse_filter(filter_, self.service)
-        page_size = 50 if page_size <= 0 else min(page_size, 500)
+        if page_size < 0:
+            raise bad_field("page_size", "must not be negative", service=self.service)
+        page_size = 50 if page_size == 0 else min(page_size, 500)
         keys = sorted(self.store.list(f"{self._prefix}ops/"), reverse=True)
         start = 0
         if page_token:
@@ -451,10 +459,10 @@ class OperationManager:
             last = key
             if want_done is not None and op.done != want_done:
                 continue
-            if want_inspection is not None:
-                meta = _unpack(op.metadata)
-                if meta.info.inspection != want_inspection:
-                    continue
+            if scope is not None and not inspection_of(op).startswith(scope):
+                continue
+            if want_inspection is not None and inspection_of(op) != want_inspection:
+                continue
             out.append(op)
             if len(out) == page_size:
                 break
@@ -618,29 +626,67 @@ def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:
     return done, inspection
 
 
+# Resolves a call to the name prefix of the resources its caller may see ("tenants/{tenant}/"); None means all.
+Scope = Callable[[grpc.ServicerContext], str]
+
+
+class _Scoped:
+    """Operation lookups limited to the caller's scope (the gateway's tenants); unlimited when scope is None.
+
+    An operation belongs to the tenant of its inspection; one outside the caller's tenant, or with no
+    inspection at all, answers NOT_FOUND, the same as a missing one, so a key learns nothing of others.
+    """
+
+    def __init__(self, manager: OperationManager, scope: Scope | None) -> None:
+        self.manager = manager
+        self.scope = scope
+
+    def prefix(self, context: grpc.ServicerContext) -> str | None:
+        return self.scope(context) if self.scope is not None else None
+
+    def owned(self, name: str, context: grpc.ServicerContext) -> lro.Operation:
+        prefix = self.prefix(context)
+        op = self.manager.get(name)
+        if prefix is not None and not inspection_of(op).startswith(prefix):
+            raise not_found("operation", name, service=self.manager.service)
+        return op
+
+
+def inspection_of(op: lro.Operation) -> str:
+    """The inspection an operation belongs to ("" when none), from its metadata's OperationInfo."""
+    try:
+        return str(_unpack(op.metadata).info.inspection)
+    except Exception:
+        return ""
+
+
 class OperationsServicer(operations_grpc_pb2.OperationsServicer):
     """google.longrunning.Operations for one service's operations."""
 
-    def __init__(self, manager: OperationManager) -> None:
+    def __init__(self, manager: OperationManager, scope: Scope | None = None) -> None:
         self.manager = manager
+        self.scoped = _Scoped(manager, scope)
 
     def ListOperations(self, request: lro.ListOperationsRequest, context: grpc.ServicerContext) -> lro.ListOperationsResponse:  # noqa: N802
         ops, token = self.manager.list(filter_=request.filter, page_size=request.page_size,
-                                       page_token=request.page_token)
+                                       page_token=request.page_token, scope=self.scoped.prefix(context))
         return lro.ListOperationsResponse(operations=ops, next_page_token=token)
 
     def GetOperation(self, request: lro.GetOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
-        return self.manager.get(request.name)
+        return self.scoped.owned(request.name, context)
 
     def DeleteOperation(self, request: lro.DeleteOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+        self.scoped.owned(request.name, context)
         self.manager.delete(request.name)
         return empty_pb2.Empty()
 
     def CancelOperation(self, request: lro.CancelOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+        self.scoped.owned(request.name, context)
         self.manager.cancel(request.name)
         return empty_pb2.Empty()
 
     def WaitOperation(self, request: lro.WaitOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+        self.scoped.owned(request.name, context)
         timeout = request.timeout.ToTimedelta().total_seconds() if request.HasField("timeout") else 60.0
         remaining = context.time_remaining()
         if remaining is not None:
@@ -651,23 +697,28 @@ class OperationsServicer(operations_grpc_pb2.OperationsServicer):
 class OperationWatchServicer(operations_pb2_grpc.OperationWatchServiceServicer):
     """Server stream of one operation's changes."""
 
-    def __init__(self, manager: OperationManager) -> None:
+    def __init__(self, manager: OperationManager, scope: Scope | None = None) -> None:
         self.manager = manager
+        self.scoped = _Scoped(manager, scope)
 
     def WatchOperation(  # noqa: N802
         self, request: operations_pb2.WatchOperationRequest, context: grpc.ServicerContext
     ) -> Iterator[operations_pb2.WatchOperationResponse]:
         stop = threading.Event()
         context.add_callback(stop.set)
-        self.manager.get(request.name)  # NOT_FOUND before the stream starts
+        self.scoped.owned(request.name, context)  # NOT_FOUND before the stream starts
         for op in self.manager.watch(request.name, stop=stop):
             yield operations_pb2.WatchOperationResponse(operation=op)
 
 
-def add_operation_services(server: grpc.Server, manager: OperationManager) -> list[str]:
-    """Serve both operation services; returns their full names (for reflection and health)."""
-    operations_grpc_pb2.add_OperationsServicer_to_server(OperationsServicer(manager), server)
-    operations_pb2_grpc.add_OperationWatchServiceServicer_to_server(OperationWatchServicer(manager), server)
+def add_operation_services(server: grpc.Server, manager: OperationManager, *, scope: Scope | None = None
+                           ) -> list[str]:
+    """Serve both operation services; returns their full names (for reflection and health).
+
+    `scope`, when given, limits every call to the operations of the caller's tenant (see _Scoped).
+    """
+    operations_grpc_pb2.add_OperationsServicer_to_server(OperationsServicer(manager, scope), server)
+    operations_pb2_grpc.add_OperationWatchServiceServicer_to_server(OperationWatchServicer(manager, scope), server)
     return [
         lro.DESCRIPTOR.services_by_name["Operations"].full_name,
         operations_pb2.DESCRIPTOR.services_by_name["OperationWatchService"].full_name,

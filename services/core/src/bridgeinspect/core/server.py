@@ -15,7 +15,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+import uuid
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -47,11 +48,24 @@ class Runtime:
     bus: EventBus | None
     metrics: Metrics
     operations: OperationManager
+    # Service-wide objects that the servicers, the authenticator and a companion share (built once).
+    shared: dict[str, Any] = field(default_factory=dict)
+
+
+# Resolves a call's metadata to the caller's tenant id; raises ServiceError(UNAUTHENTICATED) when it cannot.
+Authenticator = Callable[[Mapping[str, str]], str]
+# Methods every caller may use without credentials: health checks (probes) and reflection (schemas only).
+PUBLIC_SERVICES = ("/grpc.health.v1.Health/", "/grpc.reflection.")
 
 
 @dataclass(frozen=True)
 class ServiceDefinition:
-    """What makes one service: its name, gRPC services and how to add its servicers."""
+    """What makes one service: its name, gRPC services and how to add its servicers.
+
+    `authenticator`, when set, builds the check every non-public call passes before its handler runs (the
+    gateway's API keys); the shared Operations servicers then show a caller only its tenant's operations.
+    Internal services leave it unset: they are reached only by the gateway, over mTLS in secure mode.
+    """
 
     name: str
     grpc_services: tuple[str, ...]
@@ -59,22 +73,36 @@ class ServiceDefinition:
     settings_type: type[ServiceSettings] = ServiceSettings
     default_grpc_port: int = 50051
     default_metrics_port: int = 9100
+    authenticator: Callable[[Runtime], Authenticator] | None = None
+
+
+def metadata_of(context: grpc.ServicerContext) -> dict[str, str]:
+    """A call's invocation metadata as a dict with lower-case keys (text entries only)."""
+    return {k.lower(): v for k, v in (context.invocation_metadata() or ()) if isinstance(v, str)}
 
 
 class _ServerInterceptor(grpc.ServerInterceptor):
     """Metrics, log context and ServiceError mapping around every handler."""
 
-    def __init__(self, service: str, metrics: Metrics) -> None:
+    def __init__(self, service: str, metrics: Metrics, authenticator: Authenticator | None = None) -> None:
         self.service = service
         self.metrics = metrics
+        self.authenticator = authenticator
 
     def intercept_service(self, continuation: Callable[[Any], Any], details: Any) -> Any:
         handler = continuation(details)
         if handler is None:
             return None
         method = details.method
-        headers = dict(details.invocation_metadata or ())
+        headers = {k.lower(): v for k, v in (details.invocation_metadata or ()) if isinstance(v, str)}
         tenant, inspection = headers.get(TENANT_HEADER, ""), headers.get(INSPECTION_HEADER, "")
+        guarded = self.authenticator is not None and not method.startswith(PUBLIC_SERVICES)
+        authenticator = self.authenticator
+
+        def authenticate() -> None:
+            # Every guarded method passes here first, so a method added later cannot forget the check.
+            if guarded and authenticator is not None:
+                authenticator(headers)
 
         def observe(code: grpc.StatusCode, started: float) -> None:
             elapsed = time.perf_counter() - started
@@ -94,6 +122,17 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                 context.abort_with_status(exc.with_service(self.service).to_grpc_status())
             raise exc
 
+        def last_resort(context: grpc.ServicerContext, exc: Exception) -> None:
+            """An unexpected error: logged with its stack trace under an id, answered INTERNAL with that id."""
+            if context.code() is not None:  # type: ignore[attr-defined]
+                raise exc  # the handler aborted the call itself
+            error_id = uuid.uuid4().hex
+            log.error("unhandled error in %s", method, exc_info=exc, extra={"fields": {"error_id": error_id}})
+            err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL",
+                               f"internal error (error id {error_id}); the request may be retried", self.service,
+                               {"error_id": error_id})
+            context.abort_with_status(err.to_grpc_status())
+
         def wrap_unary(fn: Callable[..., Any]) -> Callable[..., Any]:
             def inner(request: Any, context: grpc.ServicerContext) -> Any:
                 started = time.perf_counter()
@@ -102,15 +141,14 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                 exc: BaseException | None = None
                 try:
                     with log_context(tenant=tenant, inspection=inspection):
+                        authenticate()
                         return fn(request, context)
                 except ServiceError as err:
                     exc = err
                     abort(context, err)
                 except Exception as err:
                     exc = err
-                    if context.code() is None:  # type: ignore[attr-defined]
-                        log.exception("unhandled error in %s", method)
-                    raise
+                    last_resort(context, err)
                 finally:
                     gauge.dec()
                     observe(code_of(context, exc), started)
@@ -123,13 +161,14 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                 exc: BaseException | None = None
                 try:
                     with log_context(tenant=tenant, inspection=inspection):
+                        authenticate()
                         yield from fn(request, context)
                 except ServiceError as err:
                     exc = err
                     abort(context, err)
                 except Exception as err:
                     exc = err
-                    raise
+                    last_resort(context, err)
                 finally:
                     observe(code_of(context, exc), started)
 
@@ -226,6 +265,7 @@ def build_server(
         workers=settings.operation_workers, metrics=metrics, work_dir=settings.work_dir,
     )
     runtime = Runtime(settings=settings, store=store, bus=bus, metrics=metrics, operations=operations)
+    authenticator = definition.authenticator(runtime) if definition.authenticator is not None else None
     options = [
         ("grpc.max_receive_message_length", settings.max_message_bytes),
         ("grpc.max_send_message_length", settings.max_message_bytes),
@@ -233,7 +273,7 @@ def build_server(
     ]
     server = grpc.server(
         ThreadPoolExecutor(max_workers=settings.grpc_workers, thread_name_prefix=f"{definition.name}-rpc"),
-        interceptors=[_ServerInterceptor(definition.name, metrics)],
+        interceptors=[_ServerInterceptor(definition.name, metrics, authenticator)],
         options=options,
     )
     health_servicer = health.HealthServicer(
@@ -243,7 +283,14 @@ def build_server(
     health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
     for name in ("", *definition.grpc_services):
         health_servicer.set(name, health_pb2.HealthCheckResponse.NOT_SERVING)
-    op_services = add_operation_services(server, operations)
+    scope = None
+    if authenticator is not None:
+        auth = authenticator
+
+        def scope(context: grpc.ServicerContext) -> str:
+            return f"tenants/{auth(metadata_of(context))}/"
+
+    op_services = add_operation_services(server, operations, scope=scope)
     definition.register(server, runtime)
     service_names = [
         *definition.grpc_services,
@@ -277,6 +324,21 @@ class Companion:
 
     def stop(self) -> None:
         raise NotImplementedError
+
+
+class Companions(Companion):
+    """Several companions started in order and stopped in reverse."""
+
+    def __init__(self, *parts: Companion) -> None:
+        self.parts = parts
+
+    def start(self) -> None:
+        for part in self.parts:
+            part.start()
+
+    def stop(self) -> None:
+        for part in reversed(self.parts):
+            part.stop()
 
 
 def run_service(definition: ServiceDefinition, argv: list[str] | None = None, *,

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import hmac
 import io
 import json
 import mimetypes
+import urllib.parse
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from datetime import timedelta
 from pathlib import Path
@@ -316,5 +318,47 @@ class ArtifactStore:
     def presigned_get(self, key: str, expires: timedelta = timedelta(minutes=15)) -> str:
         return self.client.presigned_get_object(self.bucket, key, expires=expires)
 
-    def presigned_put(self, key: str, expires: timedelta = timedelta(minutes=15)) -> str:
-        return self.client.presigned_put_object(self.bucket, key, expires=expires)
+    def presigned_put(self, key: str, expires: timedelta = timedelta(minutes=15), *,
+                      headers: Mapping[str, str] | None = None) -> str:
+        """A presigned PUT URL for one object; `headers` (e.g. Content-Length) are signed with it.
+
+        A signed header must be sent with exactly that value or the store refuses the PUT (403), so a URL for
+        a 95-byte chunk cannot store 20 MiB, and one signed with x-amz-checksum-sha256 stores only those bytes.
+        """
+        url = self.client.presigned_put_object(self.bucket, key, expires=expires)
+        if not headers:
+            return url
+        return sign_headers_into(url, headers, secret_key=self.config.secret_key)
+
+
+def _uri_encode(value: str) -> str:
+    return urllib.parse.quote(value, safe="-_.~")
+
+
+def sign_headers_into(url: str, headers: Mapping[str, str], *, secret_key: str) -> str:
+    """Re-sign a SigV4 presigned URL so that it also signs `headers` (AWS SigV4 query authentication).
+
+    minio-py presigns only the host header; S3 and MinIO verify every header named in X-Amz-SignedHeaders
+    against the request (MinIO compares content-length with the request's actual length). The canonical
+    request is rebuilt as the SigV4 specification defines it, with the payload left unsigned.
+    """
+    parts = urllib.parse.urlsplit(url)
+    query = [p.split("=", 1) for p in parts.query.split("&") if p and not p.startswith("X-Amz-Signature=")]
+    params = {k: urllib.parse.unquote(v) for k, v in query}
+    canonical_headers = {"host": parts.netloc, **{k.lower(): " ".join(str(v).split()) for k, v in headers.items()}}
+    signed = ";".join(sorted(canonical_headers))
+    params["X-Amz-SignedHeaders"] = signed
+    canonical_query = "&".join(f"{_uri_encode(k)}={_uri_encode(v)}" for k, v in sorted(params.items()))
+    canonical_request = "\n".join([
+        "PUT", parts.path or "/", canonical_query,
+        "".join(f"{k}:{canonical_headers[k]}\n" for k in sorted(canonical_headers)), signed, "UNSIGNED-PAYLOAD",
+    ])
+    _, date, region, service, terminal = params["X-Amz-Credential"].split("/")
+    scope = f"{date}/{region}/{service}/{terminal}"
+    to_sign = "\n".join(["AWS4-HMAC-SHA256", params["X-Amz-Date"], scope,
+                         hashlib.sha256(canonical_request.encode()).hexdigest()])
+    key = ("AWS4" + secret_key).encode()
+    for piece in (date, region, service, terminal):
+        key = hmac.new(key, piece.encode(), hashlib.sha256).digest()
+    signature = hmac.new(key, to_sign.encode(), hashlib.sha256).hexdigest()
+    return urllib.parse.urlunsplit(parts._replace(query=f"{canonical_query}&X-Amz-Signature={signature}"))

@@ -423,7 +423,7 @@ class ImageInfo(_message.Message):
     def __init__(self, width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., make: _Optional[str] = ..., model: _Optional[str] = ..., focal_length_mm: _Optional[float] = ..., capture_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., gps_position: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ...) -> None: ...
 
 class Upload(_message.Message):
-    __slots__ = ("name", "file_name", "size_bytes", "sha256", "media_type", "purpose", "chunk_size_bytes", "chunk_count", "chunks", "chunks_stored", "state", "artifact", "image_info", "error", "create_time", "update_time", "expire_time")
+    __slots__ = ("name", "file_name", "size_bytes", "sha256", "media_type", "purpose", "chunk_size_bytes", "chunk_count", "chunks", "chunks_stored", "state", "artifact", "image_info", "error", "create_time", "update_time", "expire_time", "chunk_sha256")
     NAME_FIELD_NUMBER: _ClassVar[int]
     FILE_NAME_FIELD_NUMBER: _ClassVar[int]
     SIZE_BYTES_FIELD_NUMBER: _ClassVar[int]
@@ -441,6 +441,7 @@ class Upload(_message.Message):
     CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
     UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
     EXPIRE_TIME_FIELD_NUMBER: _ClassVar[int]
+    CHUNK_SHA256_FIELD_NUMBER: _ClassVar[int]
     name: str
     file_name: str
     size_bytes: int
@@ -458,7 +459,8 @@ class Upload(_message.Message):
     create_time: _timestamp_pb2.Timestamp
     update_time: _timestamp_pb2.Timestamp
     expire_time: _timestamp_pb2.Timestamp
-    def __init__(self, name: _Optional[str] = ..., file_name: _Optional[str] = ..., size_bytes: _Optional[int] = ..., sha256: _Optional[str] = ..., media_type: _Optional[str] = ..., purpose: _Optional[_Union[UploadPurpose, str]] = ..., chunk_size_bytes: _Optional[int] = ..., chunk_count: _Optional[int] = ..., chunks: _Optional[_Iterable[_Union[UploadChunk, _Mapping]]] = ..., chunks_stored: _Optional[int] = ..., state: _Optional[_Union[UploadState, str]] = ..., artifact: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., image_info: _Optional[_Union[ImageInfo, _Mapping]] = ..., error: _Optional[_Union[_status_pb2.Status, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., expire_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ...) -> None: ...
+    chunk_sha256: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, name: _Optional[str] = ..., file_name: _Optional[str] = ..., size_bytes: _Optional[int] = ..., sha256: _Optional[str] = ..., media_type: _Optional[str] = ..., purpose: _Optional[_Union[UploadPurpose, str]] = ..., chunk_size_bytes: _Optional[int] = ..., chunk_count: _Optional[int] = ..., chunks: _Optional[_Iterable[_Union[UploadChunk, _Mapping]]] = ..., chunks_stored: _Optional[int] = ..., state: _Optional[_Union[UploadState, str]] = ..., artifact: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., image_info: _Optional[_Union[ImageInfo, _Mapping]] = ..., error: _Optional[_Union[_status_pb2.Status, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., expire_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., chunk_sha256: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class CreateUploadRequest(_message.Message):
     __slots__ = ("parent", "upload", "upload_id", "request_id", "url_ttl")
