@@ -29,7 +29,7 @@ demo: setup
 
 ## Run the whole stack in the foreground until Ctrl-C.
 up: setup
-	$(PY) deploy/local/stack.py up
+	$(PY) deploy/local/stack.py up $(if $(SECURE),--secure)
 
 ## Stop a stack started with `make up` from another terminal.
 down:

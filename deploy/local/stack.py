@@ -4,7 +4,8 @@
     python deploy/local/stack.py down    # stop a stack started with `up` (from another terminal)
     python deploy/local/stack.py demo    # up, run the main job on the built-in synthetic bridge, down
 
-Configuration: --data-dir (default .data/), --ports fixed|free (default fixed for `up`, free for `demo`).
+Configuration: --data-dir (default .data/), --ports fixed|free (default fixed for `up`, free for `demo`),
+--secure (mutual TLS between the gateway and the services; their ports then refuse every other caller).
 Fixed ports: MinIO 9000, Zenoh 7447, gateway HTTP 8080 / gRPC 50060, services 50061-50067, metrics 9160-9167.
 """
 
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bridgeinspect.core.localstack import (
+    LocalPki,
     MinioServer,
     ServiceProcess,
     ZenohRouter,
@@ -55,10 +57,13 @@ GATEWAY = ServiceEntry("gateway", "gateway", 50060, 9160, 8080)
 class Stack:
     """Starts and stops the whole system; state file lets `down` find it."""
 
-    def __init__(self, data_dir: Path, *, fixed_ports: bool, admin_key: str) -> None:
+    def __init__(self, data_dir: Path, *, fixed_ports: bool, admin_key: str, secure: bool = False) -> None:
         self.data_dir = data_dir
         self.fixed = fixed_ports
         self.admin_key = admin_key
+        # Secure mode: every service serves mutual TLS and accepts only the callers' certificates (the gateway,
+        # the planner, the health probe); the gateway's own gRPC front serves TLS with API keys.
+        self.pki = LocalPki(data_dir / "pki") if secure else None
         self.logs = data_dir / "logs"
         self.minio = MinioServer(data_dir / "minio", port=9000 if fixed_ports else 0)
         self.router = ZenohRouter(self.logs, port=7447 if fixed_ports else 0)
@@ -82,9 +87,19 @@ class Stack:
             "PYTHONUNBUFFERED": "1",
         }
         addresses: dict[str, str] = {}
+        tls: dict[str, dict[str, str]] = {s.name: {} for s in (*SERVICES, GATEWAY)}
+        probe = None
+        if self.pki is not None:
+            self.pki.make(servers=[s.name for s in (*SERVICES, GATEWAY)], callers=["gateway", "planner", "probe"])
+            for s in SERVICES:
+                tls[s.name] = self.pki.server_env(s.name)
+            tls["planner"] |= self.pki.caller_env("planner")
+            tls["gateway"] = self.pki.server_env("gateway", require_callers=False) | self.pki.caller_env("gateway")
+            probe = self.pki.credentials("probe")
         # Services start in parallel: each takes a few seconds to import its libraries.
         procs = [
-            ServiceProcess(s.name, s.module, self.logs, env, self._port(s.grpc_port), self._port(s.metrics_port))
+            ServiceProcess(s.name, s.module, self.logs, {**env, **tls[s.name]}, self._port(s.grpc_port),
+                           self._port(s.metrics_port), credentials=probe)
             for s in SERVICES
         ]
         errors: list[BaseException] = []
@@ -106,10 +121,11 @@ class Stack:
             raise RuntimeError(f"a service failed to start: {errors[0]}")
         for p in procs:
             addresses[f"BRIDGEINSPECT_{p.module.upper()}_TARGET"] = p.address
-        gw_env = {**env, **addresses, "BRIDGEINSPECT_ADMIN_KEY": self.admin_key}
+        gw_env = {**env, **addresses, **tls["gateway"], "BRIDGEINSPECT_ADMIN_KEY": self.admin_key}
         self.gateway = ServiceProcess(
             GATEWAY.name, GATEWAY.module, self.logs, gw_env, self._port(GATEWAY.grpc_port),
             self._port(GATEWAY.metrics_port), self._port(GATEWAY.http_port),
+            credentials=self.pki.credentials() if self.pki is not None else None,
         ).start(timeout_s=120)
         self.write_state()
         self.print_table(time.monotonic() - started)
@@ -182,12 +198,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ports", choices=["fixed", "free"], default=None)
     parser.add_argument("--admin-key", default=os.environ.get("BRIDGEINSPECT_ADMIN_KEY", "local-admin-key"))
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo", help="demo: where results go")
+    parser.add_argument("--secure", action="store_true",
+                        help="mutual TLS between the gateway and the services (certificates in <data-dir>/pki)")
     ns = parser.parse_args(argv)
     data_dir = ns.data_dir.resolve()
     if ns.command == "down":
         return down_from_state(data_dir)
     fixed = (ns.ports or ("fixed" if ns.command == "up" else "free")) == "fixed"
-    stack = Stack(data_dir, fixed_ports=fixed, admin_key=ns.admin_key)
+    stack = Stack(data_dir, fixed_ports=fixed, admin_key=ns.admin_key, secure=ns.secure)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())

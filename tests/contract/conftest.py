@@ -15,9 +15,10 @@ from bridgeinspect.core.localstack import ServiceProcess
 def start_service(service_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[..., ServiceProcess]]:
     started: list[ServiceProcess] = []
 
-    def start(name: str, module: str, *, grpc_port: int = 0, http_port: int = 0, **env: str) -> ServiceProcess:
+    def start(name: str, module: str, *, grpc_port: int = 0, http_port: int = 0,
+              credentials: grpc.ChannelCredentials | None = None, **env: str) -> ServiceProcess:
         proc = ServiceProcess(name, module, tmp_path / "logs", {**service_env, **env}, grpc_port=grpc_port,
-                              http_port=http_port).start(timeout_s=90)
+                              http_port=http_port, credentials=credentials).start(timeout_s=90)
         started.append(proc)
         return proc
 

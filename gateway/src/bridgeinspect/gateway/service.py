@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 import grpc
 import uvicorn
 
+from bridgeinspect.core.channels import open_channel
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import (
     Companion,
@@ -34,7 +35,7 @@ GRPC_SERVICES = tuple(gw.DESCRIPTOR.services_by_name[n].full_name
 
 
 class Channels:
-    """One long-lived gRPC channel per downstream service."""
+    """One long-lived gRPC channel per downstream service (mutual TLS when outbound_tls_* is set)."""
 
     def __init__(self, settings: GatewaySettings) -> None:
         self.settings = settings
@@ -44,8 +45,8 @@ class Channels:
     def __call__(self, service: str) -> grpc.Channel:
         with self._lock:
             if service not in self._channels:
-                self._channels[service] = grpc.insecure_channel(
-                    self.settings.target(service),
+                self._channels[service] = open_channel(
+                    self.settings.target(service), self.settings,
                     options=[("grpc.max_receive_message_length", self.settings.max_message_bytes)],
                 )
             return self._channels[service]

@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 from typing import Any
 
 import grpc
@@ -180,6 +181,17 @@ class _Details(grpc.ClientCallDetails):
         self.credentials, self.wait_for_ready, self.compression = credentials, wait_for_ready, compression
 
 
+def _channel(ns: argparse.Namespace) -> grpc.Channel:
+    """Plaintext, TLS (--tls-ca) or mutual TLS (--tls-ca with --tls-cert and --tls-key), as the stack serves."""
+    if not ns.tls_ca:
+        return grpc.insecure_channel(ns.target)
+    creds = grpc.ssl_channel_credentials(
+        root_certificates=Path(ns.tls_ca).read_bytes(),
+        private_key=Path(ns.tls_key).read_bytes() if ns.tls_key else None,
+        certificate_chain=Path(ns.tls_cert).read_bytes() if ns.tls_cert else None)
+    return grpc.secure_channel(ns.target, creds)
+
+
 def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
     """Entry point of `python -m bridgeinspect.<service>` and its console script."""
     argv = sys.argv[1:] if argv is None else argv
@@ -188,7 +200,9 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=f"bridgeinspect-{definition.name}", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     defaults = {"target": os.environ.get(TARGET_ENV, f"127.0.0.1:{definition.default_grpc_port}"),
-                "timeout": 60.0, "quiet": False, "api_key": os.environ.get(API_KEY_ENV, "")}
+                "timeout": 60.0, "quiet": False, "api_key": os.environ.get(API_KEY_ENV, ""),
+                **{f"tls_{k}": os.environ.get(f"BRIDGEINSPECT_OUTBOUND_TLS_{k.upper()}_FILE", "")
+                   for k in ("ca", "cert", "key")}}
 
     def common(p: argparse.ArgumentParser, default: Any) -> None:
         # The same options before or after the sub-command; SUPPRESS keeps a sub-command from resetting them.
@@ -197,6 +211,10 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
         p.add_argument("--quiet", action="store_true", default=default("quiet"), help="no progress bar")
         p.add_argument("--api-key", default=default("api_key"),
                        help=f"tenant API key sent as x-api-key (gateway; default ${API_KEY_ENV})")
+        for part, what in (("ca", "CA of the service's certificate: TLS"), ("cert", "client certificate: mTLS"),
+                           ("key", "key of --tls-cert")):
+            p.add_argument(f"--tls-{part}", default=default(f"tls_{part}"),
+                           help=f"PEM {what} (default $BRIDGEINSPECT_OUTBOUND_TLS_{part.upper()}_FILE)")
 
     common(parser, defaults.get)
     shared = argparse.ArgumentParser(add_help=False)
@@ -217,7 +235,7 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
         for name, (service, method) in sorted(_methods(definition).items()):
             print(f"{service}/{name}({method.input_type.full_name}) -> {method.output_type.full_name}")
         return 0
-    with grpc.insecure_channel(ns.target) as raw:
+    with _channel(ns) as raw:
         channel = grpc.intercept_channel(raw, _ApiKey(ns.api_key)) if ns.api_key else raw
         try:
             if ns.command == "call":

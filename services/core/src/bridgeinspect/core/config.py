@@ -48,6 +48,11 @@ class ServiceSettings(BaseSettings):
     tls_cert_file: Path | None = Field(default=None, description="PEM server certificate; enables TLS.")
     tls_key_file: Path | None = Field(default=None, description="PEM private key for tls_cert_file.")
     tls_client_ca_file: Path | None = Field(default=None, description="PEM CA; when set, clients need certs.")
+    outbound_tls_ca_file: Path | None = Field(
+        default=None, description="PEM CA of the services this process calls; enables TLS on its outbound calls.")
+    outbound_tls_cert_file: Path | None = Field(
+        default=None, description="PEM client certificate this process presents on outbound calls (mTLS).")
+    outbound_tls_key_file: Path | None = Field(default=None, description="PEM key of outbound_tls_cert_file.")
 
     s3_endpoint: str = Field(default="127.0.0.1:9000", description="MinIO host:port.")
     s3_access_key: str = Field(default="minioadmin", min_length=3)
@@ -81,6 +86,14 @@ class ServiceSettings(BaseSettings):
         data = getattr(info, "data", {})
         if value is not None and data.get("tls_cert_file") is None:
             raise ValueError("tls_key_file needs tls_cert_file")
+        return value
+
+    @field_validator("outbound_tls_key_file")
+    @classmethod
+    def _outbound_pair(cls, value: Path | None, info: object) -> Path | None:
+        data = getattr(info, "data", {})
+        if (value is None) != (data.get("outbound_tls_cert_file") is None):
+            raise ValueError("outbound_tls_cert_file and outbound_tls_key_file go together")
         return value
 
     def endpoints(self, which: Literal["connect", "listen"]) -> list[str]:

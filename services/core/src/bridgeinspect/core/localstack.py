@@ -175,9 +175,11 @@ class ZenohRouter:
             self.process.stop()
 
 
-def grpc_serving(address: str, service: str = "", timeout_s: float = 1.0) -> bool:
-    """True when the gRPC health check at `address` answers SERVING."""
-    with grpc.insecure_channel(address) as channel:
+def grpc_serving(address: str, service: str = "", timeout_s: float = 1.0,
+                 credentials: grpc.ChannelCredentials | None = None) -> bool:
+    """True when the gRPC health check at `address` answers SERVING (over TLS when credentials are given)."""
+    channel = grpc.secure_channel(address, credentials) if credentials else grpc.insecure_channel(address)
+    with channel:
         stub = health_pb2_grpc.HealthStub(channel)
         resp = stub.Check(health_pb2.HealthCheckRequest(service=service), timeout=timeout_s)
         return bool(resp.status == health_pb2.HealthCheckResponse.SERVING)
@@ -206,6 +208,8 @@ class ServiceProcess:
     metrics_port: int = 0
     http_port: int = 0
     process: ManagedProcess | None = None
+    # Credentials the readiness check uses when the service serves TLS (the stack's secure mode).
+    credentials: grpc.ChannelCredentials | None = None
 
     @property
     def address(self) -> str:
@@ -225,7 +229,8 @@ class ServiceProcess:
         self.process = ManagedProcess(
             self.name, [sys.executable, "-m", f"bridgeinspect.{self.module}"], self.log_dir / f"{self.name}.log", env
         ).start()
-        wait_until(lambda: grpc_serving(self.address), timeout_s, self.name, self.process)
+        wait_until(lambda: grpc_serving(self.address, credentials=self.credentials), timeout_s, self.name,
+                   self.process)
         return self
 
     def stop(self) -> None:
@@ -235,3 +240,73 @@ class ServiceProcess:
     def kill(self) -> None:
         if self.process is not None:
             self.process.kill()
+
+
+class LocalPki:
+    """The certificates of the local stack's secure mode, made with openssl (EC P-256, valid 30 days).
+
+    Two authorities keep the roles apart: "services-ca" signs each service's server certificate (SANs
+    127.0.0.1, localhost and the service name), "callers-ca" signs only the client certificates of the
+    processes allowed to call services (the gateway, and the planner for quality-sim). A service trusts
+    callers-ca alone for client certificates, so a service's own certificate, or any other, is refused.
+    """
+
+    def __init__(self, directory: Path) -> None:
+        self.dir = directory
+
+    def _openssl(self, *args: str) -> None:
+        subprocess.run(["openssl", *args], check=True, capture_output=True)  # noqa: S603, S607
+
+    def _authority(self, name: str) -> None:
+        if not (self.dir / f"{name}.pem").exists():
+            self._openssl("req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes",
+                          "-days", "30", "-subj", f"/CN=bridgeinspect {name}", "-keyout", str(self.dir / f"{name}.key"),
+                          "-out", str(self.dir / f"{name}.pem"))
+
+    def _issue(self, name: str, authority: str, extensions: str) -> None:
+        if (self.dir / f"{name}.pem").exists():
+            return
+        key, csr, ext = (self.dir / f"{name}.{s}" for s in ("key", "csr", "ext"))
+        self._openssl("req", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes", "-subj",
+                      f"/CN={name}", "-keyout", str(key), "-out", str(csr))
+        ext.write_text(extensions + "\n")
+        self._openssl("x509", "-req", "-in", str(csr), "-CA", str(self.dir / f"{authority}.pem"), "-CAkey",
+                      str(self.dir / f"{authority}.key"), "-CAcreateserial", "-days", "30",
+                      "-out", str(self.dir / f"{name}.pem"), "-extfile", str(ext))
+
+    def make(self, *, servers: list[str], callers: list[str]) -> LocalPki:
+        """Create (or reuse) both authorities, a server certificate per server and a client one per caller."""
+        if shutil.which("openssl") is None:
+            raise FileNotFoundError("openssl is needed for the secure mode: run `make setup`")
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._authority("services-ca")
+        self._authority("callers-ca")
+        for name in servers:
+            self._issue(f"server-{name}", "services-ca",
+                        f"subjectAltName=IP:127.0.0.1,DNS:localhost,DNS:{name}\nextendedKeyUsage=serverAuth")
+        for name in callers:
+            self._issue(f"caller-{name}", "callers-ca", "extendedKeyUsage=clientAuth")
+        return self
+
+    def server_env(self, name: str, *, require_callers: bool = True) -> dict[str, str]:
+        """Settings that make `name` serve TLS (and, with require_callers, demand a callers-ca certificate)."""
+        env = {"BRIDGEINSPECT_TLS_CERT_FILE": str(self.dir / f"server-{name}.pem"),
+               "BRIDGEINSPECT_TLS_KEY_FILE": str(self.dir / f"server-{name}.key")}
+        if require_callers:
+            env["BRIDGEINSPECT_TLS_CLIENT_CA_FILE"] = str(self.dir / "callers-ca.pem")
+        return env
+
+    def caller_env(self, name: str) -> dict[str, str]:
+        """Settings that make `name` call services over mutual TLS with its caller certificate."""
+        return {"BRIDGEINSPECT_OUTBOUND_TLS_CA_FILE": str(self.dir / "services-ca.pem"),
+                "BRIDGEINSPECT_OUTBOUND_TLS_CERT_FILE": str(self.dir / f"caller-{name}.pem"),
+                "BRIDGEINSPECT_OUTBOUND_TLS_KEY_FILE": str(self.dir / f"caller-{name}.key")}
+
+    def credentials(self, caller: str | None = None) -> grpc.ChannelCredentials:
+        """Channel credentials trusting services-ca, presenting `caller`'s certificate when given."""
+        roots = (self.dir / "services-ca.pem").read_bytes()
+        if caller is None:
+            return grpc.ssl_channel_credentials(root_certificates=roots)
+        return grpc.ssl_channel_credentials(root_certificates=roots,
+                                            private_key=(self.dir / f"caller-{caller}.key").read_bytes(),
+                                            certificate_chain=(self.dir / f"caller-{caller}.pem").read_bytes())

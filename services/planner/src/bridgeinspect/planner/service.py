@@ -8,6 +8,7 @@ plans, writes the exports and renders, and with `optimize` repairs the plan agai
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import grpc
@@ -16,6 +17,7 @@ from google.longrunning import operations_grpc_pb2 as lro_grpc
 from google.longrunning import operations_proto_pb2 as lro
 from pydantic import Field
 
+from bridgeinspect.core.channels import open_channel
 from bridgeinspect.core.config import ServiceSettings
 from bridgeinspect.core.errors import ServiceError, bad_field, from_rpc_error
 from bridgeinspect.core.operations import OperationContext, OperationSpec
@@ -85,8 +87,8 @@ class RemoteElement:
 class GrpcEvaluator:
     """evaluate(plan) through quality-sim's EvaluatePlan over gRPC (an operation followed to its end)."""
 
-    def __init__(self, target: str, req: pb.PlanFlightRequest, ctx: OperationContext) -> None:
-        self.channel = grpc.insecure_channel(target)
+    def __init__(self, channel: grpc.Channel, req: pb.PlanFlightRequest, ctx: OperationContext) -> None:
+        self.channel = channel
         self.req, self.ctx = req, ctx
         self.last_response: qpb.EvaluatePlanResponse | None = None
 
@@ -154,7 +156,8 @@ def optimization_message(r: RepairResult) -> pb.OptimizationResult:
 
 
 # -- the operation ---------------------------------------------------------------------------------------------
-def plan_flight(ctx: OperationContext, req: pb.PlanFlightRequest, *, quality_sim_target: str = "") -> pb.PlanFlightResponse:
+def plan_flight(ctx: OperationContext, req: pb.PlanFlightRequest, *,
+                quality_sim: Callable[[], grpc.Channel] | None = None) -> pb.PlanFlightResponse:
     meta: pb.PlanFlightMetadata = ctx.metadata  # type: ignore[assignment]
     ctx.progress("planning", 5, "capture paths and missions")
     try:
@@ -168,7 +171,8 @@ def plan_flight(ctx: OperationContext, req: pb.PlanFlightRequest, *, quality_sim
     o = req.options
     if o.optimize:
         opt = o.optimize_options
-        evaluator = GrpcEvaluator(quality_sim_target, req, ctx)
+        assert quality_sim is not None  # the servicer refuses optimize without quality_sim_target
+        evaluator = GrpcEvaluator(quality_sim(), req, ctx)
 
         def on_iteration(it: int, _elements: object) -> None:
             meta.optimize_iteration = it
@@ -216,9 +220,13 @@ def plan_flight(ctx: OperationContext, req: pb.PlanFlightRequest, *, quality_sim
 
 def register(server: grpc.Server, runtime: Runtime) -> None:
     target = getattr(runtime.settings, "quality_sim_target", "")
+
+    def quality_sim() -> grpc.Channel:
+        return open_channel(target, runtime.settings)
+
     runtime.operations.register(OperationSpec(
         pb.PlanFlightRequest, pb.PlanFlightResponse, pb.PlanFlightMetadata,
-        lambda ctx, req: plan_flight(ctx, req, quality_sim_target=target)))
+        lambda ctx, req: plan_flight(ctx, req, quality_sim=quality_sim if target else None)))
     planner_pb2_grpc.add_PlannerServiceServicer_to_server(PlannerServicer(runtime), server)
 
 
