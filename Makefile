@@ -6,7 +6,7 @@ export PATH := $(CURDIR)/.tools/bin:$(PATH)
 PY := uv run --frozen --no-sync python
 SERVICES := planner quality-sim sfm detector mapper bolt-tda reporter gateway
 
-.PHONY: setup test test-fast lint protos protos-check demo up down bench $(addprefix bench-,$(SERVICES))
+.PHONY: setup test test-fast lint protos protos-check demo up down bench $(addprefix bench-,$(SERVICES)) train-detector
 
 setup:
 	@bash deploy/local/setup.sh
@@ -34,6 +34,11 @@ up: setup
 ## Stop a stack started with `make up` from another terminal.
 down:
 	$(PY) deploy/local/stack.py down
+
+## Train the detector's built-in model from scratch (hours on 2 cores; renders its data once, resumes from its
+## last checkpoint): services/detector/README.md, "Built-in model".
+train-detector: setup
+	@bash services/detector/training/train_detector.sh
 
 bench: $(addprefix bench-,$(SERVICES))
 

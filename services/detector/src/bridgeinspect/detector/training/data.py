@@ -55,8 +55,8 @@ class CropPolicy:
     """How crops are drawn: output size (px), scale range (output px per source px), share centred on objects."""
 
     size: int = 320
-    scale_min: float = 0.55
-    scale_max: float = 1.15
+    scale_min: float = 0.6
+    scale_max: float = 2.0  # up to 2x: the twin's bolts are often 5-8 px at native resolution
     object_centred: float = 0.75
     min_box_px: float = 3.0
     min_kept_fraction: float = 0.45  # of a box's area inside the crop, else the box is dropped (and greyed)

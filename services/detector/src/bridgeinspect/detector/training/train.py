@@ -114,9 +114,14 @@ def main(argv: list[str] | None = None) -> int:
         "train_images": len(images), "classes": CLASSES, "network": spec.__dict__,
         "crop_policy": policy.__dict__}, indent=1))
     val = None
-    if a.val_dir:
-        from .quick_eval import QuickValidation
-        val = QuickValidation(a.val_dir, policy, crops=a.val_crops, seed=a.seed + 1)
+
+    def validation() -> object | None:
+        # The val set may still be rendering when training starts; it joins once complete (poses.json written).
+        nonlocal val
+        if val is None and a.val_dir and (a.val_dir / "poses.json").exists():
+            from .quick_eval import QuickValidation
+            val = QuickValidation(a.val_dir, policy, crops=a.val_crops, seed=a.seed + 1)
+        return val
     history = a.out / "history.csv"
     pool = ThreadPoolExecutor(1)  # one producer keeps the sampler's draws in a fixed order
 
@@ -148,8 +153,8 @@ def main(argv: list[str] | None = None) -> int:
         row: dict[str, float | int] = {"epoch": epoch + 1, "iterations": (epoch + 1) * a.iters,
                                        "samples": (epoch + 1) * a.iters * a.batch, "wall_s": 0.0}
         row |= dict(zip(("box", "cls", "dfl"), (sums / a.iters).tolist(), strict=True))
-        if val is not None:
-            row |= val.run(ema.ema, loss_fn)
+        if validation() is not None:
+            row |= val.run(ema.ema, loss_fn)  # type: ignore[union-attr]
         wall = wall_before + time.perf_counter() - t0
         row["wall_s"] = round(wall, 1)
         wall_before = wall
@@ -157,12 +162,13 @@ def main(argv: list[str] | None = None) -> int:
                         optimizer=opt.state_dict(), sampler_rng=sampler.rng.bit_generator.state,
                         torch_rng=torch.get_rng_state(), epoch=epoch + 1, wall_s=wall,
                         spec=spec.__dict__, classes=CLASSES, size=a.size)
-        new = not history.exists() or start_epoch == 0 and epoch == 0
-        with history.open("w" if new else "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(row))
-            if new:
-                w.writeheader()
-            w.writerow({k: round(v, 5) if isinstance(v, float) else v for k, v in row.items()})
+        rows = [] if epoch == 0 or not history.exists() else list(csv.DictReader(history.open()))[:epoch]
+        rows.append({k: round(v, 5) if isinstance(v, float) else v for k, v in row.items()})
+        fields = list(dict.fromkeys(k for r in rows for k in r))
+        with history.open("w", newline="") as f:  # rewritten whole: columns appear when validation joins
+            w = csv.DictWriter(f, fieldnames=fields, restval="")
+            w.writeheader()
+            w.writerows(rows)
         print(json.dumps(row), flush=True)
     pool.shutdown()
     return 0

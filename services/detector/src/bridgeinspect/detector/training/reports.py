@@ -1,0 +1,122 @@
+"""What an evaluation shows a person: error breakdown, PR and learning curves, the model card."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..boxes import pairwise_iou  # noqa: E402
+from .coco_metrics import CocoResult, ImageBoxes  # noqa: E402
+from .data import CLASSES  # noqa: E402
+
+SIZE_BINS = ((0, 8), (8, 16), (16, 32), (32, 1e9))  # longer side of the ground-truth box, px
+
+
+def error_breakdown(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, score: float) -> dict[str, dict]:
+    """Per class at one score threshold: true positives (IoU >= 0.5), false positives split into
+    localisation (0.1 <= IoU < 0.5 with an object of the class), duplicate (a matched object again), confusion
+    (IoU >= 0.1 with another class's object) and background; misses split by object size."""
+    out: dict[str, dict] = {}
+    for k in range(nc):
+        tp = loc = dup = conf = bg = 0
+        missed = {f"{lo}-{hi if hi < 1e9 else 'inf'}px": [0, 0] for lo, hi in SIZE_BINS}  # missed, total
+        for g, d in zip(gt, det, strict=True):
+            gk = g.boxes[g.classes == k]
+            sel = (d.classes == k) & (d.scores >= score)
+            dk, sk = d.boxes[sel], d.scores[sel]
+            order = np.argsort(-sk)
+            dk = dk[order]
+            matched = np.zeros(len(gk), bool)
+            iou = pairwise_iou(dk, gk) if len(dk) and len(gk) else np.zeros((len(dk), len(gk)))
+            other = g.boxes[g.classes != k]
+            iou_other = pairwise_iou(dk, other) if len(dk) and len(other) else np.zeros((len(dk), 0))
+            for i in range(len(dk)):
+                cand = np.where(~matched, iou[i], -1) if len(gk) else np.zeros(0)
+                if len(cand) and cand.max() >= 0.5:
+                    matched[int(cand.argmax())] = True
+                    tp += 1
+                elif len(gk) and iou[i].max() >= 0.5:
+                    dup += 1
+                elif len(gk) and iou[i].max() >= 0.1:
+                    loc += 1
+                elif iou_other.shape[1] and iou_other[i].max() >= 0.1:
+                    conf += 1
+                else:
+                    bg += 1
+            side = np.maximum(gk[:, 2] - gk[:, 0], gk[:, 3] - gk[:, 1]) if len(gk) else np.zeros(0)
+            for (lo, hi), key in zip(SIZE_BINS, missed, strict=True):
+                inb = (side >= lo) & (side < hi)
+                missed[key][0] += int((inb & ~matched).sum())
+                missed[key][1] += int(inb.sum())
+        out[CLASSES[k]] = {"score_threshold": score, "true_positives": tp,
+                           "false_positives": {"localisation": loc, "duplicate": dup, "confusion": conf,
+                                               "background": bg},
+                           "missed_by_size": {key: {"missed": m, "of": t} for key, (m, t) in missed.items()}}
+    return out
+
+
+def write_curves(res: CocoResult, pr_png: Path, history: Path | None, learning_png: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6.4, 4.8), dpi=110)
+    for k, name in enumerate(CLASSES):
+        p = res.precision[0, :, k]
+        if (p > -1).any():
+            ax.plot(res.recall_points, np.where(p > -1, p, np.nan), label=f"{name} (AP50 {res.ap50[k]:.2f})")
+    ax.set(xlabel="recall", ylabel="precision", xlim=(0, 1), ylim=(0, 1.02), title="PR at IoU 0.5, detector-val")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(pr_png)
+    plt.close(fig)
+    if history is None or not history.exists():
+        return
+    rows = list(csv.DictReader(history.open()))
+    ep = [int(r["epoch"]) for r in rows]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), dpi=110)
+    for key in ("box", "cls", "dfl"):
+        a1.plot(ep, [float(r[key]) for r in rows], label=f"train {key}")
+        if rows and f"val_{key}" in rows[-1]:
+            a1.plot(ep, [float(r[f"val_{key}"]) if r.get(f"val_{key}") else np.nan for r in rows], "--",
+                    label=f"val {key}")
+    a1.set(xlabel="epoch", ylabel="loss (weighted)", title="loss")
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    for key in [c for c in (rows[-1].keys() if rows else []) if c.startswith("ap50_") or c == "map50_defects"]:
+        a2.plot(ep, [float(r[key]) if r.get(key) else np.nan for r in rows], label=key)
+    a2.set(xlabel="epoch", ylabel="AP50 on fixed val crops", ylim=(0, 1), title="validation AP50 (quick)")
+    a2.legend(fontsize=7)
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(learning_png)
+    plt.close(fig)
+
+
+def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: Path) -> None:
+    """Copies the ONNX graph into models_dir and writes its metrics next to it (evaluation.json); the card's
+    prose lives in the README beside it."""
+    models_dir.mkdir(parents=True, exist_ok=True)
+    target = models_dir / "builtin-yolov8n-bridge6.onnx"
+    shutil.copyfile(model, target)
+    card = {"file": target.name, "sha256": hashlib.sha256(target.read_bytes()).hexdigest(),
+            "bytes": target.stat().st_size, "evaluation": summary}
+    if run is not None:
+        for name in ("config.json",):
+            if (run / name).exists():
+                card["training_config"] = json.loads((run / name).read_text())
+        hist = run / "history.csv"
+        if hist.exists():
+            rows = list(csv.DictReader(hist.open()))
+            card["training"] = {"epochs": len(rows), "wall_s": float(rows[-1]["wall_s"]) if rows else 0.0,
+                                "history": rows}
+        for png in ("pr_curve.png", "learning_curve.png"):
+            if (run / png).exists():
+                shutil.copyfile(run / png, models_dir / f"builtin-yolov8n-bridge6.{png}")
+    (models_dir / "builtin-yolov8n-bridge6.card.json").write_text(json.dumps(card, indent=1))
