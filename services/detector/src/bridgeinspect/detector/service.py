@@ -21,7 +21,7 @@ from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import TENANT_HEADER, Runtime, ServiceDefinition, metadata_of
 from bridgeinspect.core.servicer import start_operation
 from bridgeinspect.core.storage import ArtifactNotFound
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.validation import Violations, check_request
 from bridgeinspect.detector.v1 import detector_pb2 as pb
 from bridgeinspect.detector.v1 import detector_pb2_grpc
 
@@ -129,7 +129,9 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
                                      total_size=page.total_size)
 
     def UpdateModel(self, request: pb.UpdateModelRequest, context: grpc.ServicerContext) -> pb.UpdateModelResponse:  # noqa: N802
-        v = check_request(request, service=SERVICE)
+        # Not check_request: a partial update leaves the model's REQUIRED-at-creation fields (weights) unset.
+        v = Violations(SERVICE)
+        v.check(request.HasField("model") and bool(request.model.name), "model.name", "is required")
         paths = list(request.update_mask.paths)
         if paths == ["*"]:
             paths = list(requests.MUTABLE_FIELDS)

@@ -19,9 +19,10 @@ import torch
 from .network import NetworkSpec, YoloV8
 
 
-def export_onnx(model: YoloV8, path: Path, *, names: tuple[str, ...], height: int, width: int,
+def export_onnx(model: torch.nn.Module, path: Path, *, names: tuple[str, ...], height: int, width: int,
                 extra_metadata: dict[str, str] | None = None, dynamic_batch: bool = True) -> Path:
-    """Writes the network (eval mode, export layout) to `path`; returns it."""
+    """Writes a network whose eval-mode output is [B, 4 + len(names), N] to `path` with Ultralytics' tensor
+    names, shapes and metadata keys; returns the path."""
     model = model.eval()
     x = torch.zeros(1, 3, height, width)
     axes = {"images": {0: "batch"}, "output0": {0: "batch"}} if dynamic_batch else None
@@ -31,7 +32,7 @@ def export_onnx(model: YoloV8, path: Path, *, names: tuple[str, ...], height: in
     # The tracer leaves the output's class and anchor dims symbolic; Ultralytics' files state them.
     n = sum((height // s) * (width // s) for s in (8, 16, 32))
     dims = graph.graph.output[0].type.tensor_type.shape.dim
-    dims[1].dim_value, dims[2].dim_value = 4 + model.spec.nc, n
+    dims[1].dim_value, dims[2].dim_value = 4 + len(names), n
     meta = {"description": "bridgeinspect built-in YOLOv8-style detector", "author": "bridgeinspect",
             "license": "Apache-2.0", "stride": "32", "task": "detect", "batch": "1",
             "imgsz": f"[{height}, {width}]", "names": str(dict(enumerate(names)))} | (extra_metadata or {})
