@@ -35,4 +35,5 @@ render detector-val "$VAL_IMAGES"
   --threads 1 --val-crops 48
 "${PY[@]}" -m bridgeinspect.detector.training.export "$RUN/last.pt" "$RUN/model.onnx" --imgsz 640 640
 "${PY[@]}" -m bridgeinspect.detector.training.evaluate "$RUN/model.onnx" "$DATA/detector-val" \
-  --limit "$VAL_IMAGES" --run "$RUN" --models-dir services/detector/models
+  --limit "$VAL_IMAGES" --run "$RUN" --models-dir services/detector/src/bridgeinspect/detector/models \
+  --docs-dir services/detector/docs

@@ -73,6 +73,8 @@ def open_session(model_bytes: bytes, *, device: str = "auto", threads: int = 0) 
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     if threads:
         opts.intra_op_num_threads = threads
+    # Spinning worker threads burn the CPU share of a shared machine (and of other replicas) while waiting.
+    opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
     opts.log_severity_level = 3
     try:
         return ort.InferenceSession(model_bytes, sess_options=opts, providers=providers_for(device))

@@ -112,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limit", type=int)
     ap.add_argument("--run", type=Path, help="training run folder (history.csv, config.json)")
     ap.add_argument("--models-dir", type=Path, help="write the ONNX, manifest entry and model card here")
+    ap.add_argument("--docs-dir", type=Path, help="copy the PR and learning curves here")
     ap.add_argument("--tile", type=int, default=640, help="tile side in original pixels for the main figures")
     ap.add_argument("--compare-images", type=int, default=60, help="images for the tile-size comparison (0: none)")
     ap.add_argument("--min-side-px", type=float, default=12.0, help="the second table ignores smaller objects")
@@ -138,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "evaluation.json").write_text(json.dumps(summary, indent=1))
     write_curves(res, out / "pr_curve.png", out / "history.csv" if a.run else None, out / "learning_curve.png")
     if a.models_dir:
-        write_model_card(a.model, summary, a.run, a.models_dir)
+        write_model_card(a.model, summary, a.run, a.models_dir, a.docs_dir or a.models_dir)
     print(json.dumps({k: summary[k] for k in ("bolt_ap50", "defect_map50", "per_class")}))
     return 0
 

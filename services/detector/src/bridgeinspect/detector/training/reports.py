@@ -99,18 +99,24 @@ def write_curves(res: CocoResult, pr_png: Path, history: Path | None, learning_p
     plt.close(fig)
 
 
-def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: Path) -> None:
-    """Copies the ONNX graph into models_dir and writes its metrics next to it (evaluation.json); the card's
-    prose lives in the README beside it."""
+OBJECT_CLASSES = {"bolt": "OBJECT_CLASS_BOLT", "crack": "OBJECT_CLASS_CRACK", "spall": "OBJECT_CLASS_SPALL",
+                  "exposed_rebar": "OBJECT_CLASS_EXPOSED_REBAR", "efflorescence": "OBJECT_CLASS_EFFLORESCENCE",
+                  "corrosion": "OBJECT_CLASS_CORROSION"}
+BUILTIN_ID = "builtin-yolov8n-bridge6"
+
+
+def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: Path, docs_dir: Path) -> None:
+    """Copies the ONNX graph into the package's models folder, writes its card (data, seed, epochs, wall time,
+    metrics) and the built-in manifest entry the service registers; the plots go to docs_dir."""
     models_dir.mkdir(parents=True, exist_ok=True)
-    target = models_dir / "builtin-yolov8n-bridge6.onnx"
+    docs_dir.mkdir(parents=True, exist_ok=True)
+    target = models_dir / f"{BUILTIN_ID}.onnx"
     shutil.copyfile(model, target)
-    card = {"file": target.name, "sha256": hashlib.sha256(target.read_bytes()).hexdigest(),
-            "bytes": target.stat().st_size, "evaluation": summary}
+    sha = hashlib.sha256(target.read_bytes()).hexdigest()
+    card: dict = {"file": target.name, "sha256": sha, "bytes": target.stat().st_size, "evaluation": summary}
     if run is not None:
-        for name in ("config.json",):
-            if (run / name).exists():
-                card["training_config"] = json.loads((run / name).read_text())
+        if (run / "config.json").exists():
+            card["training_config"] = json.loads((run / "config.json").read_text())
         hist = run / "history.csv"
         if hist.exists():
             rows = list(csv.DictReader(hist.open()))
@@ -118,5 +124,24 @@ def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: P
                                 "history": rows}
         for png in ("pr_curve.png", "learning_curve.png"):
             if (run / png).exists():
-                shutil.copyfile(run / png, models_dir / f"builtin-yolov8n-bridge6.{png}")
-    (models_dir / "builtin-yolov8n-bridge6.card.json").write_text(json.dumps(card, indent=1))
+                shutil.copyfile(run / png, docs_dir / f"{BUILTIN_ID}.{png}")
+    (models_dir / f"{BUILTIN_ID}.card.json").write_text(json.dumps(card, indent=1))
+    pc = summary["per_class"]
+    entry = {
+        "name": f"models/{BUILTIN_ID}",
+        "display_name": "Built-in YOLOv8n, bolts and five defect classes (twin-trained)",
+        "description": ("YOLOv8-style detector (C2f, SPPF, PAN, DFL head) trained from scratch here on the twin's "
+                        "detector-train crops; run it on 640 px tiles at native resolution (tile_size_px 640). "
+                        "Card: bridgeinspect/detector/models/" + f"{BUILTIN_ID}.card.json"),
+        "architecture": "MODEL_ARCHITECTURE_YOLOV8", "variant": "n", "format": "MODEL_FORMAT_ONNX",
+        "weights": {"key": target.name, "sha256": sha, "size_bytes": str(target.stat().st_size),
+                    "media_type": "application/octet-stream", "role": "model_weights"},
+        "classes": [{"index": k, "object_class": OBJECT_CLASSES[n], "label": n} for k, n in enumerate(CLASSES)],
+        "input_width_px": 640, "input_height_px": 640, "default_score_threshold": 0.25,
+        "default_nms_iou_threshold": 0.6, "default_max_detections": 300, "is_default": True,
+        "state": "MODEL_STATE_ACTIVE", "version": f"{BUILTIN_ID}@{sha[:12]}",
+        "metrics": [{"object_class": OBJECT_CLASSES[n], "ap50": pc[n]["ap50"], "ap75": pc[n]["ap75"],
+                     "ap": pc[n]["ap50_95"], "instances": str(pc[n]["instances"])} for n in CLASSES],
+        "labels": {"trained_on": "twin-detector-train", "builtin": "true"},
+    }
+    (models_dir / "builtin.json").write_text(json.dumps({"models": [entry]}, indent=1))
