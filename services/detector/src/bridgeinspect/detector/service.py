@@ -29,9 +29,10 @@ from . import requests, responses
 from .catalog import Catalog
 from .drawing import annotate
 from .engine import GraphError, providers_for
-from .images import ImageError, decode_rgb
+from .images import DEFAULT_MAX_PIXELS, ImageError, decode_rgb
 from .pipeline import detect
 from .registry import RegistryError
+from .settings import DetectorSettings
 
 SERVICE = "detector"
 MAX_IMAGE_BYTES = 256 * 2**20
@@ -244,7 +245,10 @@ def run_detect(ctx: OperationContext, req: pb.DetectRequest, catalog: Catalog) -
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:
-    catalog = Catalog(runtime.store, service=SERVICE)
+    cfg = runtime.settings
+    catalog = Catalog(runtime.store, service=SERVICE,
+                      max_pixels=getattr(cfg, "detector_max_image_pixels", DEFAULT_MAX_PIXELS),
+                      threads=getattr(cfg, "detector_intra_op_threads", 0))
     runtime.shared["detector_catalog"] = catalog
     runtime.operations.register(OperationSpec(
         pb.DetectRequest, pb.DetectResponse, pb.DetectMetadata, lambda ctx, req: run_detect(ctx, req, catalog),
@@ -256,6 +260,7 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(pb.DESCRIPTOR.services_by_name["DetectorService"].full_name,),
     register=register,
+    settings_type=DetectorSettings,
     default_grpc_port=50064,
     default_metrics_port=9164,
 )
