@@ -184,3 +184,30 @@ def test_registry_and_detect_end_to_end(start_service, channel_to, store) -> Non
             pb.GetModelResponse)
     _call(ch, "DeleteModel", pb.DeleteModelRequest(name="models/red-squares", allow_missing=True), pb.DeleteModelResponse)
     assert store.exists(good.key)
+
+
+def test_builtin_model_is_global_read_only_and_the_default(start_service, channel_to, store) -> None:
+    proc = start_service("detector", "detector")
+    ch = channel_to(proc)
+    name = "models/builtin-yolov8n-bridge6"
+    for tenant in (ACME, OTHER, ()):
+        got = _call(ch, "GetModel", pb.GetModelRequest(name=name), pb.GetModelResponse, tenant).model
+        assert got.is_default and len(got.classes) == 6 and got.input_width_px == 640
+        assert store.stat(got.weights.key).sha256 == got.weights.sha256  # uploaded to the store at first use
+    listed = _call(ch, "ListModels", pb.ListModelsRequest(filter="builtin = true"), pb.ListModelsResponse, OTHER)
+    assert [m.name for m in listed.models] == [name]
+    info, _, _ = _expect(grpc.StatusCode.PERMISSION_DENIED, ch, "DeleteModel", pb.DeleteModelRequest(name=name),
+                         pb.DeleteModelResponse)
+    assert info.reason == "MODEL_READ_ONLY"
+    _expect(grpc.StatusCode.PERMISSION_DENIED, ch, "UpdateModel", pb.UpdateModelRequest(
+        model=pb.Model(name=name, display_name="mine now"), update_mask=field_mask_pb2.FieldMask(
+            paths=["display_name"])), pb.UpdateModelResponse)
+    # A request naming no model runs the defaults: the built-in one for every class.
+    photo = jpeg(_squares([]))
+    ref = store.put_bytes(photo, f"{INSPECTION}/images/blank.jpg", media_type="image/jpeg", role="image")
+    op = harness.follow(ch, _call(ch, "Detect", pb.DetectRequest(
+        inspection=INSPECTION, images=[common_pb2.ImageView(image_id="blank.jpg", image=ref)]),
+        harness.lro.Operation), timeout_s=180)
+    resp = pb.DetectResponse()
+    op.response.Unpack(resp)
+    assert list(resp.models) == [name] and len(resp.images) == 1

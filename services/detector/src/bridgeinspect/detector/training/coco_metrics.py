@@ -33,8 +33,10 @@ class CocoResult:
     recall_points: np.ndarray
 
 
-def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_dets: int = 300) -> CocoResult:
-    """Evaluates detections against ground truth image by image (same order) with COCOeval ("bbox")."""
+def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_dets: int = 300,
+                  iou_thresholds: list[float] | None = None) -> CocoResult:
+    """Evaluates detections against ground truth image by image (same order) with COCOeval ("bbox"); other
+    IoU thresholds than COCO's 0.5:0.95 make ap50 the AP at the first of them."""
     images = [{"id": i + 1, "width": 1, "height": 1} for i in range(len(gt))]
     anns, instances = [], np.zeros(nc, np.int64)
     for i, g in enumerate(gt):
@@ -61,6 +63,8 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
         # One area range: the twin's small bolts are the point, not a separate bucket.
         ev.params.areaRng = [[0, 1e10]]
         ev.params.areaRngLbl = ["all"]
+        if iou_thresholds is not None:
+            ev.params.iouThrs = np.asarray(iou_thresholds, float)
         ev.evaluate()
         ev.accumulate()
     prec = ev.eval["precision"][:, :, :, 0, -1]  # (T, R, K)
@@ -75,5 +79,6 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
             out[k] = float(v.mean()) if v.size else np.nan
         return out
 
-    return CocoResult(ap50=ap_at(0), ap75=ap_at(5), ap=ap_at(slice(None)), instances=instances,
+    t75 = 5 if prec.shape[0] > 5 else 0
+    return CocoResult(ap50=ap_at(0), ap75=ap_at(t75), ap=ap_at(slice(None)), instances=instances,
                       precision=prec, recall_points=np.asarray(ev.params.recThrs))

@@ -89,19 +89,7 @@ def hoiem_curves(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int) -> dict[s
 
 
 def _ap_at(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, iou: float) -> np.ndarray:
-    from pycocotools.cocoeval import Params
-
-    orig = Params.setDetParams
-
-    def low_iou(self: Params) -> None:
-        orig(self)
-        self.iouThrs = np.array([iou])
-
-    Params.setDetParams = low_iou  # type: ignore[method-assign]
-    try:
-        return coco_evaluate(gt, det, nc).ap50
-    finally:
-        Params.setDetParams = orig  # type: ignore[method-assign]
+    return coco_evaluate(gt, det, nc, iou_thresholds=[iou]).ap50
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -140,7 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     write_curves(res, out / "pr_curve.png", out / "history.csv" if a.run else None, out / "learning_curve.png")
     if a.models_dir:
         write_model_card(a.model, summary, a.run, a.models_dir, a.docs_dir or a.models_dir)
-    print(json.dumps({k: summary[k] for k in ("bolt_ap50", "defect_map50", "per_class")}))
+    print(json.dumps({"bolt_ap50": summary["bolt_ap50"], "defect_map50": summary["defect_map50"],
+                      "ap50": {n: round(v["ap50"], 4) for n, v in summary["per_class"].items()},
+                      "ap50_95": {n: round(v["ap50_95"], 4) for n, v in summary["per_class"].items()},
+                      "images_per_second": round(ips, 3), "tile_comparison": compare}))
     return 0
 
 
