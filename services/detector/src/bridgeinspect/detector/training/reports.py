@@ -141,7 +141,8 @@ def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: P
         "default_nms_iou_threshold": 0.6, "default_max_detections": 300, "is_default": True,
         "state": "MODEL_STATE_ACTIVE", "version": f"{BUILTIN_ID}@{sha[:12]}",
         "metrics": [{"object_class": OBJECT_CLASSES[n], "ap50": pc[n]["ap50"], "ap75": pc[n]["ap75"],
-                     "ap": pc[n]["ap50_95"], "instances": str(pc[n]["instances"])} for n in CLASSES],
+                     "ap": pc[n]["ap50_95"], "instances": str(pc[n]["instances"])}
+                    for n in CLASSES if np.isfinite(pc[n]["ap50"])],  # a class absent from val has no AP
         "labels": {"trained_on": "twin-detector-train", "builtin": "true"},
     }
     (models_dir / "builtin.json").write_text(json.dumps({"models": [entry]}, indent=1))
