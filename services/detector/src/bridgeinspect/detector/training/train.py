@@ -45,6 +45,28 @@ class ModelEMA:
                 v.mul_(d).add_(msd[k].detach(), alpha=1 - d)
 
 
+@torch.no_grad()
+def recalibrate_batchnorm(model: torch.nn.Module, sampler: CropSampler, *, batches: int, batch_size: int) -> None:
+    """Recomputes every BatchNorm's running statistics as the plain average over fresh training batches.
+
+    The EMA's averaged weights do not match the running statistics it averaged alongside them (nor do the
+    live network's, which lag a fast-moving network at momentum 0.03): evaluated as they are, the class
+    logits explode. As SWA's update_bn does, the statistics are measured again for the weights as they are."""
+    bns = [m for m in model.modules() if isinstance(m, torch.nn.modules.batchnorm._BatchNorm)]
+    saved = [m.momentum for m in bns]
+    for m in bns:
+        m.reset_running_stats()
+        m.momentum = None  # cumulative average
+    was_training = model.training
+    model.train()
+    for _ in range(batches):
+        x, _ = collate([sampler.sample() for _ in range(batch_size)])
+        model(torch.from_numpy(x))
+    for m, mom in zip(bns, saved, strict=True):
+        m.momentum = mom
+    model.train(was_training)
+
+
 def lr_at(step: int, total: int, base: float, warmup: int, final_fraction: float = 0.05) -> float:
     """Linear warm-up, then cosine decay to final_fraction of base."""
     if step < warmup:
@@ -70,6 +92,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--train-limit", type=int, help="only the first N images of the train set")
     ap.add_argument("--val-crops", type=int, default=96)
+    ap.add_argument("--bn-batches", type=int, default=16, help="batches that re-measure the EMA's BatchNorm statistics")
     return ap.parse_args(argv)
 
 
@@ -96,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     policy = CropPolicy(size=a.size)
     sampler = CropSampler(images, policy, seed=a.seed)
     loss_fn = DetectionLoss(spec.nc)
+    bn_sampler = CropSampler(images, policy, seed=a.seed + 2)  # its own draws: the training stream is untouched
     total = a.epochs * a.iters
     warmup = max(100, total // 30)
     start_epoch, wall_before = 0, 0.0
@@ -107,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
         ema.updates = st["ema_updates"]
         opt.load_state_dict(st["optimizer"])
         sampler.rng.bit_generator.state = st["sampler_rng"]
+        if "bn_sampler_rng" in st:
+            bn_sampler.rng.bit_generator.state = st["bn_sampler_rng"]
         torch.set_rng_state(st["torch_rng"])
         start_epoch, wall_before = st["epoch"], st["wall_s"]
         print(f"resuming after epoch {start_epoch} ({wall_before / 60:.1f} min trained so far)", flush=True)
@@ -153,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         row: dict[str, float | int] = {"epoch": epoch + 1, "iterations": (epoch + 1) * a.iters,
                                        "samples": (epoch + 1) * a.iters * a.batch, "wall_s": 0.0}
         row |= dict(zip(("box", "cls", "dfl"), (sums / a.iters).tolist(), strict=True))
+        recalibrate_batchnorm(ema.ema, bn_sampler, batches=a.bn_batches, batch_size=a.batch)
         if validation() is not None:
             row |= val.run(ema.ema, loss_fn)  # type: ignore[union-attr]
         wall = wall_before + time.perf_counter() - t0
@@ -160,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
         wall_before = wall
         save_checkpoint(ckpt, model=model.state_dict(), ema=ema.ema.state_dict(), ema_updates=ema.updates,
                         optimizer=opt.state_dict(), sampler_rng=sampler.rng.bit_generator.state,
+                        bn_sampler_rng=bn_sampler.rng.bit_generator.state,
                         torch_rng=torch.get_rng_state(), epoch=epoch + 1, wall_s=wall,
                         spec=spec.__dict__, classes=CLASSES, size=a.size)
         rows = [] if epoch == 0 or not history.exists() else list(csv.DictReader(history.open()))[:epoch]
