@@ -5,7 +5,7 @@
 #   DETECTOR_DATA   where the datasets are rendered (default ~/.cache/bridgeinspect/detector-data; never the repo)
 #   TRAIN_IMAGES    first N shots of detector-train (default 240: 4 twin bridges of 60 views)
 #   VAL_IMAGES      first N shots of detector-val (default 300: 5 bridges)
-#   EPOCHS, ITERS   epochs and iterations per epoch (default 12 x 80 at batch 8 of 256 px crops: 7,680 crops)
+#   EPOCHS, ITERS   epochs and iterations per epoch (default 9 x 80 at batch 8 of 256 px crops: 5,760 crops)
 #   RUN             run folder with checkpoints and history (default $DETECTOR_DATA/runs/builtin-v1)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
@@ -13,7 +13,7 @@ cd "$ROOT"
 export PATH="$ROOT/.tools/bin:$PATH" UV_PYTHON_DOWNLOADS=never UV_PYTHON=python3.11 PYTHONUNBUFFERED=1
 DATA="${DETECTOR_DATA:-$HOME/.cache/bridgeinspect/detector-data}"
 TRAIN_IMAGES="${TRAIN_IMAGES:-240}" VAL_IMAGES="${VAL_IMAGES:-300}"
-EPOCHS="${EPOCHS:-12}" ITERS="${ITERS:-80}"
+EPOCHS="${EPOCHS:-9}" ITERS="${ITERS:-80}"
 RUN="${RUN:-$DATA/runs/builtin-v1}"
 PY=(nice -n 10 uv run --frozen --no-sync python)
 

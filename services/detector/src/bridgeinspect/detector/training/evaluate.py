@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models-dir", type=Path, help="write the ONNX, manifest entry and model card here")
     ap.add_argument("--docs-dir", type=Path, help="copy the PR and learning curves here")
     ap.add_argument("--tile", type=int, default=640, help="tile side in original pixels for the main figures")
-    ap.add_argument("--compare-images", type=int, default=60, help="images for the tile-size comparison (0: none)")
+    ap.add_argument("--compare-images", type=int, default=20, help="images for the tile-size comparison (0: none)")
     ap.add_argument("--min-side-px", type=float, default=12.0, help="the second table ignores smaller objects")
     a = ap.parse_args(argv)
     out = a.run or a.model.parent
