@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from bridgeinspect.detector.images import ImageError, decode_rgb, image_size
-
-from .images_fixtures import jpeg, png_header_bomb, truncated_jpeg
+from bridgeinspect.detector.samples import jpeg, png_header_bomb, truncated_jpeg
 
 
 def _marked(h: int = 40, w: int = 80) -> np.ndarray:

@@ -13,9 +13,9 @@ import numpy as np
 from google.protobuf import field_mask_pb2, json_format
 
 from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.detector.samples import jpeg, png_header_bomb, truncated_jpeg
 from bridgeinspect.detector.v1 import detector_pb2 as pb
 from bridgeinspect.mapper.v1 import mapper_pb2
-from services.detector.tests.images_fixtures import jpeg, png_header_bomb, truncated_jpeg
 from tests.contract import harness
 
 SERVICE_NAME = "bridgeinspect.detector.v1.DetectorService"

@@ -86,7 +86,7 @@ def write_curves(res: CocoResult, pr_png: Path, history: Path | None, learning_p
         if rows and f"val_{key}" in rows[-1]:
             a1.plot(ep, [float(r[f"val_{key}"]) if r.get(f"val_{key}") else np.nan for r in rows], "--",
                     label=f"val {key}")
-    a1.set(xlabel="epoch", ylabel="loss (weighted)", title="loss")
+    a1.set(xlabel="epoch", ylabel="loss (weighted, log scale)", title="loss", yscale="log")
     a1.legend(fontsize=7)
     a1.grid(alpha=0.3)
     for key in [c for c in (rows[-1].keys() if rows else []) if c.startswith("ap50_") or c == "map50_defects"]:

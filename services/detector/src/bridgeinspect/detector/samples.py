@@ -1,4 +1,5 @@
-"""Bad and awkward image files made in memory: a decompression-bomb PNG header, a truncated JPEG, EXIF."""
+"""Bad and awkward image files made in memory (tests, demos): a decompression-bomb PNG header, a truncated
+JPEG, a JPEG with an EXIF orientation."""
 
 from __future__ import annotations
 
