@@ -4,9 +4,10 @@ export UV_PYTHON_DOWNLOADS := never
 export UV_PYTHON := python3.11
 export PATH := $(CURDIR)/.tools/bin:$(PATH)
 PY := uv run --frozen --no-sync python
-SERVICES := planner quality-sim sfm detector mapper bolt-tda reporter gateway
+# The services come from the one registry (services/core/src/bridgeinspect/core/registry.py).
+SERVICES = $(shell $(PY) -m bridgeinspect.core.registry names)
 
-.PHONY: setup test test-fast lint protos protos-check demo up down bench $(addprefix bench-,$(SERVICES))
+.PHONY: setup test test-fast lint protos protos-check demo up down bench
 
 setup:
 	@bash deploy/local/setup.sh
@@ -35,7 +36,8 @@ up: setup
 down:
 	$(PY) deploy/local/stack.py down
 
-bench: $(addprefix bench-,$(SERVICES))
+bench: setup
+	@for s in $(SERVICES); do bash .ci/bench.sh $$s || exit 1; done
 
-$(addprefix bench-,$(SERVICES)): bench-%: setup
+bench-%: setup
 	@bash .ci/bench.sh $*

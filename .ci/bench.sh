@@ -13,7 +13,7 @@ cd "$ROOT"
 export PATH="$ROOT/.tools/bin:$PATH" UV_PYTHON_DOWNLOADS=never UV_PYTHON=python3.11 PYTHONUNBUFFERED=1
 PY=(uv run --frozen --no-sync python)
 export BENCH_RUNTIME_TIMEOUT_S="${BENCH_RUNTIME_TIMEOUT_S:-300}" BENCH_SCRIPT_TIMEOUT_S="${BENCH_SCRIPT_TIMEOUT_S:-1800}"
-SERVICES=(planner quality-sim sfm detector mapper bolt-tda reporter gateway)
+read -r -a SERVICES <<<"$("${PY[@]}" -m bridgeinspect.core.registry names)"  # the one service registry
 
 service="${1:-}"
 if [[ ! " ${SERVICES[*]} " =~ " ${service} " ]] || [ -z "$service" ]; then

@@ -18,7 +18,6 @@ import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from bridgeinspect.core.localstack import (
@@ -29,29 +28,9 @@ from bridgeinspect.core.localstack import (
     free_port,
     infra_env,
 )
+from bridgeinspect.core.registry import GATEWAY, SERVICES
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-@dataclass(frozen=True)
-class ServiceEntry:
-    name: str
-    module: str
-    grpc_port: int
-    metrics_port: int
-    http_port: int = 0
-
-
-SERVICES = (
-    ServiceEntry("planner", "planner", 50061, 9161),
-    ServiceEntry("quality-sim", "quality_sim", 50062, 9162),
-    ServiceEntry("sfm", "sfm", 50063, 9163),
-    ServiceEntry("detector", "detector", 50064, 9164),
-    ServiceEntry("mapper", "mapper", 50065, 9165),
-    ServiceEntry("bolt-tda", "bolt_tda", 50066, 9166),
-    ServiceEntry("reporter", "reporter", 50067, 9167),
-)
-GATEWAY = ServiceEntry("gateway", "gateway", 50060, 9160, 8080)
 
 
 class Stack:
@@ -119,8 +98,8 @@ class Stack:
         if errors:
             self.down()
             raise RuntimeError(f"a service failed to start: {errors[0]}")
-        for p in procs:
-            addresses[f"BRIDGEINSPECT_{p.module.upper()}_TARGET"] = p.address
+        for entry, p in zip(SERVICES, procs, strict=True):
+            addresses[entry.target_env] = p.address
         gw_env = {**env, **addresses, **tls["gateway"], "BRIDGEINSPECT_ADMIN_KEY": self.admin_key}
         self.gateway = ServiceProcess(
             GATEWAY.name, GATEWAY.module, self.logs, gw_env, self._port(GATEWAY.grpc_port),

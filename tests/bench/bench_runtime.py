@@ -54,8 +54,9 @@ from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import message_factory
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 
-SERVICES = ("planner", "quality-sim", "sfm", "detector", "mapper", "bolt-tda", "reporter", "gateway")
-GATEWAY_TARGETS = ("planner", "quality_sim", "sfm", "detector", "mapper", "bolt_tda", "reporter")
+from bridgeinspect.core import registry
+
+SERVICES = tuple(s.name for s in (*registry.SERVICES, registry.GATEWAY))
 GRPC_WORKERS = 16  # the runtime's default (ServiceSettings.grpc_workers); the baseline uses the same
 THREADS = 8
 WARMUP_CALLS = 200
@@ -365,7 +366,7 @@ def service_env(module: str, work: Path, minio: Any, router: Any, grpc_port: int
         env["BRIDGEINSPECT_HTTP_PORT"] = str(http_port or free_port())
         env["BRIDGEINSPECT_ADMIN_KEY"] = GATEWAY_ADMIN_KEY
         # Targets nobody listens on: the gateway dials lazily and the benchmark calls none of them.
-        env.update({f"BRIDGEINSPECT_{t.upper()}_TARGET": f"127.0.0.1:{free_port()}" for t in GATEWAY_TARGETS})
+        env.update({s.target_env: f"127.0.0.1:{free_port()}" for s in registry.SERVICES})
     return env
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import warnings
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -34,9 +35,12 @@ def sniff_image(head: bytes) -> str | None:
 
 
 def _rational(value: object) -> float:
+    """An EXIF number (int, float, or PIL's IFDRational) as a float; 0.0 when it is none of them."""
+    if not isinstance(value, (int, float, numbers.Rational, numbers.Real)):
+        return 0.0
     try:
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError, ZeroDivisionError):
+        return float(value)
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
         return 0.0
 
 

@@ -31,16 +31,16 @@ def etag_of(msg: pb_message.Message) -> str:
     copy = type(msg)()
     copy.CopyFrom(msg)
     if "etag" in copy.DESCRIPTOR.fields_by_name:
-        copy.etag = ""  # type: ignore[attr-defined]
+        setattr(copy, "etag", "")  # noqa: B010 - any resource message with an etag field
     return hashlib.sha256(copy.SerializeToString(deterministic=True)).hexdigest()[:20]
 
 
 def save(store: ArtifactStore, msg: M) -> M:
     """Write a resource document (its etag refreshed); returns the stored message."""
     if "etag" in msg.DESCRIPTOR.fields_by_name:
-        msg.etag = etag_of(msg)  # type: ignore[attr-defined]
+        setattr(msg, "etag", etag_of(msg))  # noqa: B010
     data = json_format.MessageToJson(msg, preserving_proto_field_name=True, indent=1).encode()
-    store.put_bytes(data, doc_key(msg.name), media_type="application/json",  # type: ignore[attr-defined]
+    store.put_bytes(data, doc_key(getattr(msg, "name")), media_type="application/json",  # noqa: B009
                     role="resource")
     return msg
 

@@ -102,7 +102,7 @@ def check_common(v: Violations, field: str, resource: pb_message.Message) -> Non
     """Text limits and label rules of a bridge, inspection or run given by a client."""
     check_text(v, field, resource)
     if "labels" in resource.DESCRIPTOR.fields_by_name:
-        check_labels(v, f"{field}.labels", resource.labels)  # type: ignore[attr-defined]
+        check_labels(v, f"{field}.labels", getattr(resource, "labels"))  # noqa: B009
 
 
 def check_geometry(v: Violations, geometry: pb_message.Message, field: str) -> None:

@@ -61,7 +61,8 @@ class Channels:
 def gateway_context(runtime: Runtime) -> GatewayContext:
     """The one GatewayContext of a process (shared by gRPC, HTTP and the authenticator, so one key cache)."""
     if "gateway" not in runtime.shared:
-        settings: GatewaySettings = runtime.settings  # type: ignore[assignment]
+        settings = runtime.settings
+        assert isinstance(settings, GatewaySettings)
         runtime.shared["gateway"] = GatewayContext(settings=settings, store=runtime.store, bus=runtime.bus,
                                                    tenancy=Tenancy(runtime.store, settings.admin_key))
     gctx: GatewayContext = runtime.shared["gateway"]
@@ -83,7 +84,7 @@ def register(server: grpc.Server, runtime: Runtime) -> None:
 
 DEFINITION = ServiceDefinition(
     name=SERVICE, grpc_services=GRPC_SERVICES, register=register, settings_type=GatewaySettings,
-    default_grpc_port=50060, default_metrics_port=9160, authenticator=authenticator,
+    authenticator=authenticator,
 )
 
 
@@ -91,7 +92,8 @@ class HttpApi(Companion):
     """The HTTP API and web viewer, served by uvicorn on its own thread beside the gRPC server."""
 
     def __init__(self, app: ServiceApp) -> None:
-        settings: GatewaySettings = app.runtime.settings  # type: ignore[assignment]
+        settings = app.runtime.settings
+        assert isinstance(settings, GatewaySettings)
         api = create_app(gateway_context(app.runtime), app.runtime.operations)
         config = uvicorn.Config(api, host=settings.http_host, port=settings.http_port, log_level="warning",
                                 access_log=False, lifespan="off")

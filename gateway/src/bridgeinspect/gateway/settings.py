@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+import os
 
+from pydantic import Field, field_validator
+
+from bridgeinspect.core import registry
 from bridgeinspect.core.config import ServiceSettings
+
+
+def _targets_from_environment() -> dict[str, str]:
+    """Each registered service's target: its BRIDGEINSPECT_<MODULE>_TARGET variable or the registry default."""
+    return {s.name: os.environ.get(s.target_env, "") or s.default_target for s in registry.SERVICES}
 
 
 class GatewaySettings(ServiceSettings):
@@ -15,13 +23,10 @@ class GatewaySettings(ServiceSettings):
     admin_key: str = Field(
         default="", description="Key that may create tenants (POST /v1/tenants); empty disables the admin API."
     )
-    planner_target: str = Field(default="127.0.0.1:50061")
-    quality_sim_target: str = Field(default="127.0.0.1:50062")
-    sfm_target: str = Field(default="127.0.0.1:50063")
-    detector_target: str = Field(default="127.0.0.1:50064")
-    mapper_target: str = Field(default="127.0.0.1:50065")
-    bolt_tda_target: str = Field(default="127.0.0.1:50066")
-    reporter_target: str = Field(default="127.0.0.1:50067")
+    targets: dict[str, str] = Field(
+        default_factory=_targets_from_environment, validate_default=True,
+        description="host:port of each service by name, from BRIDGEINSPECT_<MODULE>_TARGET (e.g. "
+                    "BRIDGEINSPECT_QUALITY_SIM_TARGET), else the registry's default port on 127.0.0.1.")
     url_ttl_s: int = Field(default=900, ge=10, le=3600, description="Default presigned URL lifetime.")
     max_upload_bytes: int = Field(default=5 * 1024**3, ge=1, description="Largest single upload.")
     max_tenant_upload_bytes_in_flight: int = Field(
@@ -32,5 +37,15 @@ class GatewaySettings(ServiceSettings):
     upload_sweep_interval_s: float = Field(default=300.0, ge=0.1, le=86400,
                                            description="How often expired uploads are swept.")
 
+    @field_validator("targets")
+    @classmethod
+    def _host_ports(cls, value: dict[str, str]) -> dict[str, str]:
+        for name, target in value.items():
+            host, _, port = target.rpartition(":")
+            if not host or not port.isdigit() or not 0 < int(port) < 65536:
+                raise ValueError(f"{registry.entry(name).target_env}={target!r} must be host:port")
+        return value
+
     def target(self, service: str) -> str:
-        return str(getattr(self, f"{service.replace('-', '_')}_target"))
+        """Where `service` (a registry name such as "sfm") listens."""
+        return self.targets.get(service) or registry.entry(service).default_target

@@ -96,7 +96,9 @@ class Tenancy:
             record = self.store.get_json(f"{_KEYS}{digest}.json")
         except ArtifactNotFound:
             raise unauthenticated("the API key is not valid") from None
-        tenant = str(record["tenant"])  # type: ignore[index]
+        if not isinstance(record, dict) or "tenant" not in record:
+            raise unauthenticated("the API key is not valid")
+        tenant = str(record["tenant"])
         with self._lock:
             if len(self._known) > 10_000:
                 self._known.clear()

@@ -127,7 +127,7 @@ def check_chunk_length(upload: gw.Upload, index: int, length: int) -> None:
 
 
 def _ttl(duration: object, default_s: int) -> timedelta:
-    seconds = duration.seconds if duration is not None and duration.seconds else default_s  # type: ignore[attr-defined]
+    seconds = int(getattr(duration, "seconds", 0) or default_s)
     return timedelta(seconds=min(max(seconds, 10), 3600))
 
 

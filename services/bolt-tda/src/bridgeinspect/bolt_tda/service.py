@@ -237,6 +237,4 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(pb.DESCRIPTOR.services_by_name["BoltTdaService"].full_name,),
     register=register,
-    default_grpc_port=50066,
-    default_metrics_port=9166,
 )

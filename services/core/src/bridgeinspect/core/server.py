@@ -25,6 +25,7 @@ import grpc
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
+from bridgeinspect.core import registry
 from bridgeinspect.core.bus import BusConfig, EventBus
 from bridgeinspect.core.config import ConfigError, ServiceSettings, load_settings
 from bridgeinspect.core.errors import ServiceError
@@ -71,9 +72,18 @@ class ServiceDefinition:
     grpc_services: tuple[str, ...]
     register: Callable[[grpc.Server, Runtime], None]
     settings_type: type[ServiceSettings] = ServiceSettings
-    default_grpc_port: int = 50051
-    default_metrics_port: int = 9100
     authenticator: Callable[[Runtime], Authenticator] | None = None
+
+    @property
+    def default_grpc_port(self) -> int:
+        """From the service registry (core.registry); 50051 for a service outside it (tests)."""
+        known = registry.BY_NAME.get(self.name)
+        return known.grpc_port if known is not None else 50051
+
+    @property
+    def default_metrics_port(self) -> int:
+        known = registry.BY_NAME.get(self.name)
+        return known.metrics_port if known is not None else 9100
 
 
 def metadata_of(context: grpc.ServicerContext) -> dict[str, str]:

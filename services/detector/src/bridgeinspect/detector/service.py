@@ -29,6 +29,4 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(detector_pb2.DESCRIPTOR.services_by_name["DetectorService"].full_name,),
     register=register,
-    default_grpc_port=50064,
-    default_metrics_port=9164,
 )

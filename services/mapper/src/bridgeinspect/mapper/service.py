@@ -27,6 +27,4 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(mapper_pb2.DESCRIPTOR.services_by_name["MapperService"].full_name,),
     register=register,
-    default_grpc_port=50065,
-    default_metrics_port=9165,
 )

@@ -235,6 +235,4 @@ DEFINITION = ServiceDefinition(
     grpc_services=(pb.DESCRIPTOR.services_by_name["PlannerService"].full_name,),
     register=register,
     settings_type=PlannerSettings,
-    default_grpc_port=50061,
-    default_metrics_port=9161,
 )

@@ -775,6 +775,4 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(pb.DESCRIPTOR.services_by_name["QualitySimService"].full_name,),
     register=register,
-    default_grpc_port=50062,
-    default_metrics_port=9162,
 )

@@ -24,6 +24,4 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(reporter_pb2.DESCRIPTOR.services_by_name["ReporterService"].full_name,),
     register=register,
-    default_grpc_port=50067,
-    default_metrics_port=9167,
 )

@@ -435,8 +435,6 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(pb.DESCRIPTOR.services_by_name["SfmService"].full_name,),
     register=register,
-    default_grpc_port=50063,
-    default_metrics_port=9163,
 )
 
 

@@ -1,0 +1,96 @@
+"""What a stage's request is built from: the run's bridge, inspection, spec, images and earlier responses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TypeVar
+
+from google.protobuf import message as pb_message
+
+from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
+from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.detector.v1 import detector_pb2
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.mapper.v1 import mapper_pb2
+from bridgeinspect.planner.v1 import planner_pb2
+from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+from bridgeinspect.reporter.v1 import reporter_pb2
+from bridgeinspect.sfm.v1 import sfm_pb2
+
+Stage = gw.PipelineStage
+M = TypeVar("M", bound=pb_message.Message)
+
+
+@dataclass
+class Skip:
+    """A stage that does not run, and why."""
+
+    reason: str
+
+
+@dataclass
+class Outputs:
+    """Earlier stages' responses, with one typed accessor per stage (None when the stage did not answer)."""
+
+    by_stage: dict[int, pb_message.Message] = field(default_factory=dict)
+
+    def get(self, stage: int, cls: type[M]) -> M | None:
+        msg = self.by_stage.get(stage)
+        return msg if isinstance(msg, cls) else None
+
+    def __setitem__(self, stage: int, msg: pb_message.Message) -> None:
+        self.by_stage[stage] = msg
+
+    def __getitem__(self, stage: int) -> pb_message.Message:
+        return self.by_stage[stage]
+
+    def twin(self) -> qs.GenerateTwinResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_GENERATE_TWIN, qs.GenerateTwinResponse)
+
+    def plan(self) -> planner_pb2.PlanFlightResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_PLAN_FLIGHT, planner_pb2.PlanFlightResponse)
+
+    def evaluation(self) -> qs.EvaluatePlanResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_EVALUATE_PLAN, qs.EvaluatePlanResponse)
+
+    def capture(self) -> qs.SimulateCaptureResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_SIMULATE_CAPTURE, qs.SimulateCaptureResponse)
+
+    def sampled_cloud(self) -> qs.SamplePointCloudResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD, qs.SamplePointCloudResponse)
+
+    def reconstruction(self) -> sfm_pb2.ReconstructResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_RECONSTRUCT, sfm_pb2.ReconstructResponse)
+
+    def detections(self) -> detector_pb2.DetectResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_DETECT, detector_pb2.DetectResponse)
+
+    def located(self) -> mapper_pb2.LocateObjectsResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_LOCATE_OBJECTS, mapper_pb2.LocateObjectsResponse)
+
+    def mapped(self) -> mapper_pb2.MapDetectionsResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_MAP_DETECTIONS, mapper_pb2.MapDetectionsResponse)
+
+    def components(self) -> mapper_pb2.SegmentComponentsResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS, mapper_pb2.SegmentComponentsResponse)
+
+    def missing_bolts(self) -> bolt_tda_pb2.FindMissingBoltsResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS, bolt_tda_pb2.FindMissingBoltsResponse)
+
+    def orthoviews(self) -> mapper_pb2.RenderOrthoviewResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW, mapper_pb2.RenderOrthoviewResponse)
+
+    def report(self) -> reporter_pb2.BuildReportResponse | None:
+        return self.get(Stage.PIPELINE_STAGE_BUILD_REPORT, reporter_pb2.BuildReportResponse)
+
+
+@dataclass
+class StageInputs:
+    """What a stage's request is built from."""
+
+    inspection: gw.Inspection
+    bridge: gw.Bridge
+    spec: gw.RunSpec
+    images: list[common_pb2.ImageView]
+    outputs: Outputs = field(default_factory=Outputs)
+    request_id: str = ""

@@ -1,0 +1,315 @@
+"""The pipeline runner: chains the stages of a run through the services' gRPC operations.
+
+A run is a long-running operation of the gateway. Its state lives in the run document in the object store
+(stage by stage: the service operation it started, the outputs it produced), so a gateway restarted mid-run
+resumes the run: finished stages are not repeated, a stage whose service operation is still running is
+re-attached, and one whose operation was interrupted starts again. Each stage's request is built from the
+bridge, the inspection's images and earlier stages' responses; a stage whose inputs are absent, or whose
+service answers UNIMPLEMENTED, is recorded as skipped with the reason, never faked.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import uuid
+from collections.abc import Callable
+
+import grpc
+from google.longrunning import operations_grpc_pb2
+from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import any_pb2, duration_pb2, symbol_database
+from google.protobuf import message as pb_message
+
+from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
+from bridgeinspect.core.operations import OperationCancelled, OperationContext
+from bridgeinspect.events.v1 import events_pb2
+from bridgeinspect.gateway import records
+from bridgeinspect.gateway.pipeline.inputs import Skip, StageInputs
+from bridgeinspect.gateway.pipeline.stages import BY_STAGE, StageDef, stage_name
+from bridgeinspect.gateway.resources import GatewayContext, now, set_inspection_fields
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+log = logging.getLogger(__name__)
+State = common_pb2.OperationState
+Stage = gw.PipelineStage
+DONE_STATES = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_SKIPPED}
+
+
+def _stage_request_id(run: str, stage: int, attempt: int) -> str:
+    """Deterministic per run, stage and attempt, so a resumed runner re-attaches instead of duplicating."""
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, f"{run}#{stage}#{attempt}"))
+
+
+class PipelineRunner:
+    """Runs one pipeline run to its end (an operation handler of the gateway)."""
+
+    def __init__(self, gctx: GatewayContext, channels: Callable[[str], grpc.Channel]) -> None:
+        self.g = gctx
+        self.channels = channels
+
+    # -- persistence and events ---------------------------------------------------------------------------
+    def _save(self, run: gw.Run, ctx: OperationContext) -> None:
+        records.save(self.g.store, run)
+        meta = _run_metadata(ctx)
+        meta.run = run.name
+        del meta.stages[:]
+        meta.stages.extend(run.stages)
+        meta.stages_total = len(run.stages)
+        meta.stages_done = sum(1 for s in run.stages if s.state in DONE_STATES)
+
+    def _event(self, run: gw.Run, status: gw.StageStatus, message: str) -> None:
+        if self.g.bus is None:
+            return
+        inspection = run.name.rsplit("/runs/", 1)[0]
+        self.g.bus.publish_event(
+            service="gateway", event="run", inspection=inspection,
+            message=events_pb2.RunEvent(run=run.name, stage=stage_name(status.stage), stage_state=status.state,
+                                        progress=run.progress, message=message, event_time=now()),
+        )
+
+    def _progress(self, ctx: OperationContext, run: gw.Run, index: int, inner: float, message: str) -> None:
+        total = max(1, len(run.stages))
+        percent = 100.0 * (index + max(0.0, min(1.0, inner))) / total
+        run.progress.CopyFrom(common_pb2.Progress(stage=stage_name(run.stages[index].stage), percent=percent,
+                                                  message=message, stage_done=index, stage_total=total))
+        _run_metadata(ctx).current_stage = run.stages[index].stage
+        self._save(run, ctx)
+        ctx.progress(stage_name(run.stages[index].stage), percent, message, done=index, total=total)
+
+    # -- the run ------------------------------------------------------------------------------------------
+    def __call__(self, ctx: OperationContext, request: gw.CreateRunRequest) -> gw.Run:
+        run = records.load(self.g.store, gw.Run, request.run.name)
+        if run is None:
+            raise ServiceError(grpc.StatusCode.NOT_FOUND, "RUN_NOT_FOUND", f"{request.run.name} vanished", "gateway")
+        inspection_name = run.name.rsplit("/runs/", 1)[0]
+        inspection = records.load(self.g.store, gw.Inspection, inspection_name)
+        bridge = records.load(self.g.store, gw.Bridge, inspection_name.rsplit("/inspections/", 1)[0])
+        if inspection is None or bridge is None:
+            raise ServiceError(grpc.StatusCode.NOT_FOUND, "INSPECTION_NOT_FOUND",
+                               f"{inspection_name} was deleted", "gateway")
+        if ctx.attempt > 1:
+            run.resume_count = ctx.attempt - 1
+        run.state = State.OPERATION_STATE_RUNNING
+        if not run.HasField("start_time"):
+            run.start_time.CopyFrom(now())
+        set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_PROCESSING, latest_run=run.name)
+        images = self._images(inspection_name, run.spec)
+        inputs = StageInputs(inspection=inspection, bridge=bridge, spec=run.spec, images=images)
+        try:
+            for index, status in enumerate(run.stages):
+                ctx.check_cancelled()
+                self._run_stage(ctx, run, index, status, inputs)
+        except BaseException as exc:
+            if isinstance(exc, OperationCancelled) and ctx.shutting_down:
+                records.save(self.g.store, run)  # left RUNNING: the next gateway start resumes it
+                raise
+            cancelled = isinstance(exc, OperationCancelled)
+            run.state = State.OPERATION_STATE_CANCELLED if cancelled else State.OPERATION_STATE_FAILED
+            if isinstance(exc, ServiceError):
+                run.error.CopyFrom(exc.to_status())
+            run.end_time.CopyFrom(now())
+            records.save(self.g.store, run)
+            set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_FAILED)
+            raise
+        run.state = State.OPERATION_STATE_SUCCEEDED
+        run.end_time.CopyFrom(now())
+        run.progress.percent = 100.0
+        report = inputs.outputs.report()
+        if report is not None and report.HasField("report_pdf"):
+            run.report.CopyFrom(report.report_pdf)
+        self._save(run, ctx)
+        set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_COMPLETED)
+        return run
+
+    def _images(self, inspection: str, spec: gw.RunSpec) -> list[common_pb2.ImageView]:
+        wanted = set(spec.uploads)
+        views = []
+        for name in records.child_names(self.g.store, inspection, "uploads"):
+            if wanted and name not in wanted:
+                continue
+            upload = records.load(self.g.store, gw.Upload, name)
+            if upload is None or upload.state != gw.UPLOAD_STATE_COMMITTED or upload.purpose not in (
+                    gw.UPLOAD_PURPOSE_IMAGE, gw.UPLOAD_PURPOSE_UNSPECIFIED):
+                continue
+            view = common_pb2.ImageView(image_id=upload.file_name, image=upload.artifact)
+            if upload.image_info.HasField("capture_time"):
+                view.capture_time.CopyFrom(upload.image_info.capture_time)
+            if upload.image_info.HasField("gps_position"):
+                view.recorded_position.CopyFrom(upload.image_info.gps_position)
+            views.append(view)
+        views.sort(key=lambda v: (v.capture_time.seconds, v.capture_time.nanos, v.image_id))
+        return views
+
+    def _run_stage(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus,
+                   inputs: StageInputs) -> None:
+        definition = BY_STAGE[status.stage]
+        if status.state == State.OPERATION_STATE_SUCCEEDED and status.operation:
+            response = self._fetch_response(definition, status.operation)
+            if response is not None:
+                inputs.outputs[status.stage] = response
+                return
+        if status.state == State.OPERATION_STATE_SKIPPED:
+            return
+        if status.state == State.OPERATION_STATE_RUNNING and status.operation:
+            self._follow(ctx, run, index, status, definition, inputs)  # re-attach after a gateway restart
+            return
+        status.attempt += 1
+        inputs.request_id = _stage_request_id(run.name, status.stage, status.attempt)
+        built = definition.build(inputs)
+        if isinstance(built, Skip):
+            self._finish(ctx, run, index, status, State.OPERATION_STATE_SKIPPED, skip=built.reason)
+            return
+        # Every stage request carries its inspection (events, artifact prefix) and an idempotency key.
+        setattr(built, "inspection", inputs.inspection.name)  # noqa: B010 - set on a Message of any stage
+        setattr(built, "request_id", inputs.request_id)  # noqa: B010
+        status.service = definition.service
+        status.start_time.CopyFrom(now())
+        try:
+            op = self._call(ctx, definition, built)
+        except ServiceError as err:
+            if err.code == grpc.StatusCode.UNIMPLEMENTED:
+                self._finish(ctx, run, index, status, State.OPERATION_STATE_SKIPPED, skip=err.message)
+                return
+            status.error.CopyFrom(err.to_status())
+            self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
+            raise ServiceError(err.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {err.message}", "gateway",
+                               {"stage": stage_name(status.stage), "service": definition.service}) from None
+        status.operation = op.name
+        status.state = State.OPERATION_STATE_RUNNING
+        self._event(run, status, f"{definition.service} {op.name} started")
+        self._progress(ctx, run, index, 0.0, f"{definition.service} started")
+        self._follow(ctx, run, index, status, definition, inputs)
+
+    def _stub(self, service: str) -> operations_grpc_pb2.OperationsStub:
+        return operations_grpc_pb2.OperationsStub(self.channels(service))
+
+    def _call(self, ctx: OperationContext, definition: StageDef, request: pb_message.Message) -> lro.Operation:
+        channel = self.channels(definition.service)
+        method = channel.unary_unary(definition.grpc_method, request_serializer=type(request).SerializeToString,
+                                     response_deserializer=lro.Operation.FromString)
+        policy = definition.policy
+        for attempt in range(policy.call_attempts):
+            try:
+                op: lro.Operation = method(request, timeout=policy.call_timeout_s)
+                return op
+            except grpc.RpcError as err:
+                if _code(err) == grpc.StatusCode.UNAVAILABLE and attempt < policy.call_attempts - 1:
+                    waited, wait_s = 0.0, (1 + attempt) * policy.backoff_s
+                    while waited < wait_s:  # back off, but stay responsive to cancel
+                        ctx.check_cancelled()
+                        time.sleep(0.5)
+                        waited += 0.5
+                    continue
+                raise from_rpc_error(err) from None
+        raise AssertionError("unreachable")
+
+    def _fetch_response(self, definition: StageDef, op_name: str) -> pb_message.Message | None:
+        try:
+            op = self._stub(definition.service).GetOperation(lro.GetOperationRequest(name=op_name), timeout=30)
+        except grpc.RpcError:
+            return None
+        return _unpack(op.response) if op.done and op.HasField("response") else None
+
+    def _follow(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus,
+                definition: StageDef, inputs: StageInputs) -> None:
+        stub = self._stub(definition.service)
+        poll_s = definition.policy.poll_s
+        wait = duration_pb2.Duration(seconds=max(1, int(poll_s)))
+        while True:
+            try:
+                ctx.check_cancelled()
+            except OperationCancelled:
+                if ctx.shutting_down:
+                    raise  # the gateway is stopping: the service keeps working, the next start re-attaches
+                try:
+                    stub.CancelOperation(lro.CancelOperationRequest(name=status.operation), timeout=10)
+                finally:
+                    status.state = State.OPERATION_STATE_CANCELLED
+                    status.end_time.CopyFrom(now())
+                    self._save(run, ctx)
+                raise
+            try:
+                op = stub.WaitOperation(lro.WaitOperationRequest(name=status.operation, timeout=wait),
+                                        timeout=poll_s + 30)
+            except grpc.RpcError as err:
+                if _code(err) in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED):
+                    time.sleep(poll_s)
+                    continue
+                raise from_rpc_error(err) from None
+            meta = _unpack(op.metadata) if op.HasField("metadata") else None
+            if meta is not None and hasattr(meta, "info"):
+                status.progress.CopyFrom(meta.info.progress)
+            if not op.done:
+                self._progress(ctx, run, index, status.progress.percent / 100.0,
+                               f"{definition.service}: {status.progress.stage} {status.progress.message}".strip())
+                continue
+            if op.HasField("response"):
+                inputs.outputs[status.stage] = _unpack(op.response)
+                status.ClearField("outputs")
+                status.outputs.extend(_artifact_refs(inputs.outputs[status.stage]))
+                self._finish(ctx, run, index, status, State.OPERATION_STATE_SUCCEEDED)
+                return
+            failure = from_status(op.error)
+            if (failure.reason == "OPERATION_INTERRUPTED" and failure.metadata.get("retryable") == "true"
+                    and status.attempt < definition.policy.reruns):
+                status.state = State.OPERATION_STATE_PENDING  # the service restarted: run the stage again
+                status.operation = ""
+                self._save(run, ctx)
+                self._run_stage(ctx, run, index, status, inputs)
+                return
+            status.error.CopyFrom(op.error)
+            self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
+            raise ServiceError(failure.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {failure.message}",
+                               "gateway", {"stage": stage_name(status.stage), "service": definition.service})
+
+    def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: int, *,
+                skip: str = "") -> None:
+        status.state = state
+        if skip:
+            status.skip_reason = skip
+        status.end_time.CopyFrom(now())
+        word = {State.OPERATION_STATE_SKIPPED: "skipped", State.OPERATION_STATE_SUCCEEDED: "succeeded"}.get(
+            state, "failed")
+        message = f"{stage_name(status.stage)} {word}" + (f": {skip}" if skip else "")
+        self._event(run, status, message)
+        self._progress(ctx, run, index, 1.0, message)
+        log.info("stage %s", message)
+
+
+def _unpack(packed: any_pb2.Any) -> pb_message.Message:
+    cls = symbol_database.Default().GetSymbol(packed.TypeName())
+    msg: pb_message.Message = cls()
+    packed.Unpack(msg)
+    return msg
+
+
+def _code(err: grpc.RpcError) -> grpc.StatusCode:
+    """The status code of a failed call (every RpcError a channel raises is also a grpc.Call)."""
+    code = getattr(err, "code", None)
+    result = code() if callable(code) else None
+    return result if isinstance(result, grpc.StatusCode) else grpc.StatusCode.UNKNOWN
+
+
+def _run_metadata(ctx: OperationContext) -> gw.RunMetadata:
+    meta = ctx.metadata
+    assert isinstance(meta, gw.RunMetadata), type(meta)
+    return meta
+
+
+def _artifact_refs(msg: pb_message.Message, depth: int = 0) -> list[common_pb2.ArtifactRef]:
+    """Every ArtifactRef a stage response names (its outputs), in field order."""
+    out: list[common_pb2.ArtifactRef] = []
+    if isinstance(msg, common_pb2.ArtifactRef):
+        return [msg] if msg.key else []
+    if depth > 4:
+        return out
+    for fd, value in msg.ListFields():
+        if fd.message_type is None:
+            continue
+        items = value if fd.is_repeated else [value]
+        for item in items:
+            if isinstance(item, pb_message.Message):
+                out.extend(_artifact_refs(item, depth + 1))
+    return out

@@ -1,0 +1,72 @@
+"""The pipeline's request builders on plain messages: which earlier output feeds which field (no stack)."""
+
+from __future__ import annotations
+
+from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.gateway.pipeline import BY_STAGE, STAGES, Skip, StageInputs, builders, default_stages
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.mapper.v1 import mapper_pb2
+from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+from bridgeinspect.sfm.v1 import sfm_pb2
+
+Stage = gw.PipelineStage
+INSPECTION = "tenants/t/bridges/b/inspections/i"
+
+
+def twin_inputs() -> StageInputs:
+    bridge = gw.Bridge(name="tenants/t/bridges/b", display_name="B",
+                       synthetic_twin=qs.TwinSpec(preset=qs.TWIN_PRESET_STEEL_PLATE_GIRDER))
+    return StageInputs(inspection=gw.Inspection(name=INSPECTION), bridge=bridge, spec=gw.RunSpec(), images=[])
+
+
+def test_every_stage_has_a_builder_and_a_registered_service() -> None:
+    assert [s.stage for s in STAGES] == sorted(s.stage for s in STAGES)  # pipeline order is enum order
+    assert {s.stage for s in STAGES} == set(gw.PipelineStage.values()) - {Stage.PIPELINE_STAGE_UNSPECIFIED}
+    for stage in STAGES:
+        assert stage.grpc_method.startswith("/bridgeinspect.") and stage.grpc_method.endswith(f"/{stage.method}")
+
+
+def test_reconstruct_takes_the_simulated_images_camera_and_georeference() -> None:
+    inputs = twin_inputs()
+    geo = common_pb2.GeoReference(origin=common_pb2.GeoPoint(latitude_deg=45.0, longitude_deg=7.0))
+    inputs.outputs[Stage.PIPELINE_STAGE_GENERATE_TWIN] = qs.GenerateTwinResponse(
+        summary=qs.TwinSummary(geometry=domain_pb2.BridgeGeometry(georeference=geo)))
+    capture = qs.SimulateCaptureResponse(camera=common_pb2.Camera(camera_id="sim"))
+    capture.images.add(view=common_pb2.ImageView(image_id="img-0001"))
+    capture.images.add()
+    inputs.outputs[Stage.PIPELINE_STAGE_SIMULATE_CAPTURE] = capture
+    req = builders.reconstruct(inputs)
+    assert isinstance(req, sfm_pb2.ReconstructRequest)
+    assert [v.image_id for v in req.images] == ["img-0001", "sim-00001"]
+    assert [c.camera_id for c in req.cameras] == ["sim"]
+    assert req.georeference.origin.latitude_deg == 45.0
+
+
+def test_missing_bolts_use_located_connections_before_the_sampled_clouds() -> None:
+    inputs = twin_inputs()
+    cloud = common_pb2.ArtifactRef(key="sampled.ply")
+    sampled = qs.SamplePointCloudResponse(point_cloud=cloud)
+    sampled.connections.add(connection_id="c-sampled")
+    inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = sampled
+    req = builders.find_missing_bolts(inputs)
+    assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest)
+    assert req.point_cloud.key == "sampled.ply" and [c.connection_id for c in req.connections] == ["c-sampled"]
+    located = mapper_pb2.LocateObjectsResponse()
+    located.connections.add(connection_id="c-located")
+    located.objects.add(object_class=common_pb2.OBJECT_CLASS_BOLT)
+    located.objects.add(object_class=common_pb2.OBJECT_CLASS_UNSPECIFIED)
+    inputs.outputs[Stage.PIPELINE_STAGE_LOCATE_OBJECTS] = located
+    req = builders.find_missing_bolts(inputs)
+    assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest)
+    assert [c.connection_id for c in req.connections] == ["c-located"] and len(req.bolts) == 1
+
+
+def test_a_stage_without_inputs_skips_with_a_reason_and_defaults_drop_twin_stages() -> None:
+    inputs = StageInputs(inspection=gw.Inspection(name=INSPECTION), bridge=gw.Bridge(name="tenants/t/bridges/b"),
+                         spec=gw.RunSpec(), images=[])
+    built = BY_STAGE[Stage.PIPELINE_STAGE_LOCATE_OBJECTS].build(inputs)
+    assert isinstance(built, Skip) and "reconstruct" in built.reason
+    plain = default_stages(gw.Bridge(), has_images=True)
+    assert Stage.PIPELINE_STAGE_GENERATE_TWIN not in plain and Stage.PIPELINE_STAGE_PLAN_FLIGHT not in plain
+    assert default_stages(twin_inputs().bridge, has_images=False)[0] == Stage.PIPELINE_STAGE_GENERATE_TWIN
