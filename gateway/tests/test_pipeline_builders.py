@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
-from bridgeinspect.gateway.pipeline import BY_STAGE, STAGES, Skip, StageInputs, builders, default_stages
+from bridgeinspect.gateway.pipeline import BY_STAGE, STAGES, Fail, Skip, StageInputs, builders, default_stages
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.mapper.v1 import mapper_pb2
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
@@ -70,3 +70,33 @@ def test_a_stage_without_inputs_skips_with_a_reason_and_defaults_drop_twin_stage
     plain = default_stages(gw.Bridge(), has_images=True)
     assert Stage.PIPELINE_STAGE_GENERATE_TWIN not in plain and Stage.PIPELINE_STAGE_PLAN_FLIGHT not in plain
     assert default_stages(twin_inputs().bridge, has_images=False)[0] == Stage.PIPELINE_STAGE_GENERATE_TWIN
+
+
+def test_mesh_is_asked_for_when_a_later_stage_needs_it_and_its_absence_fails_that_stage() -> None:
+    inputs = twin_inputs()
+    inputs.outputs[Stage.PIPELINE_STAGE_SIMULATE_CAPTURE] = qs.SimulateCaptureResponse(
+        images=[qs.SimulatedImage(view=common_pb2.ImageView(image_id="a"))])
+    inputs.stages = (Stage.PIPELINE_STAGE_RECONSTRUCT,)
+    req = builders.reconstruct(inputs)
+    assert isinstance(req, sfm_pb2.ReconstructRequest) and not req.options.mesh
+    inputs.stages = (Stage.PIPELINE_STAGE_RECONSTRUCT, Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW)
+    req = builders.reconstruct(inputs)
+    assert isinstance(req, sfm_pb2.ReconstructRequest) and req.options.mesh
+    inputs.spec.orthoviews.add()
+    assert isinstance(builders.render_orthoview(inputs), Skip)  # reconstruct did not run
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = sfm_pb2.ReconstructResponse()
+    failed = builders.render_orthoview(inputs)
+    assert isinstance(failed, Fail) and "no mesh" in failed.reason
+
+
+def test_missing_bolts_are_not_searched_on_an_automatic_split_unless_asked() -> None:
+    inputs = twin_inputs()
+    recon = sfm_pb2.ReconstructResponse()
+    recon.models.add(dense_ply=common_pb2.ArtifactRef(key="dense.ply"))
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    skipped = builders.find_missing_bolts(inputs)
+    assert isinstance(skipped, Skip) and "find_missing_bolts_on_automatic_split" in skipped.reason
+    inputs.spec.find_missing_bolts_on_automatic_split = True
+    req = builders.find_missing_bolts(inputs)
+    assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest) and req.point_cloud.key == "dense.ply"
+    assert not len(req.connections)

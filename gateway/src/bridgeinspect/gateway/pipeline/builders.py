@@ -13,14 +13,16 @@ from google.protobuf import message as pb_message
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.detector.v1 import detector_pb2
-from bridgeinspect.gateway.pipeline.inputs import Skip, StageInputs
+from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, Stage, StageInputs
 from bridgeinspect.mapper.v1 import mapper_pb2
 from bridgeinspect.planner.v1 import planner_pb2
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 from bridgeinspect.reporter.v1 import reporter_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2
 
-Built: TypeAlias = "pb_message.Message | Skip"
+Built: TypeAlias = "pb_message.Message | Skip | Fail"
+# Stages that read sfm's mesh: reconstruct builds one whenever the run holds one of them.
+NEEDS_MESH = (Stage.PIPELINE_STAGE_MAP_DETECTIONS, Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW)
 
 
 # -- what several stages read ----------------------------------------------------------------------------------
@@ -177,6 +179,8 @@ def reconstruct(inputs: StageInputs) -> Built:
     if not images:
         return Skip("the inspection has no images (upload them, or simulate a capture of a twin)")
     req = sfm_pb2.ReconstructRequest(images=images, options=inputs.spec.reconstruct)
+    if any(s in inputs.stages for s in NEEDS_MESH):
+        req.options.mesh = True
     if inputs.inspection.HasField("camera"):
         req.cameras.append(inputs.inspection.camera)
     sim = inputs.outputs.capture()
@@ -226,15 +230,19 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
     cloud = dense_cloud(inputs)
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
+    located, sampled = inputs.outputs.located(), inputs.outputs.sampled_cloud()
+    known = (located is not None and len(located.connections)) or (
+        sampled is not None and cloud == sampled.point_cloud and len(sampled.connections))
+    if not known and not inputs.spec.find_missing_bolts_on_automatic_split:
+        return Skip("no bolted connections are known (no located bolts, no twin connection boxes); set "
+                    "spec.find_missing_bolts_on_automatic_split to analyse the whole cloud")
     req = bolt_tda_pb2.FindMissingBoltsRequest(point_cloud=cloud, options=inputs.spec.find_missing_bolts)
     geo = georeference(inputs)
     if geo is not None:
         req.georeference.CopyFrom(geo)
-    located = inputs.outputs.located()
     if located is not None:
         req.connections.extend(located.connections)
         req.bolts.extend(o for o in located.objects if o.object_class == common_pb2.OBJECT_CLASS_BOLT)
-    sampled = inputs.outputs.sampled_cloud()
     if located is None and sampled is not None and cloud == sampled.point_cloud:
         req.connections.extend(sampled.connections)
     return req
@@ -243,7 +251,9 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
 def render_orthoview(inputs: StageInputs) -> Built:
     surface = mesh(inputs)
     if surface is None:
-        return Skip("needs a mesh from reconstruct")
+        if inputs.outputs.reconstruction() is not None:
+            return Fail("reconstruct produced no mesh (no dense cloud to mesh); an orthoview needs one")
+        return Skip("needs a mesh from reconstruct, which did not run")
     if not len(inputs.spec.orthoviews):
         return Skip("the run spec names no orthoviews")
     req = mapper_pb2.RenderOrthoviewRequest(surface=surface, views=inputs.spec.orthoviews)

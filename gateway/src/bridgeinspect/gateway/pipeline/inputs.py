@@ -29,6 +29,14 @@ class Skip:
 
 
 @dataclass
+class Fail:
+    """A stage that cannot run although the run needs it (an input an earlier stage should have made is
+    missing): the stage fails with the reason, and the run with it."""
+
+    reason: str
+
+
+@dataclass
 class Outputs:
     """Earlier stages' responses, with one typed accessor per stage (None when the stage did not answer)."""
 
@@ -94,3 +102,4 @@ class StageInputs:
     images: list[common_pb2.ImageView]
     outputs: Outputs = field(default_factory=Outputs)
     request_id: str = ""
+    stages: tuple[int, ...] = ()  # every stage of the run, so a stage can prepare what a later one needs

@@ -26,7 +26,7 @@ from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
 from bridgeinspect.core.operations import OperationCancelled, OperationContext
 from bridgeinspect.events.v1 import events_pb2
 from bridgeinspect.gateway import records
-from bridgeinspect.gateway.pipeline.inputs import Skip, StageInputs
+from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, StageInputs
 from bridgeinspect.gateway.pipeline.stages import BY_STAGE, StageDef, stage_name
 from bridgeinspect.gateway.resources import GatewayContext, now, set_inspection_fields
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -96,7 +96,8 @@ class PipelineRunner:
             run.start_time.CopyFrom(now())
         set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_PROCESSING, latest_run=run.name)
         images = self._images(inspection_name, run.spec)
-        inputs = StageInputs(inspection=inspection, bridge=bridge, spec=run.spec, images=images)
+        inputs = StageInputs(inspection=inspection, bridge=bridge, spec=run.spec, images=images,
+                             stages=tuple(s.stage for s in run.stages))
         try:
             for index, status in enumerate(run.stages):
                 ctx.check_cancelled()
@@ -161,6 +162,13 @@ class PipelineRunner:
         if isinstance(built, Skip):
             self._finish(ctx, run, index, status, State.OPERATION_STATE_SKIPPED, skip=built.reason)
             return
+        if isinstance(built, Fail):
+            err = ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "STAGE_INPUT_MISSING", built.reason, "gateway",
+                               {"stage": stage_name(status.stage)})
+            status.error.CopyFrom(err.to_status())
+            self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
+            raise ServiceError(err.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {built.reason}", "gateway",
+                               {"stage": stage_name(status.stage), "service": definition.service})
         # Every stage request carries its inspection (events, artifact prefix) and an idempotency key.
         setattr(built, "inspection", inputs.inspection.name)  # noqa: B010 - set on a Message of any stage
         setattr(built, "request_id", inputs.request_id)  # noqa: B010

@@ -14,7 +14,7 @@ from google.protobuf import message as pb_message
 
 from bridgeinspect.core import registry
 from bridgeinspect.gateway.pipeline import builders
-from bridgeinspect.gateway.pipeline.inputs import Skip, StageInputs
+from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, StageInputs
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 Stage = gw.PipelineStage
@@ -31,7 +31,7 @@ class StagePolicy:
     poll_s: float = 1.0  # WaitOperation interval while following it
 
 
-Builder = Callable[[StageInputs], "pb_message.Message | Skip"]
+Builder = Callable[[StageInputs], "pb_message.Message | Skip | Fail"]
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,11 @@ In-plane coordinates (u, v), metres. A rectangular grid (rows x columns, any in-
 per axis) is fitted to the located bolts: present bolts (clusters of proud points, standing in for the paper's
 CNN-located bolts) and detected holes. A hole at a grid site that holds no bolt is a missing bolt; a hole
 anywhere else, or at a site that holds a bolt, is an anomaly. Staggered patterns are not modelled.
+
+A missing bolt needs evidence of a bolted connection (``connection_evidence``): present bolts on the fitted
+grid, enough of them and filling enough of its sites. Without it (stonework, a concrete soffit, a plate
+without bolts) a grid fitted to voids alone would turn every sampling void into a "missing bolt"; such holes
+are anomalies.
 """
 
 from __future__ import annotations
@@ -221,3 +226,41 @@ def classify_holes(
         else:
             out.append(HoleClass("anomaly", site, float(d[k]), sites[k]))
     return out
+
+
+@dataclass(frozen=True)
+class ConnectionEvidence:
+    """Whether a region shows a bolted connection: present bolts on the fitted grid (counts, share of sites)."""
+
+    bolts_on_sites: int
+    sites: int
+    occupancy: float  # bolts_on_sites / sites
+    bolted: bool
+    reason: str  # why not, when not bolted
+
+
+def connection_evidence(grid: BoltGrid, bolts_uv: np.ndarray, *, site_tol_m: float, min_bolts: int,
+                        min_occupancy: float) -> ConnectionEvidence:
+    """Present bolts that sit on grid sites, and whether they make the region a bolted connection.
+
+    A real connection's grid is defined by its bolts: most sites hold one (a handful missing). A grid whose
+    sites are mostly empty, or that rests on fewer than ``min_bolts`` bolts, was fitted to voids.
+    """
+    sites = grid.sites_uv()
+    if len(sites) == 0:
+        return ConnectionEvidence(0, 0, 0.0, False, "no bolt grid could be fitted")
+    on_sites = 0
+    if len(bolts_uv):
+        d, _ = cKDTree(np.atleast_2d(bolts_uv)).query(sites)
+        on_sites = int((d <= site_tol_m).sum())
+    occupancy = on_sites / len(sites)
+    if on_sites == 0 and min_bolts > 0:
+        return ConnectionEvidence(0, len(sites), 0.0, False, "no present bolts (no proud head or nut clusters)")
+    if on_sites < min_bolts:
+        return ConnectionEvidence(on_sites, len(sites), occupancy, False,
+                                  f"{on_sites} present bolts on the grid, fewer than {min_bolts}")
+    if occupancy < min_occupancy:
+        return ConnectionEvidence(on_sites, len(sites), occupancy, False,
+                                  f"present bolts fill {occupancy:.0%} of the grid's sites, less than "
+                                  f"{min_occupancy:.0%}")
+    return ConnectionEvidence(on_sites, len(sites), occupancy, True, "")

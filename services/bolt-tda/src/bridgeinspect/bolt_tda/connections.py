@@ -20,7 +20,15 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .bolt_grid import BoltGrid, classify_holes, fit_grid, plate_angle, present_bolts
+from .bolt_grid import (
+    BoltGrid,
+    ConnectionEvidence,
+    classify_holes,
+    connection_evidence,
+    fit_grid,
+    plate_angle,
+    present_bolts,
+)
 from .cycles import Cycle, shortest_cycle
 from .entropy import Threshold, calibrated_threshold, entropy_contributions, significant
 from .homology import H1Diagram, alpha_h1, rips_h1
@@ -28,6 +36,9 @@ from .preprocessing import PointCloudError, PreparedConnection, prepare_connecti
 
 EnuToWgs84 = Callable[[np.ndarray], np.ndarray]
 """Maps (N, 3) ENU metres to (N, 3) longitude (deg), latitude (deg), ellipsoidal height (metres)."""
+
+
+NO_EVIDENCE_CONFIDENCE = 0.25  # a hole in a region that shows no bolted connection: an anomaly, low confidence
 
 
 @dataclass(frozen=True)
@@ -55,6 +66,10 @@ class AnalysisOptions:
     pitch_range_m: tuple[float, float] = (0.06, 0.15)  # EN 1993-1-8 minimum pitch is 2.2 d0 (48-57 mm)
     seed: int = 0
     plate_normal_hint: tuple[float, float, float] | None = None  # ENU, away from the member: picks the front sheet
+    # Evidence of a bolted connection a missing bolt needs (bolt_grid.connection_evidence); holes in a region
+    # without it are anomalies, their confidence scaled by NO_EVIDENCE_CONFIDENCE.
+    min_present_bolts: int = 1
+    min_site_occupancy: float = 0.0
 
     @property
     def scale_cap_m(self) -> float:
@@ -135,6 +150,7 @@ class ConnectionResult:
     plane_rmse_m: float = 0.0
     grid: GridSummary | None = None
     complexes: list[ComplexSummary] = field(default_factory=list)
+    evidence: ConnectionEvidence | None = None  # of a bolted connection; None when not analysed
 
     @property
     def persistent_entropy(self) -> float:
@@ -269,6 +285,11 @@ def analyse_prepared(
     for k, ok in enumerate(inner):
         if not ok and classes[k].kind == "missing_bolt":
             classes[k].kind = "anomaly"
+    evidence = connection_evidence(grid, bolts, site_tol_m=opts.grid_tol_m, min_bolts=opts.min_present_bolts,
+                                   min_occupancy=opts.min_site_occupancy)
+    if not evidence.bolted:
+        for cls in classes:
+            cls.kind = "anomaly"
     plane = prep.plane
     result = ConnectionResult(
         connection_id=connection_id,
@@ -287,6 +308,7 @@ def analyse_prepared(
         plane_rmse_m=float(np.sqrt(np.mean(prep.height_m[prep.plate_mask] ** 2))) if prep.plate_mask.any() else 0.0,
         grid=_grid_summary(grid, prep, bolts),
         complexes=complexes,
+        evidence=evidence,
     )
     span = max(th.expected_hole_lifetime_m - th.noise_floor_m, 1e-9)
     for cyc, cls in zip(cycles, classes, strict=True):
@@ -302,7 +324,8 @@ def analyse_prepared(
             death_m=float(dg.deaths_m[f]),
             persistence_m=float(lt[f]),
             entropy_contribution=float(contrib[f]),
-            confidence=float(np.clip((lt[f] - th.noise_floor_m) / span, 0.0, 1.0)),
+            confidence=float(np.clip((lt[f] - th.noise_floor_m) / span, 0.0, 1.0))
+            * (1.0 if evidence.bolted else NO_EVIDENCE_CONFIDENCE),
             grid_site=cls.site,
             polygon_enu=xyz[cyc.vertices] if opts.complex == "alpha3d" else plane.to_world(cyc.polygon_uv),
             grid_offset_m=float(cls.site_distance_m) if cls.kind == "missing_bolt" else 0.0,

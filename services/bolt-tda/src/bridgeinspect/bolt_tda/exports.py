@@ -62,6 +62,8 @@ def result_to_dict(r: ConnectionResult) -> dict:
         "anomalies": [hole_to_dict(h) for h in r.anomalies],
         "present_bolts": len(r.present_bolts_enu),
         "grid_shape": list(r.grid_shape),
+        "bolted_connection": bool(r.evidence.bolted) if r.evidence is not None else False,
+        "evidence": r.evidence.reason if r.evidence is not None else "",
         "persistent_entropy": r.persistent_entropy,
         "threshold": None if th is None else {
             "entropy": th.entropy, "lifetime_m": th.lifetime_m, "noise_floor_m": th.noise_floor_m,

@@ -89,6 +89,8 @@ def check_find_missing_bolts(req: pb.FindMissingBoltsRequest, v: Violations) -> 
     for name in ("min_alpha_mm", "max_alpha_mm", "entropy_threshold", "min_persistence_mm",
                  "expected_hole_diameter_min_mm", "expected_hole_diameter_max_mm", "grid_tolerance_mm"):
         v.check(getattr(ident, name) >= 0, f"options.identification.{name}", "must be >= 0")
+    v.check(ident.min_present_bolts >= 0, "options.identification.min_present_bolts", "must be >= 0")
+    v.check(0 <= ident.min_site_occupancy <= 1, "options.identification.min_site_occupancy", "must be in [0, 1]")
     if ident.max_alpha_mm > 0 and ident.min_alpha_mm >= ident.max_alpha_mm:
         v.add("options.identification.min_alpha_mm", "must be below max_alpha_mm")
     lo = ident.expected_hole_diameter_min_mm or DEFAULT_HOLE_DIAMETER_MM[0]
@@ -111,6 +113,13 @@ def check_find_missing_bolts(req: pb.FindMissingBoltsRequest, v: Violations) -> 
 
 
 # -- options ------------------------------------------------------------------------------------------------
+# Evidence of a bolted connection a missing bolt needs (present bolts on the grid, share of sites they fill):
+# a connection the request names is declared one, so a single present bolt anchors its grid; a plate of the
+# automatic split must show a grid its bolts define (a grid fitted to voids in stonework is mostly empty).
+DECLARED_EVIDENCE = (1, 0.0)
+AUTO_SPLIT_EVIDENCE = (3, 0.5)
+
+
 def analysis_options(req: pb.FindMissingBoltsRequest) -> AnalysisOptions:
     """Library options from the request; a zero field keeps the library's calibrated default (README)."""
     p, ident = req.options.preprocess, req.options.identification
@@ -126,7 +135,8 @@ def analysis_options(req: pb.FindMissingBoltsRequest) -> AnalysisOptions:
         entropy_threshold=ident.entropy_threshold * math.log(2) if ident.entropy_threshold > 0 else None,
         min_persistence_m=ident.min_persistence_mm * MM,
     )
-    changes: dict[str, object] = {}
+    changes: dict[str, object] = {"min_present_bolts": ident.min_present_bolts or DECLARED_EVIDENCE[0],
+                                  "min_site_occupancy": ident.min_site_occupancy or DECLARED_EVIDENCE[1]}
     if ident.grid_tolerance_mm > 0:
         changes["grid_tol_m"] = ident.grid_tolerance_mm * MM
     if p.outlier_neighbors > 0:
@@ -153,8 +163,9 @@ def connection_options(base: AnalysisOptions, req: pb.FindMissingBoltsRequest,
     """Per-connection options: a known bolt diameter d sets the hole range to (d + 1, d + 4) mm unless given;
     the region's ``plate_normal`` (away from the member) picks the plate's front face among parallel sheets."""
     ident = req.options.identification
-    if region is None:
-        return base
+    if region is None:  # a plate of the automatic split: nothing declares it a connection
+        return replace(base, min_present_bolts=ident.min_present_bolts or AUTO_SPLIT_EVIDENCE[0],
+                       min_site_occupancy=ident.min_site_occupancy or AUTO_SPLIT_EVIDENCE[1])
     changes: dict[str, object] = {}
     n = region.plate_normal
     if region.HasField("plate_normal") and math.isfinite(n.x + n.y + n.z) and (n.x, n.y, n.z) != (0.0, 0.0, 0.0):

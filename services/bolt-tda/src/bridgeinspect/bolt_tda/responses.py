@@ -91,6 +91,10 @@ def connection_message(r: ConnectionResult, *, service: str, n_input: int, calib
     msg.plane_rmse_mm = r.plane_rmse_m * 1e3
     msg.present_bolt_count = len(r.present_bolts_enu)
     msg.missing_bolt_count = len(r.missing_bolts)
+    if r.evidence is not None:
+        msg.bolted_connection = r.evidence.bolted
+        msg.evidence = r.evidence.reason
+        msg.grid_occupancy = r.evidence.occupancy
     if r.grid is not None:
         g = r.grid
         msg.grid.CopyFrom(domain_pb2.BoltGrid(

@@ -63,7 +63,7 @@ class PreprocessOptions(_message.Message):
     def __init__(self, outlier_neighbors: _Optional[int] = ..., outlier_std_ratio: _Optional[float] = ..., plane_distance_mm: _Optional[float] = ..., plane_iterations: _Optional[int] = ..., crop_margin_mm: _Optional[float] = ..., plate_layer_half_thickness_mm: _Optional[float] = ..., proud_height_mm: _Optional[float] = ..., voxel_size_mm: _Optional[float] = ..., min_points: _Optional[int] = ...) -> None: ...
 
 class IdentificationOptions(_message.Message):
-    __slots__ = ("complex", "min_alpha_mm", "max_alpha_mm", "entropy_threshold", "min_persistence_mm", "expected_hole_diameter_min_mm", "expected_hole_diameter_max_mm", "grid_tolerance_mm")
+    __slots__ = ("complex", "min_alpha_mm", "max_alpha_mm", "entropy_threshold", "min_persistence_mm", "expected_hole_diameter_min_mm", "expected_hole_diameter_max_mm", "grid_tolerance_mm", "min_present_bolts", "min_site_occupancy")
     COMPLEX_FIELD_NUMBER: _ClassVar[int]
     MIN_ALPHA_MM_FIELD_NUMBER: _ClassVar[int]
     MAX_ALPHA_MM_FIELD_NUMBER: _ClassVar[int]
@@ -72,6 +72,8 @@ class IdentificationOptions(_message.Message):
     EXPECTED_HOLE_DIAMETER_MIN_MM_FIELD_NUMBER: _ClassVar[int]
     EXPECTED_HOLE_DIAMETER_MAX_MM_FIELD_NUMBER: _ClassVar[int]
     GRID_TOLERANCE_MM_FIELD_NUMBER: _ClassVar[int]
+    MIN_PRESENT_BOLTS_FIELD_NUMBER: _ClassVar[int]
+    MIN_SITE_OCCUPANCY_FIELD_NUMBER: _ClassVar[int]
     complex: ComplexMode
     min_alpha_mm: float
     max_alpha_mm: float
@@ -80,7 +82,9 @@ class IdentificationOptions(_message.Message):
     expected_hole_diameter_min_mm: float
     expected_hole_diameter_max_mm: float
     grid_tolerance_mm: float
-    def __init__(self, complex: _Optional[_Union[ComplexMode, str]] = ..., min_alpha_mm: _Optional[float] = ..., max_alpha_mm: _Optional[float] = ..., entropy_threshold: _Optional[float] = ..., min_persistence_mm: _Optional[float] = ..., expected_hole_diameter_min_mm: _Optional[float] = ..., expected_hole_diameter_max_mm: _Optional[float] = ..., grid_tolerance_mm: _Optional[float] = ...) -> None: ...
+    min_present_bolts: int
+    min_site_occupancy: float
+    def __init__(self, complex: _Optional[_Union[ComplexMode, str]] = ..., min_alpha_mm: _Optional[float] = ..., max_alpha_mm: _Optional[float] = ..., entropy_threshold: _Optional[float] = ..., min_persistence_mm: _Optional[float] = ..., expected_hole_diameter_min_mm: _Optional[float] = ..., expected_hole_diameter_max_mm: _Optional[float] = ..., grid_tolerance_mm: _Optional[float] = ..., min_present_bolts: _Optional[int] = ..., min_site_occupancy: _Optional[float] = ...) -> None: ...
 
 class RobustnessStudy(_message.Message):
     __slots__ = ("subsample_fractions", "noise_sigmas_mm", "repeats", "seed")
@@ -197,7 +201,7 @@ class ComplexResult(_message.Message):
     def __init__(self, complex: _Optional[_Union[ComplexMode, str]] = ..., h1_feature_count: _Optional[int] = ..., sum_lifetimes_mm: _Optional[float] = ..., persistent_entropy: _Optional[float] = ..., significant_count: _Optional[int] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., peak_memory_bytes: _Optional[int] = ..., simplex_count: _Optional[int] = ...) -> None: ...
 
 class ConnectionResult(_message.Message):
-    __slots__ = ("connection_id", "status", "error", "input_points", "filtered_points", "plate_points", "proud_points", "plane_normal", "plane_rmse_mm", "grid", "present_bolt_count", "complexes", "calibration", "missing_bolt_count", "diagram_png", "barcode_png", "diagram_json", "duration")
+    __slots__ = ("connection_id", "status", "error", "input_points", "filtered_points", "plate_points", "proud_points", "plane_normal", "plane_rmse_mm", "grid", "present_bolt_count", "complexes", "calibration", "missing_bolt_count", "diagram_png", "barcode_png", "diagram_json", "duration", "bolted_connection", "evidence", "grid_occupancy")
     CONNECTION_ID_FIELD_NUMBER: _ClassVar[int]
     STATUS_FIELD_NUMBER: _ClassVar[int]
     ERROR_FIELD_NUMBER: _ClassVar[int]
@@ -216,6 +220,9 @@ class ConnectionResult(_message.Message):
     BARCODE_PNG_FIELD_NUMBER: _ClassVar[int]
     DIAGRAM_JSON_FIELD_NUMBER: _ClassVar[int]
     DURATION_FIELD_NUMBER: _ClassVar[int]
+    BOLTED_CONNECTION_FIELD_NUMBER: _ClassVar[int]
+    EVIDENCE_FIELD_NUMBER: _ClassVar[int]
+    GRID_OCCUPANCY_FIELD_NUMBER: _ClassVar[int]
     connection_id: str
     status: ConnectionStatus
     error: _status_pb2.Status
@@ -234,7 +241,10 @@ class ConnectionResult(_message.Message):
     barcode_png: _common_pb2.ArtifactRef
     diagram_json: _common_pb2.ArtifactRef
     duration: _duration_pb2.Duration
-    def __init__(self, connection_id: _Optional[str] = ..., status: _Optional[_Union[ConnectionStatus, str]] = ..., error: _Optional[_Union[_status_pb2.Status, _Mapping]] = ..., input_points: _Optional[int] = ..., filtered_points: _Optional[int] = ..., plate_points: _Optional[int] = ..., proud_points: _Optional[int] = ..., plane_normal: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., plane_rmse_mm: _Optional[float] = ..., grid: _Optional[_Union[_domain_pb2.BoltGrid, _Mapping]] = ..., present_bolt_count: _Optional[int] = ..., complexes: _Optional[_Iterable[_Union[ComplexResult, _Mapping]]] = ..., calibration: _Optional[_Union[Calibration, _Mapping]] = ..., missing_bolt_count: _Optional[int] = ..., diagram_png: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., barcode_png: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., diagram_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ...) -> None: ...
+    bolted_connection: bool
+    evidence: str
+    grid_occupancy: float
+    def __init__(self, connection_id: _Optional[str] = ..., status: _Optional[_Union[ConnectionStatus, str]] = ..., error: _Optional[_Union[_status_pb2.Status, _Mapping]] = ..., input_points: _Optional[int] = ..., filtered_points: _Optional[int] = ..., plate_points: _Optional[int] = ..., proud_points: _Optional[int] = ..., plane_normal: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., plane_rmse_mm: _Optional[float] = ..., grid: _Optional[_Union[_domain_pb2.BoltGrid, _Mapping]] = ..., present_bolt_count: _Optional[int] = ..., complexes: _Optional[_Iterable[_Union[ComplexResult, _Mapping]]] = ..., calibration: _Optional[_Union[Calibration, _Mapping]] = ..., missing_bolt_count: _Optional[int] = ..., diagram_png: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., barcode_png: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., diagram_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., bolted_connection: _Optional[bool] = ..., evidence: _Optional[str] = ..., grid_occupancy: _Optional[float] = ...) -> None: ...
 
 class RobustnessLevel(_message.Message):
     __slots__ = ("subsample_fraction", "noise_sigma_mm", "runs", "true_positives", "false_positives", "false_negatives", "recall", "precision")

@@ -537,7 +537,7 @@ class ListUploadsResponse(_message.Message):
     def __init__(self, uploads: _Optional[_Iterable[_Union[Upload, _Mapping]]] = ..., next_page_token: _Optional[str] = ..., total_size: _Optional[int] = ...) -> None: ...
 
 class RunSpec(_message.Message):
-    __slots__ = ("stages", "uploads", "rerun_finished_stages", "plan_flight", "evaluate_plan", "simulate_capture", "sample_point_cloud", "reconstruct", "detect", "detector_models", "locate_objects", "map_detections", "segment_components", "find_missing_bolts", "orthoviews", "build_report", "capture_along_flight_plan")
+    __slots__ = ("stages", "uploads", "rerun_finished_stages", "plan_flight", "evaluate_plan", "simulate_capture", "sample_point_cloud", "reconstruct", "detect", "detector_models", "locate_objects", "map_detections", "segment_components", "find_missing_bolts", "orthoviews", "build_report", "capture_along_flight_plan", "find_missing_bolts_on_automatic_split")
     STAGES_FIELD_NUMBER: _ClassVar[int]
     UPLOADS_FIELD_NUMBER: _ClassVar[int]
     RERUN_FINISHED_STAGES_FIELD_NUMBER: _ClassVar[int]
@@ -555,6 +555,7 @@ class RunSpec(_message.Message):
     ORTHOVIEWS_FIELD_NUMBER: _ClassVar[int]
     BUILD_REPORT_FIELD_NUMBER: _ClassVar[int]
     CAPTURE_ALONG_FLIGHT_PLAN_FIELD_NUMBER: _ClassVar[int]
+    FIND_MISSING_BOLTS_ON_AUTOMATIC_SPLIT_FIELD_NUMBER: _ClassVar[int]
     stages: _containers.RepeatedScalarFieldContainer[PipelineStage]
     uploads: _containers.RepeatedScalarFieldContainer[str]
     rerun_finished_stages: bool
@@ -572,7 +573,8 @@ class RunSpec(_message.Message):
     orthoviews: _containers.RepeatedCompositeFieldContainer[_mapper_pb2.OrthoviewSpec]
     build_report: _reporter_pb2.BuildReportOptions
     capture_along_flight_plan: bool
-    def __init__(self, stages: _Optional[_Iterable[_Union[PipelineStage, str]]] = ..., uploads: _Optional[_Iterable[str]] = ..., rerun_finished_stages: _Optional[bool] = ..., plan_flight: _Optional[_Union[_planner_pb2.PlanFlightOptions, _Mapping]] = ..., evaluate_plan: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., simulate_capture: _Optional[_Union[_quality_sim_pb2.SimulateCaptureOptions, _Mapping]] = ..., sample_point_cloud: _Optional[_Union[_quality_sim_pb2.SamplePointCloudOptions, _Mapping]] = ..., reconstruct: _Optional[_Union[_sfm_pb2.ReconstructOptions, _Mapping]] = ..., detect: _Optional[_Union[_detector_pb2.DetectOptions, _Mapping]] = ..., detector_models: _Optional[_Iterable[str]] = ..., locate_objects: _Optional[_Union[_mapper_pb2.LocateObjectsOptions, _Mapping]] = ..., map_detections: _Optional[_Union[_mapper_pb2.MapDetectionsOptions, _Mapping]] = ..., segment_components: _Optional[_Union[_mapper_pb2.SegmentComponentsOptions, _Mapping]] = ..., find_missing_bolts: _Optional[_Union[_bolt_tda_pb2.FindMissingBoltsOptions, _Mapping]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.OrthoviewSpec, _Mapping]]] = ..., build_report: _Optional[_Union[_reporter_pb2.BuildReportOptions, _Mapping]] = ..., capture_along_flight_plan: _Optional[bool] = ...) -> None: ...
+    find_missing_bolts_on_automatic_split: bool
+    def __init__(self, stages: _Optional[_Iterable[_Union[PipelineStage, str]]] = ..., uploads: _Optional[_Iterable[str]] = ..., rerun_finished_stages: _Optional[bool] = ..., plan_flight: _Optional[_Union[_planner_pb2.PlanFlightOptions, _Mapping]] = ..., evaluate_plan: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., simulate_capture: _Optional[_Union[_quality_sim_pb2.SimulateCaptureOptions, _Mapping]] = ..., sample_point_cloud: _Optional[_Union[_quality_sim_pb2.SamplePointCloudOptions, _Mapping]] = ..., reconstruct: _Optional[_Union[_sfm_pb2.ReconstructOptions, _Mapping]] = ..., detect: _Optional[_Union[_detector_pb2.DetectOptions, _Mapping]] = ..., detector_models: _Optional[_Iterable[str]] = ..., locate_objects: _Optional[_Union[_mapper_pb2.LocateObjectsOptions, _Mapping]] = ..., map_detections: _Optional[_Union[_mapper_pb2.MapDetectionsOptions, _Mapping]] = ..., segment_components: _Optional[_Union[_mapper_pb2.SegmentComponentsOptions, _Mapping]] = ..., find_missing_bolts: _Optional[_Union[_bolt_tda_pb2.FindMissingBoltsOptions, _Mapping]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.OrthoviewSpec, _Mapping]]] = ..., build_report: _Optional[_Union[_reporter_pb2.BuildReportOptions, _Mapping]] = ..., capture_along_flight_plan: _Optional[bool] = ..., find_missing_bolts_on_automatic_split: _Optional[bool] = ...) -> None: ...
 
 class StageStatus(_message.Message):
     __slots__ = ("stage", "state", "service", "operation", "progress", "start_time", "end_time", "error", "outputs", "skip_reason", "attempt")
