@@ -8,13 +8,14 @@ import time
 
 import numpy as np
 
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner import exports
 from bridgeinspect.planner.flightpaths import BOTTOM, LEFT, RIGHT, TOP, PlanParams
 from bridgeinspect.planner.footprints import CAMERA_PRESETS
-from bridgeinspect.planner.geodesy import EnuFrame, build_region
+from bridgeinspect.planner.geodesy import build_region
 from bridgeinspect.planner.plan import make_plan
 
-FRAME = EnuFrame(-33.8166, 150.8710, 30.0, 90.0)
+FRAME = LocalFrame(-33.8166, 150.8710, 30.0, 90.0)
 PAPER = {"top": 217, "sides": 693, "bottom": 399, "total": 1309, "distance_m": 1871, "minutes": 64, "batteries": 4}
 
 

@@ -12,15 +12,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
 
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner import exports, plots
 from bridgeinspect.planner.flightpaths import BOTTOM, LEFT, RIGHT, TOP, PlanParams
 from bridgeinspect.planner.footprints import CAMERA_PRESETS, stations
-from bridgeinspect.planner.geodesy import EnuFrame, GeometryError, build_region
+from bridgeinspect.planner.geodesy import GeometryError, build_region
 from bridgeinspect.planner.missions import max_angle_deg
 from bridgeinspect.planner.plan import make_plan, world_to_camera
 
 P4P = CAMERA_PRESETS["dji-phantom-4-pro"]
-FRAME = EnuFrame(-33.8166, 150.8710, 30.0, 90.0)
+FRAME = LocalFrame(-33.8166, 150.8710, 30.0, 90.0)
 
 
 def rect(u0: float, v0: float, u1: float, v1: float) -> np.ndarray:
@@ -79,7 +80,7 @@ def test_bad_polygons_name_field_and_rule(region, piers, field, words) -> None: 
 
 def test_geodesy_round_trip() -> None:
     enu = np.array([[10.0, -20.0, 5.0], [0, 0, 0]])
-    assert np.allclose(FRAME.to_enu(FRAME.to_wgs84(enu)), enu, atol=1e-6)
+    assert np.allclose(FRAME.geodetic_to_enu(FRAME.enu_to_geodetic(enu)), enu, atol=1e-6)
 
 
 def test_exports_parse() -> None:

@@ -9,11 +9,13 @@ import time
 
 import numpy as np
 
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner.flightpaths import PlanParams
 from bridgeinspect.planner.footprints import CAMERA_PRESETS
-from bridgeinspect.planner.geodesy import EnuFrame, build_region
+from bridgeinspect.planner.geodesy import build_region
 from bridgeinspect.planner.plan import make_plan, world_to_camera
 from bridgeinspect.quality_sim import evaluation as ev
+from bridgeinspect.quality_sim.render.cameras import Camera
 from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset
 
 P4P = CAMERA_PRESETS["dji-phantom-4-pro"]
@@ -25,12 +27,12 @@ def main() -> int:
     # 80% overlap and the camera pointing up give a plan of the paper's size (about 1,300 photos)
     params = PlanParams(deck_top_m=6.8, deck_bottom_m=4.5, camera=P4P, max_pitch_deg=90.0, front_overlap=0.83,
                         side_overlap=0.83)
-    plan = make_plan(build_region(REGION, PIERS, []), params, EnuFrame(-33.8166, 150.8710, 30.0, 90.0))
+    plan = make_plan(build_region(REGION, PIERS, []), params, LocalFrame(-33.8166, 150.8710, 30.0, 90.0))
     pos, hd = plan.positions_enu(), plan.headings_deg()
     frames = [ev.Frame(str(i), world_to_camera(hd[i], w.pitch_deg), pos[i]) for i, w in enumerate(plan.waypoints)
               if w.take_photo]
     model = ev.model_from_twin(build_bridge(preset("seed002-project1")))
-    K = ev.Intrinsics(P4P.width_px, P4P.height_px, P4P.fx_px, P4P.fy_px, P4P.cx_px, P4P.cy_px)
+    K = Camera(P4P.width_px, P4P.height_px, P4P.fx_px, P4P.fy_px, P4P.cx_px, P4P.cy_px)
     workers = int(os.environ.get("BENCH_WORKERS", "2"))
     ev.evaluate(model, frames[:20], K, workers=workers)  # warm-up
     t0 = time.perf_counter()

@@ -13,17 +13,18 @@ import grpc
 import numpy as np
 import pytest
 
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.validation import Violations
+from bridgeinspect.planner import requests as planner_requests
 from bridgeinspect.planner import responses
-from bridgeinspect.planner import service as planner_service
 from bridgeinspect.planner.plan import make_plan
 from bridgeinspect.planner.plan import world_to_camera as planner_world_to_camera
 from bridgeinspect.planner.v1 import planner_pb2
 from bridgeinspect.quality_sim import evaluation as ev
-from bridgeinspect.quality_sim import plans
-from bridgeinspect.quality_sim import service as svc
+from bridgeinspect.quality_sim import operations, requests, viewpoints
+from bridgeinspect.quality_sim import responses as qs_responses
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
 SPEC = pb.TwinSpec(preset=pb.TWIN_PRESET_SEED002_PROJECT_1)
@@ -62,9 +63,9 @@ class Ctx:
 @lru_cache(maxsize=1)
 def twin_plan() -> tuple[object, object]:
     """PlanFlight's plan over the project-1 twin's geometry (pure functions)."""
-    geo = plans.twin_geometry(svc.twin_from(pb.TwinSource(spec=SPEC)))
+    geo = qs_responses.twin_geometry(requests.twin_from(pb.TwinSource(spec=SPEC)))
     req = planner_pb2.PlanFlightRequest(inspection=INSPECTION, geometry=geo)
-    params, frame, region, ops, home = planner_service._checked(req)
+    params, frame, region, ops, home = planner_requests.checked(req)
     plan = make_plan(region, params, frame, operators=ops, home=home)
     return geo, responses.flight_plan(plan, geo)
 
@@ -72,22 +73,23 @@ def twin_plan() -> tuple[object, object]:
 def test_waypoint_pose_matches_planner_convention() -> None:
     rng = np.random.default_rng(1)
     for h, p in zip(rng.uniform(0, 360, 20), rng.uniform(-90, 90, 20), strict=True):
-        assert np.allclose(plans.world_to_camera(h, p), planner_world_to_camera(h, p))
+        assert np.allclose(viewpoints.world_to_camera(h, p), planner_world_to_camera(h, p))
     _, fp = twin_plan()
     w = next(w for w in fp.waypoints if w.take_photo and w.gimbal_pitch_deg == -90)
-    pose = plans.waypoint_pose(w)
+    pose = viewpoints.waypoint_pose(w)
     assert np.allclose(pose.centre, [w.position_enu.x, w.position_enu.y, w.position_enu.z])
     assert np.allclose(pose.R[2], [0, 0, -1], atol=1e-9)  # nadir: the optical axis points down
-    assert np.allclose(svc.pose_from_waypoint(w).R, pose.R)  # SimulateCapture uses the same pose
+    vp = viewpoints.plan_viewpoints(fp)  # SimulateCapture's and SamplePointCloud's poses of a plan
+    assert np.allclose(vp.poses[vp.ids.index(str(w.index))].R, pose.R)
 
 
 def test_twin_geometry_is_table2_and_planner_accepts_it() -> None:
     geo, fp = twin_plan()
     assert geo.deck_top_height_m == pytest.approx(6.8) and geo.deck_bottom_height_m == pytest.approx(4.5)
-    frame = plans.georef_of(geo.georeference)
-    region = plans.polygon_enu(geo.region, frame)
+    frame = LocalFrame.from_geo_reference(geo.georeference)
+    region = viewpoints.polygon_enu(geo.region, frame)
     assert np.allclose(region, [[0, -3], [36, -3], [36, 3], [0, 3]], atol=1e-3)  # heading 90: bridge x = east
-    piers = [plans.polygon_enu(p, frame) for p in geo.piers]
+    piers = [viewpoints.polygon_enu(p, frame) for p in geo.piers]
     assert len(piers) == 2 and np.allclose([p[:, 0].mean() for p in piers], [12, 24], atol=1e-3)
     assert all(np.abs(p[:, 1]).max() < 3 for p in piers)  # inside the region (the planner's rule)
     assert len(fp.waypoints) > 500 and {m.surface for m in fp.missions} == {1, 2, 3, 4}
@@ -96,7 +98,7 @@ def test_twin_geometry_is_table2_and_planner_accepts_it() -> None:
 
 def _violations(req: pb.EvaluatePlanRequest) -> list[str]:
     v = Violations("quality-sim")
-    svc._check_evaluate(v, req)
+    requests.check_evaluate_plan(v, req)
     return [f"{x.field}: {x.description}" for x in v.items]
 
 
@@ -136,7 +138,7 @@ def test_evaluate_plan_handler_twin_elements_table4() -> None:
     req.options.element_split = pb.ELEMENT_SPLIT_MODEL_ELEMENTS
     req.options.skip_renders = True
     ctx = Ctx(pb.EvaluatePlanMetadata())
-    resp = svc.evaluate_plan(ctx, req)  # type: ignore[arg-type]
+    resp = operations.evaluate_plan(ctx, req)  # type: ignore[arg-type]
     s = resp.summary
     assert s.element_count == len(resp.elements) == 45 and s.region_of_interest_element_count == 42
     assert s.frame_count == sum(w.take_photo for w in fp.waypoints) == ctx.metadata.frames_total == ctx.metadata.frames_done
@@ -147,7 +149,7 @@ def test_evaluate_plan_handler_twin_elements_table4() -> None:
     outside = {e.element_id for e in resp.elements if not e.in_region_of_interest}
     assert outside == {"ground", "abutment1", "abutment2"}
     deck = next(e for e in resp.elements if e.element_id == "deck")
-    assert deck.component_type == svc.domain_pb2.COMPONENT_TYPE_DECK and deck.best_resolution_mm_per_px < 5
+    assert deck.component_type == domain_pb2.COMPONENT_TYPE_DECK and deck.best_resolution_mm_per_px < 5
     assert {"evaluation.json", "evaluation_elements.csv", "evaluation_elements.ply"} <= set(ctx.files) and not resp.renders
     assert any(stage == "cast" and total == s.frame_count for stage, _, _, total in ctx.progress_calls)
     doc = json.loads(ctx.files["evaluation.json"][1])
@@ -164,13 +166,13 @@ def test_evaluate_plan_without_geometry_or_prior_is_invalid() -> None:
     req = quality_sim_pb2.EvaluatePlanRequest(flight_plan=plan)
     assert any(x.startswith("prior_model: required") for x in _violations(req))
     with pytest.raises(ServiceError) as err:
-        svc._prior_model(Ctx(pb.EvaluatePlanMetadata()), req, None, None)  # type: ignore[arg-type]
+        operations._prior_model(Ctx(pb.EvaluatePlanMetadata()), req, None, None)  # type: ignore[arg-type]
     assert err.value.code == grpc.StatusCode.INVALID_ARGUMENT
 
 
 def test_block_model_of_geometry_matches_library() -> None:
     geo, _ = twin_plan()
-    m = plans.block_model_of(geo)
+    m = viewpoints.block_model_of(geo)
     assert m.element_ids == ["deck", "pier-1", "pier-2", "ground"]
     deck = m.vertices[m.faces[m.face_element == 0]].reshape(-1, 3)
     assert deck[:, 2].min() == pytest.approx(4.5) and deck[:, 2].max() == pytest.approx(6.8)
@@ -179,8 +181,8 @@ def test_block_model_of_geometry_matches_library() -> None:
 
 def test_generate_twin_summary_carries_the_planner_geometry() -> None:
     ctx = Ctx(pb.GenerateTwinMetadata())
-    resp = svc.generate_twin(ctx, pb.GenerateTwinRequest(inspection=INSPECTION, spec=SPEC))  # type: ignore[arg-type]
+    resp = operations.generate_twin(ctx, pb.GenerateTwinRequest(inspection=INSPECTION, spec=SPEC))  # type: ignore[arg-type]
     geo = resp.summary.geometry
     assert geo == twin_plan()[0]
     req = planner_pb2.PlanFlightRequest(inspection=INSPECTION, geometry=geo)
-    planner_service._checked(req)  # PlanFlight's own checks accept it (raises GeometryError naming a field otherwise)
+    planner_requests.checked(req)  # PlanFlight's own checks accept it (raises GeometryError naming a field otherwise)

@@ -8,23 +8,25 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner.flightpaths import PlanParams
 from bridgeinspect.planner.footprints import CAMERA_PRESETS
-from bridgeinspect.planner.geodesy import EnuFrame, build_region
+from bridgeinspect.planner.geodesy import build_region
 from bridgeinspect.planner.plan import Plan, make_plan, world_to_camera
 from bridgeinspect.planner.repair import ALL_SATISFIED, repair
 from bridgeinspect.quality_sim import evaluation as ev
+from bridgeinspect.quality_sim.render.cameras import Camera
 from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset
 
 P4P = CAMERA_PRESETS["dji-phantom-4-pro"]
 REGION = np.array([[0, -3], [36, -3], [36, 3], [0, 3]], float)
 PIERS = [np.array([[x - 0.8, -2.7], [x + 0.8, -2.7], [x + 0.8, 2.7], [x - 0.8, 2.7]]) for x in (12, 24)]
-K = ev.Intrinsics(P4P.width_px, P4P.height_px, P4P.fx_px, P4P.fy_px, P4P.cx_px, P4P.cy_px)
+K = Camera(P4P.width_px, P4P.height_px, P4P.fx_px, P4P.fy_px, P4P.cx_px, P4P.cy_px)
 
 
 def project1_plan(max_pitch: float = 30.0) -> Plan:
     params = PlanParams(deck_top_m=6.8, deck_bottom_m=4.5, camera=P4P, max_pitch_deg=max_pitch)
-    return make_plan(build_region(REGION, PIERS, []), params, EnuFrame(-33.8166, 150.8710, 30.0, 90.0))
+    return make_plan(build_region(REGION, PIERS, []), params, LocalFrame(-33.8166, 150.8710, 30.0, 90.0))
 
 
 @lru_cache(maxsize=1)
@@ -65,7 +67,7 @@ def test_project1_twin_table4_and_region_of_interest() -> None:
 
 
 def test_subsampled_grid_agrees_with_full_resolution() -> None:
-    small = ev.Intrinsics(684, 456, P4P.fx_px / 8, P4P.fy_px / 8, 342, 228)  # the P4P at 1/8 resolution
+    small = Camera(684, 456, P4P.fx_px / 8, P4P.fy_px / 8, 342, 228)  # the P4P at 1/8 resolution
     frames = frames_of(project1_plan())[::8]
     full = ev.evaluate(twin_model(), frames, small, full_resolution=True, roi_enu=REGION, min_visible_pixels=100)
     sub = ev.evaluate(twin_model(), frames, small, ray_grid_columns=192, roi_enu=REGION, min_visible_pixels=100)

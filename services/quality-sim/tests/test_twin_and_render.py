@@ -140,8 +140,8 @@ def test_rle_round_trip():
 def test_georeference_round_trip(bench_bridge):
     g = bench_bridge.params.georef
     p = np.array([[10.0, -20.0, 5.0], [0.0, 0.0, 0.0]])
-    assert np.allclose(g.wgs84_to_enu(g.enu_to_wgs84(p)), p, atol=1e-6)
-    assert np.allclose(g.enu_to_wgs84(np.zeros(3))[0], [g.latitude_deg, g.longitude_deg, g.height_m], atol=1e-9)
+    assert np.allclose(g.geodetic_to_enu(g.enu_to_geodetic(p)), p, atol=1e-6)
+    assert np.allclose(g.enu_to_geodetic(np.zeros(3))[0], [g.latitude_deg, g.longitude_deg, g.height_m], atol=1e-9)
 
 
 def test_point_cloud_sees_only_what_the_cameras_see(tmp_path, bench_bridge, renderer):

@@ -14,13 +14,13 @@ from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
-from bridgeinspect.planner.geodesy import EnuFrame
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner.v1 import planner_pb2
 from tests.contract import harness
 
 SERVICE_NAME = "bridgeinspect.planner.v1.PlannerService"
 PENDING: dict[str, str] = {}  # PlanFlight is built (issue 4)
-FRAME = EnuFrame(-33.8166, 150.8710, 30.0, 90.0)
+FRAME = LocalFrame(-33.8166, 150.8710, 30.0, 90.0)
 
 
 def test_planner_contract(start_service, channel_to) -> None:
@@ -29,7 +29,7 @@ def test_planner_contract(start_service, channel_to) -> None:
 
 
 def _poly(uv: list[tuple[float, float]]) -> common_pb2.GeoPolygon:
-    llh = FRAME.to_wgs84(np.array([[u, v, 0.0] for u, v in uv]))
+    llh = FRAME.enu_to_geodetic(np.array([[u, v, 0.0] for u, v in uv]))
     return common_pb2.GeoPolygon(vertices=[common_pb2.GeoPoint(latitude_deg=a, longitude_deg=b, altitude_m=c)
                                            for a, b, c in llh])
 

@@ -24,7 +24,8 @@ def test_simulate_capture_renders_jpegs_with_gps_and_labels(start_service, chann
     from bridgeinspect.common.v1 import common_pb2, domain_pb2
     from bridgeinspect.quality_sim.datasets import splice_plate_poses
     from bridgeinspect.quality_sim.render.exif import read_exif
-    from bridgeinspect.quality_sim.service import bridge_params, pose_message
+    from bridgeinspect.quality_sim.requests import bridge_params
+    from bridgeinspect.quality_sim.responses import pose_message
     from bridgeinspect.quality_sim.twin.bridges import build_bridge
 
     spec = quality_sim_pb2.TwinSpec(preset=quality_sim_pb2.TWIN_PRESET_SEED000_SPLICE_PLATE, seed=0)
@@ -65,16 +66,18 @@ def test_evaluate_plan_through_the_process(start_service, channel_to, store) -> 
     import grpc
 
     from bridgeinspect.common.v1 import domain_pb2
+    from bridgeinspect.core.geodesy import LocalFrame
+    from bridgeinspect.planner import requests as planner_requests
     from bridgeinspect.planner import responses
-    from bridgeinspect.planner import service as planner_service
     from bridgeinspect.planner.plan import make_plan
     from bridgeinspect.planner.v1 import planner_pb2
     from bridgeinspect.quality_sim import evaluation as ev
-    from bridgeinspect.quality_sim import plans, service
+    from bridgeinspect.quality_sim import requests, viewpoints
+    from bridgeinspect.quality_sim.responses import twin_geometry
 
     spec = quality_sim_pb2.TwinSpec(preset=quality_sim_pb2.TWIN_PRESET_SEED002_PROJECT_1)
-    geo = plans.twin_geometry(service.twin_from(quality_sim_pb2.TwinSource(spec=spec)))
-    params, frame, region, ops, home = planner_service._checked(planner_pb2.PlanFlightRequest(geometry=geo))
+    geo = twin_geometry(requests.twin_from(quality_sim_pb2.TwinSource(spec=spec)))
+    params, frame, region, ops, home = planner_requests.checked(planner_pb2.PlanFlightRequest(geometry=geo))
     full = responses.flight_plan(make_plan(region, params, frame, operators=ops, home=home), geo)
     plan = domain_pb2.FlightPlan()
     plan.CopyFrom(full)
@@ -103,10 +106,10 @@ def test_evaluate_plan_through_the_process(start_service, channel_to, store) -> 
     frames_n = len(plan.waypoints)
     assert resp.summary.frame_count == frames_n == meta.frames_total == meta.frames_done
     # the same evaluation with the library, in this process
-    model = ev.split_target_count(plans.block_model_of(geo, plans.georef_of(plan.georeference)), 12)
-    frames = plans.frames_of_poses([plans.waypoint_pose(w) for w in plan.waypoints], [str(w.index) for w in plan.waypoints])
-    lib = ev.evaluate(model, frames, plans.intrinsics_of(plan.camera), ray_grid_columns=96,
-                      roi_enu=plans.polygon_enu(geo.region, plans.georef_of(plan.georeference)))
+    model = ev.split_target_count(viewpoints.block_model_of(geo, LocalFrame.from_geo_reference(plan.georeference)), 12)
+    frames = viewpoints.frames_of_poses([viewpoints.waypoint_pose(w) for w in plan.waypoints], [str(w.index) for w in plan.waypoints])
+    lib = ev.evaluate(model, frames, viewpoints.intrinsics_of(plan.camera), ray_grid_columns=96,
+                      roi_enu=viewpoints.polygon_enu(geo.region, LocalFrame.from_geo_reference(plan.georeference)))
     assert resp.summary.element_count == len(resp.elements) == len(model.element_ids) and 10 <= len(resp.elements) <= 14
     names = {quality_sim_pb2.QUALITY_CLASS_NOT_MET: "not_met", quality_sim_pb2.QUALITY_CLASS_ACCEPTABLE: "acceptable",
              quality_sim_pb2.QUALITY_CLASS_SATISFACTORY: "satisfactory"}  # fmt: skip
@@ -147,7 +150,8 @@ def test_twin_given_as_an_earlier_ground_truth(start_service, channel_to, store)
 
     from bridgeinspect.common.v1 import common_pb2, domain_pb2
     from bridgeinspect.quality_sim.datasets import splice_plate_poses
-    from bridgeinspect.quality_sim.service import bridge_params, pose_message
+    from bridgeinspect.quality_sim.requests import bridge_params
+    from bridgeinspect.quality_sim.responses import pose_message
     from bridgeinspect.quality_sim.twin.bridges import build_bridge
 
     svc = "bridgeinspect.quality_sim.v1.QualitySimService"

@@ -19,7 +19,7 @@ MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_MISSION = 3, 2
 
 
 def _llh(plan: Plan, pts: np.ndarray) -> np.ndarray:
-    return plan.frame.to_wgs84(plan.to_enu(pts))
+    return plan.frame.enu_to_geodetic(plan.to_enu(pts))
 
 
 def _ring(plan: Plan, poly) -> list[list[float]]:  # noqa: ANN001
@@ -30,7 +30,7 @@ def _ring(plan: Plan, poly) -> list[list[float]]:  # noqa: ANN001
 
 def geojson(plan: Plan) -> dict:
     """FeatureCollection: region, piers, one LineString per mission, one Point per waypoint (lon, lat, ellipsoidal h)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     feats = [{"type": "Feature", "properties": {"kind": "region"},
               "geometry": {"type": "Polygon", "coordinates": [_ring(plan, plan.region.polygon)]}}]
@@ -53,7 +53,7 @@ def geojson(plan: Plan) -> dict:
 
 def kml(plan: Plan) -> str:
     """KML document: the region, and one folder per mission with its path and waypoints (absolute altitudes)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     ring = " ".join(f"{lon},{lat},0" for lon, lat in _ring(plan, plan.region.polygon))
     out = ['<?xml version="1.0" encoding="UTF-8"?>', '<kml xmlns="http://www.opengis.net/kml/2.2"><Document>',
            "<name>bridgeinspect flight plan</name>",
@@ -83,11 +83,11 @@ def _zip(files: dict[str, bytes]) -> bytes:
 
 def qgc_plans(plan: Plan) -> dict[str, dict]:
     """One QGroundControl .plan document per mission: takeoff, per waypoint gimbal + waypoint + photo, RTL."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     docs = {}
     for m in plan.missions:
-        home = plan.frame.to_wgs84(plan.to_enu(m.home))[0]
+        home = plan.frame.enu_to_geodetic(plan.to_enu(m.home))[0]
         items: list[dict[str, object]] = []
 
         def item(cmd: int, params: list[float | None], frame: int = MAV_FRAME_MISSION,
@@ -129,7 +129,7 @@ LITCHI_HEADER = ("latitude,longitude,altitude(m),heading(deg),curvesize(m),rotat
 def litchi_csvs(plan: Plan) -> dict[str, str]:
     """One Litchi waypoint CSV per mission (altitude above take-off, gimbal interpolated; action 1 = photo,
     0 = stay for milliseconds)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     out = {}
     for m in plan.missions:
@@ -150,7 +150,7 @@ def litchi_zip(plan: Plan) -> bytes:
 def wpml_kmz(plan: Plan, mission_index: int) -> bytes:
     """DJI WPML (KMZ: wpmz/template.kml + wpmz/waylines.wpml) of one mission; heights relative to take-off."""
     m = plan.missions[mission_index]
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     ns = 'xmlns="http://www.opengis.net/kml/2.2" xmlns:wpml="http://www.dji.com/wpmz/1.0.2"'
     marks = []

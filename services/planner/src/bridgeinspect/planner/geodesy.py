@@ -1,8 +1,8 @@
-"""WGS84 <-> local ENU (pyproj, ECEF tangent plane), the bridge frame, and checks of the region polygons.
+"""Headings, the region polygons in the bridge frame and their checks.
 
-The local ENU frame has its origin on the ground under the region (x east, y north, z up, metres). The bridge
-frame turns ENU about z so that u runs along the bridge heading and v to its left (z unchanged), the frame of
-every path computation.
+The local ENU frame (bridgeinspect.core.geodesy.LocalFrame) has its origin on the ground under the region (x east,
+y north, z up, metres). The bridge frame turns ENU about z so that u runs along the bridge heading and v to its
+left (z unchanged), the frame of every path computation.
 """
 
 from __future__ import annotations
@@ -14,8 +14,6 @@ from numpy.typing import NDArray
 from shapely.geometry import Point, Polygon
 from shapely.validation import explain_validity
 
-from bridgeinspect.core.geodesy import LocalFrame, heading_rotation
-
 FloatArray = NDArray[np.float64]
 
 
@@ -26,35 +24,6 @@ class GeometryError(ValueError):
         super().__init__(f"{field}: {rule}")
         self.field = field
         self.rule = rule
-
-
-@dataclass(frozen=True)
-class EnuFrame:
-    """Local ENU frame at a WGS84 origin (degrees, ellipsoidal metres) with the bridge heading (deg from north).
-
-    The conversions are the shared ones of bridgeinspect.core.geodesy.
-    """
-
-    latitude_deg: float
-    longitude_deg: float
-    altitude_m: float
-    heading_deg: float = 90.0
-
-    @property
-    def _frame(self) -> LocalFrame:
-        return LocalFrame(self.latitude_deg, self.longitude_deg, self.altitude_m)
-
-    def to_enu(self, llh: FloatArray) -> FloatArray:
-        """(N,3) latitude deg, longitude deg, ellipsoidal height m -> (N,3) ENU metres."""
-        return self._frame.geodetic_to_enu(llh)
-
-    def to_wgs84(self, enu: FloatArray) -> FloatArray:
-        """(N,3) ENU metres -> (N,3) latitude deg, longitude deg, ellipsoidal height m."""
-        return self._frame.enu_to_geodetic(enu)
-
-    def bridge_to_enu(self) -> FloatArray:
-        """3x3 rotation taking bridge-frame vectors (u along the heading, v left, z up) to ENU."""
-        return heading_rotation(self.heading_deg)
 
 
 def heading_of(direction_enu: FloatArray) -> float:

@@ -7,8 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bridgeinspect.core.geodesy import LocalFrame
+
 from .flightpaths import Coverage, PlanParams, Waypoint, capture_paths
-from .geodesy import EnuFrame, FloatArray, Region, heading_of
+from .geodesy import FloatArray, Region, heading_of
 from .missions import Mission, slice_missions
 
 
@@ -16,7 +18,7 @@ from .missions import Mission, slice_missions
 class Plan:
     """A flight plan in the bridge frame with its ENU frame (frame.bridge_to_enu turns bridge into ENU)."""
 
-    frame: EnuFrame
+    frame: LocalFrame
     region: Region
     params: PlanParams
     waypoints: list[Waypoint]
@@ -73,7 +75,7 @@ def world_to_camera(heading_deg: float, pitch_deg: float) -> FloatArray:
     return np.stack([right, down, f])
 
 
-def make_plan(region: Region, params: PlanParams, frame: EnuFrame, *, operators: list[FloatArray] | None = None,
+def make_plan(region: Region, params: PlanParams, frame: LocalFrame, *, operators: list[FloatArray] | None = None,
               home: FloatArray | None = None) -> Plan:
     """Paths and missions for a checked region."""
     paths = capture_paths(region, params)

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
+from google.protobuf import duration_pb2
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.planner.v1 import planner_pb2 as pb
 
 from .flightpaths import ALL_SURFACES, PlanParams
 from .footprints import CAMERA_PRESETS, CameraSpec
-from .geodesy import EnuFrame, GeometryError, Region, build_region, check_lat_lon
+from .geodesy import GeometryError, Region, build_region, check_lat_lon
 
+SERVICE = "planner"
 DEFAULT_PRESET = "dji-phantom-4-pro"
 
 
@@ -44,7 +48,7 @@ def _positive_or_default(v: float, default: float, field: str) -> float:
     return v or default
 
 
-def _duration(d, default: float, field: str, has: bool) -> float:  # noqa: ANN001
+def _duration(d: duration_pb2.Duration, default: float, field: str, has: bool) -> float:
     if not has:
         return default
     s = d.seconds + d.nanos * 1e-9
@@ -53,7 +57,7 @@ def _duration(d, default: float, field: str, has: bool) -> float:  # noqa: ANN00
     return s
 
 
-def frame_of(geo: domain_pb2.BridgeGeometry) -> tuple[EnuFrame, float]:
+def frame_of(geo: domain_pb2.BridgeGeometry) -> tuple[LocalFrame, float]:
     """The ENU frame (given, or at the region's centroid heading along its longest edge) and the ground altitude."""
     if len(geo.region.vertices) < 3:
         raise GeometryError("geometry.region.vertices", "needs at least 3 vertices")
@@ -63,23 +67,16 @@ def frame_of(geo: domain_pb2.BridgeGeometry) -> tuple[EnuFrame, float]:
     if geo.HasField("georeference"):
         o = geo.georeference.origin
         check_lat_lon(np.array([[o.latitude_deg, o.longitude_deg, o.altitude_m]]), "geometry.georeference.origin")
-        return EnuFrame(o.latitude_deg, o.longitude_deg, o.altitude_m, geo.georeference.heading_deg % 360), ground
-    probe = EnuFrame(float(raw[:, 0].mean()), float(raw[:, 1].mean()), ground, 90.0)
-    enu = probe.to_enu(np.c_[raw[:, :2], np.full(len(raw), ground)])
-    edges = np.roll(enu, -1, 0) - enu
-    k = int(np.argmax(np.linalg.norm(edges[:, :2], axis=1)))
-    heading = float(np.degrees(np.arctan2(edges[k, 0], edges[k, 1])) % 360)
-    c = enu[:, :2].mean(0)
-    lat, lon, _ = probe.to_wgs84(np.array([[c[0], c[1], 0.0]]))[0]
-    return EnuFrame(float(lat), float(lon), ground, heading), ground
+        return LocalFrame(o.latitude_deg, o.longitude_deg, o.altitude_m, geo.georeference.heading_deg % 360), ground
+    return LocalFrame.along_polygon(raw, ground), ground
 
 
-def to_bridge_uv(frame: EnuFrame, llh: np.ndarray, ground: float) -> np.ndarray:
-    enu = frame.to_enu(np.c_[llh[:, :2], np.full(len(llh), ground)])
+def to_bridge_uv(frame: LocalFrame, llh: np.ndarray, ground: float) -> np.ndarray:
+    enu = frame.geodetic_to_enu(np.c_[llh[:, :2], np.full(len(llh), ground)])
     return (enu @ frame.bridge_to_enu())[:, :2]  # R^T applied to row vectors
 
 
-def region_of(geo: domain_pb2.BridgeGeometry, frame: EnuFrame, ground: float) -> Region:
+def region_of(geo: domain_pb2.BridgeGeometry, frame: LocalFrame, ground: float) -> Region:
     polys = []
     for name, items in (("piers", geo.piers), ("exclusion_zones", geo.exclusion_zones)):
         out = []
@@ -161,7 +158,7 @@ def plan_params(req: pb.PlanFlightRequest) -> PlanParams:
     )  # fmt: skip
 
 
-def stands(req: pb.PlanFlightRequest, frame: EnuFrame, ground: float, eye: float) -> tuple[list | None, np.ndarray | None]:
+def stands(req: pb.PlanFlightRequest, frame: LocalFrame, ground: float, eye: float) -> tuple[list | None, np.ndarray | None]:
     """Given operator stands and home in the bridge frame (None when to be recommended)."""
     o = req.options
     ops = None
@@ -196,3 +193,41 @@ def resolved_options(req: pb.PlanFlightRequest, p: PlanParams) -> pb.PlanFlightO
     if not o.camera.preset and not o.camera.intrinsics.width_px:
         o.camera.preset = DEFAULT_PRESET
     return o
+
+
+class PlanInputs(NamedTuple):
+    """A PlanFlight request checked and converted: parameters, the ENU frame, the region in the bridge frame,
+    and the given operator stands and home (None where the planner recommends them)."""
+
+    params: PlanParams
+    frame: LocalFrame
+    region: Region
+    operators: list[np.ndarray] | None
+    home: np.ndarray | None
+
+
+def checked(req: pb.PlanFlightRequest) -> PlanInputs:
+    """Region, parameters and frame of a request; raises GeometryError naming the field."""
+    params = plan_params(req)
+    frame, ground = frame_of(req.geometry)
+    region = region_of(req.geometry, frame, ground)
+    ops, home = stands(req, frame, ground, params.operator_eye_height_m)
+    return PlanInputs(params, frame, region, ops, home)
+
+
+@dataclass(frozen=True)
+class RepairOptions:
+    """OptimizeOptions resolved; 0 added waypoints or seconds leave the budget to repair (25% of the plan's
+    waypoints, 50% of its flight time)."""
+
+    max_iterations: int
+    max_added_waypoints: int
+    max_added_time_s: float
+    require_all: bool
+
+
+def repair_options(opt: pb.OptimizeOptions) -> RepairOptions:
+    t = opt.max_added_flight_time
+    return RepairOptions(max_iterations=opt.max_iterations or 8, max_added_waypoints=opt.max_added_waypoints,
+                         max_added_time_s=t.seconds + t.nanos * 1e-9 if opt.HasField("max_added_flight_time") else 0.0,
+                         require_all=opt.require_all_metrics_satisfactory)  # fmt: skip

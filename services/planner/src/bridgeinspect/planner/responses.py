@@ -1,4 +1,5 @@
-"""Plan -> FlightPlan, SurfaceCoverage and the plan JSON (the input format of quality-sim)."""
+"""Plan -> FlightPlan, SurfaceCoverage and the plan JSON (the input format of quality-sim); plan repair's
+result -> OptimizationResult."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ from google.protobuf import json_format
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.planner.v1 import planner_pb2 as pb
+from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qpb
 
 from .plan import Plan
+from .repair import RepairResult
 
 
 def _geo(llh: np.ndarray) -> common_pb2.GeoPoint:
@@ -20,7 +23,7 @@ def flight_plan(plan: Plan, geometry: domain_pb2.BridgeGeometry | None = None) -
     cam = plan.params.camera
     out = domain_pb2.FlightPlan(
         georeference=common_pb2.GeoReference(origin=common_pb2.GeoPoint(
-            latitude_deg=f.latitude_deg, longitude_deg=f.longitude_deg, altitude_m=f.altitude_m), heading_deg=f.heading_deg),
+            latitude_deg=f.latitude_deg, longitude_deg=f.longitude_deg, altitude_m=f.height_m), heading_deg=f.heading_deg),
         camera=common_pb2.Camera(camera_id=cam.name, preset=cam.name, make=cam.make, model_name=cam.model,
                                  intrinsics=common_pb2.CameraIntrinsics(
                                      model=common_pb2.CAMERA_MODEL_PINHOLE, width_px=cam.width_px, height_px=cam.height_px,
@@ -31,7 +34,7 @@ def flight_plan(plan: Plan, geometry: domain_pb2.BridgeGeometry | None = None) -
         out.geometry.CopyFrom(geometry)
     out.create_time.GetCurrentTime()
     enu = plan.positions_enu()
-    llh = f.to_wgs84(enu)
+    llh = f.enu_to_geodetic(enu)
     heads = plan.headings_deg()
     dwell = int(plan.params.dwell_s * 1e9)
     for i, w in enumerate(plan.waypoints):
@@ -45,8 +48,8 @@ def flight_plan(plan: Plan, geometry: domain_pb2.BridgeGeometry | None = None) -
         if w.take_photo:
             m.dwell.FromNanoseconds(dwell)
     for mi in plan.missions:
-        home = f.to_wgs84(plan.to_enu(mi.home))[0]
-        op = f.to_wgs84(plan.to_enu(np.r_[mi.operator[:2], 0.0]))[0]
+        home = f.enu_to_geodetic(plan.to_enu(mi.home))[0]
+        op = f.enu_to_geodetic(plan.to_enu(np.r_[mi.operator[:2], 0.0]))[0]
         m = out.missions.add(mission_id=mi.mission_id, surface=mi.surface, first_waypoint_index=mi.first,
                              waypoint_count=mi.count, photo_count=mi.photo_count,
                              capture_distance_m=mi.capture_distance_m, transit_distance_m=mi.transit_distance_m,
@@ -72,3 +75,26 @@ def coverage(plan: Plan) -> list[pb.SurfaceCoverage]:
 
 def plan_json(fp: domain_pb2.FlightPlan) -> dict:
     return json_format.MessageToDict(fp, preserving_proto_field_name=True)
+
+
+def summary_message(s: dict) -> qpb.EvaluationSummary:
+    """repair.table4 dict -> EvaluationSummary."""
+    out = qpb.EvaluationSummary(element_count=s["element_count"],
+                                region_of_interest_element_count=s["region_of_interest_element_count"])
+    for metric, enum in (("visibility", qpb.QUALITY_METRIC_VISIBILITY), ("resolution", qpb.QUALITY_METRIC_RESOLUTION),
+                         ("orientation", qpb.QUALITY_METRIC_ORIENTATION)):
+        m = out.metrics.add(metric=enum, element_count=s[metric]["element_count"])
+        for name, cls in (("not_met", qpb.QUALITY_CLASS_NOT_MET), ("acceptable", qpb.QUALITY_CLASS_ACCEPTABLE),
+                          ("satisfactory", qpb.QUALITY_CLASS_SATISFACTORY)):
+            m.classes.add(quality_class=cls, count=s[metric][name]["count"], percent=s[metric][name]["percent"])
+    out.all_satisfactory = all(s[m]["satisfactory"]["count"] == s[m]["element_count"] for m in ("visibility", "resolution", "orientation"))
+    return out
+
+
+def optimization_message(r: RepairResult) -> pb.OptimizationResult:
+    out = pb.OptimizationResult(iterations=r.iterations, stop_reason=r.stop_reason,
+                                summary_before=summary_message(r.summary_before),
+                                summary_after=summary_message(r.summary_after), added_waypoint_count=r.added,
+                                changed_waypoint_indices=r.changed_indices, unsatisfied_element_ids=r.unsatisfied)
+    out.added_flight_time.FromNanoseconds(int(max(r.added_time_s, 0.0) * 1e9))
+    return out

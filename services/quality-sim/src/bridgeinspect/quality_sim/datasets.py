@@ -275,7 +275,7 @@ def render_shot(shot: Shot, out: Path, *, gps_sigma: tuple[float, float] = (1.0,
     rng = np.random.default_rng(shot.settings.seed + 17)
     c = shot.pose.centre
     recorded = c + rng.normal(0, 1, 3) * [gps_sigma[0], gps_sigma[0], gps_sigma[1]]
-    lat, lon, alt = b.params.georef.enu_to_wgs84(recorded[None])[0]
+    lat, lon, alt = b.params.georef.enu_to_geodetic(recorded[None])[0]
     taken = datetime(2025, 6, 1, 10, 0, 0) + timedelta(seconds=2.0 * shot.index)
     ex = exif_bytes(camera=shot.camera, latitude=lat, longitude=lon, altitude=alt, taken=taken)
     (out / "images" / f"{name}.jpg").write_bytes(jpeg_bytes(frame.image, ex))

@@ -4,7 +4,8 @@ observing it), resolution (eq. 2, best frame) and orientation (eq. 3, best frame
 
 Per-element statistics need far fewer rays than image pixels: each frame casts a sub-sampled grid of rays
 (`ray_grid_columns` columns, rows by the aspect ratio), each ray standing for (W/cols)*(H/rows) pixels. Local
-ENU metres throughout; cameras are pinhole, world-to-camera x_cam = R x + t (OpenCV axes).
+ENU metres throughout; cameras (render.cameras.Camera) are cast as pinholes, lens distortion ignored;
+world-to-camera x_cam = R x + t (OpenCV axes).
 """
 
 from __future__ import annotations
@@ -13,12 +14,19 @@ import io
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
+
+from .render.cameras import Camera
+
+if TYPE_CHECKING:
+    from .twin.bridges import Bridge
 
 FloatArray = NDArray[np.float64]
 NOT_MET, ACCEPTABLE, SATISFACTORY, NOT_EVALUATED = 1, 2, 3, 4  # bridgeinspect.quality_sim.v1.QualityClass
@@ -57,16 +65,6 @@ class ElementModel:
         nrm = np.stack([np.bincount(self.face_element, a * n[:, k], e) for k in range(3)], 1)
         nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
         return cent, nrm, area
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
 
 
 @dataclass(frozen=True)
@@ -118,7 +116,7 @@ class Evaluation:
 
 
 # -- models ---------------------------------------------------------------------------------------------------
-def model_from_twin(bridge) -> ElementModel:  # noqa: ANN001 (twin.bridges.Bridge)
+def model_from_twin(bridge: Bridge) -> ElementModel:
     """The twin's own elements (45 for preset seed002-project1, as in seed 002)."""
     m = bridge.mesh
     ids = [e.name for e in bridge.elements]
@@ -161,7 +159,8 @@ def block_model(region_enu: FloatArray, piers_enu: list[FloatArray], *, deck_top
     return ElementModel(np.vstack(verts), np.vstack(faces), np.concatenate(fe), ids, kinds)
 
 
-def _subdivide(v: FloatArray, f: NDArray[np.int64], fe: NDArray[np.int64], max_area: float):  # noqa: ANN202
+def _subdivide(v: FloatArray, f: NDArray[np.int64], fe: NDArray[np.int64],
+               max_area: float) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64]]:
     for _ in range(24):
         t = v[f]
         area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
@@ -234,7 +233,7 @@ def split_target_count(model: ElementModel, count: int = 45, *, seed: int = 0) -
 
 
 # -- casting --------------------------------------------------------------------------------------------------
-def ray_grid(cam: Intrinsics, columns: int, full_resolution: bool) -> tuple[FloatArray, float]:
+def ray_grid(cam: Camera, columns: int, full_resolution: bool) -> tuple[FloatArray, float]:
     """Unit camera-frame ray directions (K,3) of the grid, and the pixels each ray stands for."""
     cols = cam.width if full_resolution else min(columns, cam.width)
     rows = cam.height if full_resolution else max(1, round(cols * cam.height / cam.width))
@@ -281,10 +280,11 @@ def region_mask(model: ElementModel, roi_enu: FloatArray | None, excluded: tuple
     return inside & ~ground & ~ex
 
 
-def evaluate(model: ElementModel, frames: list[Frame], cam: Intrinsics, *, thresholds: Thresholds = Thresholds(),
+def evaluate(model: ElementModel, frames: list[Frame], cam: Camera, *, thresholds: Thresholds = Thresholds(),
              min_visible_pixels: int = 500, ray_grid_columns: int = 192, full_resolution: bool = False,
              max_depth_m: float = 200.0, roi_enu: FloatArray | None = None, excluded_ids: tuple[str, ...] = (),
-             workers: int = 0, rays_per_batch: int = 2_000_000, progress=None) -> Evaluation:  # noqa: ANN001
+             workers: int = 0, rays_per_batch: int = 2_000_000,
+             progress: Callable[[int, int], None] | None = None) -> Evaluation:
     """Per-element visibility, resolution and orientation over all frames, and the Table 4 summary."""
     t0 = time.perf_counter()
     scene = o3d.t.geometry.RaycastingScene()

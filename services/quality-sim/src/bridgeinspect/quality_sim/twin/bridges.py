@@ -10,6 +10,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from bridgeinspect.core.geodesy import LocalFrame
+
 from .connections import (
     BOLT_SIZES,
     Bolt,
@@ -21,7 +23,6 @@ from .connections import (
     emit_plate,
 )
 from .defects import REBAR_DIAMETER, Defect, Surface, place_defects
-from .georef import Georeference
 from .meshing import (
     FloatArray,
     Material,
@@ -35,6 +36,8 @@ from .meshing import (
 )
 
 X, Y, Z = np.eye(3)
+# Where a twin stands unless its spec says otherwise: ground under the first abutment, bridge axis due east.
+TWIN_SITE = LocalFrame(latitude_deg=-33.8166, longitude_deg=150.8710, height_m=30.0, heading_deg=90.0)
 
 AASHTO = {
     "deck": 12,
@@ -80,7 +83,7 @@ class BridgeParams:
         ("crack", 8), ("spall", 4), ("exposed_rebar", 2), ("efflorescence", 4), ("corrosion", 5),
     )  # fmt: skip
     barrier_height: float = 0.8
-    georef: Georeference = field(default_factory=Georeference)
+    georef: LocalFrame = TWIN_SITE
 
     @property
     def length(self) -> float:
@@ -299,7 +302,7 @@ def build_bridge(params: BridgeParams | None = None, seed: int = 0) -> Bridge:
     b.mesh_surfaces(defects)
 
     # bridge frame -> ENU
-    r = p.georef.bridge_to_enu_rotation()
+    r = p.georef.bridge_to_enu()
     mesh = b.mesh.build().transformed(r, np.zeros(3))
     for s in b.surfaces:
         s.origin, s.u, s.v = r @ s.origin, r @ s.u, r @ s.v
@@ -507,7 +510,7 @@ def random_params(rng: np.random.Generator, *, family: str = "train") -> BridgeP
         pier_shape=str(rng.choice(["wall", "rectangular"] if val else ["circular", "rectangular"])),
         missing_bolt_probability=0.05,
         defect_counts=counts,
-        georef=Georeference(heading_deg=float(rng.uniform(0, 360))),
+        georef=replace(TWIN_SITE, heading_deg=float(rng.uniform(0, 360))),
     )
 
 
