@@ -5,13 +5,12 @@ stand-in operation context."""
 from __future__ import annotations
 
 import json
-import tempfile
 from functools import lru_cache
-from pathlib import Path
 
 import grpc
 import numpy as np
 import pytest
+from fake_context import Ctx
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.errors import ServiceError
@@ -29,35 +28,6 @@ from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
 SPEC = pb.TwinSpec(preset=pb.TWIN_PRESET_SEED002_PROJECT_1)
 INSPECTION = "tenants/t1/bridges/b1/inspections/i1"
-
-
-class Ctx:
-    """The parts of OperationContext a handler uses; artifacts kept in memory."""
-
-    def __init__(self, meta) -> None:  # noqa: ANN001
-        self.metadata = meta
-        self.dir = Path(tempfile.mkdtemp())
-        self.files: dict[str, tuple[str, bytes]] = {}
-        self.progress_calls: list[tuple[str, float, int, int]] = []
-
-    def work_dir(self) -> Path:
-        return self.dir
-
-    def progress(self, stage: str, percent: float, message: str = "", *, done: int = 0, total: int = 0) -> None:
-        self.progress_calls.append((stage, percent, done, total))
-
-    def check_cancelled(self) -> None:
-        pass
-
-    def put_bytes(self, data: bytes, name: str, *, role: str, media_type: str) -> common_pb2.ArtifactRef:
-        self.files[name] = (role, data)
-        return common_pb2.ArtifactRef(key=name, role=role, size_bytes=len(data), media_type=media_type)
-
-    def put_file(self, path: Path, name: str, *, role: str, media_type: str | None = None) -> common_pb2.ArtifactRef:
-        return self.put_bytes(Path(path).read_bytes(), name, role=role, media_type=media_type or "")
-
-    def put_json(self, obj: object, name: str, *, role: str) -> common_pb2.ArtifactRef:
-        return self.put_bytes(json.dumps(obj).encode(), name, role=role, media_type="application/json")
 
 
 @lru_cache(maxsize=1)

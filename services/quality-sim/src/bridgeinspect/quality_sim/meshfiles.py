@@ -17,7 +17,7 @@ def mesh_model(path: Path, *, own_elements: bool) -> ev.ElementModel:
     `own_elements` one element per connected component (the mesh's own parts)."""
     import open3d as o3d
 
-    mesh = o3d.io.read_triangle_mesh(str(path))
+    mesh = o3d.io.read_triangle_mesh(path)
     v = np.asarray(mesh.vertices, float)
     f = np.asarray(mesh.triangles, np.int64)
     if len(f) == 0:
@@ -40,5 +40,5 @@ def write_gltf(model: ev.ElementModel, colours: np.ndarray, path: Path) -> bool:
                                      o3d.utility.Vector3iVector(np.arange(len(v)).reshape(-1, 3).astype(np.int32)))
     mesh.vertex_colors = o3d.utility.Vector3dVector(np.repeat(colours, 3, axis=0).astype(float) / 255)
     mesh.compute_vertex_normals()
-    ok = o3d.io.write_triangle_mesh(str(path), mesh, write_ascii=False, print_progress=False)
+    ok = o3d.io.write_triangle_mesh(path, mesh, write_ascii=False, print_progress=False)
     return bool(ok) and path.exists() and path.stat().st_size > 0

@@ -63,6 +63,7 @@ def request_viewpoints(ctx: OperationContext, req: pb.SimulateCaptureRequest | p
             return viewpoints.plan_viewpoints(viewpoints.flight_plan_from_json(ctx.store.get_bytes(req.flight_plan_artifact.key)))
         if which is None:  # no plan given: the twin's built-in planner-style path over its first span (the contract)
             poses = girder_span_poses(bridge)
+            assert isinstance(poses, list)  # without with_groups: the poses alone
             return Viewpoints(poses, [f"default-{i:04d}" for i in range(len(poses))], None)
     else:
         which = req.WhichOneof("visibility")

@@ -170,14 +170,14 @@ def coco_categories() -> list[dict]:
     return [{"id": k + 1, "name": c} for k, c in enumerate(CLASSES)]
 
 
-def instance_counts(annotations: Iterable[tuple[str, int]]) -> list[common_pb2.ObjectClassCount]:
+def instance_counts(annotations: Iterable[tuple[str, int]]) -> list[domain_pb2.ObjectClassCount]:
     """(class name, image id) per instance -> instances and images per object class, sorted by class name."""
     per: dict[str, tuple[int, set[int]]] = {}
     for cls, image in annotations:
         n, images = per.get(cls, (0, set()))
         images.add(image)
         per[cls] = (n + 1, images)
-    return [common_pb2.ObjectClassCount(object_class=OBJECT_CLASS[c], instances=n, images=len(imgs)) for c, (n, imgs) in sorted(per.items())]
+    return [domain_pb2.ObjectClassCount(object_class=OBJECT_CLASS[c], instances=n, images=len(imgs)) for c, (n, imgs) in sorted(per.items())]
 
 
 # -- point clouds ---------------------------------------------------------------------------------------------
