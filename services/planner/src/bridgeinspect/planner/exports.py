@@ -8,6 +8,7 @@ import zipfile
 from xml.sax.saxutils import escape
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from .flightpaths import SURFACE_NAMES
 from .plan import Plan
@@ -22,7 +23,7 @@ def _llh(plan: Plan, pts: np.ndarray) -> np.ndarray:
     return plan.frame.enu_to_geodetic(plan.to_enu(pts))
 
 
-def _ring(plan: Plan, poly) -> list[list[float]]:  # noqa: ANN001
+def _ring(plan: Plan, poly: Polygon) -> list[list[float]]:
     uv = np.asarray(poly.exterior.coords)
     llh = _llh(plan, np.c_[uv, np.zeros(len(uv))])
     return [[round(float(lon), 8), round(float(lat), 8)] for lat, lon, _ in llh]
