@@ -62,7 +62,7 @@ def hole_seen(points: np.ndarray, centre: np.ndarray, axes: np.ndarray, hole_rad
 def twin_connections(bridge, points: np.ndarray, *, connection_ids: set[int] | None = None,  # noqa: ANN001
                      base: AnalysisOptions | None = None, min_points: int = 1) -> list[TwinConnection]:
     """The twin's connections as the pipeline analyses them (regions with at least ``min_points`` points)."""
-    from bridgeinspect.quality_sim.service import connection_regions
+    from bridgeinspect.quality_sim.responses import connection_regions
     from bridgeinspect.quality_sim.twin.connections import BOLT_SIZES, connection_box
 
     pts = np.asarray(points, float)

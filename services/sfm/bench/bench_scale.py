@@ -59,7 +59,7 @@ def twin_spec(spans: int, seed: int):  # noqa: ANN201
 
 def _span_poses(spans: int, seed: int) -> list[list]:
     from bridgeinspect.quality_sim.datasets import girder_span_poses
-    from bridgeinspect.quality_sim.service import twin_from
+    from bridgeinspect.quality_sim.requests import twin_from
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     bridge = twin_from(qs.TwinSource(spec=twin_spec(spans, seed)))
@@ -72,8 +72,9 @@ def _render_span(args: tuple[int, int, int, int, int, int]) -> tuple[int, int, f
     from google.protobuf import timestamp_pb2
 
     from bridgeinspect.common.v1 import domain_pb2
-    from bridgeinspect.quality_sim import service as qs_service
-    from bridgeinspect.quality_sim.service import pose_message, twin_from
+    from bridgeinspect.quality_sim import operations as qs_operations
+    from bridgeinspect.quality_sim.requests import twin_from
+    from bridgeinspect.quality_sim.responses import pose_message
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     root = capture_root(spans, seed, width, height)
@@ -89,7 +90,7 @@ def _render_span(args: tuple[int, int, int, int, int, int]) -> tuple[int, int, f
     store = LocalStore(root)
     ctx = Context(store, root / f"work{k:02d}", qs.SimulateCaptureMetadata(), f"capture/span{k:02d}/")
     t0 = time.perf_counter()
-    resp = qs_service.simulate_capture(ctx, req)
+    resp = qs_operations.simulate_capture(ctx, req)
     shutil.rmtree(root / f"work{k:02d}", ignore_errors=True)
     done.parent.mkdir(parents=True, exist_ok=True)
     tmp = done.with_suffix(".tmp")

@@ -97,7 +97,7 @@ class Context:
 
 def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
     """SimulateCapture of the default twin (its built-in girder-span path), cached; returns (store, response)."""
-    from bridgeinspect.quality_sim import service as qs_service
+    from bridgeinspect.quality_sim import operations as qs_operations
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     root = CACHE / f"simulate-capture-default-s{seed}-{width}x{height}"
@@ -109,7 +109,7 @@ def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
                                     options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
     ctx = Context(store, root / "work", qs.SimulateCaptureMetadata(), "capture/")
     t0 = time.perf_counter()
-    resp = qs_service.simulate_capture(ctx, req)
+    resp = qs_operations.simulate_capture(ctx, req)
     print(f"rendered {len(resp.images)} images in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     shutil.rmtree(root / "work", ignore_errors=True)
     done.write_bytes(resp.SerializeToString())
@@ -145,7 +145,7 @@ def camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
 
 def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False):  # noqa: ANN001, ANN201
     """The ReconstructRequest as the gateway builds it from a SimulateCapture."""
-    from bridgeinspect.quality_sim.service import twin_from
+    from bridgeinspect.quality_sim.requests import twin_from
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
