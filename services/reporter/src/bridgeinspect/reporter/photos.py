@@ -1,0 +1,189 @@
+"""Finding photographs: the camera model (OpenCV/COLMAP Brown distortion), the best views of a finding by
+resolution and angle, and the crop with the finding's box drawn (seed 002 Fig. 2, the damage photograph).
+
+Poses are world-to-camera in local ENU (x_cam = R x + t; camera x right, y down, z forward), pixels in the
+image frame of the original image.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from .elements import FloatArray
+
+MAX_ANGLE_DEG = 75.0  # a surface seen more obliquely than this shows too little of the finding
+MIN_CONTEXT_PX = 160  # smallest crop side: a bolt hole needs its neighbours around it to be recognisable
+PHOTO_SIDE_PX = 640  # longest side of a written photo
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Pinhole intrinsics with radial (k1, k2, k3) and tangential (p1, p2) distortion, pixels."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    k1: float = 0.0
+    k2: float = 0.0
+    k3: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+
+    def project(self, cam: FloatArray) -> FloatArray:
+        """Camera-frame points (N,3), z > 0, to distorted pixel coordinates (N,2)."""
+        x, y = cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2]
+        r2 = x * x + y * y
+        radial = 1 + self.k1 * r2 + self.k2 * r2**2 + self.k3 * r2**3
+        xd = x * radial + 2 * self.p1 * x * y + self.p2 * (r2 + 2 * x * x)
+        yd = y * radial + self.p1 * (r2 + 2 * y * y) + 2 * self.p2 * x * y
+        return np.stack([self.fx * xd + self.cx, self.fy * yd + self.cy], axis=1)
+
+
+COLMAP_PARAMS = {  # COLMAP model name -> names of its params in order
+    "SIMPLE_PINHOLE": ("f", "cx", "cy"), "PINHOLE": ("fx", "fy", "cx", "cy"),
+    "SIMPLE_RADIAL": ("f", "cx", "cy", "k1"), "RADIAL": ("f", "cx", "cy", "k1", "k2"),
+    "OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"),
+    "FULL_OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
+}  # fmt: skip
+
+
+def colmap_camera(model: str, params: list[float], width: int, height: int) -> CameraModel:
+    """A camera from COLMAP's model name and parameter list (sfm's cameras JSON)."""
+    names = COLMAP_PARAMS.get(model.upper())
+    if names is None:
+        raise ValueError(f"camera model {model!r} is not one of {sorted(COLMAP_PARAMS)}")
+    if len(params) < len(names):
+        raise ValueError(f"camera model {model} needs {len(names)} parameters, got {len(params)}")
+    p = dict(zip(names, (float(v) for v in params), strict=False))
+    fx = p.get("fx", p.get("f", 0.0))
+    fy = p.get("fy", p.get("f", 0.0))
+    return CameraModel(width, height, fx, fy, p["cx"], p["cy"], p.get("k1", 0.0), p.get("k2", 0.0),
+                       p.get("k3", 0.0), p.get("p1", 0.0), p.get("p2", 0.0))
+
+
+def quaternion_matrix(w: float, x: float, y: float, z: float) -> FloatArray:
+    """Rotation matrix of a (normalised) quaternion."""
+    q = np.array([w, x, y, z], float)
+    n = np.linalg.norm(q)
+    if n == 0:
+        raise ValueError("zero quaternion")
+    w, x, y, z = q / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+
+
+@dataclass(frozen=True)
+class View:
+    """One posed image."""
+
+    image_id: str
+    camera: CameraModel
+    rotation: FloatArray  # world-to-camera
+    translation: FloatArray
+
+    @property
+    def centre(self) -> FloatArray:
+        return -self.rotation.T @ self.translation
+
+    def to_camera(self, points: FloatArray) -> FloatArray:
+        return np.atleast_2d(points) @ self.rotation.T + self.translation
+
+
+@dataclass(frozen=True)
+class PhotoChoice:
+    """A view of a finding: the finding's box in the image, its resolution and viewing angle."""
+
+    image_id: str
+    box: tuple[float, float, float, float]  # x0, y0, x1, y1 pixels
+    gsd_mm_per_px: float
+    angle_deg: float
+
+    @property
+    def score(self) -> float:
+        """Effective millimetres per pixel across the surface: lower is better."""
+        return self.gsd_mm_per_px / max(np.cos(np.radians(self.angle_deg)), 0.05)
+
+
+def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View]) -> list[PhotoChoice]:
+    """Views that see the whole finding (outline points, ENU) in front of them, best first.
+
+    Resolution is the ground sampling distance at the finding's centre (depth / focal length); the angle is
+    between the surface normal and the direction to the camera (0 when the normal is unknown)."""
+    pts = np.atleast_2d(np.asarray(points, float))
+    centre = pts.mean(axis=0)
+    out = []
+    for v in views:
+        cam = v.to_camera(pts)
+        if (cam[:, 2] <= 0.05).any():
+            continue
+        uv = v.camera.project(cam)
+        x0, y0 = uv.min(axis=0)
+        x1, y1 = uv.max(axis=0)
+        if x0 < 0 or y0 < 0 or x1 > v.camera.width - 1 or y1 > v.camera.height - 1:
+            continue
+        depth = float(v.to_camera(centre[None, :])[0, 2])
+        gsd = 1e3 * depth / max(0.5 * (v.camera.fx + v.camera.fy), 1e-9)
+        angle = 0.0
+        if normal is not None and np.linalg.norm(normal) > 0:
+            to_cam = v.centre - centre
+            c = float(np.dot(to_cam, normal) / (np.linalg.norm(to_cam) * np.linalg.norm(normal)))
+            angle = float(np.degrees(np.arccos(np.clip(abs(c), -1.0, 1.0))))
+            if c < 0:  # the camera is behind the surface
+                continue
+        if angle > MAX_ANGLE_DEG:
+            continue
+        out.append(PhotoChoice(v.image_id, (float(x0), float(y0), float(x1), float(y1)), gsd, angle))
+    return sorted(out, key=lambda p: (p.score, p.image_id))
+
+
+def choose_photos(ranked: list[PhotoChoice], count: int, views: dict[str, View]) -> list[PhotoChoice]:
+    """The `count` best views, the later ones from camera positions at least 0.3 m from those chosen (two
+    frames from one hover add nothing), falling back to the next best when no such view is left."""
+    chosen: list[PhotoChoice] = []
+    for p in ranked:
+        if len(chosen) >= count:
+            break
+        c = views[p.image_id].centre
+        if all(np.linalg.norm(views[q.image_id].centre - c) >= 0.3 for q in chosen):
+            chosen.append(p)
+    for p in ranked:
+        if len(chosen) >= count:
+            break
+        if p not in chosen:
+            chosen.append(p)
+    return chosen
+
+
+def crop_photo(image: Image.Image, box: tuple[float, float, float, float], *, margin: float, label: str) -> bytes:
+    """JPEG of the image around the box (margin x box size on each side, at least MIN_CONTEXT_PX square),
+    with the box drawn and the label written in the corner."""
+    x0, y0, x1, y1 = box
+    w, h = max(x1 - x0, 4.0), max(y1 - y0, 4.0)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    half_w = half_h = max(w * (0.5 + margin), h * (0.5 + margin), MIN_CONTEXT_PX / 2)
+    left, top = int(max(cx - half_w, 0)), int(max(cy - half_h, 0))
+    right, bottom = int(min(cx + half_w, image.width)), int(min(cy + half_h, image.height))
+    crop = image.convert("RGB").crop((left, top, right, bottom))
+    side = max(crop.width, crop.height)
+    scale = min(PHOTO_SIDE_PX / side, max(1.0, 320 / side))  # big crops down to 640 px, tiny ones up to 320
+    if scale != 1.0:
+        crop = crop.resize((max(int(crop.width * scale), 1), max(int(crop.height * scale), 1)), Image.LANCZOS)
+    draw = ImageDraw.Draw(crop)
+    bx = [(x0 - left) * scale - 3, (y0 - top) * scale - 3, (x1 - left) * scale + 3, (y1 - top) * scale + 3]
+    draw.rectangle(bx, outline=(255, 40, 40), width=max(2, int(round(crop.width / 200))))
+    tw = draw.textlength(label)
+    draw.rectangle([0, 0, tw + 8, 14], fill=(0, 0, 0))
+    draw.text((4, 1), label, fill=(255, 255, 255))
+    buf = io.BytesIO()
+    crop.save(buf, format="JPEG", quality=85)
+    return buf.getvalue()
