@@ -91,6 +91,6 @@ def assemble(inp: ReportInputs, now: datetime) -> Report:
     if inp.prior is not None:
         matches, not_found = compare_findings(findings, inp.prior.findings, match_m=inp.match_m,
                                               growth_fraction=inp.growth_fraction)
-        changes = compare_conditions(state_tuples(states), inp.prior.states)
+        changes = compare_conditions(state_tuples(states), inp.prior.states, growth_fraction=inp.growth_fraction)
         report.comparison = Comparison(inp.prior.inspection, matches, not_found, changes)
     return report

@@ -13,13 +13,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .elements import FT, SQFT
+from .elements import ELEMENT_KINDS, FT, SQFT
 from .findings import INCH_MM, Finding
 
 DEFAULT_MATCH_M = 0.5
 DEFAULT_GROWTH = 0.2
 # Below these absolute changes a size is unchanged whatever the fraction (measurement resolution).
-MIN_GROWTH = {"length_m": 0.05, "width_mm": 0.1, "area_m2": 0.002, "depth_mm": 3.0}
+MIN_GROWTH = {"length_m": 0.05, "width_mm": 0.1, "area_m2": 0.002}
+# Crack widths are a few pixels across in the images, measured about twice as coarsely as lengths: a width must
+# grow WIDTH_FACTOR times the growth fraction to count.
+WIDTH_FACTOR = 2.5
+# Smallest change of an element's quantity in worse states that counts (SI: metres, square metres, each).
+QUANTITY_RESOLUTION = {"length": 0.1, "area": 0.05, "each": 0.5}
 
 
 @dataclass(frozen=True)
@@ -47,11 +52,20 @@ class Match:
 
 
 def _sizes(cls: str) -> tuple[str, ...]:
+    """Sizes whose growth marks a finding grown. Depth is left out: from photogrammetry it is too noisy to
+    tell growth from measurement error (a pin's measured depth still shows in the finding)."""
     if cls == "crack":
         return ("length_m", "width_mm")
     if cls == "missing_bolt":
         return ()
-    return ("area_m2", "length_m", "depth_mm")
+    return ("area_m2", "length_m")
+
+
+def _relative(name: str, before: float, now: float) -> float:
+    """Relative growth of a size as a linear measure (an area by its square root)."""
+    if name == "area_m2":
+        return float(np.sqrt(now / before) - 1)
+    return now / before - 1
 
 
 def compare_findings(current: list[Finding], previous: list[PriorFinding], *, match_m: float = DEFAULT_MATCH_M,
@@ -59,8 +73,10 @@ def compare_findings(current: list[Finding], previous: list[PriorFinding], *, ma
     """Per current finding id its Match, and the previous ids found in no current finding.
 
     Two findings can match when their classes agree and their centroids lie within max(match_m, half the
-    previous finding's length); a finding grew when a size rose by more than growth_fraction (and more than
-    the measurement resolution MIN_GROWTH) or its condition state worsened."""
+    previous finding's length); a finding grew when a linear size (crack length, the square root of an area,
+    the longest extent) rose by more than growth_fraction, or a crack's width by more than WIDTH_FACTOR times
+    it, and by more than the measurement resolution MIN_GROWTH. A changed condition state alone shows in the
+    element condition changes, not as growth."""
     out = {f.finding_id: Match("new") for f in current}
     used: set[int] = set()
     for cls in sorted({f.cls for f in current} | {p.cls for p in previous}):
@@ -90,10 +106,9 @@ def _judge(f: Finding, p: PriorFinding, growth_fraction: float) -> Match:
         before, now = float(getattr(p, name)), float(getattr(f, name))
         if before <= 0 or now <= 0:
             continue
-        if now - before > max(growth_fraction * before, MIN_GROWTH[name]):
+        needed = growth_fraction * (WIDTH_FACTOR if name == "width_mm" else 1.0)
+        if _relative(name, before, now) > needed and now - before > MIN_GROWTH[name]:
             grown[name] = (before, now)
-    if p.condition_state and f.condition_state > p.condition_state:
-        grown["condition_state"] = (float(p.condition_state), float(f.condition_state))
     return Match("grown" if grown else "unchanged", p.finding_id, grown)
 
 
@@ -103,16 +118,12 @@ def growth_text(growth: dict[str, tuple[float, float]], *, us: bool) -> str:
     for name, (before, now) in growth.items():
         pct = f" (+{100 * (now - before) / before:.0f} %)" if before > 0 else ""
         delta = now - before
-        if name == "condition_state":
-            parts.append(f"CS{int(before)} -> CS{int(now)}")
-        elif name == "length_m":
+        if name == "length_m":
             parts.append(f"length +{delta / FT:.2f} ft{pct}" if us else f"length +{delta:.2f} m{pct}")
         elif name == "width_mm":
             parts.append(f"width +{delta / INCH_MM:.3f} in{pct}" if us else f"width +{delta:.2f} mm{pct}")
         elif name == "area_m2":
             parts.append(f"area +{delta / SQFT:.2f} ft2{pct}" if us else f"area +{delta:.3f} m2{pct}")
-        elif name == "depth_mm":
-            parts.append(f"depth +{delta / INCH_MM:.2f} in{pct}" if us else f"depth +{delta:.0f} mm{pct}")
     return ", ".join(parts)
 
 
@@ -127,21 +138,29 @@ class ConditionChange:
     previous_soundness: int
     soundness: int
 
+    growth_fraction: float = DEFAULT_GROWTH
+
     @property
     def worsened(self) -> bool:
-        """True when quantity moved to worse states (more in CS3+CS4, or in CS2-4) or the soundness rose."""
-        worse = any(sum(self.current[k:]) > sum(self.previous[k:]) + 1e-6 * max(sum(self.current), 1.0)
-                    for k in (1, 2, 3))
-        return worse or self.soundness > self.previous_soundness
+        """True when the quantity in CS2-CS4, CS3-CS4 or CS4 rose by more than growth_fraction of what it was
+        (and more than the measurement resolution of the element's unit), or the soundness level rose."""
+        resolution = QUANTITY_RESOLUTION[ELEMENT_KINDS.get(self.number, ELEMENT_KINDS[0]).measure]
+        for k in (1, 2, 3):
+            before, now = sum(self.previous[k:]), sum(self.current[k:])
+            if now - before > max(self.growth_fraction * before, resolution):
+                return True
+        return self.soundness > self.previous_soundness
 
 
 def compare_conditions(current: dict[str, tuple[int, tuple[float, ...], int]],
-                       previous: dict[str, tuple[int, tuple[float, ...], int]]) -> list[ConditionChange]:
+                       previous: dict[str, tuple[int, tuple[float, ...], int]], *,
+                       growth_fraction: float = DEFAULT_GROWTH) -> list[ConditionChange]:
     """Per element id (number, quantities per state, soundness) now and before, one change per element."""
     zero = (0.0, 0.0, 0.0, 0.0)
     out = []
     for eid in sorted(set(current) | set(previous)):
         n_now, q_now, s_now = current.get(eid, (0, zero, 0))
         n_before, q_before, s_before = previous.get(eid, (n_now, zero, 0))
-        out.append(ConditionChange(eid, n_now or n_before, tuple(q_before), tuple(q_now), s_before, s_now))
+        out.append(ConditionChange(eid, n_now or n_before, tuple(q_before), tuple(q_now), s_before, s_now,
+                                   growth_fraction))
     return out
