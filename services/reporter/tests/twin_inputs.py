@@ -148,3 +148,44 @@ def second_inspection(seed: int = 0, *, growth: float = 1.45, new_seed: int = 7)
         d.surface = eligible[d.surface]
     bridge.defects.extend(added)
     return ground_truth_document(bridge), grown, {d.id for d in added}
+
+
+def twin_photos(doc: dict, targets: list[np.ndarray], normals: list[np.ndarray], *, width: int = 640,
+                distances: tuple[float, ...] = (2.0, 3.5)) -> tuple[common_pb2.Camera, list[tuple[common_pb2.ImageView, bytes]]]:
+    """Images of the twin rendered by quality-sim, looking at each target along its surface normal from each
+    distance (the second view 20 degrees off the normal): the camera and per image its view (pose set,
+    image artifact left for the caller) and JPEG bytes."""
+    from scipy.spatial.transform import Rotation
+
+    from bridgeinspect.quality_sim.render.cameras import camera_from_preset, look_at
+    from bridgeinspect.quality_sim.render.exif import jpeg_bytes
+    from bridgeinspect.quality_sim.render.raycaster import RenderSettings
+
+    cam = camera_from_preset("phantom4pro", width=width)
+    renderer = _renderer()
+    settings = RenderSettings(shadows=False, sky_visibility=False, antialias=False, depth=False, exposure_ev=0.0)
+    camera = common_pb2.Camera(camera_id="cam-0", intrinsics=common_pb2.CameraIntrinsics(
+        model=common_pb2.CAMERA_MODEL_OPENCV, width_px=cam.width, height_px=cam.height, fx_px=cam.fx, fy_px=cam.fy,
+        cx_px=cam.cx, cy_px=cam.cy, k1=cam.k1, k2=cam.k2, p1=cam.p1, p2=cam.p2, k3=cam.k3))
+    out = []
+    for k, (c, n) in enumerate(zip(targets, normals, strict=True)):
+        n = n / np.linalg.norm(n)
+        side = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        side /= np.linalg.norm(side)
+        for j, dist in enumerate(distances):
+            direction = n if j == 0 else np.cos(np.radians(20)) * n + np.sin(np.radians(20)) * side
+            pose = look_at(c + dist * direction, c)
+            frame = renderer.render(cam, pose, settings)
+            qx, qy, qz, qw = Rotation.from_matrix(pose.R).as_quat()
+            centre = pose.centre
+            view = common_pb2.ImageView(image_id=f"IMG_{k:03d}_{j}", camera_id="cam-0", pose=common_pb2.CameraPose(
+                rotation=common_pb2.Quaternion(w=qw, x=qx, y=qy, z=qz), translation=vec(pose.t), centre_enu=vec(centre)))
+            out.append((view, jpeg_bytes(frame.image, b"")))
+    return camera, out
+
+
+@lru_cache(maxsize=1)
+def _renderer():
+    from bridgeinspect.quality_sim.render.raycaster import Renderer
+
+    return Renderer(twin(0))

@@ -3,7 +3,7 @@ soundness, FHWA totals (US customary), counts per class and the comparison with 
 
 from __future__ import annotations
 
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.reporter.v1 import reporter_pb2 as pb
 
 from .comparison import growth_text
@@ -76,8 +76,8 @@ def element_totals(r: Report) -> list[pb.ElementCondition]:
     return list(out.values())
 
 
-def counts(r: Report) -> list[common_pb2.ObjectClassCount]:
-    return [common_pb2.ObjectClassCount(object_class=CLASS_ENUM[c], instances=n) for c, n in sorted(r.counts().items())]
+def counts(r: Report) -> list[domain_pb2.ObjectClassCount]:
+    return [domain_pb2.ObjectClassCount(object_class=CLASS_ENUM[c], instances=n) for c, n in sorted(r.counts().items())]
 
 
 def comparison(r: Report, record_ref: common_pb2.ArtifactRef | None) -> pb.InspectionComparison | None:
