@@ -8,7 +8,6 @@ draws the page images, renders each format and writes the report record last. Co
 
 from __future__ import annotations
 
-import io
 import json
 import shutil
 from datetime import UTC, datetime
@@ -16,7 +15,6 @@ from datetime import UTC, datetime
 import grpc
 import numpy as np
 from google.longrunning import operations_proto_pb2 as lro
-from PIL import Image
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import bad_field, not_found
@@ -31,17 +29,17 @@ from bridgeinspect.reporter.v1 import reporter_pb2_grpc
 
 from . import fhwa, requests, responses
 from .assemble import Prior, ReportInputs, assemble
-from .document import Report, ReportImage, ReportPhoto, read_record, to_record
+from .document import Report, ReportImage, read_record, to_record
 from .elements import Inventory
 from .html import render_html
 from .pdf import render_pdf
-from .photos import CameraModel, View, choose_photos, colmap_camera, crop_photo, quaternion_matrix, rank_views
+from .photo_set import PhotoPlan, cut_photos, plan_photos
+from .photos import CameraModel, View, colmap_camera, quaternion_matrix
 from .views import annotate_orthoview, schematic_views
 from .xlsx import render_xlsx
 
 SERVICE = "reporter"
 RECORD_NAME = "report_record.json"
-IMAGE_CACHE = 12  # decoded source images kept while cropping (photos are cropped in image order)
 
 
 class ReporterServicer(reporter_pb2_grpc.ReporterServiceServicer):
@@ -138,39 +136,24 @@ def _views(req: pb.BuildReportRequest, cams: dict | None) -> tuple[list[View], d
 def _photos(ctx: OperationContext, report: Report, views: list[View], refs: dict[str, common_pb2.ArtifactRef],
             count: int, margin: float) -> dict[str, list[common_pb2.ArtifactRef]]:
     meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
-    by_id = {v.image_id: v for v in views if v.image_id in refs}
-    usable = list(by_id.values())
-    plans: list[tuple[str, int, object]] = []
-    for f in report.findings:
-        pts = f.outline if len(f.outline) else f.position[None, :]
-        candidates = [by_id[i] for i in f.image_ids if i in by_id] or usable
-        for k, choice in enumerate(choose_photos(rank_views(pts, f.normal, candidates), count, by_id)):
-            plans.append((f.finding_id, k, choice))
-    cache: dict[str, Image.Image] = {}
-    out: dict[str, list[common_pb2.ArtifactRef]] = {}
-    total = max(len(plans), 1)
-    for n, (fid, k, choice) in enumerate(sorted(plans, key=lambda p: (p[2].image_id, p[0], p[1]))):  # type: ignore[attr-defined]
-        if choice.image_id not in cache:  # type: ignore[attr-defined]
-            if len(cache) >= IMAGE_CACHE:
-                cache.pop(next(iter(cache)))
-            ref = refs[choice.image_id]  # type: ignore[attr-defined]
-            try:
-                cache[choice.image_id] = Image.open(io.BytesIO(ctx.store.get_bytes(ref.key)))  # type: ignore[attr-defined]
-            except ArtifactNotFound:
-                raise bad_field("cameras.images", f"image artifact {ref.key!r} not found in the store",
-                                service=SERVICE) from None
-        jpeg = crop_photo(cache[choice.image_id], choice.box, margin=margin, label=f"{fid} {choice.image_id}")  # type: ignore[attr-defined]
-        report.photos.setdefault(fid, []).append(ReportPhoto(choice.image_id, jpeg, choice.gsd_mm_per_px,  # type: ignore[attr-defined]
-                                                             choice.angle_deg))  # type: ignore[attr-defined]
-        out.setdefault(fid, []).append(ctx.put_bytes(jpeg, f"photos/{fid}-{k + 1}.jpg", role="report_photo",
-                                                     media_type="image/jpeg"))
-        meta.findings_done = len(out)
-        ctx.progress("photos", 20 + 30 * (n + 1) / total, f"{fid}: photo {k + 1} from {choice.image_id}",  # type: ignore[attr-defined]
-                     done=n + 1, total=len(plans))
-    for fid in out:  # photo order within a finding: best first
-        pairs = sorted(zip(report.photos[fid], out[fid], strict=True), key=lambda p: p[1].key)
-        report.photos[fid], out[fid] = [p[0] for p in pairs], [p[1] for p in pairs]
-    return out
+    plans = plan_photos(report, [v for v in views if v.image_id in refs], count)
+
+    def fetch(image_id: str) -> bytes:
+        try:
+            return ctx.store.get_bytes(refs[image_id].key)
+        except ArtifactNotFound:
+            raise bad_field("cameras.images", f"image artifact {refs[image_id].key!r} not found in the store",
+                            service=SERVICE) from None
+
+    def put(name: str, data: bytes) -> common_pb2.ArtifactRef:
+        return ctx.put_bytes(data, name, role="report_photo", media_type="image/jpeg")
+
+    def progress(done: int, total: int, p: PhotoPlan) -> None:
+        meta.findings_done = len(report.photos) + 1
+        ctx.progress("photos", 20 + 30 * done / total, f"{p.finding_id}: photo {p.rank + 1} from {p.choice.image_id}",
+                     done=done, total=total)
+
+    return cut_photos(report, plans, fetch=fetch, put=put, margin=margin, progress=progress)  # type: ignore[return-value]
 
 
 def _page_images(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, inventory: Inventory,
