@@ -39,9 +39,9 @@ from bridgeinspect.reporter.assemble import Prior, ReportInputs, assemble  # noq
 from bridgeinspect.reporter.document import ReportImage, read_record, to_record  # noqa: E402
 from bridgeinspect.reporter.elements import Inventory  # noqa: E402
 from bridgeinspect.reporter.html import render_html  # noqa: E402
+from bridgeinspect.reporter.pdf import render_pdf  # noqa: E402
 from bridgeinspect.reporter.photo_set import cut_photos, plan_photos  # noqa: E402
 from bridgeinspect.reporter.photos import CameraModel, View  # noqa: E402
-from bridgeinspect.reporter.pdf import render_pdf  # noqa: E402
 from bridgeinspect.reporter.views import schematic_views  # noqa: E402
 from bridgeinspect.reporter.xlsx import render_xlsx  # noqa: E402
 

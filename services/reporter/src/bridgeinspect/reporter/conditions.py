@@ -205,7 +205,8 @@ def element_states(inventory: Inventory, findings: list[Finding], limits: CrackL
             per = [0.0] * 4
         worst = max((s for items in tagged.values() for s, _ in items), default=1)
         out.append(ElementState(e, total, per, [defects[n] for n in sorted(defects)], soundness(worst)))
-    return out
+    # report order: by span (whole-bridge members last), national elements by number, agency elements after
+    return sorted(out, key=lambda s: (s.element.span or 99, s.element.number == 0, s.element.number, s.element.name))
 
 
 def connection_extents(inventory: Inventory) -> dict[str, tuple[float, float]]:

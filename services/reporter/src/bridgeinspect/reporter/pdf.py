@@ -199,7 +199,7 @@ def _findings_list(r: Report) -> list:
         rows.append([fid, _p(CLASS_NAMES.get(f.cls, f.cls)), _p(r.element_name(f.element_id)),
                      (e.element.span if e else 0) or "-", _p(pos), _p(r.size(f)), f"CS{f.condition_state}",
                      f"{f.confidence:.2f}" + ("*" if f.reviewed_by else ""), _p(change)])
-    w = [0.55, 0.75, 1.25, 0.35, 1.05, 1.6, 0.35, 0.45, 0.85]
+    w = [0.55, 0.95, 1.2, 0.35, 1.05, 1.55, 0.35, 0.45, 0.75]
     return [Paragraph("Findings", S["h1"]),
             _p("Positions in WGS84; * reviewed by an inspector (pin). Finding ids link to the 3D viewer.", "small"),
             Spacer(1, 4), _table(rows, [x * BODY_W / sum(w) for x in w])]
@@ -215,8 +215,8 @@ def _photo_form(r: Report) -> list:
         prev = "-" if m is None else (f"{m.change}, previously {m.previous_id}" if m.previous_id else m.change)
         info = [["Photo #", ", ".join(p.image_id for p in r.photos.get(f.finding_id, [])) or "no photo",
                  "Span #", (e.element.span if e else 0) or "-"],
-                ["Member name", r.element_name(f.element_id), "Element #",
-                 f"{e.element.number if e else '-'} / {r.defect_number(f) or '-'}"],
+                ["Member name", r.element_name(f.element_id), "Element # / defect #",
+                 f"{(e.element.number if e else 0) or 'agency'} / {r.defect_number(f) or '-'}"],
                 ["Damage type", CLASS_NAMES.get(f.cls, f.cls), "Damage level", f"CS{f.condition_state}"],
                 ["Size", r.size(f), "Previous damage level", prev],
                 ["Memo", f.note or "-", "Finding", f.finding_id + (f" (reviewed by {f.reviewed_by})" if f.reviewed_by else "")]]

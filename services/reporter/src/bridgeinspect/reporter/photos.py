@@ -114,35 +114,56 @@ class PhotoChoice:
         return self.gsd_mm_per_px / max(np.cos(np.radians(self.angle_deg)), 0.05)
 
 
-def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View]) -> list[PhotoChoice]:
+@dataclass(frozen=True)
+class ViewArrays:
+    """Views stacked for ranking every view of a finding at once (rotations, translations, intrinsics)."""
+
+    image_ids: tuple[str, ...]
+    rotation: FloatArray  # (V,3,3)
+    translation: FloatArray  # (V,3)
+    centre: FloatArray  # (V,3)
+    intrinsics: FloatArray  # (V,11): width, height, fx, fy, cx, cy, k1, k2, k3, p1, p2
+
+    @classmethod
+    def of(cls, views: list[View]) -> ViewArrays:
+        k = [[c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.k3, c.p1, c.p2] for c in (v.camera for v in views)]
+        return cls(tuple(v.image_id for v in views), np.array([v.rotation for v in views], float).reshape(-1, 3, 3),
+                   np.array([v.translation for v in views], float).reshape(-1, 3),
+                   np.array([v.centre for v in views], float).reshape(-1, 3), np.array(k, float).reshape(-1, 11))
+
+
+def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View] | ViewArrays) -> list[PhotoChoice]:
     """Views that see the whole finding (outline points, ENU) in front of them, best first.
 
     Resolution is the ground sampling distance at the finding's centre (depth / focal length); the angle is
     between the surface normal and the direction to the camera (0 when the normal is unknown)."""
+    va = views if isinstance(views, ViewArrays) else ViewArrays.of(views)
+    if not va.image_ids:
+        return []
     pts = np.atleast_2d(np.asarray(points, float))
     centre = pts.mean(axis=0)
-    out = []
-    for v in views:
-        cam = v.to_camera(pts)
-        if (cam[:, 2] <= 0.05).any():
-            continue
-        uv = v.camera.project(cam)
-        x0, y0 = uv.min(axis=0)
-        x1, y1 = uv.max(axis=0)
-        if x0 < 0 or y0 < 0 or x1 > v.camera.width - 1 or y1 > v.camera.height - 1:
-            continue
-        depth = float(v.to_camera(centre[None, :])[0, 2])
-        gsd = 1e3 * depth / max(0.5 * (v.camera.fx + v.camera.fy), 1e-9)
-        angle = 0.0
-        if normal is not None and np.linalg.norm(normal) > 0:
-            to_cam = v.centre - centre
-            c = float(np.dot(to_cam, normal) / (np.linalg.norm(to_cam) * np.linalg.norm(normal)))
-            angle = float(np.degrees(np.arccos(np.clip(abs(c), -1.0, 1.0))))
-            if c < 0:  # the camera is behind the surface
-                continue
-        if angle > MAX_ANGLE_DEG:
-            continue
-        out.append(PhotoChoice(v.image_id, (float(x0), float(y0), float(x1), float(y1)), gsd, angle))
+    cam = np.einsum("vij,pj->vpi", va.rotation, pts) + va.translation[:, None, :]  # (V,P,3)
+    ok = (cam[:, :, 2] > 0.05).all(axis=1)
+    w, h, fx, fy, cx, cy, k1, k2, k3, p1, p2 = (va.intrinsics[:, i:i + 1] for i in range(11))
+    z = np.where(cam[:, :, 2] > 0.05, cam[:, :, 2], 1.0)
+    x, y = cam[:, :, 0] / z, cam[:, :, 1] / z
+    r2 = x * x + y * y
+    radial = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
+    u = fx * (x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)) + cx
+    v = fy * (y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y) + cy
+    x0, x1, y0, y1 = u.min(axis=1), u.max(axis=1), v.min(axis=1), v.max(axis=1)
+    ok &= (x0 >= 0) & (y0 >= 0) & (x1 <= w[:, 0] - 1) & (y1 <= h[:, 0] - 1)
+    depth = (va.rotation @ centre)[:, 2] + va.translation[:, 2]
+    gsd = 1e3 * depth / np.maximum(0.5 * (fx[:, 0] + fy[:, 0]), 1e-9)
+    angle = np.zeros(len(va.image_ids))
+    if normal is not None and np.linalg.norm(normal) > 0:
+        to_cam = va.centre - centre
+        c = to_cam @ normal / (np.linalg.norm(to_cam, axis=1) * np.linalg.norm(normal))
+        angle = np.degrees(np.arccos(np.clip(np.abs(c), 0.0, 1.0)))
+        ok &= c >= 0  # a camera behind the surface sees its back
+    ok &= angle <= MAX_ANGLE_DEG
+    out = [PhotoChoice(va.image_ids[i], (float(x0[i]), float(y0[i]), float(x1[i]), float(y1[i])), float(gsd[i]),
+                       float(angle[i])) for i in np.flatnonzero(ok)]
     return sorted(out, key=lambda p: (p.score, p.image_id))
 
 

@@ -71,20 +71,24 @@ def _frame(axis: FloatArray) -> FloatArray:
 
 def schematic_views(inventory: Inventory, findings: list[Finding], axis: FloatArray) -> list[tuple[str, bytes]]:
     """A plan (looking down, deck outline, girders and substructure below it) and an elevation (looking
-    across), drawn from the element boxes, each finding a marker with its id; titles and PNGs."""
+    across), drawn from the element boxes, each finding a marker with its number (F-012 as 012); titles and
+    PNGs. The across and up axes are stretched to fill the page width."""
     frame = _frame(axis)
     out = []
     for title, (i, j), keep in (
         ("Framing plan, looking down (schematic from element bounds)", (0, 1), lambda e: e.type != "barrier"),
         ("Elevation, looking across the bridge (schematic from element bounds)", (0, 2), lambda e: True),
     ):
-        fig, ax = plt.subplots(figsize=(10.5, 4.2), dpi=150)
+        fig, ax = plt.subplots(figsize=(11, 3.6), dpi=150)
+        lo_all, hi_all = np.full(2, np.inf), np.full(2, -np.inf)
         for e in inventory.elements:
             if not e.has_geometry or not keep(e):
                 continue
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
             pts = (e.centre + (corners * e.half) @ e.axes.T) @ frame.T
             lo, hi = pts.min(axis=0), pts.max(axis=0)
+            lo_all = np.minimum(lo_all, [lo[i], lo[j]])
+            hi_all = np.maximum(hi_all, [hi[i], hi[j]])
             rect = [(lo[i], lo[j]), (hi[i], lo[j]), (hi[i], hi[j]), (lo[i], hi[j])]
             face = "#e8e8e8" if e.type == "deck" else "none"
             ax.add_patch(PolygonPatch(rect, closed=True, facecolor=face, edgecolor="#888888", linewidth=0.5))
@@ -96,12 +100,14 @@ def schematic_views(inventory: Inventory, findings: list[Finding], axis: FloatAr
             seen.add(f.cls)
             ax.plot(p[i], p[j], "o", color=colour, markersize=5, markeredgecolor="k", markeredgewidth=0.4,
                     label=label)
-            ax.annotate(f.finding_id, (p[i], p[j]), xytext=(3, 3), textcoords="offset points", fontsize=5,
-                        color=colour)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.autoscale_view()
+            ax.annotate(f.finding_id.removeprefix("F-"), (p[i], p[j]), xytext=(3, 3), textcoords="offset points",
+                        fontsize=6, color=colour)
+        if np.isfinite(lo_all).all():  # the structure's extent; across and up stretched to be readable
+            pad = 0.04 * (hi_all - lo_all) + 0.3
+            ax.set_xlim(lo_all[0] - pad[0], hi_all[0] + pad[0])
+            ax.set_ylim(lo_all[1] - pad[1], hi_all[1] + pad[1] + 0.25 * (hi_all[1] - lo_all[1]))
         ax.set_xlabel("along the bridge axis, m")
-        ax.set_ylabel("across, m" if j == 1 else "height, m")
+        ax.set_ylabel("across, m (not to scale)" if j == 1 else "height, m (not to scale)")
         ax.set_title(title, fontsize=9)
         ax.grid(True, linewidth=0.3, alpha=0.5)
         if seen:
