@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 from collections.abc import Callable
 
+from reportlab import rl_config
 from reportlab.lib import colors
 from reportlab.lib.enums import TA_CENTER
 from reportlab.lib.pagesizes import letter
@@ -322,6 +323,8 @@ def _appendix(r: Report) -> list:
 
 def render_pdf(r: Report, progress: Callable[[str], None] | None = None) -> tuple[bytes, int]:
     """The PDF and its page count."""
+    # Binary image streams: reportlab's pure-Python ASCII85 encoding of the photos took most of the build time.
+    rl_config.useA85 = 0
     buf = io.BytesIO()
     footer = f"{r.bridge.get('bridge_id')} - {r.bridge.get('name') or ''} - {r.inspection_info.get('time_text')}"
     doc = SimpleDocTemplate(buf, pagesize=letter, leftMargin=MARGIN, rightMargin=MARGIN, topMargin=MARGIN,
