@@ -227,6 +227,8 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
         if p.finding_ref and p.finding_ref not in ids:
             raise bad_field(f"pins[{i}].finding_ref", f"{p.finding_ref!r} names no finding", service=SERVICE)
     inventory = Inventory(elements or requests.derived_elements(findings))
+    warnings = [] if elements else ["no element inventory was given: the members the findings name are counted "
+                                    "each, without AASHTO numbers; FHWA totals need elements"]
     frame, heading = _frame(req, files["geo"], cams)  # type: ignore[arg-type]
     axis = np.array([np.sin(np.radians(heading)), np.cos(np.radians(heading)), 0.0]) if heading is not None else (
         next((e.axis for e in inventory.members if e.type == "deck" and e.has_geometry), np.array([1.0, 0.0, 0.0])))
@@ -238,7 +240,7 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
         us=opts.us, min_confidence=opts.min_confidence, to_wgs84=frame.enu_to_geodetic if frame else None,
         frame_origin=(frame.latitude_deg, frame.longitude_deg, frame.height_m) if frame else None, axis=axis,
         viewer_base_url=opts.viewer_base_url, prior=prior, match_m=opts.match_m,
-        growth_fraction=opts.growth_fraction, appendix=files["appendix"],  # type: ignore[arg-type]
+        growth_fraction=opts.growth_fraction, appendix=files["appendix"], warnings=warnings,  # type: ignore[arg-type]
     ), datetime.now(UTC))  # fmt: skip
     meta.findings_total = len(report.findings)
     views, refs = _views(req, cams)
