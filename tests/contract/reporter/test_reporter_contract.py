@@ -237,3 +237,12 @@ def test_bad_input_named_and_nothing_written(start_service, channel_to, store) -
     assert op.HasField("error") and op.error.code == grpc.StatusCode.INVALID_ARGUMENT.value[0]
     assert "result_files[0]" in op.error.message
     assert not [k for k in store.list(f"{FIRST}/reporter/")], "a failed report left outputs"
+
+    # Uploaded photos of a bridge without a twin: no inventory, no cameras; the members the findings name.
+    req = pb.BuildReportRequest(inspection=FIRST, bridge=pb.BridgeInfo(bridge_id="UPLOADED-1"),
+                                defects=ti.reported_defects(doc, 3, false_detections=0)[:5],
+                                options=pb.BuildReportOptions(formats=[pb.REPORT_FORMAT_PDF, pb.REPORT_FORMAT_JSON]))
+    resp = _response(harness.follow(channel, _start(channel, req), timeout_s=120))
+    assert len(resp.findings) == 5 and resp.page_count > 0
+    assert any("no element inventory" in w for w in resp.warnings) and any("no cameras" in w for w in resp.warnings)
+    assert {e.element_id for e in resp.elements} == {d.element_id for d in req.defects}
