@@ -13,7 +13,7 @@ from bridgeinspect.reporter import fhwa, requests
 from bridgeinspect.reporter.assemble import Prior, ReportInputs, assemble
 from bridgeinspect.reporter.document import read_record, to_record
 from bridgeinspect.reporter.elements import Inventory
-from bridgeinspect.reporter.twin_truth import true_states
+from bridgeinspect.reporter.twin_truth import compare_with_truth, true_states
 
 INSPECTION = "tenants/acme/bridges/br-1/inspections/in-1"
 
@@ -30,16 +30,7 @@ def _report(doc: dict, seed: int, prior: Prior | None = None, inspection: str = 
 def condition_table(doc: dict, seed: int) -> list[dict]:
     """Reported vs true quantities per member: the acceptance table (bench prints it)."""
     report = _report(doc, seed)
-    truth = {s.element.element_id: s for s in true_states(doc)}
-    rows = []
-    for s in report.states:
-        t = truth[s.element.element_id]
-        rows.append({"element_id": s.element.element_id, "name": s.element.name, "number": s.element.number,
-                     "measure": s.element.kind.measure, "total": s.total, "reported": list(s.per_state),
-                     "true": list(t.per_state),
-                     "worst_error_fraction": max(abs(a - b) for a, b in zip(s.per_state, t.per_state, strict=True))
-                     / max(s.total, 1e-9)})
-    return rows
+    return compare_with_truth({s.element.element_id: list(s.per_state) for s in report.states}, doc)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -48,6 +39,8 @@ def test_condition_states_within_ten_percent_of_the_truth(seed: int) -> None:
     rows = condition_table(doc, seed)
     truth = {s.element.element_id: s for s in true_states(doc)}
     assert len(rows) == len(truth) > 50
+    report = _report(doc, seed)
+    assert {s.element.element_id for s in report.states} == set(truth)
     for r in rows:
         assert abs(sum(r["reported"]) - r["total"]) < 1e-6 * max(r["total"], 1), r  # CS1+..+CS4 = total
         assert r["worst_error_fraction"] <= 0.10, r

@@ -49,3 +49,18 @@ def true_states(doc: dict, limits: CrackLimits | None = None) -> list[ElementSta
     findings = true_findings(doc)
     place_on_members(findings, inventory)
     return element_states(inventory, findings, limits or CrackLimits())
+
+
+def compare_with_truth(reported: dict[str, list[float]], doc: dict, limits: CrackLimits | None = None) -> list[dict]:
+    """Reported quantities per state (element id -> four SI quantities, e.g. a metric BuildReportResponse's
+    elements) against the twin's true ones: one row per member with the worst error as a fraction of its total.
+    A member the report leaves out counts as reported all in CS1."""
+    rows = []
+    for t in true_states(doc, limits):
+        eid = t.element.element_id
+        rep = list(reported.get(eid, [t.total, 0.0, 0.0, 0.0]))
+        err = max(abs(a - b) for a, b in zip(rep, t.per_state, strict=True)) / max(t.total, 1e-9)
+        rows.append({"element_id": eid, "name": t.element.name, "number": t.element.number,
+                     "measure": t.element.kind.measure, "total": t.total, "reported": rep, "true": list(t.per_state),
+                     "worst_error_fraction": err})
+    return rows
