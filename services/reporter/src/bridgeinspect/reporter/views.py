@@ -79,7 +79,7 @@ def schematic_views(inventory: Inventory, findings: list[Finding], axis: FloatAr
         ("Framing plan, looking down (schematic from element bounds)", (0, 1), lambda e: e.type != "barrier"),
         ("Elevation, looking across the bridge (schematic from element bounds)", (0, 2), lambda e: True),
     ):
-        fig, ax = plt.subplots(figsize=(11, 3.6), dpi=150)
+        fig, ax = plt.subplots(figsize=(11, 3.6), dpi=130)
         lo_all, hi_all = np.full(2, np.inf), np.full(2, -np.inf)
         for e in inventory.elements:
             if not e.has_geometry or not keep(e):
@@ -92,16 +92,15 @@ def schematic_views(inventory: Inventory, findings: list[Finding], axis: FloatAr
             rect = [(lo[i], lo[j]), (hi[i], lo[j]), (hi[i], hi[j]), (lo[i], hi[j])]
             face = "#e8e8e8" if e.type == "deck" else "none"
             ax.add_patch(PolygonPatch(rect, closed=True, facecolor=face, edgecolor="#888888", linewidth=0.5))
-        seen: set[str] = set()
-        for f in findings:
-            p = f.position @ frame.T
-            colour = COLOURS.get(f.cls, "k")
-            label = f.cls.replace("_", " ") if f.cls not in seen else None
-            seen.add(f.cls)
-            ax.plot(p[i], p[j], "o", color=colour, markersize=5, markeredgecolor="k", markeredgewidth=0.4,
-                    label=label)
-            ax.annotate(f.finding_id.removeprefix("F-"), (p[i], p[j]), xytext=(3, 3), textcoords="offset points",
-                        fontsize=6, color=colour)
+        seen = sorted({f.cls for f in findings}, key=list(COLOURS).index)
+        for cls in seen:  # one scatter per class and plain text labels: a 500-finding view in seconds
+            mine = [f for f in findings if f.cls == cls]
+            p = np.array([f.position for f in mine]) @ frame.T
+            colour = COLOURS.get(cls, "k")
+            ax.scatter(p[:, i], p[:, j], s=16, color=colour, edgecolors="k", linewidths=0.4, label=cls.replace("_", " "),
+                       zorder=3)
+            for f, q in zip(mine, p, strict=True):
+                ax.text(q[i], q[j], " " + f.finding_id.removeprefix("F-"), fontsize=6, color=colour, va="bottom")
         if np.isfinite(lo_all).all():  # the structure's extent; across and up stretched to be readable
             pad = 0.04 * (hi_all - lo_all) + 0.3
             ax.set_xlim(lo_all[0] - pad[0], hi_all[0] + pad[0])
@@ -113,7 +112,8 @@ def schematic_views(inventory: Inventory, findings: list[Finding], axis: FloatAr
         if seen:
             ax.legend(fontsize=6, loc="upper right", ncols=min(len(seen), 6), framealpha=0.8)
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", bbox_inches="tight")
+        fig.tight_layout()
+        fig.savefig(buf, format="png")
         plt.close(fig)
         out.append((title, buf.getvalue()))
     return out
