@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
+from typing import Any
 from urllib.parse import urlencode
 
 import numpy as np
@@ -34,8 +35,8 @@ class ReportInputs:
     """Everything the report is built from, as library values."""
 
     inspection: str
-    bridge: dict[str, object]
-    inspection_info: dict[str, object]
+    bridge: dict[str, Any]
+    inspection_info: dict[str, Any]
     inventory: Inventory
     findings: list[Finding]
     pins: list[PinEdit] = field(default_factory=list)

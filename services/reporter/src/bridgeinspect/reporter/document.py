@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from datetime import datetime
+from typing import Any
 
 import numpy as np
 
@@ -56,8 +57,8 @@ class Report:
     """Everything a report shows."""
 
     inspection: str
-    bridge: dict[str, object]
-    inspection_info: dict[str, object]
+    bridge: dict[str, Any]
+    inspection_info: dict[str, Any]
     us: bool
     findings: list[Finding]
     states: list[ElementState]
@@ -93,7 +94,7 @@ class Report:
             return 0
         return next((d.number for d in s.defects if (f.finding_id or f.source_id) in d.finding_ids), 0)
 
-    def quantity_rows(self) -> list[dict[str, object]]:
+    def quantity_rows(self) -> list[dict[str, Any]]:
         """The element condition table in report units: one row per member, its defect rows after it."""
         rows = []
         for s in self.states:
@@ -125,7 +126,7 @@ def finding_record(f: Finding, r: Report) -> dict[str, object]:
         "finding_id": f.finding_id, "source_id": f.source_id, "source": f.source, "class": f.cls,
         "class_name": CLASS_NAMES.get(f.cls, f.cls), "element_id": f.element_id, "part_id": f.part_id,
         "element_name": r.element_name(f.element_id), "defect_element": r.defect_number(f),
-        "span": (r.element_of(f).element.span if r.element_of(f) else 0),
+        "span": state.element.span if (state := r.element_of(f)) is not None else 0,
         "position_enu": [round(float(x), 4) for x in f.position],
         "position_wgs84": None if f.wgs84 is None else dict(zip(("latitude_deg", "longitude_deg", "altitude_m"),
                                                                 (float(x) for x in f.wgs84), strict=True)),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Callable
+from typing import Any
 
 from reportlab import rl_config
 from reportlab.lib import colors
@@ -66,11 +67,9 @@ def _table(rows: list[list[object]], widths: list[float], extra: list | None = N
     return t
 
 
-def _numbered(footer: str) -> type:
+def _numbered(footer: str, counts: list[int]) -> type:
     class NumberedCanvas(rl_canvas.Canvas):
         """Writes "page n of N" once all pages are known (reportlab's two-pass page numbering)."""
-
-        pages: list[dict] = []
 
         def __init__(self, *args: object, **kwargs: object) -> None:
             super().__init__(*args, **kwargs)  # type: ignore[arg-type]
@@ -89,7 +88,7 @@ def _numbered(footer: str) -> type:
                 self.drawString(MARGIN, 0.4 * inch, footer)
                 self.drawRightString(PAGE_W - MARGIN, 0.4 * inch, f"page {self._pageNumber} of {total}")
                 super().showPage()
-            NumberedCanvas.pages.append({"count": total})
+            counts.append(total)
             super().save()
 
     return NumberedCanvas
@@ -147,8 +146,8 @@ def _identification(r: Report) -> list:
 
 
 def _conditions(r: Report) -> list:
-    head = ["Element #", "Member", "Span", "Unit", "Total", "CS1", "CS2", "CS3", "CS4", "MLIT"]
-    rows: list[list[object]] = [head]
+    head: list[Any] = ["Element #", "Member", "Span", "Unit", "Total", "CS1", "CS2", "CS3", "CS4", "MLIT"]
+    rows: list[list[Any]] = [head]
     extra = []
     for row in r.quantity_rows():
         indent = "    " if row["level"] else ""
@@ -177,7 +176,7 @@ def _conditions(r: Report) -> list:
         tw = [0.7, 0.7, 2.6, 0.8, 0.7, 0.7, 0.7, 0.7]
         out += [Spacer(1, 8), Paragraph("Element totals as submitted to FHWA (whole ft, sq ft, each)", S["h2"]),
                 _table(trows, [x * BODY_W / sum(tw) for x in tw], [("ALIGN", (3, 1), (-1, -1), "RIGHT")])]
-    legend = [[_p("Defect"), _p("CS1"), _p("CS2"), _p("CS3"), _p("CS4")]]
+    legend: list[list[Any]] = [[_p("Defect"), _p("CS1"), _p("CS2"), _p("CS3"), _p("CS4")]]
     used = sorted({d.number for s in r.states for d in s.defects})
     for n in used:
         k = DEFECT_KINDS[n]
@@ -214,7 +213,7 @@ def _photo_form(r: Report) -> list:
         m = r.change(f)
         e = r.element_of(f)
         prev = "-" if m is None else (f"{m.change}, previously {m.previous_id}" if m.previous_id else m.change)
-        info = [["Photo #", ", ".join(p.image_id for p in r.photos.get(f.finding_id, [])) or "no photo",
+        info: list[list[Any]] = [["Photo #", ", ".join(p.image_id for p in r.photos.get(f.finding_id, [])) or "no photo",
                  "Span #", (e.element.span if e else 0) or "-"],
                 ["Member name", r.element_name(f.element_id), "Element # / defect #",
                  f"{(e.element.number if e else 0) or 'agency'} / {r.defect_number(f) or '-'}"],
@@ -296,7 +295,7 @@ def _appendix(r: Report) -> list:
     out: list = [PageBreak(), Paragraph("Appendix: data quality", S["h1"])]
     q = r.appendix.get("flight_plan_quality")
     if q:
-        rows: list[list[object]] = [["Metric", "Not met", "Acceptable", "Satisfactory"]]
+        rows: list[list[Any]] = [["Metric", "Not met", "Acceptable", "Satisfactory"]]
         for metric in ("visibility", "redundancy", "resolution", "orientation"):
             m = q.get(metric)
             if isinstance(m, dict):
@@ -334,7 +333,6 @@ def render_pdf(r: Report, progress: Callable[[str], None] | None = None) -> tupl
     if progress:
         progress("tables")
     story += _photo_form(r) + _images(r) + _comparison(r) + _appendix(r)
-    canvas_type = _numbered(footer)
-    doc.build(story, canvasmaker=canvas_type)
-    pages = canvas_type.pages[-1]["count"] if canvas_type.pages else 0
-    return buf.getvalue(), pages
+    counts: list[int] = []
+    doc.build(story, canvasmaker=_numbered(footer, counts))
+    return buf.getvalue(), counts[-1] if counts else 0

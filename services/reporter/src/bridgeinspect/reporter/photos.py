@@ -198,7 +198,7 @@ def crop_photo(image: Image.Image, box: tuple[float, float, float, float], *, ma
     side = max(crop.width, crop.height)
     scale = min(PHOTO_SIDE_PX / side, max(1.0, 320 / side))  # big crops down to 640 px, tiny ones up to 320
     if scale != 1.0:
-        crop = crop.resize((max(int(crop.width * scale), 1), max(int(crop.height * scale), 1)), Image.LANCZOS)
+        crop = crop.resize((max(int(crop.width * scale), 1), max(int(crop.height * scale), 1)), Image.Resampling.LANCZOS)
     draw = ImageDraw.Draw(crop)
     bx = [(x0 - left) * scale - 3, (y0 - top) * scale - 3, (x1 - left) * scale + 3, (y1 - top) * scale + 3]
     draw.rectangle(bx, outline=(255, 40, 40), width=max(2, int(round(crop.width / 200))))

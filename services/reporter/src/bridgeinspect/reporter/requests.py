@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from google.protobuf import json_format
@@ -281,7 +282,7 @@ def derived_elements(findings: list[Finding]) -> list[Element]:
     return [Element(element_id=i, number=0, name=i, type="other_member") for i in ids]
 
 
-def bridge_info(req: pb.BuildReportRequest) -> dict[str, object]:
+def bridge_info(req: pb.BuildReportRequest) -> dict[str, Any]:
     b = req.bridge
     return {"bridge_id": b.bridge_id, "name": b.name, "road_name": b.road_name, "jurisdiction": b.jurisdiction,
             "bridge_code": b.bridge_code, "state_code": b.state_code, "span_count": b.span_count,
@@ -289,7 +290,7 @@ def bridge_info(req: pb.BuildReportRequest) -> dict[str, object]:
             "end_point": _geo(b.end_point) if b.HasField("end_point") else None}  # fmt: skip
 
 
-def inspection_info(req: pb.BuildReportRequest) -> dict[str, object]:
+def inspection_info(req: pb.BuildReportRequest) -> dict[str, Any]:
     i = req.inspection_info
     kind = pb.InspectionType.Name(i.type or pb.INSPECTION_TYPE_ROUTINE).removeprefix("INSPECTION_TYPE_")
     when = i.inspection_time.ToDatetime().strftime("%Y-%m-%d") if i.HasField("inspection_time") else "date not given"

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import json
 import shutil
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from typing import Any
 
 import grpc
 import numpy as np
 from google.longrunning import operations_proto_pb2 as lro
 
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.errors import bad_field, not_found
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
@@ -30,7 +33,7 @@ from bridgeinspect.reporter.v1 import reporter_pb2_grpc
 from . import fhwa, requests, responses
 from .assemble import Prior, ReportInputs, assemble
 from .document import Report, ReportImage, read_record, to_record
-from .elements import Inventory
+from .elements import Element, Inventory
 from .html import render_html
 from .pdf import render_pdf
 from .photo_set import PhotoPlan, cut_photos, plan_photos
@@ -64,7 +67,7 @@ def latest_record(store: ArtifactStore, inspection: str) -> str | None:
 
 
 # -- inputs ---------------------------------------------------------------------------------------------------
-def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> object:
+def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> Any:
     try:
         return json.loads(ctx.store.get_bytes(ref.key))
     except ArtifactNotFound:
@@ -73,25 +76,37 @@ def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> obj
         raise bad_field(field, f"artifact {ref.key!r} is not JSON: {exc}", service=SERVICE) from None
 
 
-def _result_files(ctx: OperationContext, req: pb.BuildReportRequest) -> dict[str, object]:
-    out: dict[str, object] = {"defects": [], "bolts": [], "appendix": {}, "inventory": None, "geo": None}
+@dataclass
+class ResultFiles:
+    """What the result files hold: findings with the field that named their file, appendix documents, the
+    twin's element inventory and georeference."""
+
+    defects: list[tuple[str, domain_pb2.Defect3D]] = field(default_factory=list)
+    bolts: list[tuple[str, bolt_tda_pb2.MissingBolt]] = field(default_factory=list)
+    appendix: dict[str, dict] = field(default_factory=dict)
+    inventory: list[Element] = field(default_factory=list)
+    geo: dict | None = None
+
+
+def _result_files(ctx: OperationContext, req: pb.BuildReportRequest) -> ResultFiles:
+    out = ResultFiles()
     for i, ref in enumerate(req.result_files):
-        field = f"result_files[{i}]"
-        doc = _json(ctx, ref, field)
+        name = f"result_files[{i}]"
+        doc = _json(ctx, ref, name)
         try:
             if ref.role == "defects_3d":
-                out["defects"] += [(field, d) for d in requests.defects_from_json(doc)]  # type: ignore[operator]
+                out.defects += [(name, d) for d in requests.defects_from_json(doc)]
             elif ref.role == "missing_bolts":
-                out["bolts"] += [(field, b) for b in requests.missing_bolts_from_json(doc)]  # type: ignore[operator]
+                out.bolts += [(name, b) for b in requests.missing_bolts_from_json(doc)]
             elif ref.role == "quality_evaluation":
-                out["appendix"]["flight_plan_quality"] = dict(doc.get("summary", doc))  # type: ignore[index, union-attr]
+                out.appendix["flight_plan_quality"] = dict(doc.get("summary", doc))
             elif ref.role == "sfm_quality_report":
-                out["appendix"]["sfm_quality"] = dict(doc)  # type: ignore[index, call-overload]
+                out.appendix["sfm_quality"] = dict(doc)
             elif ref.role == "twin_ground_truth":
-                out["inventory"] = requests.inventory_from_ground_truth(doc)
-                out["geo"] = doc.get("georeference")  # type: ignore[union-attr]
+                out.inventory = requests.inventory_from_ground_truth(doc)
+                out.geo = doc.get("georeference")
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
-            raise bad_field(field, f"artifact {ref.key!r} is not a {ref.role} document: {exc}", service=SERVICE) from None
+            raise bad_field(name, f"artifact {ref.key!r} is not a {ref.role} document: {exc}", service=SERVICE) from None
     return out
 
 
@@ -213,14 +228,15 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
     findings = [requests.defect_finding(d) for d in req.defects]
     findings += [requests.missing_bolt_finding(b) for b in req.missing_bolts]
     ids = {f.source_id for f in findings}
-    elements = [requests.element(e) for e in req.elements] or files["inventory"]
+    elements = [requests.element(e) for e in req.elements] or files.inventory
     known = {e.element_id for e in elements} | {a for e in elements for a in e.aliases} if elements else set()
-    for field, msg in [*files["defects"], *files["bolts"]]:  # type: ignore[misc]
-        f = requests.defect_finding(msg) if hasattr(msg, "defect_id") else requests.missing_bolt_finding(msg)
+    from_files = [(n, requests.defect_finding(d)) for n, d in files.defects]
+    from_files += [(n, requests.missing_bolt_finding(b)) for n, b in files.bolts]
+    for name, f in from_files:
         if not f.source_id or f.source_id in ids:
-            raise bad_field(field, f"finding id {f.source_id!r} is empty or given twice", service=SERVICE)
+            raise bad_field(name, f"finding id {f.source_id!r} is empty or given twice", service=SERVICE)
         if known and f.element_id and f.element_id not in known:
-            raise bad_field(field, f"{f.source_id}: unknown element {f.element_id!r}: not in elements", service=SERVICE)
+            raise bad_field(name, f"{f.source_id}: unknown element {f.element_id!r}: not in elements", service=SERVICE)
         ids.add(f.source_id)
         findings.append(f)
     for i, p in enumerate(req.pins):
@@ -229,7 +245,7 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
     inventory = Inventory(elements or requests.derived_elements(findings))
     warnings = [] if elements else ["no element inventory was given: the members the findings name are counted "
                                     "each, without AASHTO numbers; FHWA totals need elements"]
-    frame, heading = _frame(req, files["geo"], cams)  # type: ignore[arg-type]
+    frame, heading = _frame(req, files.geo, cams)
     axis = np.array([np.sin(np.radians(heading)), np.cos(np.radians(heading)), 0.0]) if heading is not None else (
         next((e.axis for e in inventory.members if e.type == "deck" and e.has_geometry), np.array([1.0, 0.0, 0.0])))
     prior, prior_ref = _previous(ctx, req, frame)
@@ -240,7 +256,7 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
         us=opts.us, min_confidence=opts.min_confidence, to_wgs84=frame.enu_to_geodetic if frame else None,
         frame_origin=(frame.latitude_deg, frame.longitude_deg, frame.height_m) if frame else None, axis=axis,
         viewer_base_url=opts.viewer_base_url, prior=prior, match_m=opts.match_m,
-        growth_fraction=opts.growth_fraction, appendix=files["appendix"], warnings=warnings,  # type: ignore[arg-type]
+        growth_fraction=opts.growth_fraction, appendix=files.appendix, warnings=warnings,
     ), datetime.now(UTC))  # fmt: skip
     meta.findings_total = len(report.findings)
     views, refs = _views(req, cams)

@@ -29,7 +29,7 @@ def orthoview_pixels(points: FloatArray, origin: FloatArray, step_x: FloatArray,
     """Pixel coordinates (N,2) of ENU points in an orthoview (least squares in the view plane)."""
     a = np.stack([step_x, step_y], axis=1)  # 3x2
     sol, *_ = np.linalg.lstsq(a, (np.atleast_2d(points) - origin).T, rcond=None)
-    return sol.T
+    return np.asarray(sol.T, dtype=np.float64)
 
 
 def annotate_orthoview(png: bytes, *, origin: FloatArray, step_x: FloatArray, step_y: FloatArray,
@@ -39,7 +39,7 @@ def annotate_orthoview(png: bytes, *, origin: FloatArray, step_x: FloatArray, st
     image = Image.open(io.BytesIO(png)).convert("RGB")
     scale = min(1.0, MAX_PAGE_IMAGE_PX / max(image.width, image.height))
     if scale < 1.0:
-        image = image.resize((int(image.width * scale), int(image.height * scale)), Image.LANCZOS)
+        image = image.resize((int(image.width * scale), int(image.height * scale)), Image.Resampling.LANCZOS)
     draw = ImageDraw.Draw(image)
     r = max(6, image.width // 150)
     drawn = 0

@@ -6,6 +6,8 @@ totals, Findings (with viewer and photo hyperlinks), Damage photographs (the pho
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
+from typing import Any
 
 from openpyxl import Workbook
 from openpyxl.drawing.image import Image as XlImage
@@ -22,7 +24,7 @@ HEAD_FILL = PatternFill("solid", fgColor="DDE3EA")
 PHOTO_PX = 260
 
 
-def _sheet(wb: Workbook, title: str, head: list[str], rows: list[list[object]], widths: list[int]):
+def _sheet(wb: Workbook, title: str, head: list[str], rows: Sequence[Sequence[object]], widths: list[int]):  # noqa: ANN202
     ws = wb.create_sheet(title)
     ws.append(head)
     for cell in ws[1]:
@@ -41,7 +43,7 @@ def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> b
     wb = Workbook()
     wb.remove(wb.active)
     b, i = r.bridge, r.inspection_info
-    ident = [["Bridge ID", b.get("bridge_id")], ["Bridge name", b.get("name")], ["Road name", b.get("road_name")],
+    ident: list[list[Any]] = [["Bridge ID", b.get("bridge_id")], ["Bridge name", b.get("name")], ["Road name", b.get("road_name")],
              ["Jurisdiction", b.get("jurisdiction")], ["Bridge code", b.get("bridge_code")],
              ["FHWA state code", b.get("state_code")], ["Spans", b.get("span_count")], ["Year built", b.get("year_built")],
              ["Start point (lat, lon)", ", ".join(f"{x:.6f}" for x in b["start_point"][:2]) if b.get("start_point") else ""],  # type: ignore[index]
@@ -93,12 +95,12 @@ def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> b
 
     ws = _sheet(wb, "Damage photographs", ["Finding", "Member", "Damage type", "Damage level", "Size", "Memo",
                                            "Photo 1", "Photo 2"], [], [9, 26, 14, 12, 30, 24, 38, 38])
-    row = 2
+    line = 2
     for f in r.findings:
         ws.append([f.finding_id, r.element_name(f.element_id), CLASS_NAMES.get(f.cls, f.cls), f"CS{f.condition_state}",
                    r.size(f), f.note])
         for k in range(1, 7):
-            ws.cell(row=row, column=k).alignment = Alignment(vertical="top", wrap_text=True)
+            ws.cell(row=line, column=k).alignment = Alignment(vertical="top", wrap_text=True)
         photos = r.photos.get(f.finding_id, [])[:2]
         height_px = 40
         for j, p in enumerate(photos):
@@ -106,10 +108,10 @@ def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> b
             scale = PHOTO_PX / max(im.width, im.height)
             xl = XlImage(io.BytesIO(p.jpeg))
             xl.width, xl.height = int(im.width * scale), int(im.height * scale)
-            ws.add_image(xl, f"{get_column_letter(7 + j)}{row}")
+            ws.add_image(xl, f"{get_column_letter(7 + j)}{line}")
             height_px = max(height_px, xl.height + 6)
-        ws.row_dimensions[row].height = height_px * 0.75  # points
-        row += 1
+        ws.row_dimensions[line].height = height_px * 0.75  # points
+        line += 1
 
     if r.comparison is not None:
         c = r.comparison
