@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from PIL import Image
 
 from .document import Report, ReportPhoto
+from .elements import FloatArray
 from .photos import PhotoChoice, View, ViewArrays, choose_photos, crop_photo, rank_views
 
 IMAGE_CACHE = 12  # decoded source images kept while cropping
@@ -26,18 +27,20 @@ class PhotoPlan:
     choice: PhotoChoice
 
 
-def plan_photos(report: Report, views: list[View], count: int) -> list[PhotoPlan]:
+def plan_photos(report: Report, views: list[View], count: int,
+                sight: Callable[[FloatArray, FloatArray], FloatArray] | None = None) -> list[PhotoPlan]:
     """The photos to cut, in source-image order. A finding's own image ids (the detections') are searched
-    first; a finding without them, or seen in none of them, is looked for in every view."""
+    first; a finding without them, or seen in none of them, is looked for in every view. sight: the line of
+    sight test of photos.rank_views, when a surface is known."""
     by_id = {v.image_id: v for v in views}
     every = ViewArrays.of(views)
     plans = []
     for f in report.findings:
         pts = f.outline if len(f.outline) else f.position[None, :]
         candidates = [by_id[i] for i in f.image_ids if i in by_id]
-        ranked = rank_views(pts, f.normal, candidates) if candidates else []
+        ranked = rank_views(pts, f.normal, candidates, sight) if candidates else []
         if not ranked:
-            ranked = rank_views(pts, f.normal, every)
+            ranked = rank_views(pts, f.normal, every, sight)
         for k, choice in enumerate(choose_photos(ranked, count, by_id)):
             plans.append(PhotoPlan(f.finding_id, k, choice))
     return sorted(plans, key=lambda p: (p.choice.image_id, p.finding_id, p.rank))

@@ -8,6 +8,7 @@ image frame of the original image.
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from .elements import FloatArray
 MAX_ANGLE_DEG = 75.0  # a surface seen more obliquely than this shows too little of the finding
 MIN_CONTEXT_PX = 160  # smallest crop side: a bolt hole needs its neighbours around it to be recognisable
 PHOTO_SIDE_PX = 640  # longest side of a written photo
+MIN_VISIBLE = 0.6  # share of a finding's sample points a view must see past the surface
 
 
 @dataclass(frozen=True)
@@ -132,11 +134,14 @@ class ViewArrays:
                    np.array([v.centre for v in views], float).reshape(-1, 3), np.array(k, float).reshape(-1, 11))
 
 
-def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View] | ViewArrays) -> list[PhotoChoice]:
+def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View] | ViewArrays,
+               sight: Callable[[FloatArray, FloatArray], FloatArray] | None = None) -> list[PhotoChoice]:
     """Views that see the whole finding (outline points, ENU) in front of them, best first.
 
     Resolution is the ground sampling distance at the finding's centre (depth / focal length); the angle is
-    between the surface normal and the direction to the camera (0 when the normal is unknown)."""
+    between the surface normal and the direction to the camera (0 when the normal is unknown). sight(camera
+    centres, points) gives the share of the points each camera sees past the surface (occlusion.LineOfSight);
+    views that see less than MIN_VISIBLE of the finding are left out."""
     va = views if isinstance(views, ViewArrays) else ViewArrays.of(views)
     if not va.image_ids:
         return []
@@ -162,6 +167,9 @@ def rank_views(points: FloatArray, normal: FloatArray | None, views: list[View] 
         angle = np.degrees(np.arccos(np.clip(np.abs(c), 0.0, 1.0)))
         ok &= c >= 0  # a camera behind the surface sees its back
     ok &= angle <= MAX_ANGLE_DEG
+    if sight is not None and ok.any():
+        idx = np.flatnonzero(ok)
+        ok[idx] = sight(va.centre[idx], pts) >= MIN_VISIBLE
     out = [PhotoChoice(va.image_ids[i], (float(x0[i]), float(y0[i]), float(x1[i]), float(y1[i])), float(gsd[i]),
                        float(angle[i])) for i in np.flatnonzero(ok)]
     return sorted(out, key=lambda p: (p.score, p.image_id))

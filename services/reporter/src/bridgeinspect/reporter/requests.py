@@ -111,6 +111,8 @@ def check_build_report(req: pb.BuildReportRequest, v: Violations) -> None:
     element_ids = _check_elements(req, v)
     finding_ids = _check_findings(req, v, element_ids)
     _check_pins(req, v, finding_ids, element_ids)
+    if req.HasField("surface"):
+        v.check(bool(req.surface.key), "surface.key", "is required when surface is set")
     for i, ref in enumerate(req.result_files):
         v.check(bool(ref.key), f"result_files[{i}].key", "is required")
         v.check(ref.role in RESULT_ROLES, f"result_files[{i}].role", f"must be one of {', '.join(RESULT_ROLES)}")

@@ -25,7 +25,7 @@ from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import start_operation
-from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
+from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore, IntegrityError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.reporter.v1 import reporter_pb2 as pb
 from bridgeinspect.reporter.v1 import reporter_pb2_grpc
@@ -35,6 +35,7 @@ from .assemble import Prior, ReportInputs, assemble
 from .document import Report, ReportImage, read_record, to_record
 from .elements import Element, Inventory
 from .html import render_html
+from .occlusion import LineOfSight
 from .pdf import render_pdf
 from .photo_set import PhotoPlan, cut_photos, plan_photos
 from .photos import CameraModel, View, colmap_camera, quaternion_matrix
@@ -148,10 +149,31 @@ def _views(req: pb.BuildReportRequest, cams: dict | None) -> tuple[list[View], d
     return views, refs
 
 
-def _photos(ctx: OperationContext, report: Report, views: list[View], refs: dict[str, common_pb2.ArtifactRef],
-            count: int, margin: float) -> dict[str, list[common_pb2.ArtifactRef]]:
+def _line_of_sight(ctx: OperationContext, req: pb.BuildReportRequest) -> LineOfSight | None:
+    if not req.surface.key:
+        return None
+    path = ctx.work_dir() / "surface.ply"
+    try:
+        ctx.store.download(req.surface, path)
+        return LineOfSight.from_ply(path)
+    except ArtifactNotFound:
+        raise bad_field("surface", f"artifact {req.surface.key!r} not found in the store", service=SERVICE) from None
+    except IntegrityError as exc:
+        raise bad_field("surface", f"artifact {req.surface.key!r} does not match its sha256: {exc}",
+                        service=SERVICE) from None
+    except ValueError as exc:
+        raise bad_field("surface", f"artifact {req.surface.key!r}: {exc}", service=SERVICE) from None
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def _photos(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, views: list[View],
+            refs: dict[str, common_pb2.ArtifactRef], count: int, margin: float) -> dict[str, list[common_pb2.ArtifactRef]]:
     meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
-    plans = plan_photos(report, [v for v in views if v.image_id in refs], count)
+    ctx.progress("photos", 15, "choosing the best views of every finding")
+    sight = _line_of_sight(ctx, req)
+    plans = plan_photos(report, [v for v in views if v.image_id in refs], count,
+                        sight.visible_fraction if sight is not None else None)
 
     def fetch(image_id: str) -> bytes:
         try:
@@ -260,7 +282,7 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
     ), datetime.now(UTC))  # fmt: skip
     meta.findings_total = len(report.findings)
     views, refs = _views(req, cams)
-    photo_refs = _photos(ctx, report, views, refs, opts.photos_per_finding, opts.crop_margin) if views else {}
+    photo_refs = _photos(ctx, req, report, views, refs, opts.photos_per_finding, opts.crop_margin) if views else {}
     if report.findings and not photo_refs:
         report.warnings.append("no photos: no posed camera with a stored image sees a finding" if views else
                                "no photos: no cameras were given")
