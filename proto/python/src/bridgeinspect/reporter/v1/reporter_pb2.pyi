@@ -221,7 +221,7 @@ class ComparisonOptions(_message.Message):
     def __init__(self, match_distance_m: _Optional[float] = ..., growth_fraction: _Optional[float] = ...) -> None: ...
 
 class BuildReportRequest(_message.Message):
-    __slots__ = ("inspection", "request_id", "bridge", "inspection_info", "elements", "defects", "missing_bolts", "orthoviews", "pins", "cameras", "result_files", "previous_inspection", "options")
+    __slots__ = ("inspection", "request_id", "bridge", "inspection_info", "elements", "defects", "missing_bolts", "orthoviews", "pins", "cameras", "result_files", "previous_inspection", "options", "surface")
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
     REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
     BRIDGE_FIELD_NUMBER: _ClassVar[int]
@@ -235,6 +235,7 @@ class BuildReportRequest(_message.Message):
     RESULT_FILES_FIELD_NUMBER: _ClassVar[int]
     PREVIOUS_INSPECTION_FIELD_NUMBER: _ClassVar[int]
     OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    SURFACE_FIELD_NUMBER: _ClassVar[int]
     inspection: str
     request_id: str
     bridge: BridgeInfo
@@ -248,7 +249,8 @@ class BuildReportRequest(_message.Message):
     result_files: _containers.RepeatedCompositeFieldContainer[_common_pb2.ArtifactRef]
     previous_inspection: str
     options: BuildReportOptions
-    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., bridge: _Optional[_Union[BridgeInfo, _Mapping]] = ..., inspection_info: _Optional[_Union[InspectionInfo, _Mapping]] = ..., elements: _Optional[_Iterable[_Union[_domain_pb2.BridgeElement, _Mapping]]] = ..., defects: _Optional[_Iterable[_Union[_domain_pb2.Defect3D, _Mapping]]] = ..., missing_bolts: _Optional[_Iterable[_Union[_bolt_tda_pb2.MissingBolt, _Mapping]]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.RenderedOrthoview, _Mapping]]] = ..., pins: _Optional[_Iterable[_Union[Pin, _Mapping]]] = ..., cameras: _Optional[_Union[_mapper_pb2.CameraSet, _Mapping]] = ..., result_files: _Optional[_Iterable[_Union[_common_pb2.ArtifactRef, _Mapping]]] = ..., previous_inspection: _Optional[str] = ..., options: _Optional[_Union[BuildReportOptions, _Mapping]] = ...) -> None: ...
+    surface: _common_pb2.ArtifactRef
+    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., bridge: _Optional[_Union[BridgeInfo, _Mapping]] = ..., inspection_info: _Optional[_Union[InspectionInfo, _Mapping]] = ..., elements: _Optional[_Iterable[_Union[_domain_pb2.BridgeElement, _Mapping]]] = ..., defects: _Optional[_Iterable[_Union[_domain_pb2.Defect3D, _Mapping]]] = ..., missing_bolts: _Optional[_Iterable[_Union[_bolt_tda_pb2.MissingBolt, _Mapping]]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.RenderedOrthoview, _Mapping]]] = ..., pins: _Optional[_Iterable[_Union[Pin, _Mapping]]] = ..., cameras: _Optional[_Union[_mapper_pb2.CameraSet, _Mapping]] = ..., result_files: _Optional[_Iterable[_Union[_common_pb2.ArtifactRef, _Mapping]]] = ..., previous_inspection: _Optional[str] = ..., options: _Optional[_Union[BuildReportOptions, _Mapping]] = ..., surface: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
 
 class ReportFinding(_message.Message):
     __slots__ = ("finding_id", "source_id", "object_class", "element_id", "span_number", "position", "size_text", "condition_state", "photos", "photo_image_ids", "viewer_url", "change", "note", "previous_finding_id", "growth_text", "defect_element_number", "confidence", "position_enu", "reviewed_by")
