@@ -71,3 +71,22 @@ def test_crop_shows_the_box() -> None:
     yellow = (a[..., 0] > 200) & (a[..., 1] > 200) & (a[..., 2] < 80)
     yy, yx = np.nonzero(yellow)
     assert abs(yx.mean() - out.width / 2) < 10 and abs(yy.mean() - out.height / 2) < 10
+
+
+def test_a_view_blocked_by_another_member_is_not_chosen() -> None:
+    from bridgeinspect.reporter.occlusion import LineOfSight
+
+    # the web the finding is on (y = 0), and a plate at y = -1 in front of it covering x in [-0.5, 0.5]
+    web = np.array([[-5, 0, -5], [5, 0, -5], [5, 0, 5], [-5, 0, 5]], float)
+    plate = np.array([[-0.5, -1, -0.5], [0.5, -1, -0.5], [0.5, -1, 0.5], [-0.5, -1, 0.5]], float)
+    sight = LineOfSight(np.vstack([web, plate]), np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]]))
+    target = np.zeros(3)
+    outline = target + np.array([[-0.05, 0, -0.05], [0.05, 0, -0.05], [0.05, 0, 0.05], [-0.05, 0, 0.05]])
+    views = [looking_at(np.array([0.0, -2.0, 0.0]), target, "behind-the-plate"),
+             looking_at(np.array([2.5, -2.5, 0.0]), target, "clear")]
+    without = rank_views(outline, np.array([0.0, -1.0, 0.0]), views)
+    assert [p.image_id for p in without] == ["behind-the-plate", "clear"]
+    fractions = sight.visible_fraction(np.array([v.centre for v in views]), outline)
+    assert fractions[0] == 0.0 and fractions[1] == 1.0
+    ranked = rank_views(outline, np.array([0.0, -1.0, 0.0]), views, sight.visible_fraction)
+    assert [p.image_id for p in ranked] == ["clear"]

@@ -189,3 +189,10 @@ def _renderer():
     from bridgeinspect.quality_sim.render.raycaster import Renderer
 
     return Renderer(twin(0))
+
+
+def write_twin_mesh(path) -> None:
+    """The twin's surface mesh as PLY (what GENERATE_TWIN stores as twin_mesh_ply)."""
+    from bridgeinspect.quality_sim.twin.meshing import write_ply
+
+    write_ply(twin(0).mesh, path)

@@ -106,6 +106,9 @@ def test_build_report_on_the_twin_then_compare(start_service, channel_to, store,
         pb.Pin(pin_id="pin-2", action=pb.PIN_ACTION_ADD, object_class=common_pb2.OBJECT_CLASS_EFFLORESCENCE,
                position_enu=spall.centroid_enu, measurement=pb.PinMeasurement(area_m2=0.2), inspector="B"),
     ])
+    ti.write_twin_mesh(tmp_path / "twin.ply")
+    req.surface.CopyFrom(store.put_file(tmp_path / "twin.ply", "inputs/twin.ply", media_type="application/vnd.ply",
+                                        role="twin_mesh_ply"))
     sfm = store.put_json({"registered_image_count": 6, "total_image_count": 6, "mean_reprojection_error_px": 0.61},
                          "inputs/quality_report.json", role="sfm_quality_report")
     req.result_files.append(sfm)
