@@ -77,7 +77,13 @@ def photo_set() -> tuple[common_pb2.Camera, list[tuple[common_pb2.ImageView, byt
     """Rendered twin images of two defects and a missing bolt, and those findings' ids."""
     doc = ti.ground_truth(0)
     d3 = {d.defect_id: d for d in ti.reported_defects(doc, 1)}
-    picks = [d for d in doc["defects"] if d["class"] in ("spall", "corrosion")][:2]
+    boxes = [(np.asarray(e["bbox_min"]), np.asarray(e["bbox_max"])) for e in doc["elements"] if e["type"] != "ground"]
+
+    def clear(d: dict) -> bool:  # the cameras (2 and 3.5 m along the normal) stand in no element's box
+        c, n = np.mean(d["points"], axis=0), np.asarray(d["surface_normal"], float)
+        return not any(((lo <= c + k * n) & (c + k * n <= hi)).all() for lo, hi in boxes for k in (2.0, 3.5))
+
+    picks = [d for d in doc["defects"] if d["class"] in ("spall", "corrosion") and clear(d)][:2]
     bolt = ti.reported_missing_bolts(doc, 1)[0]
     targets = [np.mean(d["points"], axis=0) for d in picks] + [np.array([bolt.position_enu.x, bolt.position_enu.y,
                                                                           bolt.position_enu.z])]
