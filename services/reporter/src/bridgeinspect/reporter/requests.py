@@ -246,8 +246,20 @@ def defect_finding(d: domain_pb2.Defect3D) -> Finding:
     )  # fmt: skip
 
 
+def hole_outline(centre: np.ndarray, normal: np.ndarray, diameter_m: float, n: int = 12) -> np.ndarray:
+    """A circle of the hole's diameter in the plate's plane: the box a missing bolt's photo draws."""
+    nrm = normal / (np.linalg.norm(normal) or 1.0)
+    u = np.cross(nrm, [0.0, 0.0, 1.0]) if abs(nrm[2]) < 0.9 else np.cross(nrm, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(nrm, u)
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return centre + 0.5 * diameter_m * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * v)
+
+
 def missing_bolt_finding(b: bolt_tda_pb2.MissingBolt) -> Finding:
     cycle = np.array([_xyz(p) for p in b.cycle.vertices], float).reshape(-1, 3)
+    if not len(cycle) and b.HasField("normal_enu") and b.hole_diameter_mm > 0:
+        cycle = hole_outline(_xyz(b.position_enu), _xyz(b.normal_enu), b.hole_diameter_mm * 1e-3)
     return Finding(
         source_id=b.missing_bolt_id, cls="missing_bolt", position=_xyz(b.position_enu), element_id=b.element_id,
         outline=cycle, normal=_xyz(b.normal_enu) if b.HasField("normal_enu") else None, width_mm=b.hole_diameter_mm,
