@@ -299,7 +299,8 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
         resp.pdf.CopyFrom(ctx.put_bytes(data, "report.pdf", role="report_pdf", media_type="application/pdf"))
     if pb.REPORT_FORMAT_XLSX in formats:
         ctx.progress("xlsx", 80, "writing the workbook")
-        links = {fid: [r.key for r in refs_] for fid, refs_ in photo_refs.items()}
+        # relative to the workbook: the photos lie beside it under photos/
+        links = {fid: [r.key.removeprefix(ctx.artifact_prefix) for r in refs_] for fid, refs_ in photo_refs.items()}
         resp.xlsx.CopyFrom(ctx.put_bytes(render_xlsx(report, links), "report.xlsx", role="report_xlsx",
                                          media_type="application/vnd.openxmlformats-officedocument.spreadsheetml.sheet"))
     if pb.REPORT_FORMAT_HTML in formats:

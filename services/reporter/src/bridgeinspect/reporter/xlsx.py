@@ -39,7 +39,8 @@ def _sheet(wb: Workbook, title: str, head: list[str], rows: Sequence[Sequence[ob
 
 
 def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> bytes:
-    """The workbook; photo_links: per finding id the URLs (or keys) of its stored photos, linked from Findings."""
+    """The workbook; photo_links: per finding id the links to its stored photos (relative to the workbook),
+    the first linked from the Findings sheet."""
     wb = Workbook()
     wb.remove(wb.active)
     b, i = r.bridge, r.inspection_info
