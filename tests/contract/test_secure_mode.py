@@ -44,13 +44,13 @@ def test_services_accept_only_the_callers_certificates(start_service, tmp_path: 
             _check(reporter.address, creds)
         assert err.value.code() == grpc.StatusCode.UNAVAILABLE, (label, err.value)
 
-    # The gateway's pipeline reaches the reporter over mTLS: its stage answers (UNIMPLEMENTED, so skipped).
+    # The gateway's pipeline reaches the reporter over mTLS: its stage builds the (empty) inspection's report.
     tenant, key = new_tenant(gateway)
     client = http_of(gateway, key)
     inspection = make_inspection(client, tenant)
     started = client.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}})
     run = started.json()["run"]["name"]
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 180
     body: dict = {}
     while time.monotonic() < deadline:
         body = client.get(f"/v1/{run}").json()
@@ -58,7 +58,7 @@ def test_services_accept_only_the_callers_certificates(start_service, tmp_path: 
             break
         time.sleep(0.3)
     assert body["state"] == "OPERATION_STATE_SUCCEEDED", body
-    assert "not implemented yet" in body["stages"][0]["skip_reason"], body
+    assert body["stages"][0]["state"] == "OPERATION_STATE_SUCCEEDED" and body["report"]["role"] == "report_pdf"
     # The gateway's own front is TLS for agencies: plaintext is refused, the services CA is trusted.
     with pytest.raises(grpc.RpcError):
         _check(gateway.address, None)

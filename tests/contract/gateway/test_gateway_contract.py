@@ -8,12 +8,15 @@ import subprocess
 import threading
 import time
 import uuid
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import grpc
 import httpx
 import pytest
 
+from bridgeinspect.core.errors import unimplemented
 from bridgeinspect.core.localstack import free_port
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.gateway.v1 import gateway_pb2_grpc as gw_grpc
@@ -198,9 +201,27 @@ def _wait_run(client: httpx.Client, run: str, timeout_s: float = 60) -> dict:
     raise TimeoutError(f"{run} did not finish")
 
 
-def test_run_records_unimplemented_stage_as_skipped_and_streams_events(gateway, start_service) -> None:
-    reporter = start_service("reporter", "reporter")
-    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=reporter.address)
+@pytest.fixture
+def unimplemented_reporter() -> Iterator[str]:
+    """A fake peer (allowed for a peer service in a contract test): a reporter whose BuildReport answers
+    UNIMPLEMENTED the way a pending RPC of the shared runtime does."""
+    def build_report(request: bytes, context: grpc.ServicerContext) -> bytes:
+        err = unimplemented("building reports", None, service="reporter")
+        context.abort_with_status(err.to_grpc_status())
+        return b""
+
+    server = grpc.server(ThreadPoolExecutor(max_workers=2))
+    server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler(
+        "bridgeinspect.reporter.v1.ReporterService",
+        {"BuildReport": grpc.unary_unary_rpc_method_handler(build_report)}),))
+    port = server.add_insecure_port("127.0.0.1:0")
+    server.start()
+    yield f"127.0.0.1:{port}"
+    server.stop(0)
+
+
+def test_run_records_unimplemented_stage_as_skipped_and_streams_events(gateway, unimplemented_reporter) -> None:
+    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=unimplemented_reporter)
     tenant, key = new_tenant(proc)
     client = http_of(proc, key)
     inspection = make_inspection(client, tenant)
@@ -243,10 +264,10 @@ def test_run_cancel_and_resume_after_gateway_restart(gateway, start_service) -> 
     proc.kill()
     start_service("reporter", "reporter", grpc_port=port)
     restarted = gateway(http_port=proc.http_port, BRIDGEINSPECT_REPORTER_TARGET=f"127.0.0.1:{port}")
-    run = _wait_run(http_of(restarted, key), second)
+    run = _wait_run(http_of(restarted, key), second, timeout_s=180)
     assert run["state"] == "OPERATION_STATE_SUCCEEDED", run
     assert run.get("resume_count") == 1
-    assert run["stages"][0]["state"] == "OPERATION_STATE_SKIPPED"
+    assert run["stages"][0]["state"] == "OPERATION_STATE_SUCCEEDED" and run["report"]["role"] == "report_pdf"
 
 
 def _chromium(*args: str) -> subprocess.CompletedProcess[str]:
@@ -269,13 +290,13 @@ def test_web_viewer_shows_runs_photos_and_artifacts(gateway, start_service, tmp_
     assert put_chunk(client, upload, 0, data).status_code == 200
     assert client.post(f"/v1/{upload['name']}:commit").status_code == 200
     started = client.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}})
-    _wait_run(client, started.json()["run"]["name"])
+    assert _wait_run(client, started.json()["run"]["name"], 180)["state"] == "OPERATION_STATE_SUCCEEDED"
     url = f"http://127.0.0.1:{proc.http_port}/#tenant={tenant}&key={key}&bridge=br-1&inspection=in-1"
     dom = _chromium("--dump-dom", url)
     assert dom.returncode == 0, dom.stderr[-2000:]
     html = dom.stdout
     assert "Test bridge" in html and "Test inspection" in html
-    assert "build_report" in html and "SKIPPED" in html and "not implemented yet" in html
+    assert "build_report" in html and "SUCCEEDED" in html and "report.pdf" in html
     assert "P0001.JPG" in html  # in the artifact table and as a photo thumbnail
     shot = tmp_path / "viewer.png"
     _chromium(f"--screenshot={shot}", "--window-size=1400,900", url)

@@ -105,6 +105,11 @@ def check_common(v: Violations, field: str, resource: pb_message.Message) -> Non
         check_labels(v, f"{field}.labels", getattr(resource, "labels"))  # noqa: B009
 
 
+def check_state_code(v: Violations, code: str) -> None:
+    if code and not (len(code) == 3 and code.isdigit()):
+        v.add("bridge.state_code", "must be the three-digit FHWA state code (NBI item 1), for example \"026\"")
+
+
 def check_geometry(v: Violations, geometry: pb_message.Message, field: str) -> None:
     """Coordinates in range; the planner checks the geometry's shape when it plans."""
     region = getattr(geometry, "region", None)
@@ -166,7 +171,7 @@ def _apply_mask(target: pb_message.Message, source: pb_message.Message, paths: l
 
 # -- bridges --------------------------------------------------------------------------------------------------
 BRIDGE_MUTABLE = {"display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code",
-                  "structure_type", "span_count", "year_built", "geometry", "labels"}
+                  "structure_type", "span_count", "year_built", "geometry", "labels", "state_code"}
 
 
 def get_bridge_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Bridge:
@@ -181,6 +186,7 @@ def create_bridge(ctx: GatewayContext, tenant: str, req: gw.CreateBridgeRequest)
     check_id(v, "bridge_id", req.bridge_id)
     check_common(v, "bridge", req.bridge)
     check_geometry(v, req.bridge.geometry, "bridge.geometry")
+    check_state_code(v, req.bridge.state_code)
     v.raise_if_any()
     key, previous = _replayed(ctx, tenant, "bridge", req.request_id)
     if previous:
@@ -225,6 +231,7 @@ def update_bridge(ctx: GatewayContext, tenant: str, req: gw.UpdateBridgeRequest)
     v = Violations(SERVICE)
     check_common(v, "bridge", req.bridge)
     check_geometry(v, req.bridge.geometry, "bridge.geometry")
+    check_state_code(v, req.bridge.state_code)
     v.raise_if_any()
     _apply_mask(current, req.bridge, paths, mutable=BRIDGE_MUTABLE, field="bridge")
     if not current.display_name:

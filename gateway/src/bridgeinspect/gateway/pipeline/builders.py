@@ -264,12 +264,13 @@ def render_orthoview(inputs: StageInputs) -> Built:
 
 
 def build_report(inputs: StageInputs) -> Built:
+    """Everything the run found, with the photos, the surface they are checked against and the appendix files."""
     b = inputs.bridge
     req = reporter_pb2.BuildReportRequest(
         bridge=reporter_pb2.BridgeInfo(bridge_id=b.structure_number or b.name.rsplit("/", 1)[-1],
                                        name=b.display_name, road_name=b.road_name, jurisdiction=b.jurisdiction,
                                        bridge_code=b.bridge_code, span_count=b.span_count,
-                                       year_built=b.year_built),
+                                       year_built=b.year_built, state_code=b.state_code),
         inspection_info=reporter_pb2.InspectionInfo(type=inputs.inspection.type,
                                                     inspection_time=inputs.inspection.inspection_time,
                                                     inspectors=inputs.inspection.inspectors,
@@ -278,13 +279,26 @@ def build_report(inputs: StageInputs) -> Built:
     )
     bolts = inputs.outputs.missing_bolts()
     if bolts is not None:
-        req.missing_bolts.extend(bolts.missing_bolts)
+        req.missing_bolts.extend(bolts.missing_bolts)  # missing bolts only: anomalies are not findings
     mapped = inputs.outputs.mapped()
     if mapped is not None:
         req.defects.extend(mapped.defects)
+    views = inputs.outputs.orthoviews()
+    if views is not None:
+        req.orthoviews.extend(views.views)
     cameras = camera_set(inputs)
     if cameras is not None:
         req.cameras.CopyFrom(cameras)
+    twin = inputs.outputs.twin()
+    surface = mesh(inputs) or (twin.mesh_ply if twin is not None and twin.HasField("mesh_ply") else None)
+    if surface is not None:
+        req.surface.CopyFrom(surface)
+    evaluation, recon = inputs.outputs.evaluation(), inputs.outputs.reconstruction()
+    for ref in (evaluation.evaluation_json if evaluation is not None else None,
+                recon.quality_report_json if recon is not None else None,
+                twin.ground_truth if twin is not None else None):  # of the twin only its element inventory is read
+        if ref is not None and ref.key:
+            req.result_files.append(ref)
     if inputs.inspection.previous_inspection:
         req.previous_inspection = inputs.inspection.previous_inspection
     return req

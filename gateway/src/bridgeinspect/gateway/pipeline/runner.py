@@ -118,8 +118,8 @@ class PipelineRunner:
         run.end_time.CopyFrom(now())
         run.progress.percent = 100.0
         report = inputs.outputs.report()
-        if report is not None and report.HasField("report_pdf"):
-            run.report.CopyFrom(report.report_pdf)
+        if report is not None and report.HasField("pdf"):
+            run.report.CopyFrom(report.pdf)
         self._save(run, ctx)
         set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_COMPLETED)
         return run

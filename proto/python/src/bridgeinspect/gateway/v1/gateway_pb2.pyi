@@ -114,7 +114,7 @@ EVENT_KIND_UPLOAD: EventKind
 EVENT_KIND_RUN: EventKind
 
 class Bridge(_message.Message):
-    __slots__ = ("name", "display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code", "structure_type", "span_count", "year_built", "geometry", "synthetic_twin", "labels", "inspection_count", "create_time", "update_time", "etag")
+    __slots__ = ("name", "display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code", "structure_type", "span_count", "year_built", "geometry", "synthetic_twin", "labels", "inspection_count", "create_time", "update_time", "etag", "state_code")
     class LabelsEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -139,6 +139,7 @@ class Bridge(_message.Message):
     CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
     UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
     ETAG_FIELD_NUMBER: _ClassVar[int]
+    STATE_CODE_FIELD_NUMBER: _ClassVar[int]
     name: str
     display_name: str
     description: str
@@ -156,7 +157,8 @@ class Bridge(_message.Message):
     create_time: _timestamp_pb2.Timestamp
     update_time: _timestamp_pb2.Timestamp
     etag: str
-    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., structure_number: _Optional[str] = ..., road_name: _Optional[str] = ..., jurisdiction: _Optional[str] = ..., bridge_code: _Optional[str] = ..., structure_type: _Optional[str] = ..., span_count: _Optional[int] = ..., year_built: _Optional[int] = ..., geometry: _Optional[_Union[_domain_pb2.BridgeGeometry, _Mapping]] = ..., synthetic_twin: _Optional[_Union[_quality_sim_pb2.TwinSpec, _Mapping]] = ..., labels: _Optional[_Mapping[str, str]] = ..., inspection_count: _Optional[int] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ...) -> None: ...
+    state_code: str
+    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., structure_number: _Optional[str] = ..., road_name: _Optional[str] = ..., jurisdiction: _Optional[str] = ..., bridge_code: _Optional[str] = ..., structure_type: _Optional[str] = ..., span_count: _Optional[int] = ..., year_built: _Optional[int] = ..., geometry: _Optional[_Union[_domain_pb2.BridgeGeometry, _Mapping]] = ..., synthetic_twin: _Optional[_Union[_quality_sim_pb2.TwinSpec, _Mapping]] = ..., labels: _Optional[_Mapping[str, str]] = ..., inspection_count: _Optional[int] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ..., state_code: _Optional[str] = ...) -> None: ...
 
 class CreateBridgeRequest(_message.Message):
     __slots__ = ("parent", "bridge", "bridge_id", "request_id", "validate_only")
