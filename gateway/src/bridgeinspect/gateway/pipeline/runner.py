@@ -111,8 +111,9 @@ class PipelineRunner:
             if isinstance(exc, ServiceError):
                 run.error.CopyFrom(exc.to_status())
             run.end_time.CopyFrom(now())
-            records.save(self.g.store, run)
+            # The inspection first: a client that sees the run finished then finds its inspection settled.
             set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_FAILED)
+            records.save(self.g.store, run)
             raise
         run.state = State.OPERATION_STATE_SUCCEEDED
         run.end_time.CopyFrom(now())
@@ -120,8 +121,8 @@ class PipelineRunner:
         report = inputs.outputs.report()
         if report is not None and report.HasField("pdf"):
             run.report.CopyFrom(report.pdf)
-        self._save(run, ctx)
         set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_COMPLETED)
+        self._save(run, ctx)
         return run
 
     def _images(self, inspection: str, spec: gw.RunSpec) -> list[common_pb2.ImageView]:
