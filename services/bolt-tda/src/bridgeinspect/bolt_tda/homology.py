@@ -45,25 +45,31 @@ class H1Diagram:
 
 
 def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale, max_scale_m: float):
-    births, deaths, bed, dtri = [], [], [], []
+    """H1 pairs as arrays: births and deaths (scale units), birth edges, death triangles (-1 when none).
+
+    Filtration values are gathered raw and converted to scale units in one vectorised call: converting each
+    pair's two values with numpy scalars cost more than the persistence computation itself.
+    """
+    bed, dtri, fb, fd = [], [], [], []
+    filtration = st.filtration
     for b, d in st.persistence_pairs():
         if len(b) != 2:
             continue
-        fb = to_scale(st.filtration(b))
-        if d:
-            fd = to_scale(st.filtration(d))
-            tri = d if len(d) == 3 else [-1, -1, -1]
-        else:
-            fd, tri = max_scale_m, [-1, -1, -1]
-        if fd <= fb:
-            continue
-        births.append(fb)
-        deaths.append(fd)
         bed.append(b)
-        dtri.append(tri)
+        fb.append(filtration(b))
+        if d:
+            fd.append(filtration(d))
+            dtri.append(d if len(d) == 3 else (-1, -1, -1))
+        else:
+            fd.append(np.inf)
+            dtri.append((-1, -1, -1))
+    births = to_scale(np.asarray(fb, float))
+    fd_arr = np.asarray(fd, float)
+    deaths = np.where(np.isfinite(fd_arr), to_scale(np.where(np.isfinite(fd_arr), fd_arr, 0.0)), max_scale_m)
+    keep = deaths > births
     return (
-        np.asarray(births, float), np.asarray(deaths, float),
-        np.asarray(bed, np.int64).reshape(-1, 2), np.asarray(dtri, np.int64).reshape(-1, 3),
+        births[keep], deaths[keep],
+        np.asarray(bed, np.int64).reshape(-1, 2)[keep], np.asarray(dtri, np.int64).reshape(-1, 3)[keep],
     )
 
 
