@@ -10,7 +10,8 @@ from google.rpc import code_pb2, error_details_pb2
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.bus import Event, EventBus
-from bridgeinspect.core.operations import OperationContext, OperationManager, OperationSpec, _unpack
+from bridgeinspect.core.operation_context import unpack_any as _unpack
+from bridgeinspect.core.operations import OperationContext, OperationManager, OperationSpec
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.planner.v1 import planner_pb2
 

@@ -17,24 +17,30 @@ import re
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import grpc
-from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
-from google.protobuf import any_pb2, empty_pb2, symbol_database, timestamp_pb2
 from google.protobuf import message as pb_message
 from google.rpc import code_pb2, status_pb2
 
-from bridgeinspect.common.v1 import common_pb2, operations_pb2, operations_pb2_grpc
+from bridgeinspect.common.v1 import common_pb2, operations_pb2
 from bridgeinspect.core import names
 from bridgeinspect.core.bus import EventBus
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.logs import log_context
 from bridgeinspect.core.metrics import Metrics
+from bridgeinspect.core.operation_context import (
+    LiveOperation,
+    OperationCancelled,
+    OperationContext,
+    OperationSpec,
+    now_timestamp,
+    pack_any,
+    unpack_any,
+)
 from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
 from bridgeinspect.events.v1 import events_pb2
 
@@ -43,150 +49,8 @@ log = logging.getLogger(__name__)
 State = common_pb2.OperationState
 PERSIST_INTERVAL_S = 1.0
 EVENT_INTERVAL_S = 0.2
-CANCEL_POLL_S = 2.0
 OPERATION_NAME = re.compile(r"operations/[A-Za-z0-9-]{1,100}")
 TERMINAL = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_FAILED, State.OPERATION_STATE_CANCELLED}
-
-
-class OperationCancelled(Exception):
-    """Raised inside a handler by :meth:`OperationContext.check_cancelled` once a cancel was requested."""
-
-
-Handler = Callable[["OperationContext", pb_message.Message], pb_message.Message]
-
-
-@dataclass(frozen=True)
-class OperationSpec:
-    """How to run one long-running request type."""
-
-    request_type: type[pb_message.Message]
-    response_type: type[pb_message.Message]
-    metadata_type: type[pb_message.Message]
-    handler: Handler
-    # A resumable handler is safe to run again after a crash (it skips work whose outputs exist).
-    resumable: bool = False
-
-
-def _now() -> timestamp_pb2.Timestamp:
-    ts = timestamp_pb2.Timestamp()
-    ts.GetCurrentTime()
-    return ts
-
-
-def _pack(msg: pb_message.Message) -> any_pb2.Any:
-    packed = any_pb2.Any()
-    packed.Pack(msg)
-    return packed
-
-
-def _unpack(packed: any_pb2.Any) -> pb_message.Message:
-    type_name = packed.TypeName()
-    cls = symbol_database.Default().GetSymbol(type_name)
-    msg = cls()
-    packed.Unpack(msg)
-    return msg
-
-
-@dataclass
-class _Live:
-    """An operation this instance runs (or ran), with what watchers wait on."""
-
-    operation: lro.Operation
-    request: pb_message.Message
-    metadata: pb_message.Message
-    spec: OperationSpec
-    cond: threading.Condition = field(default_factory=threading.Condition)
-    version: int = 0
-    cancel: threading.Event = field(default_factory=threading.Event)
-    last_persist: float = 0.0
-    last_event: float = 0.0
-    stage_started: float = field(default_factory=time.monotonic)
-
-    @property
-    def info(self) -> common_pb2.OperationInfo:
-        return self.metadata.info  # type: ignore[attr-defined, no-any-return]
-
-
-class OperationContext:
-    """What a handler gets: its request's scope, progress reporting, cancellation and artifact writes."""
-
-    def __init__(self, manager: OperationManager, live: _Live) -> None:
-        self._manager = manager
-        self._live = live
-        self.name = live.operation.name
-        self.id = self.name.split("/", 1)[1]
-        self.inspection = live.info.inspection
-        self.attempt = live.info.attempt
-        self.store = manager.store
-        self.bus = manager.bus
-        self.service = manager.service
-        self._last_cancel_poll = time.monotonic()
-
-    @property
-    def shutting_down(self) -> bool:
-        """True once this instance is stopping; a resumable handler should leave its work to the next start."""
-        return self._manager._shutting_down.is_set()
-
-    @property
-    def metadata(self) -> pb_message.Message:
-        """The operation's metadata message; handlers may set their own counters on it, then call progress."""
-        return self._live.metadata
-
-    @property
-    def artifact_prefix(self) -> str:
-        """Object-store prefix that holds this operation's outputs."""
-        return self._manager.artifact_prefix(self.inspection, self.id)
-
-    def work_dir(self) -> Path:
-        """A scratch folder for this operation on local disk (removed by the caller when done)."""
-        path = self._manager.work_dir / self.id
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-
-    def progress(self, stage: str, percent: float, message: str = "", *, done: int = 0, total: int = 0) -> None:
-        """Report progress; percent in [0, 100] for the whole operation."""
-        self.check_cancelled()
-        self._manager._progress(self._live, stage, percent, message, done, total)
-
-    def check_cancelled(self) -> None:
-        """Raise OperationCancelled when a cancel was requested (here or through another replica)."""
-        if self._live.cancel.is_set():
-            raise OperationCancelled(self.name)
-        now = time.monotonic()
-        if now - self._last_cancel_poll > CANCEL_POLL_S:
-            self._last_cancel_poll = now
-            stored = self._manager._load(self.name)
-            if stored is not None:
-                meta = _unpack(stored.operation.metadata)
-                if meta.info.cancel_requested:
-                    self._live.cancel.set()
-                    raise OperationCancelled(self.name)
-
-    def artifact_key(self, name: str) -> str:
-        if not name or name.startswith("/") or ".." in name.split("/"):
-            raise ValueError(f"artifact name {name!r} must be a relative path without '..'")
-        return f"{self.artifact_prefix}{name}"
-
-    def _announce(self, ref: common_pb2.ArtifactRef) -> common_pb2.ArtifactRef:
-        if self.bus is not None:
-            self.bus.publish_event(
-                service=self.service, event="artifact", inspection=self.inspection,
-                message=events_pb2.ArtifactEvent(
-                    artifact=ref, service=self.service, operation=self.name, inspection=self.inspection,
-                    event_time=_now(),
-                ),
-            )
-        return ref
-
-    def put_file(self, path: Path, name: str, *, role: str, media_type: str | None = None) -> common_pb2.ArtifactRef:
-        """Store a local file as one of this operation's artifacts and announce it."""
-        return self._announce(self.store.put_file(path, self.artifact_key(name), media_type=media_type, role=role))
-
-    def put_bytes(self, data: bytes, name: str, *, role: str, media_type: str) -> common_pb2.ArtifactRef:
-        return self._announce(self.store.put_bytes(data, self.artifact_key(name), media_type=media_type, role=role))
-
-    def put_json(self, obj: object, name: str, *, role: str) -> common_pb2.ArtifactRef:
-        return self._announce(self.store.put_json(obj, self.artifact_key(name), role=role))
 
 
 class OperationManager:
@@ -210,7 +74,7 @@ class OperationManager:
         self.metrics = metrics or Metrics(service)
         self.work_dir = Path(work_dir) / service
         self._specs: dict[str, OperationSpec] = {}
-        self._live: dict[str, _Live] = {}
+        self._live: dict[str, LiveOperation] = {}
         self._lock = threading.Lock()
         self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"{service}-op")
         self._prefix = f"_operations/{service}/"
@@ -232,9 +96,9 @@ class OperationManager:
         return f"{self._prefix}requests/{digest}"
 
     # -- persistence --------------------------------------------------------------------------------------
-    def _save(self, live: _Live) -> None:
-        live.operation.metadata.CopyFrom(_pack(live.metadata))
-        stored = operations_pb2.StoredOperation(operation=live.operation, request=_pack(live.request))
+    def _save(self, live: LiveOperation) -> None:
+        live.operation.metadata.CopyFrom(pack_any(live.metadata))
+        stored = operations_pb2.StoredOperation(operation=live.operation, request=pack_any(live.request))
         self.store.put_bytes(
             stored.SerializeToString(), self._key(live.operation.name), media_type="application/x-protobuf",
             role="operation",
@@ -251,16 +115,16 @@ class OperationManager:
         stored.ParseFromString(data)
         return stored
 
-    def _notify(self, live: _Live, *, force_persist: bool = False, force_event: bool = False) -> None:
+    def _notify(self, live: LiveOperation, *, force_persist: bool = False, force_event: bool = False) -> None:
         now = time.monotonic()
-        live.info.update_time.CopyFrom(_now())
-        live.operation.metadata.CopyFrom(_pack(live.metadata))
+        live.info.update_time.CopyFrom(now_timestamp())
+        live.operation.metadata.CopyFrom(pack_any(live.metadata))
         if force_persist or now - live.last_persist >= PERSIST_INTERVAL_S:
             self._save(live)
         if self.bus is not None and (force_event or now - live.last_event >= EVENT_INTERVAL_S):
             live.last_event = now
             event = events_pb2.OperationEvent(
-                operation=live.operation.name, service=self.service, info=live.info, event_time=_now(),
+                operation=live.operation.name, service=self.service, info=live.info, event_time=now_timestamp(),
                 request_type=live.request.DESCRIPTOR.full_name,
             )
             if live.operation.HasField("error"):
@@ -306,13 +170,13 @@ class OperationManager:
         info.state = State.OPERATION_STATE_PENDING
         info.service = self.service
         info.inspection = inspection
-        info.create_time.CopyFrom(_now())
+        info.create_time.CopyFrom(now_timestamp())
         info.update_time.CopyFrom(info.create_time)
         info.instance_id = self.instance_id
         info.attempt = 1
         info.request_id = request_id
         info.progress.stage = "queued"
-        live = _Live(lro.Operation(name=f"operations/{op_id}"), request, metadata, spec)
+        live = LiveOperation(lro.Operation(name=f"operations/{op_id}"), request, metadata, spec)
         with self._lock:
             self._live[live.operation.name] = live
         self._notify(live, force_persist=True, force_event=True)
@@ -325,7 +189,7 @@ class OperationManager:
         self._executor.submit(self._run, live)
         return self._snapshot(live)
 
-    def _run(self, live: _Live) -> None:
+    def _run(self, live: LiveOperation) -> None:
         name = live.operation.name
         ctx = OperationContext(self, live)
         type_name = live.request.DESCRIPTOR.full_name
@@ -355,7 +219,7 @@ class OperationManager:
                 self._finish(live, error=err.to_status())
 
     def _progress(
-        self, live: _Live, stage: str, percent: float, message: str, done: int, total: int, *, force: bool = False
+        self, live: LiveOperation, stage: str, percent: float, message: str, done: int, total: int, *, force: bool = False
     ) -> None:
         progress = live.info.progress
         stage_changed = stage != progress.stage
@@ -374,13 +238,13 @@ class OperationManager:
         self._notify(live, force_persist=force or stage_changed, force_event=force or stage_changed)
 
     def _finish(
-        self, live: _Live, *, response: pb_message.Message | None = None, error: status_pb2.Status | None = None
+        self, live: LiveOperation, *, response: pb_message.Message | None = None, error: status_pb2.Status | None = None
     ) -> None:
         info = live.info
         if response is not None:
             if not isinstance(response, live.spec.response_type):
                 raise TypeError(f"handler returned {type(response).__name__}, not {live.spec.response_type}")
-            live.operation.response.CopyFrom(_pack(response))
+            live.operation.response.CopyFrom(pack_any(response))
             info.state = State.OPERATION_STATE_SUCCEEDED
             info.progress.percent = 100.0
             info.progress.stage = "done"
@@ -392,7 +256,7 @@ class OperationManager:
             )
             info.progress.stage = "cancelled" if error.code == code_pb2.CANCELLED else "failed"
             self._discard_outputs(live)
-        info.end_time.CopyFrom(_now())
+        info.end_time.CopyFrom(now_timestamp())
         live.operation.done = True
         self.metrics.operations_total.labels(
             self.service, live.request.DESCRIPTOR.name, State.Name(info.state)
@@ -401,7 +265,7 @@ class OperationManager:
         self._notify(live, force_persist=True, force_event=True)
         log.info("operation finished", extra={"fields": {"state": State.Name(info.state)}})
 
-    def _discard_outputs(self, live: _Live) -> None:
+    def _discard_outputs(self, live: LiveOperation) -> None:
         prefix = self.artifact_prefix(live.info.inspection, live.operation.name.split("/", 1)[1])
         try:
             removed = self.store.delete_prefix(prefix)
@@ -411,11 +275,11 @@ class OperationManager:
             log.exception("could not remove partial outputs", extra={"fields": {"prefix": prefix}})
 
     # -- queries ------------------------------------------------------------------------------------------
-    def _snapshot(self, live: _Live) -> lro.Operation:
+    def _snapshot(self, live: LiveOperation) -> lro.Operation:
         with live.cond:
             copy = lro.Operation()
             copy.CopyFrom(live.operation)
-            copy.metadata.CopyFrom(_pack(live.metadata))
+            copy.metadata.CopyFrom(pack_any(live.metadata))
             return copy
 
     def get(self, name: str) -> lro.Operation:
@@ -484,9 +348,9 @@ class OperationManager:
             raise not_found("operation", name, service=self.service)
         if stored.operation.done:
             return
-        meta = _unpack(stored.operation.metadata)
+        meta = unpack_any(stored.operation.metadata)
         meta.info.cancel_requested = True
-        stored.operation.metadata.CopyFrom(_pack(meta))
+        stored.operation.metadata.CopyFrom(pack_any(meta))
         self.store.put_bytes(
             stored.SerializeToString(), self._key(name), media_type="application/x-protobuf", role="operation"
         )
@@ -548,13 +412,13 @@ class OperationManager:
             stored = self._load(name)
             if stored is None or stored.operation.done:
                 continue
-            meta = _unpack(stored.operation.metadata)
+            meta = unpack_any(stored.operation.metadata)
             info: common_pb2.OperationInfo = meta.info
             if info.instance_id in alive:
                 continue  # another replica is still running it
-            request = _unpack(stored.request)
+            request = unpack_any(stored.request)
             spec = self._specs.get(request.DESCRIPTOR.full_name)
-            live = _Live(stored.operation, request, meta, spec or OperationSpec(
+            live = LiveOperation(stored.operation, request, meta, spec or OperationSpec(
                 type(request), type(request), type(meta), lambda c, r: r))
             with self._lock:
                 self._live[name] = live
@@ -578,7 +442,7 @@ class OperationManager:
                 actions[name] = "failed"
         return actions
 
-    def _interrupted(self, live: _Live) -> None:
+    def _interrupted(self, live: LiveOperation) -> None:
         """The instance is stopping: leave a resumable operation for the next start, fail the others."""
         if live.spec.resumable:
             live.info.state = State.OPERATION_STATE_PENDING
@@ -626,100 +490,9 @@ def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:
     return done, inspection
 
 
-# Resolves a call to the name prefix of the resources its caller may see ("tenants/{tenant}/"); None means all.
-Scope = Callable[[grpc.ServicerContext], str]
-
-
-class _Scoped:
-    """Operation lookups limited to the caller's scope (the gateway's tenants); unlimited when scope is None.
-
-    An operation belongs to the tenant of its inspection; one outside the caller's tenant, or with no
-    inspection at all, answers NOT_FOUND, the same as a missing one, so a key learns nothing of others.
-    """
-
-    def __init__(self, manager: OperationManager, scope: Scope | None) -> None:
-        self.manager = manager
-        self.scope = scope
-
-    def prefix(self, context: grpc.ServicerContext) -> str | None:
-        return self.scope(context) if self.scope is not None else None
-
-    def owned(self, name: str, context: grpc.ServicerContext) -> lro.Operation:
-        prefix = self.prefix(context)
-        op = self.manager.get(name)
-        if prefix is not None and not inspection_of(op).startswith(prefix):
-            raise not_found("operation", name, service=self.manager.service)
-        return op
-
-
 def inspection_of(op: lro.Operation) -> str:
     """The inspection an operation belongs to ("" when none), from its metadata's OperationInfo."""
     try:
-        return str(_unpack(op.metadata).info.inspection)
+        return str(unpack_any(op.metadata).info.inspection)
     except Exception:
         return ""
-
-
-class OperationsServicer(operations_grpc_pb2.OperationsServicer):
-    """google.longrunning.Operations for one service's operations."""
-
-    def __init__(self, manager: OperationManager, scope: Scope | None = None) -> None:
-        self.manager = manager
-        self.scoped = _Scoped(manager, scope)
-
-    def ListOperations(self, request: lro.ListOperationsRequest, context: grpc.ServicerContext) -> lro.ListOperationsResponse:  # noqa: N802
-        ops, token = self.manager.list(filter_=request.filter, page_size=request.page_size,
-                                       page_token=request.page_token, scope=self.scoped.prefix(context))
-        return lro.ListOperationsResponse(operations=ops, next_page_token=token)
-
-    def GetOperation(self, request: lro.GetOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
-        return self.scoped.owned(request.name, context)
-
-    def DeleteOperation(self, request: lro.DeleteOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
-        self.scoped.owned(request.name, context)
-        self.manager.delete(request.name)
-        return empty_pb2.Empty()
-
-    def CancelOperation(self, request: lro.CancelOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
-        self.scoped.owned(request.name, context)
-        self.manager.cancel(request.name)
-        return empty_pb2.Empty()
-
-    def WaitOperation(self, request: lro.WaitOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
-        self.scoped.owned(request.name, context)
-        timeout = request.timeout.ToTimedelta().total_seconds() if request.HasField("timeout") else 60.0
-        remaining = context.time_remaining()
-        if remaining is not None:
-            timeout = min(timeout, max(0.0, remaining - 0.05))
-        return self.manager.wait(request.name, timeout)
-
-
-class OperationWatchServicer(operations_pb2_grpc.OperationWatchServiceServicer):
-    """Server stream of one operation's changes."""
-
-    def __init__(self, manager: OperationManager, scope: Scope | None = None) -> None:
-        self.manager = manager
-        self.scoped = _Scoped(manager, scope)
-
-    def WatchOperation(  # noqa: N802
-        self, request: operations_pb2.WatchOperationRequest, context: grpc.ServicerContext
-    ) -> Iterator[operations_pb2.WatchOperationResponse]:
-        stop = threading.Event()
-        context.add_callback(stop.set)
-        self.scoped.owned(request.name, context)  # NOT_FOUND before the stream starts
-        for op in self.manager.watch(request.name, stop=stop):
-            yield operations_pb2.WatchOperationResponse(operation=op)
-
-
-def add_operation_services(server: grpc.Server, manager: OperationManager, *, scope: Scope | None = None
-                           ) -> list[str]:
-    """Serve both operation services; returns their full names (for reflection and health).
-
-    `scope`, when given, limits every call to the operations of the caller's tenant (see _Scoped).
-    """
-    operations_grpc_pb2.add_OperationsServicer_to_server(OperationsServicer(manager, scope), server)
-    operations_pb2_grpc.add_OperationWatchServiceServicer_to_server(OperationWatchServicer(manager, scope), server)
-    return [
-        lro.DESCRIPTOR.services_by_name["Operations"].full_name,
-        operations_pb2.DESCRIPTOR.services_by_name["OperationWatchService"].full_name,
-    ]

@@ -31,7 +31,8 @@ from bridgeinspect.core.config import ConfigError, ServiceSettings, load_setting
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.logs import configure_logging, log_context
 from bridgeinspect.core.metrics import Metrics
-from bridgeinspect.core.operations import OperationManager, add_operation_services
+from bridgeinspect.core.operation_api import add_operation_services
+from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.storage import ArtifactStore
 
 log = logging.getLogger(__name__)

@@ -9,6 +9,7 @@ memory.
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import hashlib
 import hmac
@@ -162,6 +163,26 @@ class ArtifactStore:
             metadata={SHA_META: sha, ROLE_META: role},
         )
         return self._ref(key, sha, len(data), media_type, role)
+
+    def create_exclusive(self, data: bytes, key: str, *, media_type: str = "application/json") -> bool:
+        """Write `key` only if it does not exist (S3 conditional write, If-None-Match: *); True when written.
+
+        The store decides atomically, so of several processes creating the same key exactly one gets True:
+        the claim that lets one replica, and only one, take over an orphaned operation. minio-py has no
+        public conditional PUT, so the request goes through its signed low-level call (pinned version; the
+        behaviour is tested against the real server).
+        """
+        sha = hashlib.sha256(data).hexdigest()
+        md5 = base64.b64encode(hashlib.md5(data).digest()).decode()  # S3's integrity header is MD5
+        headers: dict[str, str | list[str] | tuple[str]] = {
+            "If-None-Match": "*", "Content-Type": media_type, SHA_META: sha, "Content-MD5": md5}
+        try:
+            self.client._execute("PUT", self.bucket, key, body=data, headers=headers)
+        except S3Error as exc:
+            if exc.code in {"PreconditionFailed", "ConditionalRequestConflict"}:
+                return False
+            raise
+        return True
 
     def put_json(self, obj: object, key: str, *, role: str = "") -> common_pb2.ArtifactRef:
         data = json.dumps(obj, indent=1, sort_keys=True, default=str).encode()
