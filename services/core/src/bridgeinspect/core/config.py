@@ -44,6 +44,10 @@ class ServiceSettings(BaseSettings):
         default=16 * 1024 * 1024, ge=1024, le=1024 * 1024 * 1024, description="Largest gRPC message."
     )
     shutdown_grace_s: float = Field(default=20.0, ge=0, le=3600, description="Grace for in-flight calls.")
+    takeover_interval_s: float = Field(
+        default=5.0, ge=0.2, le=300,
+        description="Heartbeat and takeover scan interval: a dead replica's operations move to a live one within "
+                    "about 15 s + this (core.takeover).")
 
     tls_cert_file: Path | None = Field(default=None, description="PEM server certificate; enables TLS.")
     tls_key_file: Path | None = Field(default=None, description="PEM private key for tls_cert_file.")

@@ -4,7 +4,8 @@ A service registers one :class:`OperationSpec` per long-running request type. ``
 operation before any work begins, runs the handler on a worker thread and records each change of state
 or progress in the store and on the event bus. A service restarted mid-operation finds its unfinished
 operations in the store: resumable ones run again (attempt + 1), the others are marked failed with
-``OPERATION_INTERRUPTED`` and ``retryable=true`` — never forgotten. Artifacts an operation writes go under
+``OPERATION_INTERRUPTED`` and ``retryable=true`` — never forgotten. A live replica does the same, within
+about 20 s, for the operations of a replica that died (core.takeover: heartbeats, exclusive claims). Artifacts an operation writes go under
 its own prefix, which is deleted when it fails or is cancelled, so nothing half-written looks complete:
 an operation's outputs are exactly those its stored response names.
 """
@@ -17,7 +18,7 @@ import re
 import threading
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -42,6 +43,7 @@ from bridgeinspect.core.operation_context import (
     unpack_any,
 )
 from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
+from bridgeinspect.core.takeover import claim
 from bridgeinspect.events.v1 import events_pb2
 
 log = logging.getLogger(__name__)
@@ -79,6 +81,7 @@ class OperationManager:
         self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"{service}-op")
         self._prefix = f"_operations/{service}/"
         self._shutting_down = threading.Event()
+        self._adopt_lock = threading.Lock()
 
     # -- registration and keys ----------------------------------------------------------------------------
     def register(self, spec: OperationSpec) -> None:
@@ -180,6 +183,8 @@ class OperationManager:
         with self._lock:
             self._live[live.operation.name] = live
         self._notify(live, force_persist=True, force_event=True)
+        self.store.put_bytes(b"", self._running_key(live.operation.name), media_type="text/plain",
+                             role="operation_running")
         if request_id:
             self.store.put_bytes(
                 live.operation.name.encode(), self._request_key(inspection, type_name, request_id),
@@ -263,6 +268,10 @@ class OperationManager:
         ).inc()
         self.metrics.operations_in_flight.labels(self.service).dec()
         self._notify(live, force_persist=True, force_event=True)
+        try:
+            self.store.delete(self._running_key(live.operation.name))
+        except Exception:  # the scan drops a stale marker of a finished operation anyway
+            log.warning("could not remove the running marker", exc_info=True)
         log.info("operation finished", extra={"fields": {"state": State.Name(info.state)}})
 
     def _discard_outputs(self, live: LiveOperation) -> None:
@@ -402,45 +411,74 @@ class OperationManager:
                 break
         return op
 
-    # -- restart recovery ---------------------------------------------------------------------------------
+    # -- restart recovery and takeover -------------------------------------------------------------------
     def recover(self, alive_instances: set[str] | None = None) -> dict[str, str]:
-        """Handle operations a dead instance left unfinished: resume or fail them. Returns name -> action."""
+        """At start-up: every stored unfinished operation of a dead instance (one full scan). Name -> action."""
+        ids = (key.rsplit("/", 1)[1].removesuffix(".pb") for key in self.store.list(f"{self._prefix}ops/"))
+        return self._adopt(tuple(ids), alive_instances)
+
+    def take_over(self, alive_instances: set[str]) -> dict[str, str]:
+        """Periodically (core.takeover): the unfinished operations of instances that died since. Name -> action."""
+        ids = [key.rsplit("/", 1)[1] for key in self.store.list(f"{self._prefix}running/")]
+        return self._adopt(ids, alive_instances)
+
+    def _running_key(self, name: str) -> str:
+        return f"{self._prefix}running/{name.split('/', 1)[1]}"
+
+    def _adopt(self, op_ids: Sequence[str], alive_instances: set[str] | None) -> dict[str, str]:
+        """Resume or fail the unfinished operations of dead instances that this instance wins a claim on.
+
+        An operation this instance runs is left alone; one of an instance in `alive_instances` too, unless
+        that is this instance's own id (a restart with a fixed id: its old process is gone).
+        """
         alive = set(alive_instances or ()) - {self.instance_id}
         actions: dict[str, str] = {}
-        for key in list(self.store.list(f"{self._prefix}ops/")):
-            name = "operations/" + key.rsplit("/", 1)[1].removesuffix(".pb")
-            stored = self._load(name)
-            if stored is None or stored.operation.done:
-                continue
-            meta = unpack_any(stored.operation.metadata)
-            info: common_pb2.OperationInfo = meta.info
-            if info.instance_id in alive:
-                continue  # another replica is still running it
-            request = unpack_any(stored.request)
-            spec = self._specs.get(request.DESCRIPTOR.full_name)
-            live = LiveOperation(stored.operation, request, meta, spec or OperationSpec(
-                type(request), type(request), type(meta), lambda c, r: r))
-            with self._lock:
-                self._live[name] = live
-            if spec is not None and spec.resumable and not info.cancel_requested:
-                info.attempt += 1
-                info.state = State.OPERATION_STATE_PENDING
-                info.progress.message = f"resuming after restart (attempt {info.attempt})"
-                self._notify(live, force_persist=True, force_event=True)
-                self.metrics.operations_in_flight.labels(self.service).inc()
-                self._executor.submit(self._run, live)
-                actions[name] = "resumed"
-            else:
-                err = ServiceError(
-                    grpc.StatusCode.UNAVAILABLE, "OPERATION_INTERRUPTED",
-                    f"the {self.service} instance {info.instance_id} stopped while running this operation; "
-                    "start it again (it is safe to retry)",
-                    self.service, {"retryable": "true", "previous_instance": info.instance_id},
-                )
-                self.metrics.operations_in_flight.labels(self.service).inc()
-                self._finish(live, error=err.to_status())
-                actions[name] = "failed"
+        with self._adopt_lock:
+            for op_id in op_ids:
+                name = f"operations/{op_id}"
+                with self._lock:
+                    mine = name in self._live and not self._live[name].operation.done
+                if mine:
+                    continue
+                stored = self._load(name)
+                if stored is None or stored.operation.done:
+                    self.store.delete(self._running_key(name))
+                    continue
+                meta = unpack_any(stored.operation.metadata)
+                info: common_pb2.OperationInfo = meta.info
+                if info.instance_id in alive:
+                    continue  # another replica is still running it
+                if not claim(self.store, self.service, op_id, info.attempt, self.instance_id):
+                    continue  # another replica took it over first
+                actions[name] = self._resume_or_fail(name, stored, meta)
         return actions
+
+    def _resume_or_fail(self, name: str, stored: operations_pb2.StoredOperation, meta: pb_message.Message) -> str:
+        info: common_pb2.OperationInfo = getattr(meta, "info")  # noqa: B009 - every metadata type has info
+        request = unpack_any(stored.request)
+        spec = self._specs.get(request.DESCRIPTOR.full_name)
+        live = LiveOperation(stored.operation, request, meta, spec or OperationSpec(
+            type(request), type(request), type(meta), lambda c, r: r))
+        with self._lock:
+            self._live[name] = live
+        self.metrics.operations_in_flight.labels(self.service).inc()
+        if spec is not None and spec.resumable and not info.cancel_requested:
+            previous = info.instance_id
+            info.attempt += 1
+            info.state = State.OPERATION_STATE_PENDING
+            info.progress.message = f"resuming after instance {previous} stopped (attempt {info.attempt})"
+            self._notify(live, force_persist=True, force_event=True)
+            self.store.put_bytes(b"", self._running_key(name), media_type="text/plain", role="operation_running")
+            self._executor.submit(self._run, live)
+            return "resumed"
+        err = ServiceError(
+            grpc.StatusCode.UNAVAILABLE, "OPERATION_INTERRUPTED",
+            f"the {self.service} instance {info.instance_id} stopped while running this operation; "
+            "start it again (it is safe to retry)",
+            self.service, {"retryable": "true", "previous_instance": info.instance_id},
+        )
+        self._finish(live, error=err.to_status())
+        return "failed"
 
     def _interrupted(self, live: LiveOperation) -> None:
         """The instance is stopping: leave a resumable operation for the next start, fail the others."""

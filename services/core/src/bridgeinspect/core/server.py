@@ -34,6 +34,7 @@ from bridgeinspect.core.metrics import Metrics
 from bridgeinspect.core.operation_api import add_operation_services
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.storage import ArtifactStore
+from bridgeinspect.core.takeover import Heartbeats, TakeoverLoop
 
 log = logging.getLogger(__name__)
 
@@ -219,6 +220,7 @@ class ServiceApp:
     port: int
     metrics_port: int = 0
     _stopped: threading.Event = field(default_factory=threading.Event)
+    _takeover: TakeoverLoop | None = None
 
     @property
     def address(self) -> str:
@@ -230,12 +232,14 @@ class ServiceApp:
                                                        self.runtime.settings.grpc_host)
         if self.runtime.bus is not None:
             self.runtime.bus.declare_liveliness(self.definition.name, self.runtime.settings.instance_id)
-        alive: set[str] = set()
-        if self.runtime.bus is not None:
-            alive = set(self.runtime.bus.alive_instances(timeout_s=0.5).get(self.definition.name, []))
-        actions = self.runtime.operations.recover(alive)
+        heartbeats = Heartbeats(self.runtime.store, self.definition.name, self.runtime.settings.instance_id)
+        stale_s = 3 * self.runtime.settings.takeover_interval_s
+        actions = self.runtime.operations.recover(self._live_tokens() | heartbeats.fresh(stale_s=stale_s))
         if actions:
             log.info("recovered operations", extra={"fields": {"actions": actions}})
+        self._takeover = TakeoverLoop(heartbeats, self.runtime.operations.take_over, self._live_tokens,
+                                      interval_s=self.runtime.settings.takeover_interval_s)
+        self._takeover.start()
         for name in ("", *self.definition.grpc_services):
             self.health.set(name, health_pb2.HealthCheckResponse.SERVING)
         log.info(
@@ -244,11 +248,19 @@ class ServiceApp:
         )
         return self
 
+    def _live_tokens(self) -> set[str]:
+        """Instances of this service whose Zenoh liveliness token is up (none known without a bus)."""
+        if self.runtime.bus is None:
+            return set()
+        return set(self.runtime.bus.alive_instances(timeout_s=0.5).get(self.definition.name, []))
+
     def stop(self, grace_s: float | None = None) -> None:
         """Graceful stop: NOT_SERVING, in-flight calls finish within the grace, operations interrupted."""
         if self._stopped.is_set():
             return
         self._stopped.set()
+        if self._takeover is not None:
+            self._takeover.stop()
         grace = self.runtime.settings.shutdown_grace_s if grace_s is None else grace_s
         self.health.enter_graceful_shutdown()
         done = self.server.stop(grace)
