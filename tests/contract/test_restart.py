@@ -36,7 +36,10 @@ def test_killed_service_reports_interrupted_operation_after_restart(start_servic
     write_ply(path, np.concatenate(clouds))
     ref = store.put_file(path, "inputs/bridge.ply", media_type="application/vnd.ply", role="point_cloud")
 
-    first = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_OPERATION_WORKERS="1")
+    # A short takeover interval: the killed instance's heartbeat stays fresh for three intervals, and only
+    # then (its Zenoh token already gone) does the new instance fail its operation (core.takeover).
+    first = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_OPERATION_WORKERS="1",
+                          BRIDGEINSPECT_TAKEOVER_INTERVAL_S="0.5")
     op = harness.call(channel_to(first), SERVICE, "FindMissingBolts", pb.FindMissingBoltsRequest(
         inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), point_cloud=ref, connections=regions,
         options=pb.FindMissingBoltsOptions(workers=1)))
@@ -52,9 +55,13 @@ def test_killed_service_reports_interrupted_operation_after_restart(start_servic
     assert not running.done
     first.kill()
 
-    second = start_service("bolt-tda", "bolt_tda")
-    after = operations_grpc_pb2.OperationsStub(channel_to(second)).GetOperation(
-        lro.GetOperationRequest(name=op.name), timeout=5)
+    second = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_TAKEOVER_INTERVAL_S="0.5")
+    ops_after = operations_grpc_pb2.OperationsStub(channel_to(second))
+    deadline = time.monotonic() + 30
+    after = ops_after.GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
+    while not after.done and time.monotonic() < deadline:
+        time.sleep(0.2)
+        after = ops_after.GetOperation(lro.GetOperationRequest(name=op.name), timeout=5)
     assert after.done and after.error.code == code_pb2.UNAVAILABLE
     info = error_details_pb2.ErrorInfo()
     after.error.details[0].Unpack(info)
