@@ -219,6 +219,52 @@ def weld(rec: pycolmap.Reconstruction, database: Path, image_dir: Path, work: Pa
     return out if out.num_reg_images() >= rec.num_reg_images() else rec
 
 
+def drop_failed_seeds(recs: list[pycolmap.Reconstruction], min_size: int) -> list[pycolmap.Reconstruction]:
+    """The mapper's models (largest first) less the ones that add nothing: fewer than `min_size` registered
+    images while a larger model exists, or every registered image also registered in a larger model.
+
+    COLMAP drops a model under its min_model_size except the first one it built, which it keeps whatever its
+    size. On the splice-plate ring that first model is often a failed seed: the initial pair's two-view bundle
+    adjustment refines the shared RADIAL camera's distortion from ~64 points on a plane to k1 = 1.1, k2 = 15,
+    COLMAP then ignores every correspondence into a camera with such parameters, and the model stops at its
+    two images. The next model starts from two other images and registers all of them, the seed's two
+    included, so the seed came back as a second, two-image model whose images were counted twice."""
+    kept: list[pycolmap.Reconstruction] = []
+    for r in sorted(recs, key=lambda r: -r.num_reg_images()):
+        reg = _registered(r)
+        if not reg:
+            continue
+        if kept and (len(reg) < min_size or any(reg <= _registered(k) for k in kept)):
+            log.info("dropped a %d-image model (under %d images, or all of them in a larger model)", len(reg),
+                     min_size)
+            continue
+        kept.append(r)
+    return kept
+
+
+def register_once(models: list, min_size: int) -> list[str]:
+    """Leave every image to the largest model that registered it (`models` largest first, changed in place).
+
+    COLMAP lets a later model register up to max_model_overlap images of earlier ones, so that pieces can be
+    merged through them; pieces that still could not be merged must not report those images twice. A model
+    left with fewer than `min_size` images is removed. Returns findings for the result's warnings."""
+    warnings: list[str] = []
+    claimed: set[int] = set()
+    for k, m in enumerate(list(models)):
+        rec = m.reconstruction
+        shared = sorted(_registered(rec) & claimed)
+        for iid in shared:
+            rec.deregister_frame(rec.image(iid).frame_id)
+        if shared:
+            warnings.append(f"model {k}: {len(shared)} images also registered in a larger model are left to it")
+        if shared and k > 0 and rec.num_reg_images() < min_size:
+            models.remove(m)
+            warnings.append(f"model {k} removed: {rec.num_reg_images()} images of its own (under {min_size})")
+            continue
+        claimed |= _registered(rec)
+    return warnings
+
+
 def merge_models(recs: list[pycolmap.Reconstruction], database: Path | None = None) -> tuple[list, list[str]]:
     """Models (largest first) after merging pieces that can be tied together, and human-readable findings.
 

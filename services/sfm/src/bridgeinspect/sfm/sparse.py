@@ -25,6 +25,7 @@ import pycolmap
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
+from .merge import drop_failed_seeds, merge_models, register_once, weld
 from .splitmerge import Submodel, split
 from .timing import Timings
 
@@ -38,6 +39,13 @@ MATCH_CHUNKS = 10
 # (bench/bench_scale.py: 1,000 images, 1,345 pairs a call: +129 MiB over extraction; 337 pairs a call: +55 MiB).
 MATCH_MAX_PAIRS = 300
 GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
+# Mapping runs on one thread whatever SparseOptions.threads says (extraction and matching use them all). With
+# more, COLMAP's mapper is not reproducible: its initial-pair search runs candidate first images in parallel and
+# stops every worker once any finds a pair, so which pair seeds the model depends on which thread got there first
+# (the same database mapped five times on 2 threads: 4 distinct results, one with an extra model; on 1 thread:
+# 5 identical ones), and Ceres sums the bundle adjustment's residuals in a thread-dependent order once a problem
+# has 50,000 residuals. Its cost is in the README (reproducibility).
+MAPPER_THREADS = 1
 
 
 class SparseError(Exception):
@@ -176,6 +184,29 @@ def _write_cameras(db: pycolmap.Database, priors: dict[str, CameraPrior]) -> dic
     return ids
 
 
+def _write_images(db: pycolmap.Database, images: list[InputImage], colmap_cam: dict[str, int]) -> None:
+    """Image rows (with a rig per camera and a frame per image) in capture order, before extraction.
+
+    COLMAP's extractor numbers an image when its writer thread gets it, so with several threads the ids of a
+    chunk come out in whatever order the threads finished (three runs of the 33-image splice-plate ring: three
+    different orders). The mapper breaks its ties by image id (initial pair, next image), so the same photos
+    mapped differently from run to run. Images already in the database keep their id; the extractor only adds
+    their keypoints and descriptors."""
+    rigs: dict[int, int] = {}
+    for im in images:
+        cam = colmap_cam[im.camera_id]
+        sensor = pycolmap.sensor_t(pycolmap.SensorType.CAMERA, cam)
+        if cam not in rigs:
+            rig = pycolmap.Rig()
+            rig.add_ref_sensor(sensor)
+            rigs[cam] = db.write_rig(rig)
+        image_id = db.write_image(pycolmap.Image(name=im.file_name, camera_id=cam))
+        frame = pycolmap.Frame()
+        frame.rig_id = rigs[cam]
+        frame.add_data_id(pycolmap.data_t(sensor, image_id))
+        db.write_frame(frame)
+
+
 def _extract(database: Path, image_dir: Path, images: list[InputImage], colmap_cam: dict[str, int],
              options: SparseOptions, progress: Progress) -> None:
     eo = pycolmap.FeatureExtractionOptions()
@@ -274,7 +305,7 @@ def refinement(priors: dict[str, CameraPrior], colmap_cam: dict[str, int], mode:
 
 def incremental_options(options: SparseOptions, refine: Refinement, use_prior: bool) -> pycolmap.IncrementalPipelineOptions:
     o = pycolmap.IncrementalPipelineOptions()
-    o.num_threads = options.threads
+    o.num_threads = MAPPER_THREADS
     o.random_seed = options.seed
     o.min_model_size = options.min_model_size
     o.min_num_matches = options.mapper_min_matches
@@ -303,7 +334,7 @@ def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, ref
         go = pycolmap.GlobalPipelineOptions()
         if image_names:
             go.image_names = image_names
-        go.num_threads = options.threads
+        go.num_threads = MAPPER_THREADS
         go.random_seed = options.seed
         go.min_model_size = options.min_model_size
         go.min_num_matches = options.mapper_min_matches
@@ -324,7 +355,7 @@ def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, ref
 
         progress("mapping", 0, n_images, "incremental mapping")
         recs = pycolmap.incremental_mapping(database, image_dir, out, o, next_image_callback=next_image)
-    return sorted(recs.values(), key=lambda r: -r.num_reg_images())
+    return drop_failed_seeds(list(recs.values()), options.min_model_size)
 
 
 def camera_centres(rec: pycolmap.Reconstruction) -> dict[str, np.ndarray]:
@@ -412,6 +443,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     with timings.step("feature_extraction"):
         db = pycolmap.Database.open(database)
         colmap_cam = _write_cameras(db, priors)
+        _write_images(db, images, colmap_cam)
         db.close()
         _extract(database, image_dir, images, colmap_cam, options, progress)
         db = pycolmap.Database.open(database)
@@ -441,8 +473,6 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     if not recs:
         raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "
                           f"({pair_count} pairs matched); the images may not overlap")
-    from .merge import merge_models, weld
-
     with timings.step("merge"):
         if options.merge or len(parts) > 1:  # sub-models are this pipeline's own cut: always merged back
             progress("merge", 0, len(recs), f"merging {len(recs)} models")
@@ -452,6 +482,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
             for k, m in enumerate(models):
                 if m.merged_from:
                     m.reconstruction = weld(m.reconstruction, database, image_dir, work / "weld" / str(k), o)
+            warnings.extend(register_once(models, options.min_model_size))
             if len(models) > 1:
                 sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
                 warnings.append(f"{len(models)} models ({sizes} images) share no image and too few verified matches "
@@ -459,6 +490,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
                                 "with each other only to GPS accuracy")
         else:
             models = [SparseModel(r) for r in recs]
+            warnings.extend(register_once(models, options.min_model_size))
             if len(recs) > 1:
                 warnings.append(f"images split into {len(recs)} models; all returned (no merging requested)")
     gps_by_name = {im.file_name: im.position_enu for im in images if im.position_enu is not None}
