@@ -66,6 +66,59 @@ def test_splice_plate_registers_and_is_accurate(splice) -> None:  # noqa: ANN001
     assert {"feature_extraction", "matching", "mapping", "georegistration"} <= set(stages)
 
 
+def test_database_ids_follow_the_capture_order(splice) -> None:  # noqa: ANN001
+    """The mapper breaks ties by image id: ids must not depend on which extraction thread finished first."""
+    import pycolmap
+
+    cap, got, res, _ = splice
+    db = pycolmap.Database.open(_SPLICE_IMAGES[0].parent / "sfm" / "database.db")
+    try:
+        by_id = [im.name for im in sorted(db.read_all_images(), key=lambda im: im.image_id)]
+    finally:
+        db.close()
+    assert by_id == [im.file_name for im in got.images]
+
+
+def _ring17(tmp: Path, threads: int) -> tuple:
+    """The contract test's 17 images (every other of the 33-image ring) through the sparse pipeline."""
+    cap = capture("splice-plate", count=33)
+    names = cap.names[::2]
+    srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in names]
+    got = intake(srcs, tmp / "images", frame=TWIN_ORIGIN)
+    res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=threads))
+    return got, res
+
+
+def test_same_images_same_model_at_any_thread_count(tmp_path: Path) -> None:
+    """Bit-identical models from 1 and 4 threads (extraction and matching use them; mapping runs on one)."""
+    from bridgeinspect.sfm.quality import digest
+
+    runs = [_ring17(tmp_path / str(t), t) for t in (1, 4)]
+    assert [len(res.models) for _, res in runs] == [1, 1]
+    assert runs[0][1].models[0].registered_names == runs[1][1].models[0].registered_names
+    assert digest([runs[0][1].models[0].reconstruction]) == digest([runs[1][1].models[0].reconstruction])
+
+
+def test_ring_of_17_is_one_model_whatever_the_seed(tmp_path: Path) -> None:
+    """The 17-view ring's database mapped with six RANSAC seeds: one model every time, every image once.
+
+    Before issue #12 (ids in capture order, COLMAP's models as they came) 18 of 20 seeds gave a second, 2-image
+    model: a seed whose camera went bogus, which COLMAP keeps as its first model whatever its size, and whose two
+    images the full model registered again."""
+    from dataclasses import replace
+
+    from bridgeinspect.sfm import sparse
+
+    got, res = _ring17(tmp_path, 2)
+    options = SparseOptions(threads=2)
+    refine = sparse.refinement(got.priors, {cid: k + 1 for k, cid in enumerate(got.priors)}, options.refine_intrinsics)
+    for seed in range(6):
+        recs = sparse._map(tmp_path / "sfm" / "database.db", tmp_path / "images", tmp_path / f"map{seed}",
+                           replace(options, seed=seed), refine, res.gps_prior_used, len(got.images), lambda *a: None)
+        sizes = [r.num_reg_images() for r in recs]
+        assert len(recs) == 1 and sizes[0] >= 16, (seed, sizes)
+
+
 def test_cameras_document_and_report(splice, tmp_path: Path) -> None:  # noqa: ANN001
     cap, got, res, _ = splice
     m = res.models[0]

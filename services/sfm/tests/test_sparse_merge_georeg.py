@@ -19,6 +19,9 @@ def _synthetic(tmp_path: Path, frames: int = 12) -> tuple[pycolmap.Reconstructio
     o.num_rigs, o.num_cameras_per_rig, o.num_frames_per_rig, o.num_points3D = 1, 1, frames, 300
     path = tmp_path / "database.db"
     db = pycolmap.Database.open(path)
+    # COLMAP's generator draws from the calling thread's PRNG, which every earlier pycolmap call in the test
+    # session has advanced: without a seed each test's dataset depends on which tests ran before it.
+    pycolmap.set_random_seed(0)
     rec = pycolmap.synthesize_dataset(o, db)
     db.close()
     return rec, path
@@ -95,6 +98,32 @@ def test_pieces_without_shared_images_need_many_agreeing_points(tmp_path: Path) 
     models, warnings = merge.merge_models([a, scrambled], db)
     assert len(models) == 2 and not any(m.merged_from for m in models)
     assert "images split into 2 models; 2 returned after merging" in warnings[0]
+
+
+def test_failed_seeds_and_contained_models_are_dropped(tmp_path: Path) -> None:
+    rec, _ = _synthetic(tmp_path)
+    ids = sorted(rec.images)
+    full, seed, stray = _piece(rec, set(ids[:10])), _piece(rec, set(ids[3:5])), _piece(rec, set(ids[10:12]))
+    # COLMAP's first model, a 2-image seed whose images the full model registered again; a 2-image stray piece.
+    kept = merge.drop_failed_seeds([seed, full, stray], min_size=3)
+    assert [r.num_reg_images() for r in kept] == [10]
+    assert [r.num_reg_images() for r in merge.drop_failed_seeds([seed], min_size=3)] == [2]  # the only model stays
+    assert len(merge.drop_failed_seeds([full, _piece(rec, set(ids[8:12]))], min_size=3)) == 2  # adds 2 images
+
+
+def test_pieces_that_cannot_merge_register_each_image_once(tmp_path: Path) -> None:
+    from bridgeinspect.sfm.sparse import SparseModel
+
+    rec, _ = _synthetic(tmp_path)
+    ids = sorted(rec.images)
+    models = [SparseModel(_piece(rec, set(ids[:8]))), SparseModel(_piece(rec, set(ids[5:]))),
+              SparseModel(_piece(rec, set(ids[:7])))]
+    warnings = merge.register_once(models, min_size=3)
+    regs = [m.registered_names for m in models]
+    assert len(models) == 2 and regs[0] == {rec.image(i).name for i in ids[:8]}  # the third had nothing of its own
+    assert regs[1] == {rec.image(i).name for i in ids[8:]} and not regs[0] & regs[1]
+    assert all(p.track.length() >= 2 for p in models[1].reconstruction.points3D.values())
+    assert any("3 images also registered in a larger model" in w for w in warnings), warnings
 
 
 def _line_cameras(n: int = 30) -> tuple[np.ndarray, np.ndarray]:

@@ -36,6 +36,25 @@ def combined_stats(recs: list[pycolmap.Reconstruction]) -> dict[str, float]:
     }
 
 
+def digest(recs: list[pycolmap.Reconstruction]) -> str:
+    """SHA-256 over the models' registered poses (by image name), 3D points and camera parameters, in that
+    order: two runs that give the same digest gave bit-identical models."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for rec in recs:
+        for iid in sorted(rec.images):
+            im = rec.images[iid]
+            if im.has_pose:
+                h.update(im.name.encode())
+                h.update(np.asarray(im.cam_from_world().matrix(), float).tobytes())
+        for pid in sorted(rec.points3D):
+            h.update(np.asarray(rec.points3D[pid].xyz, float).tobytes())
+        for cid in sorted(rec.cameras):
+            h.update(np.asarray(rec.cameras[cid].params, float).tobytes())
+    return h.hexdigest()
+
+
 def report_png(centres_enu: list[np.ndarray], gps_enu: list[np.ndarray | None], title: str,
                residual_scale: float = 1.0) -> bytes:
     """Plan view (east, north) of camera centres per model, GPS positions and residual vectors; PNG bytes."""

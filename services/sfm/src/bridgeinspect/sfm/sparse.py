@@ -121,7 +121,7 @@ class SparseOptions:
     # flat soffit cannot tell focal length from depth: refined, it drifts by 2 x and more and breaks the model.
     # "all" refines every camera; "none" holds them all.
     refine_intrinsics: str = "auto"
-    merge: bool = True  # merge models sharing images; False returns every model as it is
+    merge: bool = True  # merge models sharing images; False returns every model as it is (each image in one only)
     # Split-merge (splitmerge.py): more images than this are mapped as GPS-compact sub-models of at most this
     # many images, each with `submodel_overlap_images` of every neighbour's nearest images, then merged through
     # those. The mapper's database cache then holds one sub-model's features and matches, not the capture's.
