@@ -16,12 +16,12 @@ into merge:align (merge.merge_models) and merge:weld (merge.weld). VmHWM is rese
     python services/sfm/bench/bench_scale.py [--spans 13 --count 0 --threads 2 --workers 2]
     python services/sfm/bench/bench_scale.py --render-only          # just render / cache the capture
 
-``--count N`` reconstructs the first N images in capture order. Two experiment switches patch the sparse
+``--count N`` reconstructs the first N images in capture order. Three experiment switches patch the sparse
 pipeline in this process only (off by default, so the run is the service's own): ``--max-num-models`` sets
 COLMAP's IncrementalPipelineOptions.max_num_models (the service lifts COLMAP's default of 50, after which
 the mapper stopped and left the rest of the images unregistered; ``--max-num-models 50`` shows that),
 ``--match-chunks`` sets sparse.MATCH_CHUNKS (pairs per matching call =
-pairs / chunks). The last printed line is one JSON object.
+pairs / chunks), ``--mapper-threads`` sets sparse.MAPPER_THREADS (what mapping on one thread costs). The last printed line is one JSON object.
 """
 
 from __future__ import annotations
@@ -233,11 +233,14 @@ def database_figures(db: Path) -> dict:
     return out
 
 
-def _patch_sparse(max_num_models: int, match_chunks: int) -> dict:
+def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 0) -> dict:
     """The experiment switches: patch the sparse pipeline in this process (nothing on disk changes)."""
     from bridgeinspect.sfm import sparse
 
     patched: dict = {}
+    if mapper_threads:
+        sparse.MAPPER_THREADS = mapper_threads
+        patched["mapper_threads"] = mapper_threads
     if max_num_models:
         base = sparse.incremental_options
 
@@ -266,6 +269,8 @@ def main() -> None:
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--max-num-models", type=int, default=0, help="experiment: COLMAP's mapper model cap (0: as the service)")
     ap.add_argument("--match-chunks", type=int, default=0, help="experiment: sparse.MATCH_CHUNKS (0: as the service)")
+    ap.add_argument("--mapper-threads", type=int, default=0,
+                    help="experiment: sparse.MAPPER_THREADS (0: as the service, 1; more is not reproducible)")
     a = ap.parse_args()
     store, sim = scale_capture(a.spans, a.seed, a.width, a.height, a.workers, a.count)
     print(f"capture: {len(sim.images)} images under {store.root} ({_tree_bytes(store.root / 'capture') / 1e6:.0f} MB)",
@@ -275,7 +280,7 @@ def main() -> None:
     from bridgeinspect.sfm import service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
-    patched = _patch_sparse(a.max_num_models, a.match_chunks)
+    patched = _patch_sparse(a.max_num_models, a.match_chunks, a.mapper_threads)
     req = gateway_request(store, sim, a.seed, count=a.count)
     req.options.threads = a.threads
     n = len(req.images)
