@@ -40,11 +40,11 @@ MATCH_CHUNKS = 10
 MATCH_MAX_PAIRS = 300
 GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
 # Mapping runs on one thread whatever SparseOptions.threads says (extraction and matching use them all). With
-# more, COLMAP's mapper is not reproducible: its initial-pair search runs candidate first images in parallel and
-# stops every worker once any finds a pair, so which pair seeds the model depends on which thread got there first
-# (the same database mapped five times on 2 threads: 4 distinct results, one with an extra model; on 1 thread:
-# 5 identical ones), and Ceres sums the bundle adjustment's residuals in a thread-dependent order once a problem
-# has 50,000 residuals. Its cost is in the README (reproducibility).
+# more, COLMAP's mapper is not reproducible: its initial-pair search tries candidate first images in parallel and
+# stops every worker once one finds a pair, so the seed depends on which thread got there first (the splice-plate
+# database mapped ten times on 2 threads: one model 8 times, an extra model twice; on one thread: ten identical
+# results), and its bundle adjustment goes multi-threaded in Ceres from 50,000 residuals on, where the
+# order of floating-point sums is not fixed either. What one thread costs is in the README (Reproducibility).
 MAPPER_THREADS = 1
 
 
