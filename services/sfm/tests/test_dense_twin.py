@@ -4,34 +4,26 @@ against the twin's true surface: the issue #5 acceptance measures at test size. 
 
 from __future__ import annotations
 
-import shutil
-from pathlib import Path
-
 import numpy as np
+import pycolmap
 import pytest
-from synthetic_captures import capture
 
-from bridgeinspect.sfm.georegistration import EnuFrame, umeyama
-from bridgeinspect.sfm.pipeline import ImageSource, intake
-from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse, to_sim3d
+from bridgeinspect.sfm.georegistration import umeyama
+from bridgeinspect.sfm.sparse import camera_centres, to_sim3d
 
 
 @pytest.fixture(scope="module")
-def splice_dense(tmp_path_factory):  # noqa: ANN201
+def splice_dense(splice_run, tmp_path_factory):  # noqa: ANN001, ANN201
     from bridgeinspect.sfm import dense, surface
 
-    tmp = tmp_path_factory.mktemp("dense-twin")
-    cap = capture("splice-plate", count=33)
-    srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names]
-    got = intake(srcs, tmp / "images", frame=EnuFrame(-33.8166, 150.8710, 30.0))
-    res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=2))
-    rec = res.models[0].reconstruction
+    cap, got = splice_run.cap, splice_run.got
+    rec = pycolmap.Reconstruction(splice_run.res.models[0].reconstruction)
     cen = camera_centres(rec)
     idx = [cap.names.index(got.image_ids[n]) for n in cen]
     rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))  # into the twin's frame
     done: list[tuple[int, int]] = []
-    cloud = dense.densify(rec, tmp / "images", Path(tmp / "work"), dense.DenseOptions(neighbor_views=4, threads=2),
-                          progress=lambda d, n, m: done.append((d, n)))
+    cloud = dense.densify(rec, splice_run.image_dir, tmp_path_factory.mktemp("dense-twin"),
+                          dense.DenseOptions(neighbor_views=4, threads=2), progress=lambda d, n, m: done.append((d, n)))
     return rec, surface.clean(cloud), done
 
 

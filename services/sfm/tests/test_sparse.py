@@ -2,50 +2,19 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
-import pytest
-from synthetic_captures import capture
+from sparse_runs import TWIN_ORIGIN, errors, run_capture
 
 from bridgeinspect.sfm import export
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse
 from bridgeinspect.sfm.matching import PairingOptions, Strategy
-from bridgeinspect.sfm.pipeline import ImageSource, intake
-from bridgeinspect.sfm.quality import combined_stats, report_png
-from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse
-
-TWIN_ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+from bridgeinspect.sfm.quality import combined_stats, digest, report_png
+from bridgeinspect.sfm.sparse import SparseOptions, camera_centres
 
 
-def _run(name: str, tmp: Path, **kw) -> tuple:
-    cap = capture(name, **kw.pop("capture", {}))
-    srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names]
-    got = intake(srcs, tmp / "images", frame=TWIN_ORIGIN)
-    if name == "splice-plate":
-        _SPLICE_IMAGES[:] = [tmp / "images"]
-    stages: list[str] = []
-    res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=2, **kw),
-                     progress=lambda s, d, n, m: stages.append(s))
-    return cap, got, res, stages
-
-
-def _errors(cap, got, rec) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001
-    cen = camera_centres(rec)
-    idx = [cap.names.index(got.image_ids[n]) for n in cen]
-    est, gt = np.array(list(cen.values())), cap.centres[idx]
-    rmse, err = alignment_rmse(est, gt)
-    return rmse, err, est, gt
-
-
-@pytest.fixture(scope="module")
-def splice(tmp_path_factory):  # noqa: ANN201
-    return _run("splice-plate", tmp_path_factory.mktemp("splice"), capture={"count": 33})
-
-
-def test_splice_plate_registers_and_is_accurate(splice) -> None:  # noqa: ANN001
-    cap, got, res, stages = splice
+def test_splice_plate_registers_and_is_accurate(splice_run) -> None:  # noqa: ANN001
+    cap, got, res, stages = splice_run.cap, splice_run.got, splice_run.res, splice_run.stages
     assert res.strategy is Strategy.EXHAUSTIVE  # auto below 60 images
     assert len(res.models) == 1
     rec = res.models[0].reconstruction
@@ -53,7 +22,7 @@ def test_splice_plate_registers_and_is_accurate(splice) -> None:  # noqa: ANN001
     assert stats["registered_images"] >= 0.95 * len(cap.names)
     assert stats["mean_reprojection_error_px"] < 1.0
     assert stats["mean_track_length"] > 3
-    rmse, err, est, gt = _errors(cap, got, rec)
+    rmse, err, est, gt = errors(cap, got, rec)
     assert rmse < 0.05, f"camera centres {rmse * 100:.1f} cm RMSE after similarity alignment"
     # Shared radial camera: one camera, focal length near the truth (480 px at 640 x 480).
     assert rec.num_cameras() == 1
@@ -66,40 +35,28 @@ def test_splice_plate_registers_and_is_accurate(splice) -> None:  # noqa: ANN001
     assert {"feature_extraction", "matching", "mapping", "georegistration"} <= set(stages)
 
 
-def test_database_ids_follow_the_capture_order(splice) -> None:  # noqa: ANN001
+def test_database_ids_follow_the_capture_order(splice_run) -> None:  # noqa: ANN001
     """The mapper breaks ties by image id: ids must not depend on which extraction thread finished first."""
     import pycolmap
 
-    cap, got, res, _ = splice
-    db = pycolmap.Database.open(_SPLICE_IMAGES[0].parent / "sfm" / "database.db")
+    db = pycolmap.Database.open(splice_run.work / "sfm" / "database.db")
     try:
         by_id = [im.name for im in sorted(db.read_all_images(), key=lambda im: im.image_id)]
     finally:
         db.close()
-    assert by_id == [im.file_name for im in got.images]
+    assert by_id == [im.file_name for im in splice_run.got.images]
 
 
-def _ring17(tmp: Path, threads: int) -> tuple:
-    """The contract test's 17 images (every other of the 33-image ring) through the sparse pipeline."""
-    cap = capture("splice-plate", count=33)
-    names = cap.names[::2]
-    srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in names]
-    got = intake(srcs, tmp / "images", frame=TWIN_ORIGIN)
-    res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=threads))
-    return got, res
-
-
-def test_same_images_same_model_at_any_thread_count(tmp_path: Path) -> None:
+def test_same_images_same_model_at_any_thread_count(ring17_runs) -> None:  # noqa: ANN001
     """Bit-identical models from 1 and 4 threads (extraction and matching use them; mapping runs on one)."""
-    from bridgeinspect.sfm.quality import digest
+    one, four = ring17_runs[1].res, ring17_runs[4].res
+    assert [len(one.models), len(four.models)] == [1, 1]
+    assert one.models[0].registered_names == four.models[0].registered_names
+    assert len(one.models[0].registered_names) >= 16
+    assert digest([one.models[0].reconstruction]) == digest([four.models[0].reconstruction])
 
-    runs = [_ring17(tmp_path / str(t), t) for t in (1, 4)]
-    assert [len(res.models) for _, res in runs] == [1, 1]
-    assert runs[0][1].models[0].registered_names == runs[1][1].models[0].registered_names
-    assert digest([runs[0][1].models[0].reconstruction]) == digest([runs[1][1].models[0].reconstruction])
 
-
-def test_ring_of_17_is_one_model_whatever_the_seed(tmp_path: Path) -> None:
+def test_ring_of_17_is_one_model_whatever_the_seed(ring17_runs, tmp_path: Path) -> None:  # noqa: ANN001
     """The 17-view ring's database mapped with six RANSAC seeds: one model every time, every image once.
 
     Before issue #12 (ids in capture order, COLMAP's models as they came) 18 of 20 seeds gave a second, 2-image
@@ -109,18 +66,20 @@ def test_ring_of_17_is_one_model_whatever_the_seed(tmp_path: Path) -> None:
 
     from bridgeinspect.sfm import sparse
 
-    got, res = _ring17(tmp_path, 2)
+    run = ring17_runs[1]
     options = SparseOptions(threads=2)
-    refine = sparse.refinement(got.priors, {cid: k + 1 for k, cid in enumerate(got.priors)}, options.refine_intrinsics)
+    refine = sparse.refinement(run.got.priors, {cid: k + 1 for k, cid in enumerate(run.got.priors)},
+                               options.refine_intrinsics)
     for seed in range(6):
-        recs = sparse._map(tmp_path / "sfm" / "database.db", tmp_path / "images", tmp_path / f"map{seed}",
-                           replace(options, seed=seed), refine, res.gps_prior_used, len(got.images), lambda *a: None)
+        recs = sparse._map(run.work / "sfm" / "database.db", run.image_dir, tmp_path / f"map{seed}",
+                           replace(options, seed=seed), refine, run.res.gps_prior_used, len(run.got.images),
+                           lambda *a: None)
         sizes = [r.num_reg_images() for r in recs]
         assert len(recs) == 1 and sizes[0] >= 16, (seed, sizes)
 
 
-def test_cameras_document_and_report(splice, tmp_path: Path) -> None:  # noqa: ANN001
-    cap, got, res, _ = splice
+def test_cameras_document_and_report(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
+    cap, got, res = splice_run.cap, splice_run.got, splice_run.res
     m = res.models[0]
     doc = export.cameras_document(m.reconstruction, image_ids=got.image_ids, camera_ids={1: "cam"},
                                   frame=TWIN_ORIGIN, georegistration=m.georegistration)
@@ -145,8 +104,9 @@ def test_cameras_document_and_report(splice, tmp_path: Path) -> None:  # noqa: A
 
 def test_girder_span_gps_clustered(tmp_path: Path) -> None:
     """40 images of one bay line and the next at 640 x 480, seed 002's GPS-clustered matching with priors."""
-    cap, got, res, _ = _run("girder-span", tmp_path, capture={"count": 40}, strategy=Strategy.GPS_CLUSTERED,
-                              pairing=PairingOptions(window=10, cluster_count=3))
+    run = run_capture("girder-span", tmp_path, {"count": 40}, strategy=Strategy.GPS_CLUSTERED,
+                      pairing=PairingOptions(window=10, cluster_count=3))
+    cap, got, res = run.cap, run.got, run.res
     assert res.strategy is Strategy.GPS_CLUSTERED and res.gps_prior_used
     assert len(set(res.cluster_labels.tolist())) == 3
     assert res.pair_count < 40 * 39 // 2  # fewer pairs than exhaustive
@@ -154,26 +114,27 @@ def test_girder_span_gps_clustered(tmp_path: Path) -> None:
     assert registered >= 0.9 * len(cap.names)
     if len(res.models) > 1 or any(m.merged_from for m in res.models):
         assert any("split into" in w for w in res.warnings)  # a split is always reported
-    rmse, err, _, _ = _errors(cap, got, res.models[0].reconstruction)
+    rmse, err, _, _ = errors(cap, got, res.models[0].reconstruction)
     assert rmse < 0.5, f"largest model: {rmse:.2f} m RMSE after alignment"
 
 
-def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None:  # noqa: ANN001
+def test_cpu_dense_splice_plate_against_the_twin(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
     """CPU SGBM dense cloud of 8 reference views, in the twin's frame, against its true surface."""
     import open3d as o3d
+    import pycolmap
     from synthetic_captures import true_mesh
 
     from bridgeinspect.sfm import dense, surface
     from bridgeinspect.sfm.georegistration import umeyama
     from bridgeinspect.sfm.sparse import to_sim3d
 
-    cap, got, res, _ = splice
-    rec = pycolmap_copy(res.models[0].reconstruction)
+    cap, got, res = splice_run.cap, splice_run.got, splice_run.res
+    rec = pycolmap.Reconstruction(res.models[0].reconstruction)
     cen = camera_centres(rec)
     idx = [cap.names.index(got.image_ids[n]) for n in cen]
     rec.transform(to_sim3d(umeyama(np.array(list(cen.values())), cap.centres[idx])))
     done: list[int] = []
-    cloud = dense.densify(rec, _image_dir(res), tmp_path,
+    cloud = dense.densify(rec, splice_run.image_dir, tmp_path,
                           dense.DenseOptions(neighbor_views=4, threads=2, max_reference_views=8),
                           progress=lambda d, n, m: done.append(d))
     assert cloud is not None and done[-1] == 8
@@ -200,16 +161,3 @@ def test_cpu_dense_splice_plate_against_the_twin(splice, tmp_path: Path) -> None
     assert abs(m["median_signed_error_mm"]) < 2.5, m
     path, triangles = surface.mesh(cloud, tmp_path / "mesh.ply", depth=8)
     assert triangles > 1000 and path.read_bytes().startswith(b"ply")
-
-
-def pycolmap_copy(rec):  # noqa: ANN001, ANN201
-    import pycolmap
-
-    return pycolmap.Reconstruction(rec)
-
-
-def _image_dir(res) -> Path:  # noqa: ANN001
-    return _SPLICE_IMAGES[0]
-
-
-_SPLICE_IMAGES: list[Path] = []

@@ -67,14 +67,14 @@ def test_images_without_gps_join_their_predecessor() -> None:
 @pytest.mark.slow
 def test_splice_plate_as_two_submodels_merges_back(tmp_path: Path) -> None:
     """The 33-image ring mapped as two sub-models of at most 17 images (6 shared each way), then merged."""
-    from test_sparse import _errors, _run
+    from sparse_runs import errors, run_capture
 
-    cap, got, res, stages = _run("splice-plate", tmp_path, capture={"count": 33}, max_images_per_submodel=17,
-                                 submodel_overlap_images=6)
+    run = run_capture("splice-plate", tmp_path, {"count": 33}, max_images_per_submodel=17, submodel_overlap_images=6)
+    cap, got, res, stages = run.cap, run.got, run.res, run.stages
     assert any(w.startswith("split-merge: 33 images mapped as 2 sub-models") for w in res.warnings), res.warnings
     assert len(res.models) == 1 and res.models[0].merged_from, res.warnings
     rec = res.models[0].reconstruction
     assert rec.num_reg_images() >= 32
-    rmse, err, _, _ = _errors(cap, got, rec)
+    rmse, err, _, _ = errors(cap, got, rec)
     assert rmse < 0.05, (rmse, err.max())
     assert "mapping" in stages
