@@ -28,6 +28,9 @@ def splice_dense(splice_run, tmp_path_factory):  # noqa: ANN001, ANN201
 
 
 @pytest.mark.slow
+# pytest's 600 s guard is for hangs: this is the longest item (SGBM on every view, both ways), and with its own
+# sparse run it passed 600 s at a load of 11-13 on 2 cores. The guard must not turn a busy machine into a failure.
+@pytest.mark.timeout(1800)
 def test_dense_accuracy_completeness_and_hole_at_640(splice_dense) -> None:  # noqa: ANN001
     from dense_truth import dense_metrics
 

@@ -146,18 +146,21 @@ def test_cpu_dense_splice_plate_against_the_twin(splice_run, tmp_path: Path) -> 
     dist = scene.compute_distance(o3d.core.Tensor(cloud.points.astype(np.float32))).numpy()
     assert (dist < 0.010).mean() > 0.995 and (dist < 0.005).mean() > 0.9
     # Completeness over the plate face eight views see. Depth edges and openings are eroded so that the plate is
-    # not smeared into the bolt holes, which costs coverage near every bolt head: measured 77 % at 5 mm and
-    # 90-91 % at 10 mm with eight views (85 % / 95 % with every view, asserted in test_dense_twin.py).
+    # not smeared into the bolt holes, which costs coverage near every bolt head. The model is the same every run
+    # (issue #12): 79.4 % at 5 mm, 92.8 % at 10 mm. Over RANSAC seeds 0-9 (bench/repeat_study.py --seeds
+    # --dense-views 8: equally valid models, the spread another machine's rounding could give) 79.0-80.9 % and
+    # 91.9-93.5 %; the bounds sit 4 points below the worst seed.
     from dense_truth import dense_metrics, signed_distances, splice_truth
 
     m = dense_metrics(cloud.points, np.array(list(camera_centres(rec).values())))
-    assert m["completeness_curve"]["10mm"] > 0.8 and m["completeness_5mm"] > 0.7, m
-    # The sparse model's own points lie about 1.2 mm behind the true surface (its refined distortion and the
-    # camera-centre alignment); stereo adds -0.5 to -0.7 mm to that at 640 x 480. Measured: -1.7 to -1.9 mm.
+    assert m["completeness_curve"]["10mm"] > 0.88 and m["completeness_5mm"] > 0.75, m
+    # The sparse model's own points lie behind the true surface (its refined distortion and the camera-centre
+    # alignment), stereo within a few tenths of a millimetre of them. Seeds 0-9: the sparse points -0.40 to
+    # -0.55 mm, the dense cloud -0.24 to -0.53 mm, the two at most 0.16 mm apart (seed 0: -0.55 / -0.53 mm).
     sparse = np.array([p.xyz for p in rec.points3D.values()])
     sd = signed_distances(sparse, splice_truth())
     sparse_offset_mm = float(np.median(sd[np.abs(sd) < 0.02])) * 1000
-    assert abs(m["median_signed_error_mm"] - sparse_offset_mm) < 1.0, (m, sparse_offset_mm)
-    assert abs(m["median_signed_error_mm"]) < 2.5, m
+    assert abs(m["median_signed_error_mm"] - sparse_offset_mm) < 0.5, (m, sparse_offset_mm)
+    assert abs(m["median_signed_error_mm"]) < 1.5, m
     path, triangles = surface.mesh(cloud, tmp_path / "mesh.ply", depth=8)
     assert triangles > 1000 and path.read_bytes().startswith(b"ply")
