@@ -1,0 +1,319 @@
+"""LocateObjects' library: multi-view association of boxes and their least-squares intersection (seed 000
+§3.3.2), beyond the paper's two limits it names for this step (occlusion and scale).
+
+1. Hypotheses: in every pair of neighbouring views (a k-d tree of camera centres, never all pairs) two boxes
+   of one class whose centre rays pass within the association distance, in front of both cameras, at an
+   angle of at least the triangulation angle, give a 3D point.
+2. Tracks: hypotheses are gathered in a k-d tree; the best-supported point (most distinct views nearby)
+   seeds an object, which takes per view the one unclaimed box whose ray passes closest (one box per image
+   per object, one object per box); the views where the point projects into a box of the class are added.
+3. Adjustment: least squares on the box centres' reprojection error with the robust loss; observations
+   beyond the inlier limit are dropped and the point adjusted again; an object needs min_views inlier views
+   and a ray angle of at least the triangulation angle.
+4. With a surface: a view in which the surface hides the point is never used (occlusion), an object whose
+   rays meet at too small an angle for its depth is snapped along its mean ray to the surface, and the
+   surface's element ids name the element each object lies on.
+5. Optionally an oriented 3D box whose projections fit the observed boxes (corner rays), facing the cameras
+   (or the surface normal).
+
+The centre of a bolt is the centre of what its boxes bound: the head with its washer, or the nut end when
+only that side is seen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from .boxes import Detections
+from .cameras import Views
+from .intersection import adjust_point, fit_box, midpoint, ray_pairs
+from .surface import Surface
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+MAX_RANGE_M = 60.0  # hypotheses farther than this from both cameras are ray pairs that merely skim
+PAIR_BLOCK = 4096  # ray pairs evaluated per block (memory bound)
+
+
+@dataclass(frozen=True)
+class LocateOptions:
+    """Library options (metres, pixels, degrees); the service fills the contract's defaults."""
+
+    classes: tuple[int, ...]
+    association_distance_m: dict[int, float]
+    min_score: float = 0.25
+    min_views: int = 3
+    max_reprojection_error_px: float = 4.0
+    robust_loss: str = "huber"
+    robust_scale_px: float = 1.5
+    min_triangulation_angle_deg: float = 2.0
+    estimate_boxes: bool = True
+    neighbour_distance_m: float = 15.0
+    neighbour_angle_deg: float = 120.0
+    occlusion_tolerance_m: float = 0.05
+
+
+@dataclass
+class Located:
+    """One located object (ENU metres, pixels)."""
+
+    cls: int
+    centre: FloatArray
+    covariance: FloatArray
+    detections: IntArray  # indices into the Detections given
+    views: IntArray
+    residual_px: FloatArray
+    max_angle_deg: float
+    confidence: float
+    facing: FloatArray  # unit vector from the object towards its cameras (mean)
+    box_axes: FloatArray | None = None  # columns u, v, n
+    box_half: FloatArray | None = None
+    box_rms_px: float = 0.0
+    snapped: bool = False
+    element: int = -1
+
+    @property
+    def sigma(self) -> FloatArray:
+        d = np.diag(self.covariance)
+        return np.sqrt(np.where(np.isfinite(d) & (d >= 0), d, np.inf))
+
+    @property
+    def rms_px(self) -> float:
+        return float(np.sqrt(np.mean(self.residual_px**2))) if len(self.residual_px) else 0.0
+
+
+@dataclass
+class LocateResult:
+    objects: list[Located]
+    used: int  # detections considered (class and score filters passed)
+    unassociated: int
+    hypotheses: int
+    tracks: int
+    rms_px: float
+    per_view_errors: dict[int, str] = field(default_factory=dict)
+
+
+def _hypotheses(views: Views, det: Detections, cand: IntArray, pairs: IntArray, origins: FloatArray,
+                dirs: FloatArray, opts: LocateOptions) -> tuple[FloatArray, IntArray, FloatArray]:
+    """3D points of consistent box pairs in neighbouring views: points (H, 3), detection pairs (H, 2), angles."""
+    by_view: dict[tuple[int, int], IntArray] = {}
+    for c in opts.classes:
+        sel = cand[det.cls[cand] == c]
+        order = np.argsort(det.view[sel], kind="stable")
+        sel = sel[order]
+        vs = det.view[sel]
+        starts = np.searchsorted(vs, np.unique(vs))
+        for s, e in zip(starts, [*starts[1:], len(sel)], strict=True):
+            by_view[(c, int(vs[s]))] = sel[s:e]
+    cos_min = np.cos(np.radians(opts.min_triangulation_angle_deg))
+    pts, idx, ang = [], [], []
+    for c in opts.classes:
+        dmax = opts.association_distance_m[c]
+        for a, b in pairs.tolist():
+            da, db = by_view.get((c, a)), by_view.get((c, b))
+            if da is None or db is None:
+                continue
+            ia, ib = np.repeat(da, len(db)), np.tile(db, len(da))
+            for s in range(0, len(ia), PAIR_BLOCK):
+                pa, pb = ia[s:s + PAIR_BLOCK], ib[s:s + PAIR_BLOCK]
+                dist, sa, sb, mid = ray_pairs(origins[pa], dirs[pa], origins[pb], dirs[pb])
+                cos = np.einsum("ij,ij->i", dirs[pa], dirs[pb])
+                ok = (dist <= dmax) & (sa > 0.05) & (sb > 0.05) & (sa < MAX_RANGE_M) & (sb < MAX_RANGE_M) \
+                    & (cos <= cos_min)
+                if ok.any():
+                    pts.append(mid[ok])
+                    idx.append(np.column_stack([pa[ok], pb[ok]]))
+                    ang.append(np.degrees(np.arccos(np.clip(cos[ok], -1, 1))))
+    if not pts:
+        return np.zeros((0, 3)), np.zeros((0, 2), np.int64), np.zeros(0)
+    return np.concatenate(pts), np.concatenate(idx), np.concatenate(ang)
+
+
+def _support(hyp_det: IntArray, det_view: IntArray, neighbours: list[list[int]]) -> IntArray:
+    """Distinct views among the detections of each hypothesis's neighbourhood."""
+    out = np.zeros(len(neighbours), np.int64)
+    for h, nb in enumerate(neighbours):
+        out[h] = len(np.unique(det_view[hyp_det[nb].ravel()]))
+    return out
+
+
+def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surface: Surface | None = None,
+                   progress: Callable[[str, float, str], None] | None = None) -> LocateResult:
+    """Locate the objects of `det` (all views' detections) in 3D; see the module docstring."""
+    def report(stage: str, frac: float, msg: str) -> None:
+        if progress is not None:
+            progress(stage, frac, msg)
+
+    keep = np.isin(det.cls, opts.classes) & (det.score >= opts.min_score) & (det.view >= 0)
+    cand = np.flatnonzero(keep)
+    origins = np.zeros((len(det), 3))
+    dirs = np.zeros((len(det), 3))
+    if len(cand):
+        origins[cand], dirs[cand] = views.rays(det.view[cand], det.centres[cand])
+    pairs = views.neighbour_pairs(max_distance_m=opts.neighbour_distance_m, max_angle_deg=opts.neighbour_angle_deg)
+    report("association", 0.0, f"{len(cand)} detections, {len(pairs)} neighbouring view pairs")
+    pts, hyp, ang = _hypotheses(views, det, cand, pairs, origins, dirs, opts)
+    report("association", 0.3, f"{len(pts)} pair hypotheses")
+    claimed = np.zeros(len(det), bool)
+    objects: list[Located] = []
+    tracks = 0
+    if len(pts):
+        rmax = max(opts.association_distance_m.values())
+        tree = cKDTree(pts)
+        hyp_cls = det.cls[hyp[:, 0]]
+        nbrs = []
+        for h, nb in enumerate(tree.query_ball_point(pts, rmax)):
+            nb = np.asarray(nb, np.int64)
+            r = opts.association_distance_m[int(hyp_cls[h])]
+            nb = nb[(hyp_cls[nb] == hyp_cls[h]) & (np.linalg.norm(pts[nb] - pts[h], axis=1) <= r)]
+            nbrs.append(nb)
+        support = _support(hyp, det.view, nbrs)
+        order = np.lexsort((-ang, -support))
+        neighbours_of = views.neighbours_of(pairs)
+        by_view_cls: dict[tuple[int, int], IntArray] = {}
+        for v, c in {(int(a), int(b)) for a, b in zip(det.view[cand], det.cls[cand], strict=True)}:
+            by_view_cls[(v, c)] = cand[(det.view[cand] == v) & (det.cls[cand] == c)]
+        for k, h in enumerate(order):
+            if k % 2000 == 0:
+                report("intersection", 0.3 + 0.6 * k / len(order), f"{len(objects)} objects located")
+            if support[h] < max(2, opts.min_views) or claimed[hyp[h]].all():
+                continue
+            tracks += 1
+            obj = _track(views, det, int(h), nbrs[h], pts, hyp, claimed, origins, dirs, opts, surface,
+                         neighbours_of, by_view_cls)
+            if obj is not None:
+                claimed[obj.detections] = True
+                objects.append(obj)
+    report("intersection", 0.9, f"{len(objects)} objects located")
+    if opts.estimate_boxes:
+        for obj in objects:
+            sel = obj.detections
+            normal = obj.facing
+            obj.box_axes, obj.box_half, obj.box_rms_px = fit_box(views, det.view[sel], det.box[sel], obj.centre,
+                                                                normal)
+    if surface is not None and objects:
+        _, prim = surface.closest(np.array([o.centre for o in objects]))
+        for o, e in zip(objects, surface.elements(prim), strict=True):
+            o.element = int(e)
+    res = np.concatenate([o.residual_px for o in objects]) if objects else np.zeros(0)
+    rms = float(np.sqrt(np.mean(res**2))) if len(res) else 0.0
+    return LocateResult(objects, len(cand), int(len(cand) - claimed[cand].sum()), len(pts), tracks, rms)
+
+
+def _track(views: Views, det: Detections, h: int, nb: IntArray, pts: FloatArray, hyp: IntArray,
+           claimed: NDArray[np.bool_], origins: FloatArray, dirs: FloatArray, opts: LocateOptions,
+           surface: Surface | None, neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray]
+           ) -> Located | None:
+    cls = int(det.cls[hyp[h, 0]])
+    dmax = opts.association_distance_m[cls]
+    x0 = np.median(pts[nb], axis=0)
+    cands = np.unique(hyp[nb].ravel())
+    cands = cands[~claimed[cands]]
+    chosen = _one_per_view(det, cands, x0, origins, dirs, 2 * dmax)
+    if surface is not None and len(chosen):
+        vis = surface.visible(views.centres[det.view[chosen]], np.repeat(x0[None], len(chosen), 0),
+                              opts.occlusion_tolerance_m)
+        chosen = chosen[vis]
+    if len(np.unique(det.view[chosen])) < 2:
+        return None
+    x = midpoint(origins[chosen], dirs[chosen])
+    for _ in range(2):
+        fit = adjust_point(views, det.view[chosen], det.centres[chosen], x, loss=opts.robust_loss,
+                           scale_px=opts.robust_scale_px)
+        inl = fit.residual_px <= opts.max_reprojection_error_px
+        if inl.sum() < 2:
+            return None
+        chosen = chosen[inl]
+        x = fit.point
+        # Views where the point falls into an unclaimed box of the class join the track.
+        extra = _extend(views, det, chosen, x, cls, claimed, neighbours_of, by_view_cls, opts, surface)
+        if not len(extra):
+            break
+        chosen = np.concatenate([chosen, extra])
+    fit = adjust_point(views, det.view[chosen], det.centres[chosen], x, loss=opts.robust_loss,
+                       scale_px=opts.robust_scale_px)
+    inl = fit.residual_px <= opts.max_reprojection_error_px
+    chosen, resid = chosen[inl], fit.residual_px[inl]
+    if len(chosen) < max(2, opts.min_views):
+        return None
+    centres = views.centres[det.view[chosen]]
+    facing = centres - fit.point
+    facing = facing / np.linalg.norm(facing, axis=1, keepdims=True)
+    facing = facing.mean(axis=0)
+    facing /= max(np.linalg.norm(facing), 1e-12)
+    point, cov, snapped = fit.point, fit.covariance, False
+    if fit.max_angle_deg < opts.min_triangulation_angle_deg:
+        if surface is None:
+            return None
+        point, snapped = _snap(surface, point, centres, dmax)
+        if point is None:
+            return None
+    return Located(cls, point, cov, chosen, det.view[chosen], resid, fit.max_angle_deg,
+                   float(det.score[chosen].mean()), facing, snapped=snapped)
+
+
+def _one_per_view(det: Detections, cands: IntArray, x0: FloatArray, origins: FloatArray, dirs: FloatArray,
+                  max_dist: float) -> IntArray:
+    """Per view, the candidate whose ray passes closest to x0 (within max_dist)."""
+    if not len(cands):
+        return cands
+    rel = x0 - origins[cands]
+    along = np.einsum("ij,ij->i", rel, dirs[cands])
+    dist = np.linalg.norm(rel - along[:, None] * dirs[cands], axis=1)
+    ok = (dist <= max_dist) & (along > 0)
+    cands, dist = cands[ok], dist[ok]
+    order = np.lexsort((dist, det.view[cands]))
+    cands = cands[order]
+    first = np.r_[True, det.view[cands][1:] != det.view[cands][:-1]]
+    return cands[first]
+
+
+def _extend(views: Views, det: Detections, chosen: IntArray, x: FloatArray, cls: int, claimed: NDArray[np.bool_],
+            neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray], opts: LocateOptions,
+            surface: Surface | None) -> IntArray:
+    have = set(det.view[chosen].tolist())
+    near = np.unique(np.concatenate([neighbours_of[v] for v in have])) if have else np.zeros(0, np.int64)
+    near = np.array([v for v in near.tolist() if v not in have and (v, cls) in by_view_cls], np.int64)
+    if not len(near):
+        return near
+    uv, depth = views.project(near, np.repeat(x[None], len(near), 0))
+    ok = (depth > 0) & views.inside(near, uv)
+    if surface is not None and ok.any():
+        vis = surface.visible(views.centres[near[ok]], np.repeat(x[None], int(ok.sum()), 0),
+                              opts.occlusion_tolerance_m)
+        ok[np.flatnonzero(ok)[~vis]] = False
+    out = []
+    for v, p in zip(near[ok].tolist(), uv[ok], strict=True):
+        boxes = by_view_cls[(v, cls)]
+        boxes = boxes[~claimed[boxes]]
+        if not len(boxes):
+            continue
+        b = det.box[boxes]
+        inside = (p[0] >= b[:, 0]) & (p[0] <= b[:, 2]) & (p[1] >= b[:, 1]) & (p[1] <= b[:, 3])
+        err = np.linalg.norm(det.centres[boxes] - p, axis=1)
+        good = inside & (err <= opts.max_reprojection_error_px)
+        if good.any():
+            out.append(int(boxes[good][np.argmin(err[good])]))
+    return np.array(out, np.int64)
+
+
+def _snap(surface: Surface, point: FloatArray, centres: FloatArray, tolerance_m: float
+          ) -> tuple[FloatArray | None, bool]:
+    """The first surface hit along the mean viewing ray through `point`, when it lies within the depth
+    uncertainty of a narrow-angle intersection (generous: a few association distances)."""
+    eye = centres.mean(axis=0)
+    d = point - eye
+    dist = float(np.linalg.norm(d))
+    if dist <= 0:
+        return None, False
+    d /= dist
+    t, _, _ = surface.cast(eye[None], d[None])
+    if not np.isfinite(t[0]) or abs(t[0] - dist) > max(0.25 * dist, 10 * tolerance_m):
+        return None, False
+    return eye + t[0] * d, True
