@@ -30,6 +30,8 @@ MIN_LINE_TOLERANCE_M = 0.012
 GAP_FILL_RANGE = (1.85, 2.15)  # a gap of this many spacings holds one line of missing bolts
 PLATE_OFFSET_M = 0.012  # from a located head's centre back to the plate face (washer + half a head)
 REGION_DEPTH_M = 0.06  # half depth of the plate region along the normal: both cover plates and the heads
+PLANE_TOLERANCE_M = 0.02  # bolts of one plate side lie within this of its plane (heads 36+ mm from nuts)
+PLANE_RANSAC_TRIALS = 200
 
 
 @dataclass
@@ -131,6 +133,54 @@ def _fill_gaps(lines: FloatArray) -> tuple[FloatArray, int]:
     return np.array(out), added
 
 
+def _grid_angle(uv: FloatArray, tol: float) -> float:
+    """The in-plane rotation (radians, [0, pi/2)) that lines the bolts up best: a 1-degree search for the angle
+    at which most pairs of bolts share a coordinate along one of the two axes (a Gaussian kernel of width
+    tol / 2 on the pairwise differences; a rectangular grid repeats every 90 degrees)."""
+    sigma = 0.5 * tol
+    best, best_score = 0.0, -np.inf
+    du = uv[:, None, 0] - uv[None, :, 0]
+    dv = uv[:, None, 1] - uv[None, :, 1]
+    for theta in np.radians(np.arange(0.0, 90.0, 1.0)):
+        ca, sa = np.cos(theta), np.sin(theta)
+        da = du * ca + dv * sa
+        db = -du * sa + dv * ca
+        score = float(np.exp(-(da / sigma) ** 2).sum() + np.exp(-(db / sigma) ** 2).sum())
+        if score > best_score:
+            best, best_score = float(theta), score
+    return best
+
+
+def split_planes(points: FloatArray, *, tolerance_m: float, min_points: int = 2) -> IntArray:
+    """Label per point of its plate: the plane holding most points first (RANSAC over point triples), then the
+    next among the rest; bolts in front of and behind a plate (heads, nuts) end up apart. -1: in no plane."""
+    n = len(points)
+    labels = np.full(n, -1, np.int64)
+    rest = np.arange(n)
+    rng = np.random.default_rng(0)
+    k = 0
+    while len(rest) >= max(3, min_points):
+        pts = points[rest]
+        best = np.zeros(len(rest), bool)
+        for _ in range(PLANE_RANSAC_TRIALS):
+            tri = pts[rng.choice(len(rest), 3, replace=False)]
+            nrm = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+            if np.linalg.norm(nrm) < 1e-9:
+                continue
+            nrm /= np.linalg.norm(nrm)
+            inl = np.abs((pts - tri[0]) @ nrm) <= tolerance_m
+            if inl.sum() > best.sum():
+                best = inl
+        if best.sum() < max(3, min_points):
+            break
+        labels[rest[best]] = k
+        k += 1
+        rest = rest[~best]
+    if len(rest) >= min_points and len(rest) < 3:
+        labels[rest] = k
+    return labels
+
+
 def plane(points: FloatArray, towards: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Least-squares plane: centroid and unit normal, the normal on the side of `towards` (a direction)."""
     c = points.mean(axis=0)
@@ -157,12 +207,10 @@ def fit_grid(points: FloatArray, normal: FloatArray) -> Grid | None:
     e2 = np.cross(n, e1)
     c = points.mean(axis=0)
     uv = np.column_stack([(points - c) @ e1, (points - c) @ e2])
-    k = min(4, len(points) - 1)
-    dist, idx = cKDTree(uv).query(uv, k + 1)
-    off = uv[idx[:, 1:]] - uv[:, None, :]
-    ang = np.arctan2(off[..., 1], off[..., 0]).ravel()
-    w = 1.0 / np.maximum(dist[:, 1:].ravel(), 1e-6)  # the nearest neighbours name the grid directions best
-    theta = np.angle(np.sum(w * np.exp(4j * ang))) / 4
+    dist, _ = cKDTree(uv).query(uv, 2)
+    spacing = float(np.median(dist[:, 1]))
+    tol = max(MIN_LINE_TOLERANCE_M, LINE_TOLERANCE_FRACTION * spacing)
+    theta = _grid_angle(uv, tol)
     a = np.cos(theta) * e1 + np.sin(theta) * e2
     b = np.cross(n, a)
     # The column axis: the most horizontal in-plane direction; on a horizontal plate the longer extent.
@@ -180,8 +228,6 @@ def fit_grid(points: FloatArray, normal: FloatArray) -> Grid | None:
         a = -a
     b = np.cross(n, a)
     pa, pb = (points - c) @ a, (points - c) @ b
-    spacing = float(np.median(dist[:, 1]))
-    tol = max(MIN_LINE_TOLERANCE_M, LINE_TOLERANCE_FRACTION * spacing)
     cols, _ = _lines(pa, tol)
     rows, _ = _lines(pb, tol)
     cols, fc = _fill_gaps(cols)
@@ -200,9 +246,21 @@ def build_connections(centres: FloatArray, facing: FloatArray, *, link_m: float,
                       elements: IntArray | None = None, min_bolts: int = 2) -> list[Connection]:
     """Connections from located bolt centres (ENU metres) and their facing directions."""
     labels = group_bolts(centres, facing, link_m=link_m)
-    out: list[Connection] = []
+    groups: list[IntArray] = []
     for g in range(int(labels.max()) + 1 if len(labels) else 0):
         members = np.flatnonzero(labels == g)
+        if len(members) < 3:
+            groups.append(members)
+            continue
+        # Facing directions chain across a plate's edge (heads seen from the side, nuts from below, objects
+        # seen from straight below linking both): split the group into its plate planes, then by distance.
+        planes = split_planes(centres[members], tolerance_m=PLANE_TOLERANCE_M, min_points=min_bolts)
+        for p in range(int(planes.max()) + 1 if len(planes) else 0):
+            part = members[planes == p]
+            sub = group_bolts(centres[part], facing[part], link_m=link_m)
+            groups += [part[sub == q] for q in range(int(sub.max()) + 1)]
+    out: list[Connection] = []
+    for members in groups:
         if len(members) < min_bolts:
             continue
         pts = centres[members]

@@ -39,6 +39,10 @@ IntArray = NDArray[np.int64]
 
 MAX_RANGE_M = 60.0  # hypotheses farther than this from both cameras are ray pairs that merely skim
 PAIR_BLOCK = 4096  # ray pairs evaluated per block (memory bound)
+INLIER_BOX_SHARE = 0.5
+MAX_VIEW_OFF_FACING_DEG = 80.0
+MAX_TRACKS_PER_BOX = 2  # competing candidate tracks a box may seed (the true point and one ghost)
+MIN_INLIER_PX = 1.0
 
 
 @dataclass(frozen=True)
@@ -107,6 +111,8 @@ def _hypotheses(views: Views, det: Detections, cand: IntArray, pairs: IntArray, 
         sel = cand[det.cls[cand] == c]
         order = np.argsort(det.view[sel], kind="stable")
         sel = sel[order]
+        if not len(sel):
+            continue
         vs = det.view[sel]
         starts = np.searchsorted(vs, np.unique(vs))
         for s, e in zip(starts, [*starts[1:], len(sel)], strict=True):
@@ -179,17 +185,40 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
         by_view_cls: dict[tuple[int, int], IntArray] = {}
         for v, c in {(int(a), int(b)) for a, b in zip(det.view[cand], det.cls[cand], strict=True)}:
             by_view_cls[(v, c)] = cand[(det.view[cand] == v) & (det.cls[cand] == c)]
+        # Phase A: a candidate track from every seed whose two boxes no candidate holds together yet. Tracks may
+        # share boxes here: a ghost (boxes of neighbouring bolts of a regular row that meet behind the plate
+        # when the cameras fly parallel to it) competes with the true point for the same boxes.
+        free = np.ones(len(det), bool)
+        member_of: dict[int, set[int]] = {}
+        candidates: list[Located] = []
         for k, h in enumerate(order):
             if k % 2000 == 0:
-                report("intersection", 0.3 + 0.6 * k / len(order), f"{len(objects)} objects located")
-            if support[h] < max(2, opts.min_views) or claimed[hyp[h]].all():
+                report("intersection", 0.3 + 0.4 * k / len(order), f"{len(candidates)} candidate tracks")
+            a, b = int(hyp[h, 0]), int(hyp[h, 1])
+            ma, mb = member_of.get(a, set()), member_of.get(b, set())
+            if support[h] < max(2, opts.min_views) or ma & mb or (len(ma) >= MAX_TRACKS_PER_BOX and
+                                                                   len(mb) >= MAX_TRACKS_PER_BOX):
                 continue
             tracks += 1
-            obj = _track(views, det, int(h), nbrs[h], pts, hyp, claimed, origins, dirs, opts, surface,
-                         neighbours_of, by_view_cls)
+            obj = _track(views, det, int(h), nbrs[h], pts, hyp, free, origins, dirs, opts, surface, neighbours_of,
+                         by_view_cls)
             if obj is not None:
-                claimed[obj.detections] = True
-                objects.append(obj)
+                for d in obj.detections.tolist():
+                    member_of.setdefault(d, set()).add(len(candidates))
+                candidates.append(obj)
+        # Phase B: the best candidates take their boxes first (more views, then a smaller residual); a candidate
+        # that lost boxes to a better one is adjusted again on what is left.
+        candidates.sort(key=lambda o: (-len(o.detections), o.rms_px))
+        for k, obj in enumerate(candidates):
+            if k % 500 == 0:
+                report("intersection", 0.7 + 0.2 * k / max(len(candidates), 1), f"{len(objects)} objects located")
+            lost = claimed[obj.detections]
+            if lost.any():
+                obj = _refit(views, det, obj.detections[~lost], obj.centre, opts, surface)
+                if obj is None:
+                    continue
+            claimed[obj.detections] = True
+            objects.append(obj)
     report("intersection", 0.9, f"{len(objects)} objects located")
     if opts.estimate_boxes:
         for obj in objects:
@@ -207,14 +236,14 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
 
 
 def _track(views: Views, det: Detections, h: int, nb: IntArray, pts: FloatArray, hyp: IntArray,
-           claimed: NDArray[np.bool_], origins: FloatArray, dirs: FloatArray, opts: LocateOptions,
+           free: NDArray[np.bool_], origins: FloatArray, dirs: FloatArray, opts: LocateOptions,
            surface: Surface | None, neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray]
            ) -> Located | None:
     cls = int(det.cls[hyp[h, 0]])
     dmax = opts.association_distance_m[cls]
     x0 = np.median(pts[nb], axis=0)
     cands = np.unique(hyp[nb].ravel())
-    cands = cands[~claimed[cands]]
+    cands = cands[free[cands]]
     chosen = _one_per_view(det, cands, x0, origins, dirs, 2 * dmax)
     if surface is not None and len(chosen):
         vis = surface.visible(views.centres[det.view[chosen]], np.repeat(x0[None], len(chosen), 0),
@@ -226,35 +255,64 @@ def _track(views: Views, det: Detections, h: int, nb: IntArray, pts: FloatArray,
     for _ in range(2):
         fit = adjust_point(views, det.view[chosen], det.centres[chosen], x, loss=opts.robust_loss,
                            scale_px=opts.robust_scale_px)
-        inl = fit.residual_px <= opts.max_reprojection_error_px
+        inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
         if inl.sum() < 2:
             return None
         chosen = chosen[inl]
         x = fit.point
-        # Views where the point falls into an unclaimed box of the class join the track.
-        extra = _extend(views, det, chosen, x, cls, claimed, neighbours_of, by_view_cls, opts, surface)
+        # Views where the point falls into a free box of the class join the track.
+        extra = _extend(views, det, chosen, x, cls, free, neighbours_of, by_view_cls, opts, surface)
         if not len(extra):
             break
         chosen = np.concatenate([chosen, extra])
-    fit = adjust_point(views, det.view[chosen], det.centres[chosen], x, loss=opts.robust_loss,
-                       scale_px=opts.robust_scale_px)
-    inl = fit.residual_px <= opts.max_reprojection_error_px
-    chosen, resid = chosen[inl], fit.residual_px[inl]
-    if len(chosen) < max(2, opts.min_views):
+    return _refit(views, det, chosen, x, opts, surface)
+
+
+def inlier_limit_px(boxes: FloatArray, opts: LocateOptions) -> FloatArray:
+    """Per observation, the largest reprojection error of an inlier: the option's limit, tightened to a share of
+    the box size (at least 1 px) so that a box a few pixels wide cannot take its neighbour's place."""
+    size = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
+    return np.minimum(opts.max_reprojection_error_px, np.maximum(MIN_INLIER_PX, INLIER_BOX_SHARE * size))
+
+
+def _refit(views: Views, det: Detections, chosen: IntArray, start: FloatArray, opts: LocateOptions,
+           surface: Surface | None) -> Located | None:
+    """Adjust on `chosen`, drop outliers, check views and ray angle; None when the object does not hold."""
+    if len(chosen) < 2:
         return None
+    cls = int(det.cls[chosen[0]])
+    fit = adjust_point(views, det.view[chosen], det.centres[chosen], start, loss=opts.robust_loss,
+                       scale_px=opts.robust_scale_px)
+    inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
+    if inl.sum() < max(2, opts.min_views):
+        return None
+    if not inl.all():
+        chosen = chosen[inl]
+        fit = adjust_point(views, det.view[chosen], det.centres[chosen], fit.point, loss=opts.robust_loss,
+                           scale_px=opts.robust_scale_px)
+        inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
+        if not inl.all():
+            return None
     centres = views.centres[det.view[chosen]]
-    facing = centres - fit.point
-    facing = facing / np.linalg.norm(facing, axis=1, keepdims=True)
-    facing = facing.mean(axis=0)
+    rays = centres - fit.point
+    rays = rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    facing = rays.mean(axis=0)
     facing /= max(np.linalg.norm(facing), 1e-12)
+    if (rays @ facing).min() < np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG)):
+        # Views from both sides of a plate cannot see one object: a head and the nut behind it, fused.
+        keep = chosen[rays @ facing >= np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG))]
+        return _refit(views, det, keep, fit.point, opts, surface) if len(keep) < len(chosen) else None
     point, cov, snapped = fit.point, fit.covariance, False
     if fit.max_angle_deg < opts.min_triangulation_angle_deg:
         if surface is None:
             return None
-        point, snapped = _snap(surface, point, centres, dmax)
+        point, snapped = _snap(surface, point, centres, opts.association_distance_m[cls])
         if point is None:
             return None
-    return Located(cls, point, cov, chosen, det.view[chosen], resid, fit.max_angle_deg,
+    elif surface is not None and not surface.visible(centres, np.repeat(point[None], len(centres), 0),
+                                                     opts.occlusion_tolerance_m).all():
+        return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
+    return Located(cls, point, cov, chosen, det.view[chosen], fit.residual_px, fit.max_angle_deg,
                    float(det.score[chosen].mean()), facing, snapped=snapped)
 
 
@@ -274,7 +332,7 @@ def _one_per_view(det: Detections, cands: IntArray, x0: FloatArray, origins: Flo
     return cands[first]
 
 
-def _extend(views: Views, det: Detections, chosen: IntArray, x: FloatArray, cls: int, claimed: NDArray[np.bool_],
+def _extend(views: Views, det: Detections, chosen: IntArray, x: FloatArray, cls: int, free: NDArray[np.bool_],
             neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray], opts: LocateOptions,
             surface: Surface | None) -> IntArray:
     have = set(det.view[chosen].tolist())
@@ -291,13 +349,13 @@ def _extend(views: Views, det: Detections, chosen: IntArray, x: FloatArray, cls:
     out = []
     for v, p in zip(near[ok].tolist(), uv[ok], strict=True):
         boxes = by_view_cls[(v, cls)]
-        boxes = boxes[~claimed[boxes]]
+        boxes = boxes[free[boxes]]
         if not len(boxes):
             continue
         b = det.box[boxes]
         inside = (p[0] >= b[:, 0]) & (p[0] <= b[:, 2]) & (p[1] >= b[:, 1]) & (p[1] <= b[:, 3])
         err = np.linalg.norm(det.centres[boxes] - p, axis=1)
-        good = inside & (err <= opts.max_reprojection_error_px)
+        good = inside & (err <= inlier_limit_px(b, opts))
         if good.any():
             out.append(int(boxes[good][np.argmin(err[good])]))
     return np.array(out, np.int64)

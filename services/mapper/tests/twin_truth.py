@@ -1,0 +1,145 @@
+"""Scoring against the twin's ground truth: located bolts against the centres of the bolts' visible ends,
+connections against the twin's bolt patterns, defects against the twin's defect geometry."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from bridgeinspect.mapper.boxes import Detections
+from bridgeinspect.mapper.cameras import Views
+from twin_capture import bolt_reference_points
+
+LINE_TOL_M = 0.02
+
+
+def gt_detections(images: list, views: Views, classes: set[int]) -> Detections:
+    """The capture's labels as Detections (truth attribute: object id string per row)."""
+    rows, ids, truth = [], [], []
+    for si in images:
+        v = views.index(si.view.image_id)
+        for k, lab in enumerate(si.labels):
+            if lab.object_class in classes and v >= 0:
+                b = lab.box
+                rows.append((v, lab.object_class, b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px))
+                ids.append(f"{si.view.image_id}/gt-{k}")
+                truth.append(lab.object_id)
+    r = np.array(rows, float).reshape(-1, 6)
+    det = Detections(r[:, 0], r[:, 1], r[:, 2:6], np.ones(len(r)), ids)
+    w, h = views.sizes[det.view].T
+    det.box[:] = np.column_stack([np.clip(det.box[:, 0], 0, w), np.clip(det.box[:, 1], 0, h),
+                                  np.clip(det.box[:, 2], 0, w), np.clip(det.box[:, 3], 0, h)])
+    det.truth = np.array(truth)  # type: ignore[attr-defined]
+    return det
+
+
+def _side_keys(bridge, gt: Detections, views: Views) -> np.ndarray:  # noqa: ANN001
+    """Per bolt label, "bolt-<id>/head" or "bolt-<id>/nut": the end its camera faces (as the twin labels it)."""
+    keys = []
+    centres = views.centres
+    for t, v in zip(gt.truth, gt.view, strict=True):
+        t = str(t)
+        if not t.startswith("bolt-"):
+            keys.append(t)
+            continue
+        b = bridge.bolts[int(t.split("-")[1])]
+        keys.append(f"{t}/{'head' if float(np.dot(centres[v] - b.centre, b.axis)) > 0 else 'nut'}")
+    return np.array(keys)
+
+
+def bolt_scores(bridge, located: list, gt: Detections, views: Views, *, min_views: int = 3) -> dict:  # noqa: ANN001
+    """Located bolts against the twin. A bolt's two ends are two objects (a head, and the nut behind the plates);
+    each located object is scored against the end its own boxes show most (the object's owner), by the distance
+    from its centre to the centre of that end's body. 'Seen' ends are those labelled in >= min_views images."""
+    ends, nominal, ids = bolt_reference_points(bridge)
+    index = {int(b): k for k, b in enumerate(ids)}
+    keys = _side_keys(bridge, gt, views)
+    views_of: dict[str, set[int]] = {}
+    for key, v in zip(keys, gt.view, strict=True):
+        views_of.setdefault(str(key), set()).add(int(v))
+    seen = {k for k, vs in views_of.items() if len(vs) >= min_views and k.startswith("bolt-")}
+    errors, lateral, nominal_err, owners, wrong = [], [], [], [], 0
+    for o in located:
+        key, n = Counter(str(keys[d]) for d in o.detections).most_common(1)[0]
+        if n < 0.5 * len(o.detections) or not key.startswith("bolt-"):
+            wrong += 1
+            continue
+        bolt = int(key.split("/")[0].split("-")[1])
+        k = index[bolt]
+        end = ends[k][0 if key.endswith("head") else 1]
+        errors.append(float(np.linalg.norm(end - o.centre)))
+        axis = bridge.bolts[bolt].axis / np.linalg.norm(bridge.bolts[bolt].axis)
+        d = o.centre - end
+        lateral.append(float(np.linalg.norm(d - (d @ axis) * axis)))
+        nominal_err.append(float(np.linalg.norm(nominal[k] - o.centre)))
+        owners.append(key)
+    err = np.array(errors)
+    found = set(owners)
+    mixed = sum(1 for o in located if len({str(keys[d]) for d in o.detections}) > 1)
+
+    def pct(a: np.ndarray, q: float) -> float | None:
+        return float(np.percentile(a, q) * 1e3) if len(a) else None
+
+    return {
+        "located": len(located), "ends_seen_3_views": len(seen), "located_of_seen": len(found & seen),
+        "share_located": len(found & seen) / max(len(seen), 1), "objects_of_no_single_end": wrong,
+        "objects_with_boxes_of_two_ends": mixed, "duplicates": len(owners) - len(found),
+        "median_error_mm": pct(err, 50), "p95_error_mm": pct(err, 95), "max_error_mm": pct(err, 100),
+        "median_lateral_error_mm": pct(np.array(lateral), 50), "p95_lateral_error_mm": pct(np.array(lateral), 95),
+        "median_error_to_plate_face_centre_mm": pct(np.array(nominal_err), 50),
+    }
+
+
+def _line_count(values: np.ndarray) -> int:
+    v = np.sort(values)
+    return int(1 + (np.diff(v) > LINE_TOL_M).sum()) if len(v) else 0
+
+
+def true_shape(bridge, conn) -> tuple[int, int]:  # noqa: ANN001
+    """(rows, columns) of a twin connection's design pattern: distinct bolt lines in the plate frame (present
+    or missing bolts alike), sorted so that it compares regardless of orientation."""
+    pts = np.array([bridge.bolts[i].centre for i in conn.bolt_ids])
+    n = np.asarray(conn.normal, float)
+    c = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - c - np.outer((pts - c) @ n, n), full_matrices=False)
+    a, b = vt[0], vt[1]
+    return tuple(sorted((_line_count((pts - c) @ a), _line_count((pts - c) @ b))))  # type: ignore[return-value]
+
+
+def connection_scores(bridge, located: list, connections: list, gt: Detections, *,  # noqa: ANN001
+                      kinds: tuple[str, ...] = ("web_splice", "flange_splice"), min_seen: float = 0.9) -> dict:
+    """Per spliced twin connection whose present bolts are >= min_seen labelled in >= 3 views: does one located
+    connection hold its bolts, with the design's grid shape (rows x columns, either orientation)?"""
+    views_of: dict[str, set[int]] = {}
+    for t, v in zip(gt.truth, gt.view, strict=True):
+        views_of.setdefault(str(t), set()).add(int(v))
+    owner_of = []
+    for o in located:
+        owner_of.append(Counter(str(gt.truth[d]) for d in o.detections).most_common(1)[0][0])
+    rows = []
+    for conn in bridge.connections:
+        if conn.kind not in kinds:
+            continue
+        present = [i for i in conn.bolt_ids if bridge.bolts[i].present]
+        seen = [i for i in present if len(views_of.get(f"bolt-{i}", ())) >= 3]
+        share = len(seen) / max(len(present), 1)
+        if share < min_seen:
+            continue
+        best, best_n = None, 0
+        for c in connections:
+            mine = sum(1 for m in c.members if owner_of[m] in {f"bolt-{i}" for i in present})
+            if mine > best_n:
+                best, best_n = c, mine
+        want = true_shape(bridge, conn)
+        got = tuple(sorted((best.grid.rows, best.grid.columns))) if best is not None and best.grid else None
+        rows.append({"connection": conn.id, "kind": conn.kind, "bolts": len(present), "seen": len(seen),
+                     "in_best": best_n, "of_best": len(best.members) if best is not None else 0,
+                     "true_shape": list(want), "shape": list(got) if got else None, "ok": got == want})
+    ok = sum(r["ok"] for r in rows)
+    return {"evaluated": len(rows), "shape_right": ok, "share_right": ok / max(len(rows), 1), "rows": rows}
+
+
+def nearest(points: np.ndarray, refs: np.ndarray) -> np.ndarray:
+    return cKDTree(refs).query(points)[0]
