@@ -7,10 +7,10 @@ from collections import Counter
 
 import numpy as np
 from scipy.spatial import cKDTree
+from twin_capture import bolt_reference_points
 
 from bridgeinspect.mapper.boxes import Detections
 from bridgeinspect.mapper.cameras import Views
-from twin_capture import bolt_reference_points
 
 LINE_TOL_M = 0.02
 

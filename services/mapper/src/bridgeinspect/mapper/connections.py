@@ -215,10 +215,7 @@ def fit_grid(points: FloatArray, normal: FloatArray) -> Grid | None:
     b = np.cross(n, a)
     # The column axis: the most horizontal in-plane direction; on a horizontal plate the longer extent.
     pa, pb = (points - c) @ a, (points - c) @ b
-    if abs(n[2]) > 0.9:
-        swap = np.ptp(pb) > np.ptp(pa)
-    else:
-        swap = abs(b[2]) < abs(a[2])
+    swap = np.ptp(pb) > np.ptp(pa) if abs(n[2]) > 0.9 else abs(b[2]) < abs(a[2])
     if swap:
         a, b, pa, pb = b, a, pb, pa
     # A stable sign for the column axis (east-north on a horizontal plate, up x n on a vertical one); the row

@@ -34,6 +34,7 @@ GRID = np.array([0.02, 0.25, 0.5, 0.75, 0.98])  # ray positions across a box, as
 MIN_PATCH_POINTS = 3
 MIN_BACKPROJECTED_PX = 2.0
 PATCH_NORMAL_COS = 0.3
+MIN_VISIBLE_SHARE = 0.25  # of a footprint that must be visible from a view to back-project (the visible part)
 RAY_BLOCK = 400_000  # rays cast per call (memory bound)
 
 
@@ -168,7 +169,7 @@ def back_project(views: Views, det: Detections, patches: Patches, surface: Surfa
     vis &= zp > 0
     vis = vis.reshape(len(s), k)
     uvp = uvp.reshape(len(s), k, 2)
-    enough = vis.sum(axis=1) >= np.maximum(MIN_PATCH_POINTS, 0.5 * patches.valid[s].sum(axis=1))
+    enough = vis.sum(axis=1) >= np.maximum(MIN_PATCH_POINTS, MIN_VISIBLE_SHARE * patches.valid[s].sum(axis=1))
     big = np.where(vis[..., None], uvp, np.nan)
     with np.errstate(invalid="ignore"):
         lo = np.nanmin(np.where(enough[:, None, None], big, 0.0), axis=1)
@@ -190,8 +191,9 @@ def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Pr
         over = ov > opts.iou_threshold
         free = ~over.any(axis=0) if len(pb) else free
         for a, i in enumerate(orig):
+            # The cluster's count holds the original box and the other views' boxes on it (Algorithm 1, l. 8).
             support = len(np.unique(psrc_view[over[a]]))
-            if ground_truth or support > opts.reprojection_count_threshold:
+            if ground_truth or 1 + support > opts.reprojection_count_threshold:
                 kept.append((int(i), support))
     added: list[tuple[FloatArray, float, int, IntArray]] = []
     fi = np.flatnonzero(free)
