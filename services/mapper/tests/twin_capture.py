@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.common.v1 import domain_pb2
 
 ROOT = Path(__file__).resolve().parents[3]
 CACHE = Path(os.environ.get("BRIDGEINSPECT_MAPPER_CACHE", "/tmp/bridgeinspect-mapper-cache"))
@@ -69,7 +69,7 @@ class Capture:
 
 @lru_cache(maxsize=2)
 def capture(width: int = 640, height: int = 480) -> Capture:
-    from bridgeinspect.quality_sim.service import twin_from
+    from bridgeinspect.quality_sim.requests import twin_from
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     store, resp = _e2e().simulated_capture(width, height, SEED)
@@ -107,16 +107,16 @@ def reconstruction(width: int = 640, height: int = 480) -> Reconstruction:
     return Reconstruction(store, resp)
 
 
-def label_detections(images: list, *, classes: set[int] | None = None) -> list[common_pb2.ImageDetections]:
+def label_detections(images: list, *, classes: set[int] | None = None) -> list[domain_pb2.ImageDetections]:
     """The capture's ground-truth labels as ImageDetections (source GROUND_TRUTH, score 1)."""
     out = []
     for si in images:
-        det = common_pb2.ImageDetections(image_id=si.view.image_id, image=si.view.image)
+        det = domain_pb2.ImageDetections(image_id=si.view.image_id, image=si.view.image)
         for k, lab in enumerate(si.labels):
             if classes is not None and lab.object_class not in classes:
                 continue
             det.detections.add(detection_id=f"{si.view.image_id}/gt-{k}", object_class=lab.object_class,
-                               box=lab.box, score=1.0, source=common_pb2.DETECTION_SOURCE_GROUND_TRUTH)
+                               box=lab.box, score=1.0, source=domain_pb2.DETECTION_SOURCE_GROUND_TRUTH)
         out.append(det)
     return out
 

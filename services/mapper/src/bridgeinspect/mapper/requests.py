@@ -16,7 +16,7 @@ from pathlib import PurePosixPath
 import numpy as np
 from google.protobuf import json_format
 
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.validation import Violations
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
@@ -331,14 +331,14 @@ def views_from_document(doc: object) -> CameraInput:
 
 
 # -- detections -----------------------------------------------------------------------------------------------
-def image_detections_from_json(data: bytes) -> list[common_pb2.ImageDetections]:
+def image_detections_from_json(data: bytes) -> list[domain_pb2.ImageDetections]:
     """A detections JSON: protobuf JSON of {"images": [ImageDetections]} (the detector's DetectResponse), or a
     bare list of ImageDetections. Raises ValueError when it is neither."""
     doc = json.loads(data)
     items = doc.get("images") if isinstance(doc, dict) else doc
     if not isinstance(items, list):
         raise ValueError("expected a JSON object with an 'images' list of ImageDetections")
-    return [json_format.ParseDict(x, common_pb2.ImageDetections(), ignore_unknown_fields=True) for x in items]
+    return [json_format.ParseDict(x, domain_pb2.ImageDetections(), ignore_unknown_fields=True) for x in items]
 
 
 @dataclass
@@ -348,7 +348,7 @@ class DetectionInput:
     refused: dict[str, str]  # image id -> reason its detections were not used
 
 
-def detections_from(images: list[common_pb2.ImageDetections], views: Views, *, path: str, inline: bool,
+def detections_from(images: list[domain_pb2.ImageDetections], views: Views, *, path: str, inline: bool,
                     ground_truth: bool = False) -> DetectionInput:
     """Detections of the images the views hold; an image the views lack is refused (per-image), unless the views
     hold none of them (the inputs do not belong together: InputError). A box outside its image, or images of a

@@ -3,6 +3,7 @@ from bridgeinspect.common.v1 import domain_pb2 as _domain_pb2
 from google.api import field_behavior_pb2 as _field_behavior_pb2
 from google.api import resource_pb2 as _resource_pb2
 from google.longrunning import operations_pb2 as _operations_pb2
+from google.rpc import status_pb2 as _status_pb2
 from google.protobuf.internal import containers as _containers
 from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
 from google.protobuf import descriptor as _descriptor
@@ -72,6 +73,14 @@ class CameraSet(_message.Message):
     georeference: _common_pb2.GeoReference
     def __init__(self, cameras_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., images: _Optional[_Iterable[_Union[_common_pb2.ImageView, _Mapping]]] = ..., cameras: _Optional[_Iterable[_Union[_common_pb2.Camera, _Mapping]]] = ..., georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ...) -> None: ...
 
+class ImageIssue(_message.Message):
+    __slots__ = ("image_id", "error")
+    IMAGE_ID_FIELD_NUMBER: _ClassVar[int]
+    ERROR_FIELD_NUMBER: _ClassVar[int]
+    image_id: str
+    error: _status_pb2.Status
+    def __init__(self, image_id: _Optional[str] = ..., error: _Optional[_Union[_status_pb2.Status, _Mapping]] = ...) -> None: ...
+
 class DetectionSet(_message.Message):
     __slots__ = ("detections_json", "images")
     DETECTIONS_JSON_FIELD_NUMBER: _ClassVar[int]
@@ -125,7 +134,7 @@ class LocateObjectsRequest(_message.Message):
     def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., cameras: _Optional[_Union[CameraSet, _Mapping]] = ..., detections: _Optional[_Union[DetectionSet, _Mapping]] = ..., options: _Optional[_Union[LocateObjectsOptions, _Mapping]] = ...) -> None: ...
 
 class LocateObjectsResponse(_message.Message):
-    __slots__ = ("objects", "connections", "unassociated_detections", "counts", "objects_json", "objects_geojson", "objects_ply", "rms_reprojection_error_px")
+    __slots__ = ("objects", "connections", "unassociated_detections", "counts", "objects_json", "objects_geojson", "objects_ply", "rms_reprojection_error_px", "image_errors")
     OBJECTS_FIELD_NUMBER: _ClassVar[int]
     CONNECTIONS_FIELD_NUMBER: _ClassVar[int]
     UNASSOCIATED_DETECTIONS_FIELD_NUMBER: _ClassVar[int]
@@ -134,6 +143,7 @@ class LocateObjectsResponse(_message.Message):
     OBJECTS_GEOJSON_FIELD_NUMBER: _ClassVar[int]
     OBJECTS_PLY_FIELD_NUMBER: _ClassVar[int]
     RMS_REPROJECTION_ERROR_PX_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_ERRORS_FIELD_NUMBER: _ClassVar[int]
     objects: _containers.RepeatedCompositeFieldContainer[_domain_pb2.LocatedObject]
     connections: _containers.RepeatedCompositeFieldContainer[_domain_pb2.ConnectionRegion]
     unassociated_detections: int
@@ -142,7 +152,8 @@ class LocateObjectsResponse(_message.Message):
     objects_geojson: _common_pb2.ArtifactRef
     objects_ply: _common_pb2.ArtifactRef
     rms_reprojection_error_px: float
-    def __init__(self, objects: _Optional[_Iterable[_Union[_domain_pb2.LocatedObject, _Mapping]]] = ..., connections: _Optional[_Iterable[_Union[_domain_pb2.ConnectionRegion, _Mapping]]] = ..., unassociated_detections: _Optional[int] = ..., counts: _Optional[_Iterable[_Union[_domain_pb2.ObjectClassCount, _Mapping]]] = ..., objects_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., objects_geojson: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., objects_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., rms_reprojection_error_px: _Optional[float] = ...) -> None: ...
+    image_errors: _containers.RepeatedCompositeFieldContainer[ImageIssue]
+    def __init__(self, objects: _Optional[_Iterable[_Union[_domain_pb2.LocatedObject, _Mapping]]] = ..., connections: _Optional[_Iterable[_Union[_domain_pb2.ConnectionRegion, _Mapping]]] = ..., unassociated_detections: _Optional[int] = ..., counts: _Optional[_Iterable[_Union[_domain_pb2.ObjectClassCount, _Mapping]]] = ..., objects_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., objects_geojson: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., objects_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., rms_reprojection_error_px: _Optional[float] = ..., image_errors: _Optional[_Iterable[_Union[ImageIssue, _Mapping]]] = ...) -> None: ...
 
 class LocateObjectsMetadata(_message.Message):
     __slots__ = ("info", "tracks_built", "objects_located")
@@ -215,19 +226,23 @@ class MappingCounts(_message.Message):
     def __init__(self, object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., kept: _Optional[int] = ..., added: _Optional[int] = ..., removed: _Optional[int] = ...) -> None: ...
 
 class MappingEvaluation(_message.Message):
-    __slots__ = ("object_class", "instances", "ap_before", "ap_after")
+    __slots__ = ("object_class", "instances", "ap_before", "ap_after", "ap_after_raw_ground_truth", "raw_instances")
     OBJECT_CLASS_FIELD_NUMBER: _ClassVar[int]
     INSTANCES_FIELD_NUMBER: _ClassVar[int]
     AP_BEFORE_FIELD_NUMBER: _ClassVar[int]
     AP_AFTER_FIELD_NUMBER: _ClassVar[int]
+    AP_AFTER_RAW_GROUND_TRUTH_FIELD_NUMBER: _ClassVar[int]
+    RAW_INSTANCES_FIELD_NUMBER: _ClassVar[int]
     object_class: _common_pb2.ObjectClass
     instances: int
     ap_before: float
     ap_after: float
-    def __init__(self, object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., instances: _Optional[int] = ..., ap_before: _Optional[float] = ..., ap_after: _Optional[float] = ...) -> None: ...
+    ap_after_raw_ground_truth: float
+    raw_instances: int
+    def __init__(self, object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., instances: _Optional[int] = ..., ap_before: _Optional[float] = ..., ap_after: _Optional[float] = ..., ap_after_raw_ground_truth: _Optional[float] = ..., raw_instances: _Optional[int] = ...) -> None: ...
 
 class MapDetectionsResponse(_message.Message):
-    __slots__ = ("detections", "ground_truth", "prediction_counts", "ground_truth_counts", "defects", "evaluation", "detections_json", "defects_json", "defects_geojson", "defects_ply", "evaluation_json", "overlays")
+    __slots__ = ("detections", "ground_truth", "prediction_counts", "ground_truth_counts", "defects", "evaluation", "detections_json", "defects_json", "defects_geojson", "defects_ply", "evaluation_json", "overlays", "image_errors")
     DETECTIONS_FIELD_NUMBER: _ClassVar[int]
     GROUND_TRUTH_FIELD_NUMBER: _ClassVar[int]
     PREDICTION_COUNTS_FIELD_NUMBER: _ClassVar[int]
@@ -240,6 +255,7 @@ class MapDetectionsResponse(_message.Message):
     DEFECTS_PLY_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_JSON_FIELD_NUMBER: _ClassVar[int]
     OVERLAYS_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_ERRORS_FIELD_NUMBER: _ClassVar[int]
     detections: _containers.RepeatedCompositeFieldContainer[_domain_pb2.ImageDetections]
     ground_truth: _containers.RepeatedCompositeFieldContainer[_domain_pb2.ImageDetections]
     prediction_counts: _containers.RepeatedCompositeFieldContainer[MappingCounts]
@@ -252,7 +268,8 @@ class MapDetectionsResponse(_message.Message):
     defects_ply: _common_pb2.ArtifactRef
     evaluation_json: _common_pb2.ArtifactRef
     overlays: _containers.RepeatedCompositeFieldContainer[_common_pb2.ArtifactRef]
-    def __init__(self, detections: _Optional[_Iterable[_Union[_domain_pb2.ImageDetections, _Mapping]]] = ..., ground_truth: _Optional[_Iterable[_Union[_domain_pb2.ImageDetections, _Mapping]]] = ..., prediction_counts: _Optional[_Iterable[_Union[MappingCounts, _Mapping]]] = ..., ground_truth_counts: _Optional[_Iterable[_Union[MappingCounts, _Mapping]]] = ..., defects: _Optional[_Iterable[_Union[_domain_pb2.Defect3D, _Mapping]]] = ..., evaluation: _Optional[_Iterable[_Union[MappingEvaluation, _Mapping]]] = ..., detections_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_geojson: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., evaluation_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., overlays: _Optional[_Iterable[_Union[_common_pb2.ArtifactRef, _Mapping]]] = ...) -> None: ...
+    image_errors: _containers.RepeatedCompositeFieldContainer[ImageIssue]
+    def __init__(self, detections: _Optional[_Iterable[_Union[_domain_pb2.ImageDetections, _Mapping]]] = ..., ground_truth: _Optional[_Iterable[_Union[_domain_pb2.ImageDetections, _Mapping]]] = ..., prediction_counts: _Optional[_Iterable[_Union[MappingCounts, _Mapping]]] = ..., ground_truth_counts: _Optional[_Iterable[_Union[MappingCounts, _Mapping]]] = ..., defects: _Optional[_Iterable[_Union[_domain_pb2.Defect3D, _Mapping]]] = ..., evaluation: _Optional[_Iterable[_Union[MappingEvaluation, _Mapping]]] = ..., detections_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_geojson: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., defects_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., evaluation_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., overlays: _Optional[_Iterable[_Union[_common_pb2.ArtifactRef, _Mapping]]] = ..., image_errors: _Optional[_Iterable[_Union[ImageIssue, _Mapping]]] = ...) -> None: ...
 
 class MapDetectionsMetadata(_message.Message):
     __slots__ = ("info", "images_projected", "images_total", "clusters_resolved")
