@@ -1,0 +1,109 @@
+"""Synthetic posed cameras, bolt grids and walls on plain arrays, with their detections and images: the
+ground truth of the algorithm and contract tests (no twin, no renderer)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bridgeinspect.mapper.boxes import Detections
+from bridgeinspect.mapper.cameras import Intrinsics, Views
+
+BOLT = 6
+
+
+def look_at(eye: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World-to-camera (R, t) of a camera at eye looking at target, image up towards +z."""
+    z = target - eye
+    z = z / np.linalg.norm(z)
+    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.95 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(z, up)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    r = np.stack([x, y, z])
+    return r, -r @ eye
+
+
+def camera_line(n: int, *, start: np.ndarray, step: np.ndarray, target_offset: np.ndarray,
+                lens: Intrinsics) -> Views:
+    """n cameras along a line, each looking at its position + target_offset."""
+    rs, ts = [], []
+    for k in range(n):
+        eye = start + k * step
+        r, t = look_at(eye, eye + target_offset)
+        rs.append(r)
+        ts.append(t)
+    return Views([f"img-{k:03d}" for k in range(n)], [lens], np.zeros(n), np.array(rs), np.array(ts))
+
+
+def grid_plate(rows: int, cols: int, *, pitch: float, gauge: float, origin: np.ndarray) -> np.ndarray:
+    """Bolt centres on a vertical plate (x along the bridge, z up) facing -y."""
+    r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    return np.column_stack([origin[0] + c.ravel() * gauge, np.full(r.size, origin[1]), origin[2] + r.ravel() * pitch])
+
+
+def boxes_of(views: Views, points: np.ndarray, size_m: float, *, rng: np.random.Generator, centre_sigma_px: float,
+             cls: int = BOLT) -> Detections:
+    """A box per (view, point) where the point projects inside the image: centred on the projection (plus
+    noise), as wide as size_m at its depth."""
+    nv, npt = len(views), len(points)
+    vi = np.repeat(np.arange(nv), npt)
+    pi = np.tile(np.arange(npt), nv)
+    uv, z = views.project(vi, points[pi])
+    ok = (z > 0) & views.inside(vi, uv, margin_px=2)
+    vi, pi, uv, z = vi[ok], pi[ok], uv[ok], z[ok]
+    half = 0.5 * size_m * views.focal[vi] / z
+    uv = uv + rng.normal(0, centre_sigma_px, uv.shape)
+    box = np.column_stack([uv[:, 0] - half, uv[:, 1] - half, uv[:, 0] + half, uv[:, 1] + half])
+    ids = [f"{views.image_ids[v]}/{p}" for v, p in zip(vi, pi, strict=True)]
+    det = Detections(vi, np.full(len(vi), cls), box, rng.uniform(0.6, 0.95, len(vi)), ids)
+    det.truth = pi  # type: ignore[attr-defined]
+    return det
+
+
+def wall_mesh(*, y: float = 0.0, x: tuple[float, float] = (-10.0, 10.0), z: tuple[float, float] = (-2.0, 5.0)
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """A vertical wall (the plane y = const) as two triangles: vertices (4, 3) and faces (2, 3)."""
+    v = np.array([[x[0], y, z[0]], [x[1], y, z[0]], [x[1], y, z[1]], [x[0], y, z[1]]])
+    return v, np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+
+
+def mesh_ply(vertices: np.ndarray, faces: np.ndarray, element_id: int) -> bytes:
+    """Binary PLY of a mesh with a per-face element_id (the twin's layout)."""
+    head = ("ply\nformat binary_little_endian 1.0\n"
+            f"element vertex {len(vertices)}\nproperty float x\nproperty float y\nproperty float z\n"
+            f"element face {len(faces)}\nproperty list uchar int vertex_indices\nproperty int element_id\nend_header\n")
+    fdt = np.dtype([("n", "u1"), ("v", "<i4", (3,)), ("e", "<i4")])
+    fa = np.empty(len(faces), fdt)
+    fa["n"], fa["v"], fa["e"] = 3, faces, element_id
+    return head.encode() + vertices.astype("<f4").tobytes() + fa.tobytes()
+
+
+def render_wall(views: Views, view: int, surface, square: tuple[float, float, float], *,  # noqa: ANN001
+                rng: np.random.Generator) -> np.ndarray:
+    """An RGB image of a grey wall (y = 0) with a rust-coloured square (centre x, centre z, half size) on it."""
+    w, h = (int(s) for s in views.sizes[view])
+    ys, xs = np.mgrid[0:h, 0:w]
+    uv = np.column_stack([xs.ravel() + 0.5, ys.ravel() + 0.5]).astype(float)
+    o, d = views.rays(np.full(len(uv), view), uv)
+    p, _, _ = surface.hit_points(o, d)
+    cx, cz, r = square
+    inside = (np.abs(p[:, 0] - cx) <= r) & (np.abs(p[:, 2] - cz) <= r)
+    img = np.full((len(uv), 3), (128.0, 126.0, 120.0))
+    img[inside] = (140.0, 70.0, 30.0)
+    img[~np.isfinite(p).all(axis=1)] = (180.0, 200.0, 230.0)
+    img += rng.normal(0, 3.0, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8).reshape(h, w, 3)
+
+
+def square_boxes(views: Views, square: tuple[float, float, float], cls: int) -> Detections:
+    """The boxes of a square on the wall y = 0 in every view that holds all of it."""
+    cx, cz, r = square
+    corners = np.array([[cx + a, 0.0, cz + b] for a in (-r, r) for b in (-r, r)])
+    rows = []
+    for v in range(len(views)):
+        uv, z = views.project(np.full(4, v), corners)
+        if (z > 0).all() and views.inside(np.full(4, v), uv, margin_px=1).all():
+            rows.append((v, *uv.min(0), *uv.max(0)))
+    r_ = np.array(rows, float).reshape(-1, 5)
+    return Detections(r_[:, 0], np.full(len(r_), cls), r_[:, 1:], np.ones(len(r_)),
+                      [f"{views.image_ids[int(v)]}/square" for v in r_[:, 0]])
