@@ -82,7 +82,15 @@ def bolt_scores(bridge, located: list, gt: Detections, views: Views, *, min_view
     def pct(a: np.ndarray, q: float) -> float | None:
         return float(np.percentile(a, q) * 1e3) if len(a) else None
 
+    by_kind: dict[str, list[int]] = {}
+    for k in seen:
+        b = bridge.bolts[int(k.split("/")[0].split("-")[1])]
+        kind = f"{bridge.connections[b.connection_id].kind}/{k.split('/')[1]}"
+        by_kind.setdefault(kind, [0, 0])
+        by_kind[kind][0] += 1
+        by_kind[kind][1] += k in found
     return {
+        "share_by_kind": {k: f"{v[1]}/{v[0]}" for k, v in sorted(by_kind.items())},
         "located": len(located), "ends_seen_3_views": len(seen), "located_of_seen": len(found & seen),
         "share_located": len(found & seen) / max(len(seen), 1), "objects_of_no_single_end": wrong,
         "objects_with_boxes_of_two_ends": mixed, "duplicates": len(owners) - len(found),

@@ -78,11 +78,11 @@ def max_ray_angle_deg(point: FloatArray, centres: FloatArray) -> float:
 
 
 def adjust_point(views: Views, view: IntArray, uv: FloatArray, start: FloatArray, *, loss: str = "huber",
-                 scale_px: float = 1.5) -> PointFit:
+                 scale_px: float = 1.5, xy: FloatArray | None = None) -> PointFit:
     """Gauss-Newton with iteratively reweighted residuals: the point whose projections best meet `uv` (pixels)
-    in views `view`."""
+    in views `view`; `xy`, the observations already undistorted, saves the undistortion."""
     view = np.asarray(view, np.int64)
-    xy = views.normalise(view, uv)
+    xy = views.normalise(view, uv) if xy is None else xy
     f = views.focal[view]
     R, t = views.R[view], views.t[view]
     x = np.asarray(start, float).copy()
@@ -156,7 +156,7 @@ def _box_residuals(views: Views, view: IntArray, boxes: FloatArray, centre: Floa
 
 
 def fit_box(views: Views, view: IntArray, boxes: FloatArray, centre: FloatArray, normal: FloatArray,
-            *, iterations: int = 8) -> tuple[FloatArray, FloatArray, float]:
+            *, iterations: int = 4) -> tuple[FloatArray, FloatArray, float]:
     """Half extents (m, along u, v, n of box_frame(normal)) of the box about `centre` whose projections best
     fit the observed boxes (least squares on the four edges, Gauss-Newton on log extents with a numeric
     Jacobian); returns the axes, half extents and the RMS edge residual in pixels."""
@@ -186,7 +186,7 @@ def fit_box(views: Views, view: IntArray, boxes: FloatArray, centre: FloatArray,
         step = np.linalg.solve(jtj, -jac.T @ r0)
         step = np.clip(step, -1.0, 1.0)
         p = np.clip(p + step, np.log(1e-4), np.log(50.0))
-        if np.abs(step).max() < 1e-4:
+        if np.abs(step).max() < 1e-2:  # 1 % of the extent
             break
     r = _box_residuals(views, view, boxes, centre, axes, p)
     return axes, np.exp(p), float(np.sqrt(np.mean(r**2)))

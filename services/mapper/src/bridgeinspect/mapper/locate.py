@@ -41,7 +41,7 @@ MAX_RANGE_M = 60.0  # hypotheses farther than this from both cameras are ray pai
 PAIR_BLOCK = 4096  # ray pairs evaluated per block (memory bound)
 INLIER_BOX_SHARE = 0.5
 MAX_VIEW_OFF_FACING_DEG = 80.0
-MAX_TRACKS_PER_BOX = 2  # competing candidate tracks a box may seed (the true point and one ghost)
+MAX_TRACKS_PER_BOX = 1  # candidate tracks a box may seed with a box of no other track (a ghost may follow)
 MIN_INLIER_PX = 1.0
 
 
@@ -141,12 +141,49 @@ def _hypotheses(views: Views, det: Detections, cand: IntArray, pairs: IntArray, 
     return np.concatenate(pts), np.concatenate(idx), np.concatenate(ang)
 
 
-def _support(hyp_det: IntArray, det_view: IntArray, neighbours: list[list[int]]) -> IntArray:
-    """Distinct views among the detections of each hypothesis's neighbourhood."""
-    out = np.zeros(len(neighbours), np.int64)
-    for h, nb in enumerate(neighbours):
-        out[h] = len(np.unique(det_view[hyp_det[nb].ravel()]))
-    return out
+def _neighbourhoods(pts: FloatArray, hyp_cls: IntArray, hyp: IntArray, det_view: IntArray,
+                    radius: dict[int, float]) -> tuple[IntArray, IntArray, IntArray]:
+    """Per hypothesis, the hypotheses of its class within the class's association distance (itself included) as
+    CSR (offsets, members), and the number of distinct views among their detections (the support)."""
+    n = len(pts)
+    pairs = cKDTree(pts).query_pairs(max(radius.values()), output_type="ndarray").astype(np.int64)
+    if len(pairs):
+        lut = np.zeros(int(max(radius)) + 1)
+        for c, v in radius.items():
+            lut[c] = v
+        r = lut[hyp_cls[pairs[:, 0]]]
+        d = np.linalg.norm(pts[pairs[:, 0]] - pts[pairs[:, 1]], axis=1)
+        pairs = pairs[(hyp_cls[pairs[:, 0]] == hyp_cls[pairs[:, 1]]) & (d <= r)]
+    self_ = np.arange(n, dtype=np.int64)
+    a = np.concatenate([self_, pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([self_, pairs[:, 1], pairs[:, 0]])
+    order = np.argsort(a, kind="stable")
+    a, b = a[order], b[order]
+    offsets = np.searchsorted(a, np.arange(n + 1))
+    nv = int(det_view.max()) + 1 if len(det_view) else 1
+    keys = np.unique(np.concatenate([a * nv + det_view[hyp[b, 0]], a * nv + det_view[hyp[b, 1]]]))
+    support = np.bincount(keys // nv, minlength=n)
+    return offsets, b, support
+
+
+@dataclass
+class _Scene:
+    """What every step of one LocateObjects run reads: the views, the detections with their undistorted centres
+    and viewing rays, the options, the surface, and the boxes per view and class."""
+
+    views: Views
+    det: Detections
+    opts: LocateOptions
+    surface: Surface | None
+    xy: FloatArray
+    origins: FloatArray
+    dirs: FloatArray
+    neighbours_of: list[IntArray]
+    by_view_cls: dict[tuple[int, int], IntArray]
+
+    def adjust(self, chosen: IntArray, start: FloatArray):  # noqa: ANN201
+        return adjust_point(self.views, self.det.view[chosen], self.det.centres[chosen], start,
+                            loss=self.opts.robust_loss, scale_px=self.opts.robust_scale_px, xy=self.xy[chosen])
 
 
 def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surface: Surface | None = None,
@@ -158,9 +195,11 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
 
     keep = np.isin(det.cls, opts.classes) & (det.score >= opts.min_score) & (det.view >= 0)
     cand = np.flatnonzero(keep)
+    xy = np.zeros((len(det), 2))
     origins = np.zeros((len(det), 3))
     dirs = np.zeros((len(det), 3))
     if len(cand):
+        xy[cand] = views.normalise(det.view[cand], det.centres[cand])
         origins[cand], dirs[cand] = views.rays(det.view[cand], det.centres[cand])
     pairs = views.neighbour_pairs(max_distance_m=opts.neighbour_distance_m, max_angle_deg=opts.neighbour_angle_deg)
     report("association", 0.0, f"{len(cand)} detections, {len(pairs)} neighbouring view pairs")
@@ -170,25 +209,16 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
     objects: list[Located] = []
     tracks = 0
     if len(pts):
-        rmax = max(opts.association_distance_m.values())
-        tree = cKDTree(pts)
         hyp_cls = det.cls[hyp[:, 0]]
-        nbrs = []
-        for h, nb in enumerate(tree.query_ball_point(pts, rmax)):
-            nb = np.asarray(nb, np.int64)
-            r = opts.association_distance_m[int(hyp_cls[h])]
-            nb = nb[(hyp_cls[nb] == hyp_cls[h]) & (np.linalg.norm(pts[nb] - pts[h], axis=1) <= r)]
-            nbrs.append(nb)
-        support = _support(hyp, det.view, nbrs)
+        offsets, members, support = _neighbourhoods(pts, hyp_cls, hyp, det.view, opts.association_distance_m)
         order = np.lexsort((-ang, -support))
-        neighbours_of = views.neighbours_of(pairs)
         by_view_cls: dict[tuple[int, int], IntArray] = {}
         for v, c in {(int(a), int(b)) for a, b in zip(det.view[cand], det.cls[cand], strict=True)}:
             by_view_cls[(v, c)] = cand[(det.view[cand] == v) & (det.cls[cand] == c)]
+        scene = _Scene(views, det, opts, surface, xy, origins, dirs, views.neighbours_of(pairs), by_view_cls)
         # Phase A: a candidate track from every seed whose two boxes no candidate holds together yet. Tracks may
         # share boxes here: a ghost (boxes of neighbouring bolts of a regular row that meet behind the plate
         # when the cameras fly parallel to it) competes with the true point for the same boxes.
-        free = np.ones(len(det), bool)
         member_of: dict[int, set[int]] = {}
         candidates: list[Located] = []
         for k, h in enumerate(order):
@@ -200,8 +230,7 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
                                                                    len(mb) >= MAX_TRACKS_PER_BOX):
                 continue
             tracks += 1
-            obj = _track(views, det, int(h), nbrs[h], pts, hyp, free, origins, dirs, opts, surface, neighbours_of,
-                         by_view_cls)
+            obj = _track(scene, members[offsets[h]:offsets[h + 1]], pts, hyp)
             if obj is not None:
                 for d in obj.detections.tolist():
                     member_of.setdefault(d, set()).add(len(candidates))
@@ -214,7 +243,7 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
                 report("intersection", 0.7 + 0.2 * k / max(len(candidates), 1), f"{len(objects)} objects located")
             lost = claimed[obj.detections]
             if lost.any():
-                obj = _refit(views, det, obj.detections[~lost], obj.centre, opts, surface)
+                obj = _refit(scene, obj.detections[~lost], obj.centre)
                 if obj is None:
                     continue
             claimed[obj.detections] = True
@@ -223,9 +252,8 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
     if opts.estimate_boxes:
         for obj in objects:
             sel = obj.detections
-            normal = obj.facing
             obj.box_axes, obj.box_half, obj.box_rms_px = fit_box(views, det.view[sel], det.box[sel], obj.centre,
-                                                                normal)
+                                                                obj.facing)
     if surface is not None and objects:
         _, prim = surface.closest(np.array([o.centre for o in objects]))
         for o, e in zip(objects, surface.elements(prim), strict=True):
@@ -235,37 +263,34 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
     return LocateResult(objects, len(cand), int(len(cand) - claimed[cand].sum()), len(pts), tracks, rms)
 
 
-def _track(views: Views, det: Detections, h: int, nb: IntArray, pts: FloatArray, hyp: IntArray,
-           free: NDArray[np.bool_], origins: FloatArray, dirs: FloatArray, opts: LocateOptions,
-           surface: Surface | None, neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray]
-           ) -> Located | None:
-    cls = int(det.cls[hyp[h, 0]])
-    dmax = opts.association_distance_m[cls]
+def _track(sc: _Scene, nb: IntArray, pts: FloatArray, hyp: IntArray) -> Located | None:
+    """The object a seed's neighbourhood of hypotheses points at, or None."""
+    det = sc.det
+    cls = int(det.cls[hyp[nb[0], 0]])
+    dmax = sc.opts.association_distance_m[cls]
     x0 = np.median(pts[nb], axis=0)
     cands = np.unique(hyp[nb].ravel())
-    cands = cands[free[cands]]
-    chosen = _one_per_view(det, cands, x0, origins, dirs, 2 * dmax)
-    if surface is not None and len(chosen):
-        vis = surface.visible(views.centres[det.view[chosen]], np.repeat(x0[None], len(chosen), 0),
-                              opts.occlusion_tolerance_m)
+    chosen = _one_per_view(sc, cands, x0, 2 * dmax)
+    if sc.surface is not None and len(chosen):
+        vis = sc.surface.visible(sc.views.centres[det.view[chosen]], np.repeat(x0[None], len(chosen), 0),
+                                 sc.opts.occlusion_tolerance_m)
         chosen = chosen[vis]
     if len(np.unique(det.view[chosen])) < 2:
         return None
-    x = midpoint(origins[chosen], dirs[chosen])
+    x = midpoint(sc.origins[chosen], sc.dirs[chosen])
     for _ in range(2):
-        fit = adjust_point(views, det.view[chosen], det.centres[chosen], x, loss=opts.robust_loss,
-                           scale_px=opts.robust_scale_px)
-        inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
+        fit = sc.adjust(chosen, x)
+        inl = fit.residual_px <= inlier_limit_px(det.box[chosen], sc.opts)
         if inl.sum() < 2:
             return None
         chosen = chosen[inl]
         x = fit.point
-        # Views where the point falls into a free box of the class join the track.
-        extra = _extend(views, det, chosen, x, cls, free, neighbours_of, by_view_cls, opts, surface)
+        # Views where the point falls into a box of the class join the track.
+        extra = _extend(sc, chosen, x, cls)
         if not len(extra):
             break
         chosen = np.concatenate([chosen, extra])
-    return _refit(views, det, chosen, x, opts, surface)
+    return _refit(sc, chosen, x)
 
 
 def inlier_limit_px(boxes: FloatArray, opts: LocateOptions) -> FloatArray:
@@ -275,55 +300,53 @@ def inlier_limit_px(boxes: FloatArray, opts: LocateOptions) -> FloatArray:
     return np.minimum(opts.max_reprojection_error_px, np.maximum(MIN_INLIER_PX, INLIER_BOX_SHARE * size))
 
 
-def _refit(views: Views, det: Detections, chosen: IntArray, start: FloatArray, opts: LocateOptions,
-           surface: Surface | None) -> Located | None:
-    """Adjust on `chosen`, drop outliers, check views and ray angle; None when the object does not hold."""
+def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
+    """Adjust on `chosen`, drop outliers, check views, sides and ray angle; None when the object does not hold."""
+    det, opts = sc.det, sc.opts
     if len(chosen) < 2:
         return None
     cls = int(det.cls[chosen[0]])
-    fit = adjust_point(views, det.view[chosen], det.centres[chosen], start, loss=opts.robust_loss,
-                       scale_px=opts.robust_scale_px)
+    fit = sc.adjust(chosen, start)
     inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
     if inl.sum() < max(2, opts.min_views):
         return None
     if not inl.all():
         chosen = chosen[inl]
-        fit = adjust_point(views, det.view[chosen], det.centres[chosen], fit.point, loss=opts.robust_loss,
-                           scale_px=opts.robust_scale_px)
-        inl = fit.residual_px <= inlier_limit_px(det.box[chosen], opts)
-        if not inl.all():
+        fit = sc.adjust(chosen, fit.point)
+        if not (fit.residual_px <= inlier_limit_px(det.box[chosen], opts)).all():
             return None
-    centres = views.centres[det.view[chosen]]
+    centres = sc.views.centres[det.view[chosen]]
     rays = centres - fit.point
     rays = rays / np.linalg.norm(rays, axis=1, keepdims=True)
     facing = rays.mean(axis=0)
     facing /= max(np.linalg.norm(facing), 1e-12)
-    if (rays @ facing).min() < np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG)):
+    cos_limit = np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG))
+    if (rays @ facing).min() < cos_limit:
         # Views from both sides of a plate cannot see one object: a head and the nut behind it, fused.
-        keep = chosen[rays @ facing >= np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG))]
-        return _refit(views, det, keep, fit.point, opts, surface) if len(keep) < len(chosen) else None
+        keep = chosen[rays @ facing >= cos_limit]
+        return _refit(sc, keep, fit.point) if len(keep) < len(chosen) else None
     point, cov, snapped = fit.point, fit.covariance, False
     if fit.max_angle_deg < opts.min_triangulation_angle_deg:
-        if surface is None:
+        if sc.surface is None:
             return None
-        point, snapped = _snap(surface, point, centres, opts.association_distance_m[cls])
+        point, snapped = _snap(sc.surface, point, centres, opts.association_distance_m[cls])
         if point is None:
             return None
-    elif surface is not None and not surface.visible(centres, np.repeat(point[None], len(centres), 0),
-                                                     opts.occlusion_tolerance_m).all():
+    elif sc.surface is not None and not sc.surface.visible(centres, np.repeat(point[None], len(centres), 0),
+                                                           opts.occlusion_tolerance_m).all():
         return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
     return Located(cls, point, cov, chosen, det.view[chosen], fit.residual_px, fit.max_angle_deg,
                    float(det.score[chosen].mean()), facing, snapped=snapped)
 
 
-def _one_per_view(det: Detections, cands: IntArray, x0: FloatArray, origins: FloatArray, dirs: FloatArray,
-                  max_dist: float) -> IntArray:
+def _one_per_view(sc: _Scene, cands: IntArray, x0: FloatArray, max_dist: float) -> IntArray:
     """Per view, the candidate whose ray passes closest to x0 (within max_dist)."""
     if not len(cands):
         return cands
-    rel = x0 - origins[cands]
-    along = np.einsum("ij,ij->i", rel, dirs[cands])
-    dist = np.linalg.norm(rel - along[:, None] * dirs[cands], axis=1)
+    det = sc.det
+    rel = x0 - sc.origins[cands]
+    along = np.einsum("ij,ij->i", rel, sc.dirs[cands])
+    dist = np.linalg.norm(rel - along[:, None] * sc.dirs[cands], axis=1)
     ok = (dist <= max_dist) & (along > 0)
     cands, dist = cands[ok], dist[ok]
     order = np.lexsort((dist, det.view[cands]))
@@ -332,30 +355,26 @@ def _one_per_view(det: Detections, cands: IntArray, x0: FloatArray, origins: Flo
     return cands[first]
 
 
-def _extend(views: Views, det: Detections, chosen: IntArray, x: FloatArray, cls: int, free: NDArray[np.bool_],
-            neighbours_of: list[IntArray], by_view_cls: dict[tuple[int, int], IntArray], opts: LocateOptions,
-            surface: Surface | None) -> IntArray:
+def _extend(sc: _Scene, chosen: IntArray, x: FloatArray, cls: int) -> IntArray:
+    det, views = sc.det, sc.views
     have = set(det.view[chosen].tolist())
-    near = np.unique(np.concatenate([neighbours_of[v] for v in have])) if have else np.zeros(0, np.int64)
-    near = np.array([v for v in near.tolist() if v not in have and (v, cls) in by_view_cls], np.int64)
+    near = np.unique(np.concatenate([sc.neighbours_of[v] for v in have])) if have else np.zeros(0, np.int64)
+    near = np.array([v for v in near.tolist() if v not in have and (v, cls) in sc.by_view_cls], np.int64)
     if not len(near):
         return near
     uv, depth = views.project(near, np.repeat(x[None], len(near), 0))
     ok = (depth > 0) & views.inside(near, uv)
-    if surface is not None and ok.any():
-        vis = surface.visible(views.centres[near[ok]], np.repeat(x[None], int(ok.sum()), 0),
-                              opts.occlusion_tolerance_m)
+    if sc.surface is not None and ok.any():
+        vis = sc.surface.visible(views.centres[near[ok]], np.repeat(x[None], int(ok.sum()), 0),
+                                 sc.opts.occlusion_tolerance_m)
         ok[np.flatnonzero(ok)[~vis]] = False
     out = []
     for v, p in zip(near[ok].tolist(), uv[ok], strict=True):
-        boxes = by_view_cls[(v, cls)]
-        boxes = boxes[free[boxes]]
-        if not len(boxes):
-            continue
+        boxes = sc.by_view_cls[(v, cls)]
         b = det.box[boxes]
         inside = (p[0] >= b[:, 0]) & (p[0] <= b[:, 2]) & (p[1] >= b[:, 1]) & (p[1] <= b[:, 3])
         err = np.linalg.norm(det.centres[boxes] - p, axis=1)
-        good = inside & (err <= inlier_limit_px(b, opts))
+        good = inside & (err <= inlier_limit_px(b, sc.opts))
         if good.any():
             out.append(int(boxes[good][np.argmin(err[good])]))
     return np.array(out, np.int64)

@@ -107,3 +107,50 @@ def square_boxes(views: Views, square: tuple[float, float, float], cls: int) -> 
     r_ = np.array(rows, float).reshape(-1, 5)
     return Detections(r_[:, 0], np.full(len(r_), cls), r_[:, 1:], np.ones(len(r_)),
                       [f"{views.image_ids[int(v)]}/square" for v in r_[:, 0]])
+
+
+def long_wall(n_images: int, *, seed: int = 0
+              ) -> tuple[Views, np.ndarray, np.ndarray, np.ndarray, list[tuple[float, float, float]]]:
+    """A long wall (y = 0) photographed by two parallel camera lines 0.8 m apart along it, bolt plates every
+    3 m and square defects every 2 m: views, wall mesh (vertices, faces) and bolt centres and squares. The
+    scene grows with the number of images at a constant density (the benchmark's capture)."""
+    rng = np.random.default_rng(seed)
+    per_line = max(n_images // 2, 1)
+    length = 0.8 * per_line
+    lens = Intrinsics(1024, 768, 700.0, 700.0, 512.0, 384.0)
+    a = camera_line(per_line, start=np.array([0.0, -4.0, 1.2]), step=np.array([0.8, 0.0, 0.0]),
+                    target_offset=np.array([0.0, 4.0, 0.0]), lens=lens)
+    b = camera_line(n_images - per_line, start=np.array([0.4, -3.0, 0.2]), step=np.array([0.8, 0.0, 0.0]),
+                    target_offset=np.array([0.0, 3.0, 1.0]), lens=lens)
+    views = Views([*a.image_ids, *[f"low-{i}" for i in b.image_ids]], [lens], np.zeros(n_images),
+                  np.concatenate([a.R, b.R]), np.concatenate([a.t, b.t]))
+    plates = [grid_plate(9, 4, pitch=0.09, gauge=0.08, origin=np.array([x, 0.0, 0.6]))
+              for x in np.arange(1.0, length - 1.0, 3.0)]
+    bolts = np.vstack(plates) if plates else np.zeros((0, 3))
+    squares = [(float(x), float(rng.uniform(1.6, 2.4)), float(rng.uniform(0.05, 0.2)))
+               for x in np.arange(2.0, length - 1.0, 2.0)]
+    v, f = wall_mesh(x=(-5.0, length + 5.0))
+    return views, v, f, bolts, squares
+
+
+def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: int) -> Detections:
+    """Boxes of many squares on the wall y = 0 in every view that holds all of it (vectorised)."""
+    if not squares:
+        return Detections.empty()
+    s = np.array(squares, float)
+    off = np.array([[a, b] for a in (-1, 1) for b in (-1, 1)], float)
+    corners = np.concatenate([np.column_stack([s[:, 0] + o[0] * s[:, 2], np.zeros(len(s)), s[:, 1] + o[1] * s[:, 2]])
+                              for o in off])  # (4S, 3), corner-major
+    nv, ns = len(views), len(s)
+    vi = np.repeat(np.arange(nv), 4 * ns)
+    uv, z = views.project(vi, np.tile(corners, (nv, 1)))
+    ok = (z > 0) & views.inside(vi, uv, margin_px=1)
+    uv = uv.reshape(nv, 4, ns, 2)
+    ok = ok.reshape(nv, 4, ns).all(axis=1)
+    v_idx, s_idx = np.nonzero(ok)
+    lo = uv[v_idx, :, s_idx].min(axis=1)
+    hi = uv[v_idx, :, s_idx].max(axis=1)
+    det = Detections(v_idx, np.full(len(v_idx), cls), np.column_stack([lo, hi]), np.ones(len(v_idx)),
+                     [f"{views.image_ids[v]}/sq-{k}" for v, k in zip(v_idx, s_idx, strict=True)])
+    det.truth = s_idx  # type: ignore[attr-defined]
+    return det

@@ -1,0 +1,98 @@
+"""make bench-mapper: LocateObjects' and MapDetections' libraries on a synthetic long wall (bolt plates every
+3 m, defects every 2 m, two camera lines) from 100 to 1,000 images at constant density: seconds per 100
+images and per 1,000 detections, and how the time grows (10x the images: ~10x the time when neighbours come
+from the k-d tree). The peer is the same library with every view a neighbour of every other (all pairs),
+measured on the same machine in the same run at the smaller sizes.
+
+    python services/mapper/bench/bench_mapper.py [--sizes 100,200,500,1000] [--peer-sizes 100,200]
+
+The last printed line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from simulated_detector import DetectorErrors, simulate  # noqa: E402
+
+from bridgeinspect.mapper.locate import LocateOptions, locate_objects  # noqa: E402
+from bridgeinspect.mapper.mapping import MappingOptions, map_set  # noqa: E402
+from bridgeinspect.mapper.surface import Surface  # noqa: E402
+from bridgeinspect.mapper.synthetic import BOLT, boxes_of, long_wall, squares_boxes  # noqa: E402
+
+SPALL = 2
+ALL_PAIRS_M = 1e6
+
+
+def _scene(n: int) -> tuple:
+    views, v, f, bolts, squares = long_wall(n, seed=1)
+    rng = np.random.default_rng(2)
+    bolt_det = boxes_of(views, bolts, 0.036, rng=rng, centre_sigma_px=0.3)
+    gt = squares_boxes(views, squares, SPALL)
+    det, _, _ = simulate(gt, views.sizes, DetectorErrors(drop=0.2, false_rate=0.1), seed=3)
+    return views, Surface(v, f), bolt_det, det
+
+
+def _time(fn) -> tuple[float, object]:  # noqa: ANN001
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def run(sizes: list[int], peer_sizes: list[int]) -> dict:
+    lopts = LocateOptions(classes=(BOLT,), association_distance_m={BOLT: 0.02})
+    mopts = MappingOptions(classes=(SPALL,))
+    rows = []
+    for n in sizes:
+        views, surface, bolt_det, det = _scene(n)
+        tl, res = _time(lambda: locate_objects(views, bolt_det, lopts, surface=surface))  # noqa: B023
+        tm, mres = _time(lambda: map_set(views, det, surface, mopts, ground_truth=False))  # noqa: B023
+        row = {"images": n, "bolt_detections": len(bolt_det), "defect_detections": len(det),
+               "locate_s": round(tl, 2), "locate_objects": len(res.objects),
+               "locate_s_per_100_images": round(100 * tl / n, 3),
+               "locate_s_per_1000_detections": round(1000 * tl / max(len(bolt_det), 1), 3),
+               "map_s": round(tm, 2), "map_final_boxes": len(mres.final),
+               "map_s_per_100_images": round(100 * tm / n, 3),
+               "map_s_per_1000_detections": round(1000 * tm / max(len(det), 1), 3)}
+        if n in peer_sizes:
+            lp = replace(lopts, neighbour_distance_m=ALL_PAIRS_M, neighbour_angle_deg=180.0)
+            mp = replace(mopts, max_camera_distance_m=ALL_PAIRS_M, max_camera_angle_deg=180.0)
+            row["peer_all_pairs_locate_s"] = round(_time(lambda: locate_objects(views, bolt_det, lp,  # noqa: B023
+                                                                                 surface=surface))[0], 2)
+            row["peer_all_pairs_map_s"] = round(_time(lambda: map_set(views, det, surface, mp,  # noqa: B023
+                                                                       ground_truth=False))[0], 2)
+            row["locate_ratio_ours_over_peer"] = round(tl / max(row["peer_all_pairs_locate_s"], 1e-9), 3)
+            row["map_ratio_ours_over_peer"] = round(tm / max(row["peer_all_pairs_map_s"], 1e-9), 3)
+        print(json.dumps(row), file=sys.stderr)
+        rows.append(row)
+    out: dict = {"machine_load_1min": os.getloadavg()[0], "cpus": os.cpu_count(), "rows": rows}
+    if len(rows) >= 2:
+        a, b = rows[0], rows[-1]
+        k = b["images"] / a["images"]
+        out["growth"] = {"images_factor": k, "locate_time_factor": round(b["locate_s"] / max(a["locate_s"], 1e-9), 2),
+                         "map_time_factor": round(b["map_s"] / max(a["map_s"], 1e-9), 2)}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="100,200,500,1000")
+    ap.add_argument("--peer-sizes", default="100,200")
+    a = ap.parse_args()
+    sizes = [int(x) for x in a.sizes.split(",") if x]
+    peers = [int(x) for x in a.peer_sizes.split(",") if x]
+    print(json.dumps(run(sizes, peers)))
+
+
+if __name__ == "__main__":
+    main()
