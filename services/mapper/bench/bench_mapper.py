@@ -67,12 +67,11 @@ def run(sizes: list[int], peer_sizes: list[int]) -> dict:
         if n in peer_sizes:
             lp = replace(lopts, neighbour_distance_m=ALL_PAIRS_M, neighbour_angle_deg=180.0)
             mp = replace(mopts, max_camera_distance_m=ALL_PAIRS_M, max_camera_angle_deg=180.0)
-            row["peer_all_pairs_locate_s"] = round(_time(lambda: locate_objects(views, bolt_det, lp,  # noqa: B023
-                                                                                 surface=surface))[0], 2)
-            row["peer_all_pairs_map_s"] = round(_time(lambda: map_set(views, det, surface, mp,  # noqa: B023
-                                                                       ground_truth=False))[0], 2)
-            row["locate_ratio_ours_over_peer"] = round(tl / max(row["peer_all_pairs_locate_s"], 1e-9), 3)
-            row["map_ratio_ours_over_peer"] = round(tm / max(row["peer_all_pairs_map_s"], 1e-9), 3)
+            pl, _ = _time(lambda: locate_objects(views, bolt_det, lp, surface=surface))  # noqa: B023
+            pm, _ = _time(lambda: map_set(views, det, surface, mp, ground_truth=False))  # noqa: B023
+            row.update(peer_all_pairs_locate_s=round(pl, 2), peer_all_pairs_map_s=round(pm, 2),
+                       locate_ratio_ours_over_peer=round(tl / max(pl, 1e-9), 3),
+                       map_ratio_ours_over_peer=round(tm / max(pm, 1e-9), 3))
         print(json.dumps(row), file=sys.stderr)
         rows.append(row)
     out: dict = {"machine_load_1min": os.getloadavg()[0], "cpus": os.cpu_count(), "rows": rows}

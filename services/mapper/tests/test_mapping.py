@@ -92,7 +92,8 @@ def test_ground_truth_kept_whole_and_occluded_views_not_used() -> None:
     lone = Detections([9], [SPALL], [[20.0, 20.0, 40.0, 40.0]], [1.0], ["lone"])
     res = map_set(views, Detections.concat([gt, lone]), surface, OPTS, ground_truth=True)
     assert res.kept.all(), "ground truth is always kept"
-    assert not len(res.final) - len(gt) - 1, "a box was added where the square is hidden"
+    added = res.final.subset(res.final.source == SOURCE_ADDED)
+    assert not np.isin(added.view, hidden).any(), "a box was added where the square is hidden"
     assert not np.isin(res.projections.view[res.projections.source < len(gt)], hidden).any()
 
 

@@ -84,6 +84,20 @@ def iou(a: FloatArray, b: FloatArray) -> FloatArray:
         return np.where(union > 0, inter / union, 0.0)
 
 
+def coverage(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(len(a), len(b)) share of each box of `a` that each box of `b` covers (intersection over a's area)."""
+    a = np.asarray(a, float).reshape(-1, 4)
+    b = np.asarray(b, float).reshape(-1, 4)
+    x0 = np.maximum(a[:, None, 0], b[None, :, 0])
+    y0 = np.maximum(a[:, None, 1], b[None, :, 1])
+    x1 = np.minimum(a[:, None, 2], b[None, :, 2])
+    y1 = np.minimum(a[:, None, 3], b[None, :, 3])
+    inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
+    area = np.clip(a[:, 2] - a[:, 0], 0, None) * np.clip(a[:, 3] - a[:, 1], 0, None)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(area[:, None] > 0, inter / area[:, None], 0.0)
+
+
 def greedy_nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> IntArray:
     """Indices kept by greedy non-maximum suppression, best score first."""
     order = np.argsort(-np.asarray(scores, float), kind="stable")

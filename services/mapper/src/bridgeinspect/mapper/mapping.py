@@ -1,18 +1,25 @@
 """3D spatial mapping of 2D detections (seed 002, "3D Spatial Mapping", Algorithm 1).
 
 1. Every box is ray-cast onto the surface: a grid of rays through the box (edges included) gives its 3D
-   vertices; hits off the surface the box's centre lies on (another face, the background) are dropped.
-2. Each box's 3D points are back-projected into the neighbouring views (camera centres within d, optical axes
-   within the angle limit; a k-d tree, never all pairs), only where the surface does not hide them
-   (occlusion test by a ray from the other camera); the bounding box of the visible projections is the
-   back-projected box.
+   vertices (its footprint); hits off the surface the box's centre lies on (another face, the background) are
+   dropped.
+2. Each footprint is back-projected into the neighbouring views (camera centres within d, optical axes within
+   the angle limit; a k-d tree, never all pairs), only where the surface does not hide it (occlusion test by a
+   ray from the other camera); the bounding box of its visible projections is the back-projected box.
 3. Per image and class, an original box's support is the number of distinct other views whose back-projected
    boxes overlap it with IoU > t_iou; back-projected boxes that overlap no original are clustered by IoU.
-4. Predictions: an original with support > t_rp is kept, else removed; a cluster of back-projected boxes with
-   more than t_rp views and no original gets a box added: greedy NMS over the cluster picks the most probable
-   (highest-scoring) box, added when its own support exceeds t_rp. Ground truth: every original is kept,
-   clusters add boxes the same way (the annotators' misses).
-5. Final boxes linked through back-projection (IoU > t_iou) form the 3D defects (connected components).
+4. Predictions: an original whose cluster (itself and its supporting boxes) counts more than t_rp is kept,
+   else removed; a cluster of back-projected boxes from more than t_rp views and no original gets a box added
+   (greedy NMS over the cluster picks it, added when its own support exceeds t_rp). Ground truth: every
+   original is kept, clusters add boxes the same way (the annotators' misses).
+5. Final boxes linked through back-projection form the 3D defects (connected components).
+
+Beyond the paper (MappingOptions.paper_rules = False, the default; measured in the README): a back-projected
+box also supports an original when one of the two lies mostly (coverage_support) inside the other, since a
+footprint is the source box's whole rectangle while the target sees the defect partly hidden or cut by its
+frame; a box whose footprint at most t_rp other views can see needs the support of half of them (and one at
+least) instead of a count they cannot reach; and an added box is the per-edge median of its supporting boxes,
+which cancels their jitter, instead of the best-scoring one.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .boxes import SOURCE_ADDED, Detections, clip_boxes, components, greedy_nms, iou
+from .boxes import SOURCE_ADDED, Detections, clip_boxes, components, coverage, greedy_nms, iou
 from .cameras import Views
 from .surface import Surface
 
@@ -50,6 +57,10 @@ class MappingOptions:
     nms_iou_threshold: float = 0.2
     min_score: float = 0.3
     occlusion_tolerance_m: float = 0.05
+    # Beyond seed 002 (paper_rules=False): support by coverage as well as IoU, a count that asks no more views
+    # than can see a footprint, and a cluster's per-edge median box added instead of its best-scoring one.
+    paper_rules: bool = False
+    coverage_support: float = 0.7
 
 
 @dataclass
@@ -180,7 +191,8 @@ def back_project(views: Views, det: Detections, patches: Patches, surface: Surfa
 
 
 def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Projections, opts: MappingOptions,
-                   *, ground_truth: bool) -> tuple[list[tuple[int, int]], list[tuple[FloatArray, float, int, IntArray]]]:
+                   *, ground_truth: bool, seen_by: IntArray | None = None
+                   ) -> tuple[list[tuple[int, int]], list[tuple[FloatArray, float, int, IntArray]]]:
     """One image and class (steps 3-4): (original, support) kept, and added (box, score, support, sources)."""
     pb = proj.box[proj_idx]
     psrc_view = det.view[proj.source[proj_idx]]
@@ -189,11 +201,21 @@ def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Pr
     if len(orig):
         ov = iou(det.box[orig], pb) if len(pb) else np.zeros((len(orig), 0))
         over = ov > opts.iou_threshold
+        if not opts.paper_rules and len(pb):
+            # A footprint is the source box's whole rectangle on the surface, the defect seen from elsewhere is
+            # partly hidden or cut by the frame: one box lying mostly inside the other supports it too.
+            cover = np.maximum(coverage(det.box[orig], pb), coverage(pb, det.box[orig]).T)
+            over |= cover >= opts.coverage_support
         free = ~over.any(axis=0) if len(pb) else free
         for a, i in enumerate(orig):
             # The cluster's count holds the original box and the other views' boxes on it (Algorithm 1, l. 8).
             support = len(np.unique(psrc_view[over[a]]))
-            if ground_truth or 1 + support > opts.reprojection_count_threshold:
+            keep = 1 + support > opts.reprojection_count_threshold
+            if not keep and not opts.paper_rules and seen_by is not None:
+                # Fewer views see the footprint than the count asks for: half of those that can see it do.
+                can = int(seen_by[i])
+                keep = support >= 1 and can <= opts.reprojection_count_threshold and 2 * support >= can
+            if ground_truth or keep:
                 kept.append((int(i), support))
     added: list[tuple[FloatArray, float, int, IntArray]] = []
     fi = np.flatnonzero(free)
@@ -212,7 +234,10 @@ def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Pr
                 sup = members[ov[j, members] > opts.iou_threshold]
                 views_sup = np.unique(psrc_view[fi[sup]])
                 if len(views_sup) > opts.reprojection_count_threshold:
-                    added.append((fb[j], float(scores[sup].mean()), len(views_sup), proj_idx[fi[sup]]))
+                    # The paper adds the most probable box; the per-edge median of the supporting boxes cancels
+                    # their jitter and the occlusion each source's footprint carries.
+                    box = fb[j] if opts.paper_rules else np.median(fb[sup], axis=0)
+                    added.append((box, float(scores[sup].mean()), len(views_sup), proj_idx[fi[sup]]))
     return kept, added
 
 
@@ -238,6 +263,11 @@ def map_set(views: Views, det: Detections, surface: Surface, opts: MappingOption
     proj = back_project(views, work, patches, surface, pairs_of, occlusion_tolerance_m=opts.occlusion_tolerance_m)
     report("cluster", 0.6, f"{len(proj.source)} back-projected boxes")
     proj_cls = work.cls[proj.source]
+    # Per box, the distinct other views its footprint is visible in (where a detection of it could be).
+    seen_by = np.zeros(len(work), np.int64)
+    if len(proj.source):
+        pairs = np.unique(proj.source * (len(views) + 1) + proj.view)
+        seen_by = np.bincount(pairs // (len(views) + 1), minlength=len(work))
     kept_rows: list[tuple[int, int]] = []
     added_rows: list[tuple[int, int, FloatArray, float, int, IntArray]] = []
     key_o = work.view * 1000 + work.cls
@@ -248,7 +278,7 @@ def map_set(views: Views, det: Detections, surface: Surface, opts: MappingOption
     for n_done, key in enumerate(keys.tolist()):
         orig = order_o[np.searchsorted(so, key, "left"):np.searchsorted(so, key, "right")]
         pidx = order_p[np.searchsorted(sp, key, "left"):np.searchsorted(sp, key, "right")]
-        kept, added = _resolve_image(orig, work, pidx, proj, opts, ground_truth=ground_truth)
+        kept, added = _resolve_image(orig, work, pidx, proj, opts, ground_truth=ground_truth, seen_by=seen_by)
         kept_rows += kept
         added_rows += [(key // 1000, key % 1000, *a) for a in added]
         if n_done % 200 == 0:

@@ -208,6 +208,7 @@ def mapping_options(req: pb.MapDetectionsRequest) -> MappingOptions:
         max_camera_distance_m=o.max_camera_distance_m or 10.0, max_camera_angle_deg=o.max_camera_angle_deg or 60.0,
         reprojection_count_threshold=o.reprojection_count_threshold or 2, nms_iou_threshold=o.nms_iou_threshold or 0.2,
         min_score=o.min_score or 0.3, occlusion_tolerance_m=o.occlusion_tolerance_m or 0.05,
+        paper_rules=o.paper_rules,
     )
 
 

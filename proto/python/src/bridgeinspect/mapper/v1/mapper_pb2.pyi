@@ -166,7 +166,7 @@ class LocateObjectsMetadata(_message.Message):
     def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., tracks_built: _Optional[int] = ..., objects_located: _Optional[int] = ...) -> None: ...
 
 class MapDetectionsOptions(_message.Message):
-    __slots__ = ("iou_threshold", "max_camera_distance_m", "max_camera_angle_deg", "reprojection_count_threshold", "nms_iou_threshold", "min_score", "occlusion_tolerance_m", "classes", "skip_defects_3d", "write_overlays", "evaluation_iou_threshold", "evaluation_score_threshold")
+    __slots__ = ("iou_threshold", "max_camera_distance_m", "max_camera_angle_deg", "reprojection_count_threshold", "nms_iou_threshold", "min_score", "occlusion_tolerance_m", "classes", "skip_defects_3d", "write_overlays", "evaluation_iou_threshold", "evaluation_score_threshold", "paper_rules")
     IOU_THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     MAX_CAMERA_DISTANCE_M_FIELD_NUMBER: _ClassVar[int]
     MAX_CAMERA_ANGLE_DEG_FIELD_NUMBER: _ClassVar[int]
@@ -179,6 +179,7 @@ class MapDetectionsOptions(_message.Message):
     WRITE_OVERLAYS_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_IOU_THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_SCORE_THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    PAPER_RULES_FIELD_NUMBER: _ClassVar[int]
     iou_threshold: float
     max_camera_distance_m: float
     max_camera_angle_deg: float
@@ -191,7 +192,8 @@ class MapDetectionsOptions(_message.Message):
     write_overlays: bool
     evaluation_iou_threshold: float
     evaluation_score_threshold: float
-    def __init__(self, iou_threshold: _Optional[float] = ..., max_camera_distance_m: _Optional[float] = ..., max_camera_angle_deg: _Optional[float] = ..., reprojection_count_threshold: _Optional[int] = ..., nms_iou_threshold: _Optional[float] = ..., min_score: _Optional[float] = ..., occlusion_tolerance_m: _Optional[float] = ..., classes: _Optional[_Iterable[_Union[_common_pb2.ObjectClass, str]]] = ..., skip_defects_3d: _Optional[bool] = ..., write_overlays: _Optional[bool] = ..., evaluation_iou_threshold: _Optional[float] = ..., evaluation_score_threshold: _Optional[float] = ...) -> None: ...
+    paper_rules: bool
+    def __init__(self, iou_threshold: _Optional[float] = ..., max_camera_distance_m: _Optional[float] = ..., max_camera_angle_deg: _Optional[float] = ..., reprojection_count_threshold: _Optional[int] = ..., nms_iou_threshold: _Optional[float] = ..., min_score: _Optional[float] = ..., occlusion_tolerance_m: _Optional[float] = ..., classes: _Optional[_Iterable[_Union[_common_pb2.ObjectClass, str]]] = ..., skip_defects_3d: _Optional[bool] = ..., write_overlays: _Optional[bool] = ..., evaluation_iou_threshold: _Optional[float] = ..., evaluation_score_threshold: _Optional[float] = ..., paper_rules: _Optional[bool] = ...) -> None: ...
 
 class MapDetectionsRequest(_message.Message):
     __slots__ = ("inspection", "request_id", "cameras", "surface", "detections", "ground_truth", "element_mesh", "options")
