@@ -35,8 +35,13 @@ SPALL = 2
 MAX_MEASURE_VIEWS = 4
 BORDER_PX = 2.0
 PLANE_TOLERANCE_M = 0.1  # hits farther from the defect's plane are another surface
-SPALL_MIN_DEPTH_M = 0.004
+SPALL_MIN_DEPTH_M = 0.002
+SPALL_DEPTH_SHARE = 0.1
+MERGE_SEARCH_M = 3.0
+MERGE_OVERLAP = 0.5
 MIN_CELL_M, MAX_CELL_M = 0.001, 0.02
+RASTER_SHARE = 0.7  # raster cell over the finest view's pixel footprint
+CRACK_RASTER_SHARE = 1.2
 MAX_RASTER_CELLS = 4000  # along one side
 
 
@@ -75,6 +80,10 @@ class _ViewHits:
     gsd_m: float  # along the surface's steepest foreshortening
     widths_px: tuple[float, float] = (0.0, 0.0)  # crack: mean, max
     width_gsd_m: float = 0.0  # the mean of the two directions' sampling (a crack runs any way)
+    mask: NDArray[np.bool_] | None = None  # crop pixels of the defect whose rays meet its plane's surface
+    x0: int = 0
+    y0: int = 0
+    axis_gsd_m: float = 0.0  # depth / focal length
 
 
 def _plane(points: FloatArray, towards: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -86,14 +95,6 @@ def _plane(points: FloatArray, towards: FloatArray) -> tuple[FloatArray, FloatAr
     e1 = vt[0] - (vt[0] @ n) * n
     e1 /= np.linalg.norm(e1)
     return c, n, e1, np.cross(n, e1)
-
-
-def _raster(uv: FloatArray, cell: float, lo: FloatArray, shape: tuple[int, int]) -> NDArray[np.uint8]:
-    img = np.zeros(shape, np.uint8)
-    ij = np.floor((uv - lo) / cell).astype(int)
-    ok = (ij[:, 0] >= 0) & (ij[:, 1] >= 0) & (ij[:, 0] < shape[1]) & (ij[:, 1] < shape[0])
-    img[ij[ok, 1], ij[ok, 0]] = 1
-    return img
 
 
 def _longest_path(mask: NDArray[np.uint8]) -> FloatArray:
@@ -173,8 +174,11 @@ def measure_group(views: Views, final: Detections, members: IntArray, footprints
     d.views_measured = len(ok)
     allp = np.concatenate([h.points for h in source])
     uv_all = np.column_stack([(allp - c) @ e1, (allp - c) @ e2])
-    gsd = [h.gsd_m for h in ok if h.gsd_m > 0]
-    cell = float(np.clip(np.median(gsd) if gsd else 0.01, MIN_CELL_M, MAX_CELL_M))
+    fine = [h.axis_gsd_m for h in ok if h.axis_gsd_m > 0]
+    # Areal defects on a raster finer than any pixel; a crack, one pixel wide, on about a pixel per cell so that
+    # its raster is a one-cell line whose longest path does not zig-zag across a band.
+    share = CRACK_RASTER_SHARE if cls == CRACK else RASTER_SHARE
+    cell = float(np.clip(share * min(fine) if fine else 0.01, MIN_CELL_M, MAX_CELL_M))
     lo = uv_all.min(axis=0) - 3 * cell
     size = np.ceil((uv_all.max(axis=0) + 3 * cell - lo) / cell).astype(int)
     if size.max() > MAX_RASTER_CELLS:
@@ -186,18 +190,36 @@ def measure_group(views: Views, final: Detections, members: IntArray, footprints
         uv = lo + (cells + 0.5) * cell
         return c + uv[:, :1] * e1 + uv[:, 1:2] * e2
 
-    def uv_of(h: _ViewHits) -> FloatArray:
-        return np.column_stack([(h.points - c) @ e1, (h.points - c) @ e2])
+    gy, gx = np.mgrid[0:shape[0], 0:shape[1]]
+    grid3d = to3d(np.column_stack([gx.ravel(), gy.ravel()]).astype(float))
+
+    def raster_of(h: _ViewHits) -> NDArray[np.uint8]:
+        """Cells of the defect's plane whose centre lands on one of the view's defect pixels (an inverse map:
+        no gaps however foreshortened the view)."""
+        if h.mask is None:  # no image: the box footprint's outline, filled
+            r = np.zeros(shape, np.uint8)
+            q = np.column_stack([(h.points - c) @ e1, (h.points - c) @ e2])
+            hull = cv2.convexHull(((q - lo) / cell).astype(np.float32)).astype(np.int32)
+            cv2.fillConvexPoly(r, hull, 1)
+            return r
+        uv, z = views.project(np.full(len(grid3d), h.view), grid3d)
+        col = np.floor(uv[:, 0] - h.x0).astype(np.int64)
+        row = np.floor(uv[:, 1] - h.y0).astype(np.int64)
+        hh, ww = h.mask.shape
+        inside = (z > 0) & (col >= 0) & (row >= 0) & (col < ww) & (row < hh)
+        hit = np.zeros(len(grid3d), bool)
+        hit[inside] = h.mask[row[inside], col[inside]]
+        return hit.reshape(shape).astype(np.uint8)
 
     full = [h for h in source if h.full]
     close = np.ones((3, 3), np.uint8)
     if cls == CRACK:
         if full:  # the median over the views that hold the whole crack
-            rasters = [cv2.morphologyEx(_raster(uv_of(h), cell, lo, shape), cv2.MORPH_CLOSE, close) for h in full]
+            rasters = [cv2.morphologyEx(raster_of(h), cv2.MORPH_CLOSE, close) for h in full]
         else:  # no view holds it whole: the union of the views
             r = np.zeros(shape, np.uint8)
             for h in source:
-                r |= _raster(uv_of(h), cell, lo, shape)
+                r |= raster_of(h)
             rasters = [cv2.morphologyEx(r, cv2.MORPH_CLOSE, close)]
         per = [(_polyline_length(path) * cell, path) for path in (_longest_path(r) for r in rasters)]
         lengths = [p[0] for p in per]
@@ -214,13 +236,13 @@ def measure_group(views: Views, final: Detections, members: IntArray, footprints
         areas, outlines = [], []
         if full:
             for h in use:
-                m, contour = _areal_measures(_raster(uv_of(h), cell, lo, shape))
+                m, contour = _areal_measures(raster_of(h))
                 areas.append(float(m.sum()) * cell * cell)
                 outlines.append((m, contour))
         else:
             r = np.zeros(shape, np.uint8)
             for h in source:
-                r |= _raster(uv_of(h), cell, lo, shape)
+                r |= raster_of(h)
             m, contour = _areal_measures(r)
             areas.append(float(m.sum()) * cell * cell)
             outlines.append((m, contour))
@@ -272,11 +294,12 @@ def _view_hits(views: Views, final: Detections, members: IntArray, c: FloatArray
         b = final.box[m]
         w, h = views.sizes[v]
         full = b[0] > BORDER_PX and b[1] > BORDER_PX and b[2] < w - BORDER_PX and b[3] < h - BORDER_PX
-        quality.append((not full, gsd, m, v, full, dist / float(views.focal[v]) / np.sqrt(max(cos, 0.2))))
+        quality.append((not full, gsd, m, v, full, dist / float(views.focal[v]) / np.sqrt(max(cos, 0.2)),
+                        dist / float(views.focal[v])))
     quality.sort()
     out: list[_ViewHits] = []
     used: set[int] = set()
-    for _, gsd, m, v, full, width_gsd in quality:
+    for _, gsd, m, v, full, width_gsd, axis_gsd in quality:
         if v in used or len(out) >= MAX_MEASURE_VIEWS:
             continue
         image = image_of(v)
@@ -309,23 +332,39 @@ def _view_hits(views: Views, final: Detections, members: IntArray, c: FloatArray
         p, _, _ = surface.hit_points(o, dirs)
         ok = np.isfinite(p).all(axis=1)
         ok[ok] &= np.abs((p[ok] - c) @ n) <= PLANE_TOLERANCE_M
-        out.append(_ViewHits(v, m, p[ok], full, gsd, widths, width_gsd))
+        ys, xs = np.nonzero(mask)
+        valid = np.zeros(mask.shape, bool)
+        valid[ys[ok], xs[ok]] = True
+        out.append(_ViewHits(v, m, p[ok], full, gsd, widths, width_gsd, valid, cr.x0, cr.y0, axis_gsd))
     return out
 
 
 def _spall_mask(views: Views, v: int, cr: seg.Crop, c: FloatArray, n: FloatArray, surface: Surface
                 ) -> NDArray[np.bool_]:
-    """Pixels whose surface point lies deeper than SPALL_MIN_DEPTH_M under the defect's rim plane."""
+    """Pixels whose surface point lies under the undamaged surface around the box (a plane fitted to the ring's
+    hits) by more than a tenth of the spall's depth (its bowl flattens out towards the rim)."""
     h, w = cr.rgb.shape[:2]
-    a0, b0, a1, b1 = cr.grown(0.05)
-    ys, xs = np.mgrid[b0:b1, a0:a1]
+    inner, ring = seg._masks(cr)
+    ys, xs = np.mgrid[0:h, 0:w]
     uv = np.column_stack([xs.ravel() + cr.x0 + 0.5, ys.ravel() + cr.y0 + 0.5]).astype(float)
     o, dirs = views.rays(np.full(len(uv), v), uv)
     p, _, _ = surface.hit_points(o, dirs)
-    depth = -((p - c) @ n)
-    deep = np.isfinite(depth) & (depth > SPALL_MIN_DEPTH_M) & (depth < PLANE_TOLERANCE_M)
-    mask = np.zeros((h, w), bool)
-    mask[ys.ravel()[deep], xs.ravel()[deep]] = True
+    near = np.isfinite(p).all(axis=1) & (np.abs((p - c) @ n) < PLANE_TOLERANCE_M)
+    rim = near & ring.ravel()
+    if rim.sum() < 10:
+        return np.zeros((h, w), bool)
+    q = p[rim]
+    q0 = q.mean(axis=0)
+    nrm = np.linalg.svd(q - q0, full_matrices=False)[2][2]
+    if nrm @ n < 0:
+        nrm = -nrm
+    depth = np.full(len(p), np.nan)
+    depth[near] = -((p[near] - q0) @ nrm)
+    sel = near & inner.ravel()
+    if not sel.any():
+        return np.zeros((h, w), bool)
+    floor = max(SPALL_MIN_DEPTH_M, SPALL_DEPTH_SHARE * float(np.nanpercentile(depth[sel], 99)))
+    mask = (sel & (depth > floor)).reshape(h, w)
     return seg._largest_parts(seg._fill_holes(mask))
 
 
@@ -336,6 +375,9 @@ def _crack_widths(mask: NDArray[np.bool_], dark: FloatArray) -> tuple[float, flo
     path = _longest_path(mask.astype(np.uint8))
     length = max(_polyline_length(path), 1.0)
     band = cv2.dilate(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    # The surface's own darkness (texture, noise: clipped at zero, so biased up) is taken off the band's.
+    floor = float(np.median(dark[~band])) if (~band).any() else 0.0
+    dark = np.clip(dark - floor, 0.0, None)
     mean = float(dark[band].sum()) / length
     r = 3
     k = np.ones((2 * r + 1, 2 * r + 1), np.float64)
@@ -344,11 +386,46 @@ def _crack_widths(mask: NDArray[np.bool_], dark: FloatArray) -> tuple[float, flo
     return mean, float(np.percentile(local[ys, xs], 95))
 
 
+def merge_groups(final: Detections, groups: IntArray, footprints: list[FloatArray]) -> IntArray:
+    """Groups of one class whose footprints overlap on the surface (at least MERGE_OVERLAP of the smaller one's
+    extent, in their common plane) are one defect: back-projection links miss views that see different parts
+    of it (occlusion, the frame)."""
+    from scipy.spatial import cKDTree
+
+    from .boxes import components, coverage
+
+    labels = np.unique(groups)
+    pts = []
+    for g in labels:
+        f = [footprints[m] for m in np.flatnonzero(groups == g) if len(footprints[m])]
+        pts.append(np.concatenate(f) if f else np.zeros((0, 3)))
+    ok = np.array([len(p) >= 3 for p in pts])
+    if ok.sum() < 2:
+        return groups
+    cls = np.array([final.cls[np.flatnonzero(groups == g)[0]] for g in labels])
+    centres = np.array([p.mean(axis=0) if len(p) else np.full(3, 1e9) for p in pts])
+    extent = np.array([np.ptp(p, axis=0).max() if len(p) else 0.0 for p in pts])
+    edges = []
+    for a, b in cKDTree(centres).query_pairs(MERGE_SEARCH_M, output_type="ndarray"):
+        if cls[a] != cls[b] or not (ok[a] and ok[b]):
+            continue
+        both = np.vstack([pts[a], pts[b]])
+        c0 = both.mean(axis=0)
+        _, _, vt = np.linalg.svd(both - c0, full_matrices=False)
+        box = [np.r_[((p - c0) @ vt[:2].T).min(axis=0), ((p - c0) @ vt[:2].T).max(axis=0)] for p in (pts[a], pts[b])]
+        if max(coverage(box[0], box[1])[0, 0], coverage(box[1], box[0])[0, 0]) >= MERGE_OVERLAP \
+                and np.linalg.norm(centres[a] - centres[b]) <= extent[a] + extent[b]:
+            edges.append((a, b))
+    lab = components(len(labels), np.array(edges, np.int64).reshape(-1, 2))
+    return lab[np.searchsorted(labels, groups)]
+
+
 def build_defects(views: Views, final: Detections, groups: IntArray, footprints: list[FloatArray],
                   surface: Surface, image_of: Callable[[int], NDArray[np.uint8] | None], *,
                   element_surface: Surface | None = None,
                   progress: Callable[[int, int], None] | None = None) -> list[Defect3D]:
-    """One Defect3D per group of final boxes."""
+    """One Defect3D per group of final boxes (groups whose footprints overlap in 3D merged first)."""
+    groups = merge_groups(final, groups, footprints)
     out = []
     labels = np.unique(groups)
     for k, g in enumerate(labels):

@@ -19,7 +19,8 @@ FloatArray = NDArray[np.float64]
 
 CROP_GROWTH = 0.6  # the crop around a box, as a share of its size on each side (holds the ring)
 RING_GROWTH = 0.15  # the ring starts this share of the box size outside the box
-CHI2_3_999 = 16.27  # 99.9 % quantile of chi-square with 3 degrees of freedom
+MIN_AREAL_DISTANCE = 3.0  # robust units from the ring's colour: below it nothing stands out
+CLOSE_SHARE = 0.08
 MIN_CRACK_DARKNESS = 0.03
 MIN_COMPONENT_PX = 4
 
@@ -84,29 +85,28 @@ def _largest_parts(mask: BoolArray, keep_share: float = 0.2) -> BoolArray:
 
 
 def areal_mask(c: Crop) -> BoolArray:
-    """Pixels of an areal defect: colour (CIELAB) farther from the ring's distribution than the ring's own
-    99.9 % (Mahalanobis), or than the Otsu split of the box's distances when that is higher; opened, closed,
-    holes filled, its largest parts kept."""
+    """Pixels of an areal defect: colour (CIELAB, lightly smoothed: a defect is a region, noise is per pixel)
+    farther from the ring's median, in robust (MAD) units per channel, than half the box's upper decile and at
+    least MIN_AREAL_DISTANCE; closed, holes filled, its largest parts kept."""
     inner, ring = _masks(c)
     if ring.sum() < 20 or inner.sum() < 4:
         return inner
-    lab = cv2.cvtColor(c.rgb, cv2.COLOR_RGB2LAB).astype(np.float64)
+    x0, y0, x1, y1 = c.box
+    sigma = max(1.0, 0.02 * max(x1 - x0, y1 - y0))
+    lab = cv2.GaussianBlur(cv2.cvtColor(np.ascontiguousarray(c.rgb), cv2.COLOR_RGB2LAB).astype(np.float32), (0, 0),
+                           sigma).astype(np.float64)
     bg = lab[ring]
-    mu = bg.mean(axis=0)
-    cov = np.cov(bg.T) + np.eye(3) * 4.0  # a floor: flat synthetic surfaces have almost no spread
-    inv = np.linalg.inv(cov)
-    d = lab - mu
-    d2 = np.einsum("hwi,ij,hwj->hw", d, inv, d)
-    vals = np.clip(d2[inner], 0, 1e4)
-    thr = CHI2_3_999
-    if vals.max() > thr:
-        scaled = np.clip(vals / vals.max() * 255, 0, 255).astype(np.uint8)
-        otsu, _ = cv2.threshold(scaled, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-        thr = max(thr, float(otsu) / 255 * vals.max())
-    mask = (d2 > thr) & inner
-    k3 = np.ones((3, 3), np.uint8)
-    mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k3).astype(bool) if mask.sum() > 30 else mask
-    mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, k3).astype(bool)
+    mu = np.median(bg, axis=0)
+    scale = np.maximum(1.4826 * np.median(np.abs(bg - mu), axis=0), 1.5)
+    dist = np.sqrt((((lab - mu) / scale) ** 2).sum(axis=2))
+    # Half way from the surface (distance ~1) to the defect's own colour (the box's upper decile): a box
+    # mostly filled with a blotchy stain keeps the whole stain (an Otsu split would cut it in two tones).
+    thr = max(MIN_AREAL_DISTANCE, 0.5 * float(np.percentile(dist[inner], 90)))
+    mask = (dist > thr) & inner
+    # Close gaps of a few per cent of the box (a blotchy stain is one defect), then fill what they enclose.
+    k = max(3, int(round(CLOSE_SHARE * max(x1 - x0, y1 - y0))) | 1)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disc).astype(bool)
     mask = _fill_holes(mask) & inner
     return _largest_parts(mask)
 
