@@ -372,8 +372,9 @@ def _crack_widths(mask: NDArray[np.bool_], dark: FloatArray) -> tuple[float, flo
     """(mean, max) crack width in pixels: darkness integrated across the crack per unit of its length."""
     if mask.sum() < 2:
         return 0.0, 0.0
-    path = _longest_path(mask.astype(np.uint8))
-    length = max(_polyline_length(path), 1.0)
+    # The crack's length in pixels: its pixel count (a one-pixel line, possibly in fragments the longest path
+    # would not join).
+    length = float(mask.sum())
     band = cv2.dilate(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     # The surface's own darkness (texture, noise: clipped at zero, so biased up) is taken off the band's.
     floor = float(np.median(dark[~band])) if (~band).any() else 0.0
