@@ -3,14 +3,20 @@ connections against the twin's bolt patterns, defects against the twin's defect 
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 import numpy as np
 from scipy.spatial import cKDTree
+from simulated_detector import DetectorErrors, simulate
 from twin_capture import bolt_reference_points
 
+from bridgeinspect.mapper import requests as rq
 from bridgeinspect.mapper.boxes import Detections
 from bridgeinspect.mapper.cameras import Views
+from bridgeinspect.mapper.defects3d import build_defects
+from bridgeinspect.mapper.mapping import MappingOptions, map_set
+from bridgeinspect.mapper.surface import load_surface
 
 LINE_TOL_M = 0.02
 
@@ -151,3 +157,85 @@ def connection_scores(bridge, located: list, connections: list, gt: Detections, 
 
 def nearest(points: np.ndarray, refs: np.ndarray) -> np.ndarray:
     return cKDTree(refs).query(points)[0]
+
+
+def defect_scores(cap, *, seed: int = 5, errors: DetectorErrors | None = None) -> dict:  # noqa: ANN001
+    """3D measures of the defects MapDetections maps from a simulated detector's boxes, against the twin's: the
+    largest 3D defect each true defect owns (by the labels its boxes came from), errors over the defects whose
+    outline some view sees whole."""
+    views, b = cap.views, cap.bridge
+    classes = tuple(rq.DEFECT_CLASSES)
+    gt = cap.labels(set(classes))
+    surface = load_surface(cap.mesh_ply())
+    det, _, truth = simulate(gt, views.sizes, errors or DetectorErrors(), seed=seed)
+    rd = map_set(views, det, surface, MappingOptions(classes=classes), ground_truth=False)
+    fin = rd.final
+    owner, foot = [], []
+    for f in range(len(fin)):
+        rows = [int(rd.origin[f])] if rd.origin[f] >= 0 else rd.added_sources[f].tolist()
+        names = [gt.truth[truth[rd.work_rows[s]]] if truth[rd.work_rows[s]] >= 0 else "false" for s in rows]
+        owner.append(Counter(names).most_common(1)[0][0])
+        foot.append(np.concatenate([rd.patches.points[r][rd.patches.valid[r]] for r in rows]))
+    owner = np.array(owner)
+    cache: dict[int, np.ndarray] = {}
+
+    def image_of(v: int) -> np.ndarray:
+        if v not in cache:
+            cache.clear()
+            cache[v] = cap.image(v)
+        return cache[v]
+
+    t0 = time.perf_counter()
+    defects = build_defects(views, fin, rd.groups, foot, surface, image_of)
+    seconds = time.perf_counter() - t0
+    best: dict[str, tuple] = {}
+    false = 0
+    for d in defects:
+        own = Counter(owner[d.members]).most_common(1)[0][0]
+        if own == "false":
+            false += 1
+            continue
+        if own not in best or len(d.members) > len(best[own][0].members):
+            best[own] = (d, b.defects[int(own.split("-")[1])])
+    per: dict[str, list] = {}
+    for d, td in best.values():
+        seen = _seen_share(views, surface, b, td)
+        err = (d.length_m - td.length) / td.length if td.cls == "crack" else (d.area_m2 - td.area) / td.area
+        per.setdefault(td.cls, []).append({"error": err, "seen": seen, "element_ok": d.element == td.element_id,
+                                           "from": d.measured_from, "width_mm": [d.mean_width_mm, d.max_width_mm],
+                                           "true_width_mm": td.width * 1e3})
+    out: dict = {"defects_3d": len(defects), "false_3d_defects": false, "true_defects_mapped": len(best),
+                 "seconds": round(seconds, 1), "classes": {}}
+    for cls, rows in per.items():
+        full = [r for r in rows if r["seen"] >= 0.95]
+        measure = "length" if cls == "crack" else "area"
+        out["classes"][cls] = {
+            "defects": len(rows), "fully_seen": len(full), "measure": measure,
+            "median_abs_error_fully_seen": round(float(np.median([abs(r["error"]) for r in full])), 3) if full else None,
+            "median_signed_error_fully_seen": round(float(np.median([r["error"] for r in full])), 3) if full else None,
+            "median_abs_error_all": round(float(np.median([abs(r["error"]) for r in rows])), 3),
+            "element_right": f"{sum(r['element_ok'] for r in rows)}/{len(rows)}",
+        }
+        if cls == "crack":
+            w = np.array([r["width_mm"] + [r["true_width_mm"]] for r in full]).reshape(-1, 3)
+            out["classes"][cls]["width_mm_median_mean_max_true"] = np.median(w, axis=0).round(2).tolist() if len(w) else None
+    el = [r["element_ok"] for rows in per.values() for r in rows]
+    out["element_right_share"] = round(sum(el) / max(len(el), 1), 3)
+    return out
+
+
+def _seen_share(views, surface, bridge, td) -> float:  # noqa: ANN001
+    """Share of a true defect's outline (and centre) that at least one view sees unoccluded."""
+    s = bridge.surfaces[td.surface]
+    pts = s.to_3d(td.outline_uv)
+    if td.cls != "crack":
+        pts = np.vstack([pts, s.to_3d(td.centre_uv[None])])
+    ok = np.zeros(len(pts), bool)
+    for v in range(len(views)):
+        uv, z = views.project(np.full(len(pts), v), pts)
+        ins = (z > 0) & views.inside(np.full(len(pts), v), uv)
+        if ins.any():
+            vis = np.zeros(len(pts), bool)
+            vis[ins] = surface.visible(np.repeat(views.centres[v][None], int(ins.sum()), 0), pts[ins], 0.02)
+            ok |= vis
+    return float(ok.mean())

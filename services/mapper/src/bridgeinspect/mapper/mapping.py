@@ -128,7 +128,10 @@ def box_patches(views: Views, det: Detections, surface: Surface) -> Patches:
     eye = views.centres[det.view]
     dist = np.linalg.norm(pts - eye[:, None], axis=2)
     # The reference hit: the box centre's, else the hit at the median distance.
-    med = np.nanmedian(np.where(valid, dist, np.nan), axis=1) if k else np.zeros(n)
+    med = np.full(n, np.nan)
+    any_hit = valid.any(axis=1)
+    if any_hit.any():
+        med[any_hit] = np.nanmedian(np.where(valid[any_hit], dist[any_hit], np.nan), axis=1)
     ref = np.where(valid[:, centre_idx], centre_idx,
                    np.nanargmin(np.where(valid, np.abs(dist - med[:, None]), np.inf), axis=1))
     rows = np.arange(n)
