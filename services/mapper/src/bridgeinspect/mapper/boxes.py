@@ -68,8 +68,8 @@ class Detections:
                           [x for p in parts for x in p.polylines])
 
 
-def iou(a: FloatArray, b: FloatArray) -> FloatArray:
-    """(len(a), len(b)) intersection over union of two box sets."""
+def _overlap(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Intersection areas (len(a), len(b)) and the boxes' own areas."""
     a = np.asarray(a, float).reshape(-1, 4)
     b = np.asarray(b, float).reshape(-1, 4)
     x0 = np.maximum(a[:, None, 0], b[None, :, 0])
@@ -79,6 +79,12 @@ def iou(a: FloatArray, b: FloatArray) -> FloatArray:
     inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
     area_a = np.clip(a[:, 2] - a[:, 0], 0, None) * np.clip(a[:, 3] - a[:, 1], 0, None)
     area_b = np.clip(b[:, 2] - b[:, 0], 0, None) * np.clip(b[:, 3] - b[:, 1], 0, None)
+    return inter, area_a, area_b
+
+
+def iou(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(len(a), len(b)) intersection over union of two box sets."""
+    inter, area_a, area_b = _overlap(a, b)
     union = area_a[:, None] + area_b[None, :] - inter
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(union > 0, inter / union, 0.0)
@@ -86,16 +92,9 @@ def iou(a: FloatArray, b: FloatArray) -> FloatArray:
 
 def coverage(a: FloatArray, b: FloatArray) -> FloatArray:
     """(len(a), len(b)) share of each box of `a` that each box of `b` covers (intersection over a's area)."""
-    a = np.asarray(a, float).reshape(-1, 4)
-    b = np.asarray(b, float).reshape(-1, 4)
-    x0 = np.maximum(a[:, None, 0], b[None, :, 0])
-    y0 = np.maximum(a[:, None, 1], b[None, :, 1])
-    x1 = np.minimum(a[:, None, 2], b[None, :, 2])
-    y1 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
-    area = np.clip(a[:, 2] - a[:, 0], 0, None) * np.clip(a[:, 3] - a[:, 1], 0, None)
+    inter, area_a, _ = _overlap(a, b)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(area[:, None] > 0, inter / area[:, None], 0.0)
+        return np.where(area_a[:, None] > 0, inter / area_a[:, None], 0.0)
 
 
 def greedy_nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> IntArray:

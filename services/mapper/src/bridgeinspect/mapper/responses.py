@@ -52,13 +52,13 @@ def class_counts(classes: list[int]) -> list[domain_pb2.ObjectClassCount]:
 
 
 # -- LocateObjects ----------------------------------------------------------------------------------------------
-def object_ids(objects: list[Located]) -> list[str]:
-    """Ids per class in order of location: "bolt-0001", "crack-0003", ..."""
+def class_ids(classes: list[int]) -> list[str]:
+    """Ids numbered per class in the order given: "bolt-0001", "crack-0003", ..."""
     seen: dict[int, int] = {}
     out = []
-    for o in objects:
-        seen[o.cls] = seen.get(o.cls, 0) + 1
-        out.append(f"{CLASS_NAMES.get(o.cls, 'object').replace('_', '-')}-{seen[o.cls]:04d}")
+    for c in classes:
+        seen[c] = seen.get(c, 0) + 1
+        out.append(f"{CLASS_NAMES.get(c, 'object').replace('_', '-')}-{seen[c]:04d}")
     return out
 
 
@@ -186,15 +186,6 @@ def evaluation_document(rows: list[tuple[ClassAP, ClassAP, ClassAP]], iou_thresh
             "interpolation": "COCO 101-point", "classes": [
                 {"class": CLASS_NAMES.get(b.cls, ""), "before": ap(b), "after_vs_mapped_ground_truth": ap(a),
                  "after_vs_raw_ground_truth": ap(r)} for b, a, r in rows]}
-
-
-def defect_ids(defects: list[Defect3D]) -> list[str]:
-    seen: dict[int, int] = {}
-    out = []
-    for d in defects:
-        seen[d.cls] = seen.get(d.cls, 0) + 1
-        out.append(f"{CLASS_NAMES.get(d.cls, 'defect').replace('_', '-')}-{seen[d.cls]:04d}")
-    return out
 
 
 def defect_message(d: Defect3D, defect_id: str, final: Detections, views: Views, frame: LocalFrame | None,

@@ -148,12 +148,15 @@ def _progress(ctx: OperationContext, lo: float, hi: float) -> Callable[[str, flo
 
 
 # -- LocateObjects ------------------------------------------------------------------------------------------
-def locate_objects(ctx: OperationContext, req: pb.LocateObjectsRequest) -> pb.LocateObjectsResponse:
-    """The LocateObjects operation; its scratch folder is removed whatever the outcome."""
-    try:
-        return _locate_objects(ctx, req)
-    finally:
-        shutil.rmtree(ctx.work_dir(), ignore_errors=True)
+def _scratch(run: Callable[[OperationContext, object], object]) -> Callable[[OperationContext, object], object]:
+    """An operation handler whose scratch folder is removed whatever the outcome."""
+    def handler(ctx: OperationContext, req: object) -> object:
+        try:
+            return run(ctx, req)
+        finally:
+            shutil.rmtree(ctx.work_dir(), ignore_errors=True)
+
+    return handler
 
 
 def _locate_objects(ctx: OperationContext, req: pb.LocateObjectsRequest) -> pb.LocateObjectsResponse:
@@ -167,7 +170,7 @@ def _locate_objects(ctx: OperationContext, req: pb.LocateObjectsRequest) -> pb.L
     res = locate(cams.views, dets.detections, opts, surface=surface, progress=_progress(ctx, 5, 80))
     meta.tracks_built, meta.objects_located = res.tracks, len(res.objects)
     ctx.progress("connections", 82, f"{len(res.objects)} objects located; grouping bolts")
-    ids = responses.object_ids(res.objects)
+    ids = responses.class_ids([o.cls for o in res.objects])
     bolts = [k for k, o in enumerate(res.objects) if o.cls in requests.BOLT_CLASSES]
     conns = []
     if not req.options.skip_connections and len(bolts) >= 2:
@@ -238,14 +241,6 @@ class _Images:
         return img
 
 
-def map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.MapDetectionsResponse:
-    """The MapDetections operation; its scratch folder is removed whatever the outcome."""
-    try:
-        return _map_detections(ctx, req)
-    finally:
-        shutil.rmtree(ctx.work_dir(), ignore_errors=True)
-
-
 def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.MapDetectionsResponse:
     t0 = time.perf_counter()
     meta: pb.MapDetectionsMetadata = ctx.metadata  # type: ignore[assignment]
@@ -299,7 +294,7 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
         footprints = _footprints(rd)
         defects = build_defects(views, rd.final, rd.groups, footprints, surface, images, element_surface=elements,
                                 progress=lambda k, n: ctx.progress("defects", 75 + 15 * k / n, f"defect {k} of {n}"))
-        ids = responses.defect_ids(defects)
+        ids = responses.class_ids([d.cls for d in defects])
         resp.defects.extend(responses.defect_message(d, i, rd.final, views, cams.frame, {})
                             for d, i in zip(defects, ids, strict=True))
     if req.options.write_overlays and rd is not None:
@@ -335,6 +330,10 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
         edoc["seconds"] = round(time.perf_counter() - t0, 3)
         resp.evaluation_json.CopyFrom(ctx.put_json(edoc, "mapping_evaluation.json", role="mapping_evaluation"))
     return resp
+
+
+locate_objects = _scratch(_locate_objects)  # type: ignore[arg-type]
+map_detections = _scratch(_map_detections)  # type: ignore[arg-type]
 
 
 def _footprints(rd) -> list[np.ndarray]:  # noqa: ANN001
