@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything bridgeinspect needs on a fresh Debian machine with Python 3.11 and Go:
 # Debian packages, uv, the Python workspace (from the committed uv.lock) and the pinned Go tools
-# (MinIO server, buf, grpc-health-probe). Safe to run again: each step is skipped when done.
+# (MinIO server, buf, grpc-health-probe, kustomize). Safe to run again: each step is skipped when done.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -14,6 +14,7 @@ UV_VERSION="0.13.8"
 MINIO_VERSION="v0.0.0-20260212201848-7aac2a2c5b7c"   # MinIO server, Feb 2026
 BUF_VERSION="v1.75.0"
 HEALTH_PROBE_VERSION="v0.4.63"
+KUSTOMIZE_VERSION="v5.8.2"   # renders deploy/k8s overlays in tests/deploy
 APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1 openssl chromium poppler-utils)
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*" >&2; }
@@ -61,5 +62,6 @@ go_tool minio github.com/minio/minio "$MINIO_VERSION" &
 pid_minio=$!
 go_tool buf github.com/bufbuild/buf/cmd/buf "$BUF_VERSION"
 go_tool grpc-health-probe github.com/grpc-ecosystem/grpc-health-probe "$HEALTH_PROBE_VERSION"
+go_tool kustomize sigs.k8s.io/kustomize/kustomize/v5 "$KUSTOMIZE_VERSION"
 wait "$pid_minio"
 log "ready: $(ls "$TOOLS" | tr '\n' ' ')"

@@ -1,0 +1,119 @@
+"""Build one image with buildah from scratch, for a machine that reaches Debian and PyPI but no OCI registry.
+
+    uv run --frozen --no-sync python -m deploy.containers.scratch_build bolt-tda [--tag TAG]
+
+The Containerfiles start from registry base images; this makes the same image without one: a Debian bookworm
+root by debootstrap (Debian's python3.11, the Debian libraries the Containerfile installs), the service's
+locked environment by `uv sync --package` inside that root, grpc-health-probe from .tools/bin, and the
+Containerfile's own ENV, USER, EXPOSE and ENTRYPOINT lines applied with `buildah config`, then committed.
+Needs root (debootstrap, chroot, mounts), buildah and debootstrap (`apt-get install buildah debootstrap`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from deploy.catalog import FACTS
+from deploy.containers.containerfiles import ROOT, instructions, workspace_members
+from deploy.render import images
+
+MIRROR = "http://deb.debian.org/debian"
+DEFAULT_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"  # what $PATH is in a fresh root
+
+
+def run(*args: str, capture: bool = False) -> str:
+    print("+", shlex.join(args), file=sys.stderr, flush=True)
+    done = subprocess.run(args, check=True, text=True, stdout=subprocess.PIPE if capture else None)
+    return (done.stdout or "").strip()
+
+
+def config_args(containerfile: Path) -> list[str]:
+    """`buildah config` arguments equal to the Containerfile's runtime settings."""
+    args: list[str] = []
+    for op, value in instructions(containerfile):
+        if op == "ENV":
+            args += [a for pair in shlex.split(value) for a in ("--env", pair.replace("$PATH", DEFAULT_PATH))]
+        elif op == "USER":
+            args += ["--user", value]
+        elif op == "EXPOSE":
+            args += [a for port in value.split() for a in ("--port", port)]
+        elif op == "ENTRYPOINT":
+            args += ["--entrypoint", json.dumps(json.loads(value))]
+    return args
+
+
+def context_files(source_dir: str) -> list[str]:
+    """What the Containerfile's build stage copies: the workspace manifests and the three distributions."""
+    tracked = run("git", "-C", str(ROOT), "ls-files", capture=True).splitlines()
+    keep = {"pyproject.toml", "uv.lock", *(f"{m}/pyproject.toml" for m in workspace_members())}
+    prefixes = tuple(f"{d}/" for d in ("proto/python", "services/core", source_dir))
+    return [f for f in tracked if f in keep or f.startswith(prefixes)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("name", help="a service of the registry, or the gateway")
+    parser.add_argument("--tag", help="image reference (default: the one build.sh gives it)")
+    ns = parser.parse_args(argv)
+    table = {name: (path, ref) for name, path, ref in images()}
+    if ns.name not in FACTS:
+        parser.error(f"{ns.name!r} is not a service; known: {', '.join(FACTS)}")
+    containerfile, ref = table[ns.name]
+    source_dir = str(containerfile.parent.relative_to(ROOT))
+    ctr = run("buildah", "from", "scratch", capture=True)
+    mnt = Path(run("buildah", "mount", ctr, capture=True))
+    mounted: list[Path] = []
+    try:
+        packages = ",".join(("python3.11", "ca-certificates", *FACTS[ns.name].apt))
+        run("debootstrap", "--variant=minbase", f"--include={packages}", "bookworm", str(mnt), MIRROR)
+        src = mnt / "src"
+        for rel in context_files(source_dir):
+            (src / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / rel, src / rel)
+        uv = shutil.which("uv")
+        assert uv is not None, "uv is not on PATH"
+        shutil.copy2(uv, mnt / "usr/local/bin/uv")
+        cache = Path(os.environ.get("UV_CACHE_DIR", Path.home() / ".cache/uv"))
+        # This machine's CA bundle for the build step only (a TLS-inspecting proxy's CA lives there), not the image's.
+        cas = Path(os.environ.get("SSL_CERT_FILE", "/etc/ssl/certs/ca-certificates.crt"))
+        (mnt / "build-ca.pem").touch()
+        for host, inside in ((Path("/proc"), mnt / "proc"), (Path("/dev"), mnt / "dev"), (cache, mnt / "uvcache"),
+                             (cas, mnt / "build-ca.pem")):
+            if host.is_dir():
+                inside.mkdir(parents=True, exist_ok=True)
+            run("mount", "--bind", str(host), str(inside))
+            mounted.append(inside)
+        run("chroot", str(mnt), "env", "-i", "PATH=/usr/local/bin:/usr/bin:/bin", "SSL_CERT_FILE=/build-ca.pem",
+            "UV_CACHE_DIR=/uvcache", "UV_PROJECT_ENVIRONMENT=/opt/venv", "UV_FROZEN=1",
+            "UV_COMPILE_BYTECODE=1", "UV_LINK_MODE=copy", "UV_PYTHON_DOWNLOADS=never", "UV_PYTHON=/usr/bin/python3.11",
+            "uv", "sync", "--directory", "/src", "--no-dev", "--no-editable", "--package", f"bridgeinspect-{ns.name}")
+    except BaseException:
+        for inside in reversed(mounted):
+            run("umount", str(inside))
+        run("buildah", "rm", ctr)
+        raise
+    for inside in reversed(mounted):
+        run("umount", str(inside))
+    shutil.rmtree(mnt / "src")
+    (mnt / "uvcache").rmdir()
+    (mnt / "build-ca.pem").unlink()
+    (mnt / "usr/local/bin/uv").unlink()
+    shutil.rmtree(mnt / "var/cache/apt/archives", ignore_errors=True)
+    shutil.rmtree(mnt / "var/lib/apt/lists", ignore_errors=True)
+    shutil.copy2(ROOT / ".tools/bin/grpc-health-probe", mnt / "usr/local/bin/grpc-health-probe")
+    run("buildah", "umount", ctr)
+    run("buildah", "config", *config_args(containerfile), ctr)
+    image_id = run("buildah", "commit", "--rm", ctr, ns.tag or ref, capture=True)
+    print(json.dumps({"image": ns.tag or ref, "id": image_id}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
