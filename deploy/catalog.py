@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 from bridgeinspect.core.registry import GATEWAY, SERVICES, ServiceEntry
 
-# open3d-cpu's wheel links libGL, libgomp and libusb from the system (services/quality-sim/README.md).
-OPEN3D_LIBS = ("libgomp1", "libgl1", "libusb-1.0-0")
+# open3d-cpu's wheel links libGL, libEGL, libgomp and libusb from the system (libEGL found missing by running the
+# scratch-built bolt-tda image: the development machines have it through chromium).
+OPEN3D_LIBS = ("libgomp1", "libgl1", "libegl1", "libusb-1.0-0")
 IMAGE_REPOSITORY = "bridgeinspect"  # image names: bridgeinspect/<service>, registry set per overlay
 IMAGE_TAG = "0.1.0"  # the distributions' version (every pyproject.toml)
 UID = 10001  # the non-root user every container runs as (no name needed: nothing reads /etc/passwd)

@@ -15,11 +15,11 @@ MINIO_VERSION="v0.0.0-20260212201848-7aac2a2c5b7c"   # MinIO server, Feb 2026
 BUF_VERSION="v1.75.0"
 HEALTH_PROBE_VERSION="v0.4.63"
 KUSTOMIZE_VERSION="v5.8.2"   # renders deploy/k8s overlays in tests/deploy
-APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1 openssl chromium poppler-utils)
+APT_PACKAGES=(libusb-1.0-0 libgl1 libegl1 libgomp1 openssl chromium poppler-utils)
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*" >&2; }
 
-# 1. Debian packages (open3d needs libusb and libgomp; openssl makes test certificates; poppler-utils turns report
+# 1. Debian packages (open3d needs libusb, libgomp, libGL and libEGL; openssl makes test certificates; poppler-utils turns report
 #    PDFs into page images; chromium drives the web viewer in the end-to-end test).
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
