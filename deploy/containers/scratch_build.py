@@ -1,6 +1,6 @@
 """Build one image with buildah from scratch, for a machine that reaches Debian and PyPI but no OCI registry.
 
-    uv run --frozen --no-sync python -m deploy.containers.scratch_build bolt-tda [--tag TAG]
+    uv run --frozen --no-sync python -m deploy.containers.scratch_build bolt-tda [--tag TAG] [--smoke]
 
 The Containerfiles start from registry base images; this makes the same image without one: a Debian bookworm
 root by debootstrap (Debian's python3.11, the Debian libraries the Containerfile installs), the service's
@@ -18,6 +18,8 @@ import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 from deploy.catalog import FACTS
@@ -61,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("name", help="a service of the registry, or the gateway")
     parser.add_argument("--tag", help="image reference (default: the one build.sh gives it)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="then run the image against a local MinIO and Zenoh router until it serves")
     ns = parser.parse_args(argv)
     table = {name: (path, ref) for name, path, ref in images()}
     if ns.name not in FACTS:
@@ -111,8 +115,52 @@ def main(argv: list[str] | None = None) -> int:
     run("buildah", "umount", ctr)
     run("buildah", "config", *config_args(containerfile), ctr)
     image_id = run("buildah", "commit", "--rm", ctr, ns.tag or ref, capture=True)
-    print(json.dumps({"image": ns.tag or ref, "id": image_id}))
-    return 0
+    result: dict[str, object] = {"image": ns.tag or ref, "id": image_id}
+    if ns.smoke:
+        result |= smoke(ns.tag or ref, containerfile)
+    print(json.dumps(result))
+    return 0 if result.get("serving", True) else 1
+
+
+def smoke(image: str, containerfile: Path) -> dict[str, object]:
+    """Run `image`'s entrypoint (as its user, chroot isolation, host network) against a local MinIO and router.
+
+    Returns when its health check answers SERVING (or after 180 s): the seconds it took and whether the
+    grpc-health-probe inside the image agrees.
+    """
+    from bridgeinspect.core.localstack import MinioServer, ZenohRouter, free_port, grpc_serving
+
+    entrypoint = json.loads(dict(instructions(containerfile))["ENTRYPOINT"])
+    work = Path(tempfile.mkdtemp(prefix="bridgeinspect-smoke-"))
+    minio, router = MinioServer(work / "minio").start(), ZenohRouter(work / "logs").start()
+    port, metrics = free_port(), free_port()
+    env = {"BRIDGEINSPECT_S3_ENDPOINT": minio.endpoint, "BRIDGEINSPECT_ZENOH_CONNECT": router.endpoint,
+           "BRIDGEINSPECT_GRPC_PORT": port, "BRIDGEINSPECT_METRICS_PORT": metrics}
+    ctr = run("buildah", "from", image, capture=True)
+    # `buildah run` does not start the entrypoint itself: the same argv with the container's extra variables.
+    script = f"export {' '.join(f'{k}={v}' for k, v in env.items())}; exec {shlex.join(entrypoint)}"
+    proc = subprocess.Popen(["buildah", "run", "--isolation", "chroot", ctr, "--", "sh", "-c", script],
+                            stdout=(work / "service.log").open("wb"), stderr=subprocess.STDOUT)
+    started, serving = time.monotonic(), False
+    try:
+        while not serving and proc.poll() is None and time.monotonic() - started < 180:
+            try:
+                serving = grpc_serving(f"127.0.0.1:{port}")
+            except Exception:
+                time.sleep(1)
+        took = time.monotonic() - started
+        inside = subprocess.run(["buildah", "run", "--isolation", "chroot", ctr, "--", "grpc-health-probe",
+                                 f"-addr=127.0.0.1:{port}"], capture_output=True, text=True)
+    finally:
+        proc.terminate()
+        proc.wait(30)
+        run("buildah", "rm", ctr)
+        router.stop()
+        minio.stop()
+    if not serving:
+        print((work / "service.log").read_text(errors="replace")[-3000:], file=sys.stderr)
+    return {"serving": serving, "serving_after_s": round(took, 1), "probe_in_image": inside.stdout.strip(),
+            "log": str(work / "service.log")}
 
 
 if __name__ == "__main__":

@@ -34,6 +34,16 @@ Obj = dict[str, Any]
 IMAGE_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
 VENV = Path(sys.executable).parent.parent
 TOOLS = ROOT / ".tools" / "bin"
+BIND_CONFLICT = re.compile(rb"address already in use", re.I)
+_GIVEN: set[int] = set()  # ports handed out in this test process: bind(0) may return the same one twice
+
+
+def unique_port() -> int:
+    """A free local port not handed to another pod of this session."""
+    while (port := free_port()) in _GIVEN:
+        pass
+    _GIVEN.add(port)
+    return port
 
 
 def image_env(containerfile: Path | None) -> dict[str, str]:
@@ -63,6 +73,8 @@ class LocalPod:
     ports: dict[int, int] = field(default_factory=dict)  # containerPort -> local port
     mounts: dict[str, Path] = field(default_factory=dict)  # mountPath -> local folder
     proc: subprocess.Popen[bytes] | None = None
+    log_start: int = 0
+    restarts: int = 0
 
     @property
     def name(self) -> str:
@@ -137,7 +149,7 @@ class LocalPod:
     def _prepare(self) -> None:
         self.pod_name = self.pod_name or f"{self.name}-{os.urandom(3).hex()}"
         for port in self.container.get("ports", []):
-            self.ports[int(port["containerPort"])] = free_port()
+            self.ports[int(port["containerPort"])] = unique_port()
         volumes = {v["name"]: v for v in self.pod.get("volumes", [])}
         for mount in self.container.get("volumeMounts", []):
             local = self.workdir / "volumes" / mount["name"]
@@ -170,15 +182,34 @@ class LocalPod:
 
     def start(self) -> LocalPod:
         self._prepare()
+        self._spawn()
+        return self
+
+    def _spawn(self) -> None:
         image = image_env(self.containerfile)
         env = {k: self.local(v) for k, v in {**image, **self.environment()}.items()}
         env["PATH"] = f"{VENV / 'bin'}:{TOOLS}:{env.get('PATH', IMAGE_PATH)}"  # the image's bin folders
         env.update(self.overrides)
         self.workdir.mkdir(parents=True, exist_ok=True)
         with self.log_path.open("ab") as log:
+            self.log_start = log.tell()
             self.proc = subprocess.Popen(self.command(), stdout=log, stderr=subprocess.STDOUT, env=env,  # noqa: S603
                                          cwd=self.workdir, start_new_session=True)
-        return self
+
+    def restart_if_port_taken(self) -> bool:
+        """After an exit because another program took a mapped port in the tens of seconds between choosing
+        it and the bind: new ports, same container, started again (the kubelet restarts a failed container
+        too; the port is the one thing here that is ours, not the manifest's). True if it restarted."""
+        if self.proc is None or self.proc.poll() is None or self.restarts >= 3:
+            return False
+        with self.log_path.open("rb") as log:
+            log.seek(self.log_start)
+            if not BIND_CONFLICT.search(log.read()):
+                return False
+        self.restarts += 1
+        self.ports = {inside: unique_port() for inside in self.ports}
+        self._spawn()
+        return True
 
     # -- probes ---------------------------------------------------------------------------------------------
 
@@ -220,6 +251,8 @@ class LocalPod:
         """Seconds until `passes()`; fails with the log tail if the process exits or the deadline passes."""
         started = time.monotonic()
         while not passes():
+            if self.restart_if_port_taken():
+                continue
             assert self.proc is not None and self.proc.poll() is None, f"{self.name} exited\n{self.tail()}"
             assert time.monotonic() < deadline, f"{self.name}: {what} not passed in time\n{self.tail()}"
             time.sleep(0.5)
