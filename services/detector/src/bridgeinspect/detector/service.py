@@ -261,6 +261,4 @@ DEFINITION = ServiceDefinition(
     grpc_services=(pb.DESCRIPTOR.services_by_name["DetectorService"].full_name,),
     register=register,
     settings_type=DetectorSettings,
-    default_grpc_port=50064,
-    default_metrics_port=9164,
 )
