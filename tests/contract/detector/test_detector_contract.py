@@ -15,6 +15,7 @@ from google.protobuf import field_mask_pb2, json_format
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.detector.samples import jpeg, png_header_bomb, truncated_jpeg
 from bridgeinspect.detector.v1 import detector_pb2 as pb
+from bridgeinspect.mapper.requests import image_detections_from_json
 from bridgeinspect.mapper.v1 import mapper_pb2
 from tests.contract import harness
 
@@ -165,6 +166,10 @@ def test_registry_and_detect_end_to_end(start_service, channel_to, store) -> Non
     assert store.get_bytes(resp.annotated_images[0].key)[:2] == b"\xff\xd8"
     det_set = json_format.Parse(store.get_bytes(resp.detections_json.key), mapper_pb2.DetectionSet())
     assert [im.image_id for im in det_set.images] == ["DJI_0001.JPG", "DJI_0003.JPG"]
+    # The mapper's own reader of DetectionSet.detections_json takes the artifact as written (the real hand-off).
+    read_back = image_detections_from_json(store.get_bytes(resp.detections_json.key))
+    assert [(im.image_id, len(im.detections)) for im in read_back] == [
+        (im.image_id, len(im.detections)) for im in resp.images]
     coco = json.loads(store.get_bytes(resp.detections_coco.key))
     assert len(coco) == sum(len(im.detections) for im in resp.images) and coco[0]["file_name"] == "DJI_0001.JPG"
     counts = {c.object_class: c.instances for c in resp.counts}
