@@ -22,7 +22,7 @@ from ..images import decode_rgb
 from ..pipeline import DetectSettings, ModelRun, detect
 from .coco_metrics import CocoResult, ImageBoxes, coco_evaluate
 from .data import CLASSES, read_yolo_labels
-from .reports import error_breakdown, write_curves, write_model_card
+from .reports import error_breakdown, table5_markdown, write_curves, write_model_card
 
 OPERATING_SCORE = 0.3  # seed 002's evaluation threshold
 
@@ -104,8 +104,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tile", type=int, default=640, help="tile side in original pixels for the main figures")
     ap.add_argument("--compare-images", type=int, default=20, help="images for the tile-size comparison (0: none)")
     ap.add_argument("--min-side-px", type=float, default=12.0, help="the second table ignores smaller objects")
+    ap.add_argument("--summary", type=Path, help="an earlier run's evaluation.json: write the card and tables "
+                    "from it instead of running the model again (the PR curve PNG must be in --run already)")
     a = ap.parse_args(argv)
     out = a.run or a.model.parent
+    if a.summary:
+        return _report(json.loads(a.summary.read_text()), a, out)
     nc = len(CLASSES)
     pairs = load_ground_truth(a.val_dir, a.limit)
     paths, gt = [p for p, _ in pairs], [g for _, g in pairs]
@@ -126,12 +130,21 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(res, res_big, curves, breakdown, compare, a, len(paths), ips)
     (out / "evaluation.json").write_text(json.dumps(summary, indent=1))
     write_curves(res, out / "pr_curve.png", out / "history.csv" if a.run else None, out / "learning_curve.png")
+    return _report(summary, a, out)
+
+
+def _report(summary: dict, a: argparse.Namespace, out: Path) -> int:
     if a.models_dir:
         write_model_card(a.model, summary, a.run, a.models_dir, a.docs_dir or a.models_dir)
-    print(json.dumps({"bolt_ap50": summary["bolt_ap50"], "defect_map50": summary["defect_map50"],
+    table = table5_markdown(summary)
+    (out / "table5.md").write_text(table + "\n")
+    print(table)
+    print(json.dumps({"images": summary["images"], "bolt_ap50": summary["bolt_ap50"],
+                      "defect_map50": summary["defect_map50"],
                       "ap50": {n: round(v["ap50"], 4) for n, v in summary["per_class"].items()},
                       "ap50_95": {n: round(v["ap50_95"], 4) for n, v in summary["per_class"].items()},
-                      "images_per_second": round(ips, 3), "tile_comparison": compare}))
+                      "images_per_second": round(summary["images_per_second"], 3),
+                      "tile_comparison": summary["tile_comparison"]}))
     return 0
 
 

@@ -107,25 +107,33 @@ BUILTIN_ID = "builtin-yolov8n-bridge6"
 
 def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: Path, docs_dir: Path) -> None:
     """Copies the ONNX graph into the package's models folder, writes its card (data, seed, epochs, wall time,
-    metrics) and the built-in manifest entry the service registers; the plots go to docs_dir."""
+    metrics) and the built-in manifest entry the service registers; the plots go to docs_dir. What the card of
+    the same graph already says (data, seed, training notes, the quick validation) is kept."""
     models_dir.mkdir(parents=True, exist_ok=True)
     docs_dir.mkdir(parents=True, exist_ok=True)
     target = models_dir / f"{BUILTIN_ID}.onnx"
-    shutil.copyfile(model, target)
+    if model.resolve() != target.resolve():
+        shutil.copyfile(model, target)
     sha = hashlib.sha256(target.read_bytes()).hexdigest()
-    card: dict = {"file": target.name, "sha256": sha, "bytes": target.stat().st_size, "evaluation": summary}
+    card_path = models_dir / f"{BUILTIN_ID}.card.json"
+    old = json.loads(card_path.read_text()) if card_path.exists() else {}
+    card: dict = old if old.get("sha256") == sha else {}
+    card.update(file=target.name, sha256=sha, bytes=target.stat().st_size)
+    previous = card.get("evaluation", {})
+    card["evaluation"] = {**{k: previous[k] for k in ("quick_validation", "quick_validation_is") if k in previous},
+                          **summary}
     if run is not None:
         if (run / "config.json").exists():
             card["training_config"] = json.loads((run / "config.json").read_text())
         hist = run / "history.csv"
         if hist.exists():
             rows = list(csv.DictReader(hist.open()))
-            card["training"] = {"epochs": len(rows), "wall_s": float(rows[-1]["wall_s"]) if rows else 0.0,
-                                "history": rows}
+            card.setdefault("training", {}).update(epochs=len(rows), wall_s=float(rows[-1]["wall_s"]) if rows else 0.0,
+                                                   history=rows)
         for png in ("pr_curve.png", "learning_curve.png"):
             if (run / png).exists():
                 shutil.copyfile(run / png, docs_dir / f"{BUILTIN_ID}.{png}")
-    (models_dir / f"{BUILTIN_ID}.card.json").write_text(json.dumps(card, indent=1))
+    card_path.write_text(json.dumps(_json_safe(card), indent=1, allow_nan=False))
     pc = summary["per_class"]
     entry = {
         "name": f"models/{BUILTIN_ID}",
@@ -142,7 +150,53 @@ def write_model_card(model: Path, summary: dict, run: Path | None, models_dir: P
         "state": "MODEL_STATE_ACTIVE", "version": f"{BUILTIN_ID}@{sha[:12]}",
         "metrics": [{"object_class": OBJECT_CLASSES[n], "ap50": pc[n]["ap50"], "ap75": pc[n]["ap75"],
                      "ap": pc[n]["ap50_95"], "instances": str(pc[n]["instances"])}
-                    for n in CLASSES if np.isfinite(pc[n]["ap50"])],  # a class absent from val has no AP
+                    for n in CLASSES if _finite(pc[n]["ap50"])],  # a class absent from val has no AP
         "labels": {"trained_on": "twin-detector-train", "builtin": "true"},
     }
     (models_dir / "builtin.json").write_text(json.dumps({"models": [entry]}, indent=1))
+
+
+def _finite(x: float | None) -> bool:
+    return x is not None and bool(np.isfinite(x))
+
+
+def _json_safe(x: object) -> object:
+    """NaN (the AP of a class absent from the data) as null: JSON has no NaN."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def table5_markdown(summary: dict) -> str:
+    """Seed 002's Table 5 layout (AP per class at IoU 0.5, with AP75 and AP50:95 beside it), the Hoiem error
+    analysis (AP once each error kind is forgiven) and the errors at the operating threshold, as Markdown."""
+    big = next(k for k in summary if k.startswith("bolt_ap50_ge")).removeprefix("bolt_ap50_")
+    pc = summary["per_class"]
+
+    def f(x: float | None) -> str:
+        return "n/a" if not _finite(x) else f"{x:.3f}"
+
+    lines = [f"| class | instances | AP50 | AP75 | AP50:95 | AP50, objects {big} |", "| --- | ---: | ---: | ---: | ---: | ---: |"]
+    lines += [f"| {n} | {v['instances']} | {f(v['ap50'])} | {f(v['ap75'])} | {f(v['ap50_95'])} | {f(v['ap50_' + big])} |"
+              for n, v in pc.items()]
+    lines += [f"| **bolt** / **defects (mean over classes present)** | | {f(summary['bolt_ap50'])} / {f(summary['defect_map50'])} | | "
+              f"{f(summary['bolt_ap50_95'])} / {f(summary['defect_map50_95'])} | "
+              f"{f(summary['bolt_ap50_' + big])} / {f(summary['defect_map50_' + big])} |", ""]
+    kinds = list(next(iter(pc.values()))["hoiem"])
+    lines += ["| class | " + " | ".join(kinds) + " |", "| --- |" + " ---: |" * len(kinds)]
+    lines += [f"| {n} | " + " | ".join(f(v["hoiem"][c]) for c in kinds) + " |" for n, v in pc.items()]
+    score = next(iter(pc.values()))["errors"]["score_threshold"]
+    sizes = list(next(iter(pc.values()))["errors"]["missed_by_size"])
+    lines += ["", f"| class (score >= {score}) | TP | FP loc | FP dup | FP conf | FP bg | "
+              + " | ".join(f"missed {s}" for s in sizes) + " |", "| --- |" + " ---: |" * (5 + len(sizes))]
+    for n, v in pc.items():
+        e = v["errors"]
+        fp = e["false_positives"]
+        miss = " | ".join(f"{m['missed']}/{m['of']}" for m in e["missed_by_size"].values())
+        lines.append(f"| {n} | {e['true_positives']} | {fp['localisation']} | {fp['duplicate']} | {fp['confusion']} | "
+                     f"{fp['background']} | {miss} |")
+    return "\n".join(lines)
