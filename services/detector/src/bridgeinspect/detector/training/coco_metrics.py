@@ -33,6 +33,18 @@ class CocoResult:
     recall_points: np.ndarray
 
 
+class _IgnoringCOCOeval(COCOeval):
+    """COCOeval whose ground truth marked "small" is matched without counting. pycocotools' _prepare sets each
+    ground truth's "ignore" from "iscrowd" alone (an "ignore" key of our own is overwritten), and iscrowd would
+    also switch the IoU to intersection over the detection's area; so the flag is restored after _prepare."""
+
+    def _prepare(self) -> None:
+        super()._prepare()
+        for gts in self._gts.values():
+            for g in gts:
+                g["ignore"] = int(bool(g["ignore"]) or bool(g.get("small", 0)))
+
+
 def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_dets: int = 300,
                   iou_thresholds: list[float] | None = None) -> CocoResult:
     """Evaluates detections against ground truth image by image (same order) with COCOeval ("bbox"); other
@@ -44,7 +56,7 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
         for b, c, z in zip(g.boxes, g.classes, ign, strict=True):
             w, h = float(b[2] - b[0]), float(b[3] - b[1])
             anns.append({"id": len(anns) + 1, "image_id": i + 1, "category_id": int(c) + 1,
-                         "bbox": [float(b[0]), float(b[1]), w, h], "area": w * h, "iscrowd": 0, "ignore": int(z)})
+                         "bbox": [float(b[0]), float(b[1]), w, h], "area": w * h, "iscrowd": 0, "small": int(z)})
             instances[int(c)] += 0 if z else 1
     cats = [{"id": k + 1, "name": str(k)} for k in range(nc)]
     results = [{"image_id": i + 1, "category_id": int(c) + 1, "score": float(s),
@@ -58,7 +70,7 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
         if not results:
             coco_dt.dataset = {"images": images, "annotations": [], "categories": cats}
             coco_dt.createIndex()
-        ev = COCOeval(coco_gt, coco_dt, "bbox")
+        ev = _IgnoringCOCOeval(coco_gt, coco_dt, "bbox")
         ev.params.maxDets = [1, 10, max_dets]
         # One area range: the twin's small bolts are the point, not a separate bucket.
         ev.params.areaRng = [[0, 1e10]]

@@ -181,8 +181,8 @@ def table5_markdown(summary: dict) -> str:
         return "n/a" if not _finite(x) else f"{x:.3f}"
 
     lines = [f"| class | instances | AP50 | AP75 | AP50:95 | AP50, objects {big} |", "| --- | ---: | ---: | ---: | ---: | ---: |"]
-    lines += [f"| {n} | {v['instances']} | {f(v['ap50'])} | {f(v['ap75'])} | {f(v['ap50_95'])} | {f(v['ap50_' + big])} |"
-              for n, v in pc.items()]
+    lines += [f"| {n} | {v['instances']} | {f(v['ap50'])} | {f(v['ap75'])} | {f(v['ap50_95'])} | "
+              f"{f(v['ap50_' + big])} ({v['instances_' + big]}) |" for n, v in pc.items()]
     lines += [f"| **bolt** / **defects (mean over classes present)** | | {f(summary['bolt_ap50'])} / {f(summary['defect_map50'])} | | "
               f"{f(summary['bolt_ap50_95'])} / {f(summary['defect_map50_95'])} | "
               f"{f(summary['bolt_ap50_' + big])} / {f(summary['defect_map50_' + big])} |", ""]
