@@ -72,7 +72,7 @@ def write_curves(res: CocoResult, pr_png: Path, history: Path | None, learning_p
             ax.plot(res.recall_points, np.where(p > -1, p, np.nan), label=f"{name} (AP50 {res.ap50[k]:.2f})")
     ax.set(xlabel="recall", ylabel="precision", xlim=(0, 1), ylim=(0, 1.02), title="PR at IoU 0.5, detector-val")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)  # low-precision tails sit bottom left
     fig.tight_layout()
     fig.savefig(pr_png)
     plt.close(fig)
