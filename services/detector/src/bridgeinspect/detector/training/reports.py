@@ -174,18 +174,20 @@ def _json_safe(x: object) -> object:
 def table5_markdown(summary: dict) -> str:
     """Seed 002's Table 5 layout (AP per class at IoU 0.5, with AP75 and AP50:95 beside it), the Hoiem error
     analysis (AP once each error kind is forgiven) and the errors at the operating threshold, as Markdown."""
-    big = next(k for k in summary if k.startswith("bolt_ap50_ge")).removeprefix("bolt_ap50_")
+    # The large-objects column is left out of a summary that lacks it.
+    big = next((k for k in summary if k.startswith("bolt_ap50_ge")), "").removeprefix("bolt_ap50_")
     pc = summary["per_class"]
 
     def f(x: float | None) -> str:
         return "n/a" if not _finite(x) else f"{x:.3f}"
 
-    lines = [f"| class | instances | AP50 | AP75 | AP50:95 | AP50, objects {big} |", "| --- | ---: | ---: | ---: | ---: | ---: |"]
-    lines += [f"| {n} | {v['instances']} | {f(v['ap50'])} | {f(v['ap75'])} | {f(v['ap50_95'])} | "
-              f"{f(v['ap50_' + big])} ({v['instances_' + big]}) |" for n, v in pc.items()]
-    lines += [f"| **bolt** / **defects (mean over classes present)** | | {f(summary['bolt_ap50'])} / {f(summary['defect_map50'])} | | "
-              f"{f(summary['bolt_ap50_95'])} / {f(summary['defect_map50_95'])} | "
-              f"{f(summary['bolt_ap50_' + big])} / {f(summary['defect_map50_' + big])} |", ""]
+    lines = ["| class | instances | AP50 | AP75 | AP50:95 |" + (f" AP50, objects {big} (instances) |" if big else ""),
+             "| --- | ---: | ---: | ---: | ---: |" + (" ---: |" if big else "")]
+    lines += [f"| {n} | {v['instances']} | {f(v['ap50'])} | {f(v['ap75'])} | {f(v['ap50_95'])} |"
+              + (f" {f(v['ap50_' + big])} ({v['instances_' + big]}) |" if big else "") for n, v in pc.items()]
+    lines += [f"| **bolt** / **defects (mean over classes present)** | | {f(summary['bolt_ap50'])} / "
+              f"{f(summary['defect_map50'])} | | {f(summary['bolt_ap50_95'])} / {f(summary['defect_map50_95'])} |"
+              + (f" {f(summary['bolt_ap50_' + big])} / {f(summary['defect_map50_' + big])} |" if big else ""), ""]
     kinds = list(next(iter(pc.values()))["hoiem"])
     lines += ["| class | " + " | ".join(kinds) + " |", "| --- |" + " ---: |" * len(kinds)]
     lines += [f"| {n} | " + " | ".join(f(v["hoiem"][c]) for c in kinds) + " |" for n, v in pc.items()]
