@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.detector.v1 import detector_pb2
 from bridgeinspect.gateway.pipeline import BY_STAGE, STAGES, Fail, Skip, StageInputs, builders, default_stages
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.mapper.v1 import mapper_pb2
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+from bridgeinspect.reporter.v1 import reporter_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2
 
 Stage = gw.PipelineStage
@@ -100,3 +102,69 @@ def test_missing_bolts_are_not_searched_on_an_automatic_split_unless_asked() -> 
     req = builders.find_missing_bolts(inputs)
     assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest) and req.point_cloud.key == "dense.ply"
     assert not len(req.connections)
+
+
+def _twin_capture(inputs: StageInputs) -> None:
+    inputs.outputs[Stage.PIPELINE_STAGE_GENERATE_TWIN] = qs.GenerateTwinResponse(
+        mesh_ply=common_pb2.ArtifactRef(key="twin/mesh.ply"))
+    capture = qs.SimulateCaptureResponse(cameras_ground_truth=common_pb2.ArtifactRef(key="cap/cameras.json"))
+    for i in range(3):
+        image = capture.images.add(view=common_pb2.ImageView(image_id=f"img-{i}"))
+        image.labels.add(object_id=f"bolt-{i}", object_class=common_pb2.OBJECT_CLASS_BOLT,
+                         box=common_pb2.BoundingBox2D(x_min_px=1, y_min_px=1, x_max_px=9, y_max_px=9))
+    inputs.outputs[Stage.PIPELINE_STAGE_SIMULATE_CAPTURE] = capture
+
+
+def _reconstruction() -> sfm_pb2.ReconstructResponse:
+    recon = sfm_pb2.ReconstructResponse()
+    recon.models.add(registered_image_count=2, cameras_json=common_pb2.ArtifactRef(key="sfm/m0/cameras.json"),
+                     mesh_ply=common_pb2.ArtifactRef(key="sfm/m0/mesh.ply"))
+    recon.models.add(registered_image_count=1, cameras_json=common_pb2.ArtifactRef(key="sfm/m1/cameras.json"),
+                     mesh_ply=common_pb2.ArtifactRef(key="sfm/m1/mesh.ply"))
+    for name in ("img-0", "img-1", "img-2"):
+        recon.registered_images.add(image_id=name)
+    return recon
+
+
+def test_a_simulated_capture_of_a_twin_is_mapped_in_the_twins_frame_with_its_truth() -> None:
+    inputs = twin_inputs()
+    _twin_capture(inputs)
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = _reconstruction()  # sfm's frame is GPS-offset: not used
+    inputs.outputs[Stage.PIPELINE_STAGE_DETECT] = detector_pb2.DetectResponse(
+        detections_json=common_pb2.ArtifactRef(key="det/detections.json"))
+    located = builders.locate_objects(inputs)
+    assert isinstance(located, mapper_pb2.LocateObjectsRequest)
+    assert located.cameras.cameras_json.key == "cap/cameras.json"
+    assert located.options.surface.key == "twin/mesh.ply" and located.detections.detections_json.key
+    mapped = builders.map_detections(inputs)
+    assert isinstance(mapped, mapper_pb2.MapDetectionsRequest)
+    assert mapped.surface.key == mapped.element_mesh.key == "twin/mesh.ply"
+    assert [d.image_id for d in mapped.ground_truth.images] == ["img-0", "img-1", "img-2"]
+    assert {d.source for im in mapped.ground_truth.images for d in im.detections} == {
+        domain_pb2.DETECTION_SOURCE_GROUND_TRUTH}
+    report = builders.build_report(inputs)
+    assert isinstance(report, reporter_pb2.BuildReportRequest) and report.surface.key == "twin/mesh.ply"
+
+
+def test_uploaded_photos_are_mapped_in_sfms_largest_model_with_its_own_images_and_mesh() -> None:
+    inputs = twin_inputs()
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = _reconstruction()
+    assert isinstance(builders.locate_objects(inputs), Skip)  # no detections yet
+    inputs.outputs[Stage.PIPELINE_STAGE_DETECT] = detector_pb2.DetectResponse(
+        detections_json=common_pb2.ArtifactRef(key="det/detections.json"))
+    mapped = builders.map_detections(inputs)
+    assert isinstance(mapped, mapper_pb2.MapDetectionsRequest)
+    assert mapped.cameras.cameras_json.key == "sfm/m0/cameras.json" and mapped.surface.key == "sfm/m0/mesh.ply"
+    assert [v.image_id for v in mapped.cameras.images] == ["img-0", "img-1"]  # model 0's images only
+    assert not mapped.HasField("ground_truth") and not mapped.HasField("element_mesh")
+
+
+def test_detect_sees_every_captured_image_registered_or_not() -> None:
+    inputs = twin_inputs()
+    _twin_capture(inputs)
+    recon = _reconstruction()
+    del recon.registered_images[2]
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    req = builders.detect(inputs)
+    assert isinstance(req, detector_pb2.DetectRequest)
+    assert [v.image_id for v in req.images] == ["img-0", "img-1", "img-2"]

@@ -6,12 +6,13 @@ earlier stages through the typed accessors of `inputs.Outputs`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TypeAlias
 
 from google.protobuf import message as pb_message
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
-from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.detector.v1 import detector_pb2
 from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, Stage, StageInputs
 from bridgeinspect.mapper.v1 import mapper_pb2
@@ -50,11 +51,8 @@ def flight_plan(inputs: StageInputs) -> common_pb2.FlightPlan | None:
     return plan.plan if plan is not None and plan.HasField("plan") else None
 
 
-def views(inputs: StageInputs) -> list[common_pb2.ImageView]:
-    """Registered images when sfm ran, else uploaded and simulated images."""
-    recon = inputs.outputs.reconstruction()
-    if recon is not None and len(recon.registered_images):
-        return list(recon.registered_images)
+def captured_views(inputs: StageInputs) -> list[common_pb2.ImageView]:
+    """Uploaded and simulated images, registered or not (what a detector looks at)."""
     out = list(inputs.images)
     sim = inputs.outputs.capture()
     if sim is not None:
@@ -68,16 +66,71 @@ def views(inputs: StageInputs) -> list[common_pb2.ImageView]:
     return out
 
 
-def camera_set(inputs: StageInputs) -> mapper_pb2.CameraSet | None:
+def views(inputs: StageInputs) -> list[common_pb2.ImageView]:
+    """Registered images when sfm ran, else uploaded and simulated images."""
+    recon = inputs.outputs.reconstruction()
+    if recon is not None and len(recon.registered_images):
+        return list(recon.registered_images)
+    return captured_views(inputs)
+
+
+@dataclass(frozen=True)
+class MappingFrame:
+    """The one frame detections are placed in: cameras, the surface they are tested against, and its name."""
+
+    cameras: mapper_pb2.CameraSet
+    surface: common_pb2.ArtifactRef | None
+    # The twin's mesh with per-face element ids; only meaningful in the twin's frame.
+    element_mesh: common_pb2.ArtifactRef | None
+    name: str
+
+
+def mapping_frame(inputs: StageInputs) -> MappingFrame | None:
+    """The twin's frame for a simulated capture of a twin, else sfm's largest model.
+
+    A simulated capture knows its true poses, and the twin's mesh, sampled cloud, connection boxes and ground
+    truth are all in that frame. sfm georegisters each model to the photos' GPS on its own, metres off the twin
+    (issue #15), so its frame would not line up with them: there sfm is measured, not used for placing. Uploaded
+    photos have only sfm's frame: its largest model, its own mesh (else its dense cloud), its own images.
+    """
+    geo = georeference(inputs)
+    sim, twin = inputs.outputs.capture(), inputs.outputs.twin()
+    if sim is not None and sim.HasField("cameras_ground_truth") and twin is not None and twin.HasField("mesh_ply"):
+        cams = mapper_pb2.CameraSet(cameras_json=sim.cameras_ground_truth, images=captured_views(inputs))
+        if geo is not None:
+            cams.georeference.CopyFrom(geo)
+        return MappingFrame(cams, twin.mesh_ply, twin.mesh_ply, "twin (the capture's true poses)")
     recon = inputs.outputs.reconstruction()
     if recon is None or not len(recon.models):
         return None
-    cameras = mapper_pb2.CameraSet(cameras_json=recon.models[0].cameras_json, images=recon.registered_images,
-                                   cameras=recon.cameras)
-    geo = georeference(inputs)
+    model = recon.models[0]  # largest first; registered_images lists model 0's images first
+    cams = mapper_pb2.CameraSet(cameras_json=model.cameras_json,
+                                images=recon.registered_images[:model.registered_image_count],
+                                cameras=recon.cameras)
     if geo is not None:
-        cameras.georeference.CopyFrom(geo)
-    return cameras
+        cams.georeference.CopyFrom(geo)
+    surface = model.mesh_ply if model.HasField("mesh_ply") else (
+        model.dense_ply if model.HasField("dense_ply") else None)
+    return MappingFrame(cams, surface, None, "sfm model 0")
+
+
+def camera_set(inputs: StageInputs) -> mapper_pb2.CameraSet | None:
+    frame = mapping_frame(inputs)
+    return frame.cameras if frame is not None else None
+
+
+def capture_labels(inputs: StageInputs) -> mapper_pb2.DetectionSet | None:
+    """A simulated capture's ground-truth labels as detections (source GROUND_TRUTH, score 1)."""
+    sim = inputs.outputs.capture()
+    if sim is None or not any(len(image.labels) for image in sim.images):
+        return None
+    out = mapper_pb2.DetectionSet()
+    for view, image in zip(captured_views(inputs)[len(inputs.images):], sim.images, strict=True):
+        det = out.images.add(image_id=view.image_id, image=view.image)
+        for k, label in enumerate(image.labels):
+            det.detections.add(detection_id=f"{view.image_id}/gt-{k}", object_class=label.object_class,
+                               box=label.box, score=1.0, source=domain_pb2.DETECTION_SOURCE_GROUND_TRUTH)
+    return out
 
 
 def dense_cloud(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
@@ -94,15 +147,6 @@ def dense_cloud(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
         for model in recon.models:
             if model.HasField("dense_ply"):
                 return model.dense_ply
-    return None
-
-
-def mesh(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
-    recon = inputs.outputs.reconstruction()
-    if recon is not None:
-        for model in recon.models:
-            if model.HasField("mesh_ply"):
-                return model.mesh_ply
     return None
 
 
@@ -196,7 +240,7 @@ def reconstruct(inputs: StageInputs) -> Built:
 
 
 def detect(inputs: StageInputs) -> Built:
-    images = views(inputs)
+    images = captured_views(inputs)
     if not images:
         return Skip("the inspection has no images")
     return detector_pb2.DetectRequest(images=images, models=inputs.spec.detector_models,
@@ -204,19 +248,29 @@ def detect(inputs: StageInputs) -> Built:
 
 
 def locate_objects(inputs: StageInputs) -> Built:
-    cameras, detections = camera_set(inputs), detection_set(inputs)
-    if cameras is None or detections is None:
-        return Skip("needs camera poses from reconstruct and detections from detect")
-    return mapper_pb2.LocateObjectsRequest(cameras=cameras, detections=detections,
-                                           options=inputs.spec.locate_objects)
+    frame, detections = mapping_frame(inputs), detection_set(inputs)
+    if frame is None or detections is None:
+        return Skip("needs camera poses (reconstruct, or a simulated capture of a twin) and detections from detect")
+    req = mapper_pb2.LocateObjectsRequest(cameras=frame.cameras, detections=detections,
+                                          options=inputs.spec.locate_objects)
+    if frame.surface is not None and not req.options.HasField("surface"):
+        req.options.surface.CopyFrom(frame.surface)  # rejects ghosts of regular bolt rows (mapper README)
+    return req
 
 
 def map_detections(inputs: StageInputs) -> Built:
-    cameras, detections, surface = camera_set(inputs), detection_set(inputs), mesh(inputs) or dense_cloud(inputs)
-    if cameras is None or detections is None or surface is None:
-        return Skip("needs camera poses and a surface from reconstruct and detections from detect")
-    return mapper_pb2.MapDetectionsRequest(cameras=cameras, detections=detections, surface=surface,
-                                           options=inputs.spec.map_detections)
+    frame, detections = mapping_frame(inputs), detection_set(inputs)
+    if frame is None or detections is None or frame.surface is None:
+        return Skip("needs camera poses and a surface (reconstruct's mesh or dense cloud, or a twin's mesh) "
+                    "and detections from detect")
+    req = mapper_pb2.MapDetectionsRequest(cameras=frame.cameras, detections=detections, surface=frame.surface,
+                                          options=inputs.spec.map_detections)
+    truth = capture_labels(inputs) if frame.element_mesh is not None else None
+    if truth is not None:
+        req.ground_truth.CopyFrom(truth)
+    if frame.element_mesh is not None:
+        req.element_mesh.CopyFrom(frame.element_mesh)
+    return req
 
 
 def segment_components(inputs: StageInputs) -> Built:
@@ -249,18 +303,15 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
 
 
 def render_orthoview(inputs: StageInputs) -> Built:
-    surface = mesh(inputs)
-    if surface is None:
-        if inputs.outputs.reconstruction() is not None:
-            return Fail("reconstruct produced no mesh (no dense cloud to mesh); an orthoview needs one")
-        return Skip("needs a mesh from reconstruct, which did not run")
     if not len(inputs.spec.orthoviews):
         return Skip("the run spec names no orthoviews")
-    req = mapper_pb2.RenderOrthoviewRequest(surface=surface, views=inputs.spec.orthoviews)
-    cameras = camera_set(inputs)
-    if cameras is not None:
-        req.cameras.CopyFrom(cameras)
-    return req
+    frame = mapping_frame(inputs)
+    if frame is None or frame.surface is None:
+        if inputs.outputs.reconstruction() is not None:
+            return Fail("reconstruct produced no mesh (no dense cloud to mesh); an orthoview needs one")
+        return Skip("needs a mesh from reconstruct (or a twin's), which did not run")
+    return mapper_pb2.RenderOrthoviewRequest(surface=frame.surface, views=inputs.spec.orthoviews,
+                                             cameras=frame.cameras)
 
 
 def build_report(inputs: StageInputs) -> Built:
@@ -286,11 +337,11 @@ def build_report(inputs: StageInputs) -> Built:
     views = inputs.outputs.orthoviews()
     if views is not None:
         req.orthoviews.extend(views.views)
-    cameras = camera_set(inputs)
-    if cameras is not None:
-        req.cameras.CopyFrom(cameras)
-    twin = inputs.outputs.twin()
-    surface = mesh(inputs) or (twin.mesh_ply if twin is not None and twin.HasField("mesh_ply") else None)
+    frame, twin = mapping_frame(inputs), inputs.outputs.twin()
+    if frame is not None:
+        req.cameras.CopyFrom(frame.cameras)  # the frame the defects were placed in, and its surface
+    surface = frame.surface if frame is not None and frame.surface is not None else (
+        twin.mesh_ply if twin is not None and twin.HasField("mesh_ply") else None)
     if surface is not None:
         req.surface.CopyFrom(surface)
     evaluation, recon = inputs.outputs.evaluation(), inputs.outputs.reconstruction()
