@@ -83,6 +83,30 @@ def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) ->
     return None
 
 
+def findings_against_truth(client: Client, listed: list[dict[str, Any]], truth: dict[str, Any]) -> dict[str, Any]:
+    """Detections, located bolts and the report's condition states against the twin's ground truth."""
+    out: dict[str, Any] = {}
+    evaluation = artifact_json(client, listed, "mapping_evaluation") or {}
+    # "before": the detector's boxes against the capture's labels; "after": once mapped (seed 002 Algorithm 1).
+    out["detections_vs_truth"] = [{"class": c["class"], **c["before"]} for c in evaluation.get("classes", [])]
+    out["mapped_detections_vs_truth"] = [{"class": c["class"], **c["after_vs_raw_ground_truth"]}
+                                         for c in evaluation.get("classes", [])]
+    located = artifact_json(client, listed, "located_objects") or {}
+    objects = located.get("objects", [])
+    out["located_bolts"] = sum(1 for o in objects if o.get("object_class") == "OBJECT_CLASS_BOLT")
+    out["located_connections"] = len(located.get("connections", []))
+    record = artifact_json(client, listed, "report_record")
+    if record and truth:
+        from bridgeinspect.reporter.twin_truth import compare_with_truth
+
+        rows = compare_with_truth({e["element_id"]: e["per_state_si"] for e in record.get("elements", [])}, truth)
+        out["condition_states_vs_truth"] = [
+            {"element_id": r["element_id"], "name": r["name"], "worst_error_fraction": round(r["worst_error_fraction"], 4)}
+            for r in rows]
+    out["report_pdf"] = next((a["name"] for a in listed if a.get("role") == "report_pdf"), "")
+    return out
+
+
 def _distance(a: list[float], b: list[float]) -> float:
     return float(sum((x - y) ** 2 for x, y in zip(a, b, strict=True)) ** 0.5)
 
@@ -160,6 +184,18 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     for stage in summary["stages"]:
         line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28}"
         print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
+    summary.update(findings_against_truth(client, listed, truth))
+    for row in summary["detections_vs_truth"]:
+        print(f"  detected {row['class']:<16} {row['true_positives']:>5} of {row['instances']:>5} labelled boxes "
+              f"(precision {row['precision']:.2f}, AP50 {row['ap']:.2f})", file=sys.stderr)
+    print(f"located {summary['located_bolts']} bolts in {summary['located_connections']} connections", file=sys.stderr)
+    cs = summary.get("condition_states_vs_truth", [])
+    if cs:
+        good = sum(1 for r in cs if r["worst_error_fraction"] <= 0.05)
+        print(f"condition states: {good} of {len(cs)} members within 5 % of the twin's true quantities",
+              file=sys.stderr)
+    if summary["report_pdf"]:
+        print(f"report: {summary['report_pdf']}", file=sys.stderr)
     found, truth = summary["missing_bolts_enu"], summary["twin_missing_bolts_enu"]
     within = [t for t in truth if found and min(_distance(t, f) for f in found) < 0.005]
     summary["missing_bolts_matching_truth_5mm"] = len(within)

@@ -12,11 +12,13 @@ import json
 import shutil
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from pathlib import PurePosixPath
 from typing import Any
 
 import grpc
 import numpy as np
 from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import json_format
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
@@ -124,10 +126,25 @@ def _frame(req: pb.BuildReportRequest, gt_geo: dict | None, cams: dict | None) -
     return None, None
 
 
+def _camera_model(c: common_pb2.Camera) -> CameraModel | None:
+    k = c.intrinsics
+    if not (k.width_px and k.fx_px):
+        return None
+    return CameraModel(k.width_px, k.height_px, k.fx_px, k.fy_px or k.fx_px, k.cx_px, k.cy_px, k.k1, k.k2, k.k3, k.p1, k.p2)
+
+
 def _views(req: pb.BuildReportRequest, cams: dict | None) -> tuple[list[View], dict[str, common_pb2.ArtifactRef]]:
     """Posed views and the image artifact of each (inline images give the artifacts; sfm's JSON the poses)."""
     refs = {im.image_id: im.image for im in req.cameras.images if im.HasField("image") and im.image.key}
     views = []
+    if cams is not None and isinstance(cams.get("camera"), dict):  # quality-sim's cameras_ground_truth: R, t
+        model = _camera_model(json_format.ParseDict(cams["camera"], common_pb2.Camera(), ignore_unknown_fields=True))
+        if model is None:
+            raise bad_field("cameras.cameras_json", "the capture's camera has no intrinsics", service=SERVICE)
+        for im in cams["images"]:
+            image_id = str(im.get("image_id") or PurePosixPath(str(im.get("image", ""))).stem)
+            views.append(View(image_id, model, np.asarray(im["R"], float), np.asarray(im["t"], float)))
+        return views, refs
     if cams is not None:
         models = {c["camera_id"]: colmap_camera(c["model"], c["params"], c["width"], c["height"]) for c in cams["cameras"]}
         for im in cams["images"]:
@@ -136,12 +153,7 @@ def _views(req: pb.BuildReportRequest, cams: dict | None) -> tuple[list[View], d
                 views.append(View(im["image_id"], models[im["camera_id"]], quaternion_matrix(q["w"], q["x"], q["y"], q["z"]),
                                   np.asarray(im["translation"], float)))
         return views, refs
-    models = {}
-    for c in req.cameras.cameras:
-        k = c.intrinsics
-        if k.width_px and k.fx_px:
-            models[c.camera_id] = CameraModel(k.width_px, k.height_px, k.fx_px, k.fy_px or k.fx_px, k.cx_px, k.cy_px,
-                                              k.k1, k.k2, k.k3, k.p1, k.p2)
+    models = {c.camera_id: m for c in req.cameras.cameras if (m := _camera_model(c)) is not None}
     for image_id, (rot, t) in requests.camera_poses(list(req.cameras.images)).items():
         cam_id = next(im.camera_id for im in req.cameras.images if im.image_id == image_id)
         if cam_id in models or len(models) == 1:
