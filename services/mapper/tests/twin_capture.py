@@ -87,7 +87,7 @@ class Reconstruction:
 
 def reconstruction(width: int = 640, height: int = 480) -> Reconstruction:
     """sfm's Reconstruct on exactly the gateway's request, with dense on and a mesh; cached (~10 min once)."""
-    from bridgeinspect.sfm import service
+    from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     e2e = _e2e()

@@ -278,7 +278,7 @@ def main() -> None:
           file=sys.stderr)
     if a.render_only:
         return
-    from bridgeinspect.sfm import service
+    from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     patched = _patch_sparse(a.max_num_models, a.match_chunks, a.mapper_threads)

@@ -169,7 +169,7 @@ def main() -> None:
     ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
-    from bridgeinspect.sfm import service
+    from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     store, sim = simulated_capture(a.width, a.height, a.seed)

@@ -1,0 +1,253 @@
+"""sfm operations: the Reconstruct handler, structure from motion and CPU dense reconstruction (seeds 002, 000).
+
+The handler streams the images from the object store into its work folder one at a time, runs the sparse pipeline (features in the COLMAP database on
+disk), georegisters, optionally densifies and meshes, writes the artifacts and fills the response.
+Algorithms live in plain modules (images, matching, sparse, georegistration, dense, quality) and know no
+gRPC. Cancellation takes effect between steps (and between chunks within extraction, matching and dense);
+a cancelled or failed operation's artifacts are deleted by the runtime.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import grpc
+import numpy as np
+from google.protobuf import json_format
+
+from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.operations import OperationContext
+from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
+from bridgeinspect.sfm.v1 import sfm_pb2 as pb
+
+from . import export, quality, requests, responses
+from .georegistration import EnuFrame
+from .images import ImageError
+from .pipeline import ImageSource, intake
+from .sparse import SparseError, run_sparse
+from .timing import Timings
+
+
+def reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.ReconstructResponse:
+    """The Reconstruct operation; its scratch folder is removed whatever the outcome."""
+    try:
+        return _reconstruct(ctx, req)
+    finally:
+        shutil.rmtree(ctx.work_dir(), ignore_errors=True)
+
+
+def _fetcher(ctx: OperationContext, view: common_pb2.ImageView):  # noqa: ANN202
+    def fetch(path: Path) -> None:
+        try:
+            ctx.store.download(view.image, path)
+        except ArtifactNotFound:
+            raise ImageError(view.image_id, "NOT_FOUND", f"artifact {view.image.key!r} not found in the store") from None
+        except IntegrityError as exc:
+            raise ImageError(view.image_id, "INTEGRITY", f"artifact {view.image.key!r} does not match its sha256: {exc}") from None
+
+    return fetch
+
+
+def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.ReconstructResponse:
+    t0 = time.perf_counter()
+    meta: pb.ReconstructMetadata = ctx.metadata  # type: ignore[assignment]
+    work = ctx.work_dir()
+    n = len(req.images)
+    meta.images_total = n
+    timings = Timings()
+    frame = None
+    if req.HasField("georeference"):
+        o = req.georeference.origin
+        frame = EnuFrame(o.latitude_deg, o.longitude_deg, o.altitude_m)
+    sources = []
+    for view in req.images:
+        pos = None
+        if view.HasField("recorded_position"):
+            p = view.recorded_position
+            pos = (p.latitude_deg, p.longitude_deg, p.altitude_m)
+        taken = view.capture_time.ToDatetime() if view.HasField("capture_time") else None
+        suffix = requests.SUFFIX.get(view.image.media_type, Path(view.image.key).suffix[:6])
+        sources.append(ImageSource(view.image_id, _fetcher(ctx, view), suffix, view.camera_id, pos, taken))
+    ctx.progress("feature_extraction", 1, f"fetching {n} images", done=0, total=n)
+    with timings.step("intake"):
+        got = intake(sources, work / "images", hints=requests.camera_hints(req), camera_model=requests.CAMERA_MODEL[req.options.camera_model],
+                     camera_per_image=req.options.camera_per_image, frame=frame,
+                     progress=lambda k, name: ctx.progress("feature_extraction", 1 + 4 * k / n, f"fetched {name}",
+                                                           done=k, total=n))
+    skipped = [pb.SkippedImage(image_id=s.image_id, reason=s.reason, message=s.message) for s in got.skipped]
+    if len(got.images) < 2:
+        names = ", ".join(f"{s.image_id} ({s.reason})" for s in got.skipped) or "none"
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "TOO_FEW_IMAGES",
+                           f"{len(got.images)} of {n} images are usable; at least 2 are needed; skipped: {names}",
+                           service=requests.SERVICE)
+    vocab = ""
+    if req.options.HasField("vocab_tree"):
+        vocab_path = work / "vocab_tree.bin"
+        ctx.store.download(req.options.vocab_tree, vocab_path)
+        vocab = str(vocab_path)
+    options = requests.sparse_options(req, vocab)
+    stage_span = {"feature_extraction": (5, 30), "matching": (30, 55), "mapping": (55, 75), "georegistration": (75, 77)}
+
+    def progress(stage: str, done: int, total: int, message: str) -> None:
+        lo, hi = stage_span.get(stage, (75, 77))
+        if stage == "feature_extraction":
+            meta.images_extracted = done
+        elif stage == "matching" and total > 0:
+            meta.pairs_total, meta.pairs_matched = total, done
+        elif stage == "mapping":
+            meta.images_registered = done
+        ctx.progress(stage, lo + (hi - lo) * (done / total if total else 0), message, done=done, total=total)
+
+    try:
+        result = run_sparse(got.images, got.priors, work / "sfm", work / "images", options, timings=timings,
+                            progress=progress)
+    except SparseError as exc:
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, exc.reason, exc.message, service=requests.SERVICE) from None
+    models = result.models
+    meta.model_count = len(models)
+    if len(models) > 1 and req.options.multi_model_policy == pb.MULTI_MODEL_POLICY_FAIL:
+        sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "MODEL_SPLIT",
+                           f"the images split into {len(models)} models of {sizes} images", service=requests.SERVICE)
+    meta.images_registered = len(set().union(*(m.registered_names for m in models)))
+    ctx.progress("georegistration", 77, f"{meta.images_registered} of {n} images registered in {len(models)} models")
+
+    by_file = {im.file_name: im for im in got.images}
+    views = {v.image_id: v for v in req.images}
+    response = pb.ReconstructResponse()
+    response.skipped_images.extend(skipped)
+    for name in result.no_features:
+        response.skipped_images.add(image_id=got.image_ids[name], reason="NO_FEATURES",
+                                    message="no SIFT features were found")
+    registered = set().union(*(m.registered_names for m in models))
+    for im in got.images:
+        if im.file_name not in registered and im.file_name not in result.no_features:
+            response.skipped_images.add(image_id=im.image_id, reason="NOT_REGISTERED",
+                                        message="matched too few features to be registered in any model")
+    colmap_to_camera: dict[int, str] = {}
+    for m in models:
+        for img in m.reconstruction.images.values():
+            colmap_to_camera.setdefault(img.camera_id, by_file[img.name].camera_id)
+    dense_mode = req.options.dense or pb.DENSE_MODE_AUTO
+    do_dense = dense_mode != pb.DENSE_MODE_OFF
+    backend = pb.DENSE_MODE_OFF
+    if do_dense:
+        backend = pb.DENSE_MODE_CUDA_PATCH_MATCH if (dense_mode == pb.DENSE_MODE_CUDA_PATCH_MATCH or
+                                                     (dense_mode == pb.DENSE_MODE_AUTO and requests.cuda_available())) else pb.DENSE_MODE_CPU_SGM
+    warnings = list(result.warnings)
+    centres_plot, gps_plot = [], []
+    for k, m in enumerate(models):
+        ctx.check_cancelled()
+        rec = m.reconstruction
+        base = f"models/{k:02d}"
+        summary = pb.ModelSummary(model_index=k, registered_image_count=rec.num_reg_images(),
+                                  sparse_point_count=rec.num_points3D(), merged_from=m.merged_from)
+        if m.georegistration is not None and got.frame is not None:
+            summary.georegistration.CopyFrom(responses.georegistration(got.frame, m.georegistration))
+        tar = export.sparse_model_tar(rec, work / "out" / f"model_{k}", work / "out" / f"sparse_{k}.tar")
+        summary.sparse_model.CopyFrom(ctx.put_file(tar, f"{base}/sparse_model.tar", role="sparse_model",
+                                                   media_type="application/x-tar"))
+        doc = export.cameras_document(rec, image_ids=got.image_ids, camera_ids=colmap_to_camera, frame=got.frame,
+                                      georegistration=m.georegistration)
+        summary.cameras_json.CopyFrom(ctx.put_json(doc, f"{base}/cameras.json", role="cameras"))
+        xyz, rgb = export.sparse_points(rec)
+        ply = export.write_ply(work / "out" / f"sparse_{k}.ply", xyz, rgb)
+        summary.sparse_ply.CopyFrom(ctx.put_file(ply, f"{base}/sparse.ply", role="sparse_cloud",
+                                                 media_type="application/vnd.ply"))
+        if do_dense:
+            _dense(ctx, req, m, work, base, k, summary, timings, warnings, backend)
+        response.models.append(summary)
+        for entry in doc["images"]:
+            response.registered_images.append(
+                responses.registered_view(entry, views[entry["image_id"]], by_file[entry["file"]].info))
+        centres_plot.append(np.array([e["centre_enu"] for e in doc["images"]]).reshape(-1, 3))
+        gps_plot.append(np.array([by_file[e["file"]].position_enu if by_file[e["file"]].position_enu is not None
+                                  else [np.nan] * 3 for e in doc["images"]]).reshape(-1, 3))
+        if k == 0:
+            for cam in doc["cameras"]:
+                response.cameras.append(responses.camera_message(cam))
+    _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0)
+    png = quality.report_png(centres_plot, gps_plot, f"{response.quality.registered_image_count}/{n} registered, "
+                             f"{len(models)} model(s), reprojection {response.quality.mean_reprojection_error_px:.2f} px, "
+                             f"GPS RMSE {response.quality.gps_rmse_m:.2f} m")
+    response.quality_report_png.CopyFrom(ctx.put_bytes(png, "quality_report.png", role="sfm_quality_report_png",
+                                                       media_type="image/png"))
+    return response
+
+
+def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result, registered: set[str],  # noqa: ANN001
+                    n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float) -> None:
+    """The response's quality figures and their JSON report (role sfm_quality_report)."""
+    stats = quality.combined_stats([m.reconstruction for m in result.models])
+    q = response.quality
+    q.total_image_count = n
+    q.registered_image_count = len(registered)  # distinct images: overlapping models share some
+    q.model_count = len(result.models)
+    q.mean_reprojection_error_px = stats["mean_reprojection_error_px"]
+    q.mean_track_length = stats["mean_track_length"]
+    q.mean_points_per_image = stats["mean_points_per_image"]
+    q.gps_rmse_m = result.models[0].georegistration.rmse_m if result.models[0].georegistration else 0.0
+    q.dense_backend = backend
+    if q.registered_image_count < n:
+        warnings.append(f"{n - q.registered_image_count} of {n} images not registered")
+    q.warnings.extend(warnings)
+    for name, s in timings.as_dict().items():
+        q.timings.add(step=name, duration=responses.duration(s["seconds"]), peak_memory_bytes=int(s["peak_memory_bytes"]))
+    ctx.progress("report", 97, "writing the quality report")
+    doc = json_format.MessageToDict(q, preserving_proto_field_name=True)
+    doc["matching_strategy"] = result.strategy.value
+    doc["pairs_matched"] = result.pair_count
+    doc["gps_clusters"] = int(len(set(result.cluster_labels.tolist())))
+    doc["gps_prior_used"] = result.gps_prior_used
+    doc["models"] = [dict(quality.model_stats(m.reconstruction), merged_from=m.merged_from,
+                          georegistration=None if m.georegistration is None else {
+                              "rmse_m": m.georegistration.rmse_m, "horizontal_rmse_m": m.georegistration.horizontal_rmse_m,
+                              "vertical_rmse_m": m.georegistration.vertical_rmse_m,
+                              "inliers": m.georegistration.inlier_count}) for m in result.models]
+    doc["skipped_images"] = [json_format.MessageToDict(s, preserving_proto_field_name=True) for s in response.skipped_images]
+    doc["duration_s"] = duration_s
+    response.quality_report_json.CopyFrom(ctx.put_json(doc, "quality_report.json", role="sfm_quality_report"))
+
+
+def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model, work: Path, base: str, k: int,  # noqa: ANN001
+           summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: int) -> None:
+    from . import dense, surface
+
+    meta: pb.ReconstructMetadata = ctx.metadata  # type: ignore[assignment]
+    o = req.options
+    opts = dense.DenseOptions(
+        image_size_px=o.dense_image_size_px or 1600, neighbor_views=o.dense_neighbor_views or 6,
+        min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0, min_views=o.fusion_min_views or 3,
+        max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0, threads=o.threads or 0,
+        cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH,
+    )
+
+    def progress(done: int, total: int, message: str) -> None:
+        meta.dense_views_done, meta.dense_views_total = done, total
+        ctx.progress("dense", 78 + 14 * done / max(total, 1), message, done=done, total=total)
+
+    with timings.step("dense"):
+        cloud = dense.densify(model.reconstruction, work / "images", work / f"dense_{k}", opts, progress=progress)
+    if cloud is None or len(cloud.points) == 0:
+        warnings.append(f"model {k}: dense reconstruction produced no points")
+        return
+    ctx.progress("filtering", 92, f"{len(cloud.points)} fused points; removing outliers")
+    with timings.step("filtering"):
+        cloud = surface.clean(cloud, neighbors=o.outlier_neighbors or 20, std_ratio=o.outlier_std_ratio or 2.0,
+                              radius_m=o.outlier_radius_m, min_neighbors=o.outlier_min_neighbors or 8,
+                              voxel_m=o.voxel_size_m)
+    ply = export.write_ply(work / "out" / f"dense_{k}.ply", cloud.points, cloud.colors, cloud.normals)
+    summary.dense_ply.CopyFrom(ctx.put_file(ply, f"{base}/dense.ply", role="dense_cloud", media_type="application/vnd.ply"))
+    summary.dense_point_count = len(cloud.points)
+    if req.options.mesh:
+        ctx.progress("mesh", 95, "meshing")
+        with timings.step("mesh"):
+            path, triangles = surface.mesh(cloud, work / "out" / f"mesh_{k}.ply",
+                                           ball_pivoting=o.mesh_method == pb.MESH_METHOD_BALL_PIVOTING,
+                                           depth=o.poisson_depth or 11, trim_quantile=o.poisson_trim_quantile or 0.02)
+        summary.mesh_ply.CopyFrom(ctx.put_file(path, f"{base}/mesh.ply", role="mesh", media_type="application/vnd.ply"))
+        summary.mesh_triangle_count = triangles
+

@@ -1,0 +1,123 @@
+"""sfm requests: the Reconstruct request checked (naming the field) and turned into library options, each
+option default applied here once."""
+
+from __future__ import annotations
+
+import grpc
+
+from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.validation import check_request
+from bridgeinspect.sfm.v1 import sfm_pb2 as pb
+
+from .matching import PairingOptions, Strategy
+from .pipeline import CameraHint
+from .sparse import SparseOptions
+
+SERVICE = "sfm"
+STRATEGY = {
+    pb.MATCHING_STRATEGY_UNSPECIFIED: Strategy.AUTO, pb.MATCHING_STRATEGY_AUTO: Strategy.AUTO,
+    pb.MATCHING_STRATEGY_SEQUENTIAL: Strategy.SEQUENTIAL, pb.MATCHING_STRATEGY_SPATIAL: Strategy.SPATIAL,
+    pb.MATCHING_STRATEGY_GPS_CLUSTERED: Strategy.GPS_CLUSTERED, pb.MATCHING_STRATEGY_EXHAUSTIVE: Strategy.EXHAUSTIVE,
+    pb.MATCHING_STRATEGY_VOCAB_TREE: Strategy.VOCAB_TREE,
+}
+CAMERA_MODEL = {
+    common_pb2.CAMERA_MODEL_UNSPECIFIED: "RADIAL", common_pb2.CAMERA_MODEL_PINHOLE: "PINHOLE",
+    common_pb2.CAMERA_MODEL_SIMPLE_RADIAL: "SIMPLE_RADIAL", common_pb2.CAMERA_MODEL_RADIAL: "RADIAL",
+    common_pb2.CAMERA_MODEL_OPENCV: "OPENCV", common_pb2.CAMERA_MODEL_FULL_OPENCV: "FULL_OPENCV",
+}
+SUFFIX = {"image/jpeg": ".jpg", "image/png": ".png", "image/tiff": ".tif"}
+
+
+def cuda_available() -> bool:
+    """Whether this pycolmap build has CUDA."""
+    import pycolmap
+
+    return bool(pycolmap.has_cuda)
+
+
+def check_reconstruct(request: pb.ReconstructRequest) -> None:
+    """Contract and service rules; raises INVALID_ARGUMENT naming every bad field, UNIMPLEMENTED or
+    FAILED_PRECONDITION for a dense mode this replica cannot run."""
+    v = check_request(request, service=SERVICE)
+    v.check(len(request.images) >= 2, "images", "at least 2 images are required")
+    seen: set[str] = set()
+    for i, im in enumerate(request.images):
+        v.check(bool(im.image_id), f"images[{i}].image_id", "is required")
+        v.check(bool(im.image.key), f"images[{i}].image.key", "is required")
+        if im.image_id in seen:
+            v.add(f"images[{i}].image_id", f"duplicates image_id {im.image_id!r}")
+        seen.add(im.image_id)
+    for i, cam in enumerate(request.cameras):
+        v.check(bool(cam.camera_id), f"cameras[{i}].camera_id", "is required")
+        intr = cam.intrinsics
+        for name in ("fx_px", "fy_px", "cx_px", "cy_px", "width_px", "height_px"):
+            v.check(getattr(intr, name) >= 0, f"cameras[{i}].intrinsics.{name}", "must not be negative")
+    o = request.options
+    v.check(o.camera_model in CAMERA_MODEL, "options.camera_model", "must be a camera model COLMAP refines here")
+    for name in ("sequential_window", "gps_cluster_count", "spatial_neighbors", "max_feature_image_size_px",
+                 "max_features", "dense_image_size_px", "dense_neighbor_views", "fusion_min_views",
+                 "outlier_neighbors", "outlier_min_neighbors", "poisson_depth", "max_images_per_submodel",
+                 "submodel_overlap_images", "threads"):
+        v.check(getattr(o, name) >= 0, f"options.{name}", "must not be negative")
+    for name in ("spatial_max_distance_m", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m",
+                 "georegistration_max_error_m", "dense_min_triangulation_angle_deg",
+                 "fusion_max_reprojection_error_px", "outlier_std_ratio", "outlier_radius_m", "voxel_size_m"):
+        v.check(getattr(o, name) >= 0, f"options.{name}", "must not be negative")
+    v.check(0 <= o.poisson_trim_quantile <= 0.5, "options.poisson_trim_quantile", "must be in [0, 0.5]")
+    v.check(o.poisson_depth <= 16, "options.poisson_depth", "must be at most 16")
+    v.check(o.mapper in (pb.MAPPER_KIND_UNSPECIFIED, pb.MAPPER_KIND_INCREMENTAL, pb.MAPPER_KIND_GLOBAL),
+            "options.mapper", "unknown mapper")
+    v.check(o.matching in STRATEGY, "options.matching", "unknown matching strategy")
+    if o.matching == pb.MATCHING_STRATEGY_VOCAB_TREE and o.HasField("vocab_tree"):
+        v.check(bool(o.vocab_tree.key), "options.vocab_tree.key", "is required when vocab_tree is set")
+    v.raise_if_any()
+    if o.dense == pb.DENSE_MODE_CPU_PLANE_SWEEP:
+        raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "PLANE_SWEEP_UNIMPLEMENTED",
+                           "options.dense: DENSE_MODE_CPU_PLANE_SWEEP is not built yet; DENSE_MODE_CPU_SGM (or "
+                           "DENSE_MODE_AUTO) runs the CPU multi-view stereo", service=SERVICE)
+    if o.dense == pb.DENSE_MODE_CUDA_PATCH_MATCH and not cuda_available():
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CUDA_UNAVAILABLE",
+                           "options.dense: DENSE_MODE_CUDA_PATCH_MATCH needs CUDA, which this replica lacks",
+                           service=SERVICE)
+
+
+def sparse_options(req: pb.ReconstructRequest, vocab_path: str) -> SparseOptions:
+    """The sparse pipeline's options from the request, with the contract's defaults."""
+    o = req.options
+    return SparseOptions(
+        strategy=STRATEGY[o.matching],
+        pairing=PairingOptions(window=o.sequential_window or 10, cluster_count=o.gps_cluster_count or mission_count(req),
+                               spatial_neighbors=o.spatial_neighbors or 30,
+                               spatial_max_distance_m=o.spatial_max_distance_m or 50.0),
+        max_image_size_px=o.max_feature_image_size_px or 3200, max_features=o.max_features or 8192,
+        mapper="global" if o.mapper == pb.MAPPER_KIND_GLOBAL else "incremental",
+        use_gps_prior=not o.disable_gps_prior, gps_sigma_h_m=o.gps_prior_horizontal_sigma_m or 3.0,
+        gps_sigma_v_m=o.gps_prior_vertical_sigma_m or 5.0, georegister=not o.disable_georegistration,
+        georegistration_max_error_m=o.georegistration_max_error_m or 3.0, threads=o.threads or -1,
+        vocab_tree_path=vocab_path, merge=o.multi_model_policy != pb.MULTI_MODEL_POLICY_RETURN_ALL,
+        max_images_per_submodel=o.max_images_per_submodel or 1500,
+        submodel_overlap_images=o.submodel_overlap_images or 30,
+    )
+
+
+def mission_count(req: pb.ReconstructRequest) -> int:
+    """Missions of the flight plan (the GPS clusters matching expects)."""
+    plan = req.flight_plan
+    for name in ("missions",):
+        if name in plan.DESCRIPTOR.fields_by_name:
+            return len(getattr(plan, name))
+    return 0
+
+
+def camera_hints(req: pb.ReconstructRequest) -> dict[str, CameraHint]:
+    """Known intrinsics per camera id (focal length from millimetres and sensor width when not in pixels)."""
+    out = {}
+    for cam in req.cameras:
+        i = cam.intrinsics
+        fx, fy = i.fx_px, i.fy_px
+        if not (fx or fy) and i.focal_length_mm and i.sensor_width_mm and i.width_px:
+            fx = fy = i.focal_length_mm / i.sensor_width_mm * i.width_px
+        out[cam.camera_id] = CameraHint(cam.camera_id, fx, fy, i.cx_px, i.cy_px, i.width_px, i.height_px,
+                                        (i.k1, i.k2, i.p1, i.p2, i.k3))
+    return out
