@@ -83,12 +83,49 @@ def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) ->
     return None
 
 
+def detections_against_labels(client: Client, listed: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The detector's boxes on the simulated capture against its labels, per class (IoU 0.5, one to one)."""
+    import numpy as np
+
+    from bridgeinspect.detector.matching import tally
+
+    found, coco = artifact_json(client, listed, "detections"), artifact_json(client, listed, "labels_coco")
+    if not found or not coco:
+        return []
+    names = [c["name"] for c in sorted(coco["categories"], key=lambda c: c["id"])]
+    index = {name: k for k, name in enumerate(names)}
+    labels: dict[str, list[tuple[list[float], int]]] = {}
+    stems = {im["id"]: Path(im["file_name"]).stem for im in coco["images"]}
+    for im in coco["images"]:
+        labels[stems[im["id"]]] = []
+    for a in coco["annotations"]:
+        x, y, w, h = a["bbox"]
+        labels[stems[a["image_id"]]].append(([x, y, x + w, y + h], a["category_id"] - 1))
+    gt, det = [], []
+    for image in found.get("images", []):
+        image_id = image.get("image_id", image.get("imageId", ""))
+        if image_id not in labels:
+            continue  # an uploaded photo: no labels
+        g = labels[image_id]
+        gt.append((np.array([b for b, _ in g], float).reshape(-1, 4), np.array([c for _, c in g], int)))
+        boxes, classes, scores = [], [], []
+        for d in image.get("detections", []):
+            name = d.get("object_class", d.get("objectClass", "")).removeprefix("OBJECT_CLASS_").lower()
+            if name not in index:
+                continue
+            b = d["box"]
+            boxes.append([b.get(k, 0.0) for k in ("x_min_px", "y_min_px", "x_max_px", "y_max_px")])
+            classes.append(index[name])
+            scores.append(float(d.get("score", 0.0)))
+        det.append((np.array(boxes, float).reshape(-1, 4), np.array(classes, int), np.array(scores, float)))
+    return [{"class": names[c], **t.as_dict()} for c, t in sorted(tally(gt, det).items())]
+
+
 def findings_against_truth(client: Client, listed: list[dict[str, Any]], truth: dict[str, Any]) -> dict[str, Any]:
     """Detections, located bolts and the report's condition states against the twin's ground truth."""
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"detections_vs_truth": detections_against_labels(client, listed)}
     evaluation = artifact_json(client, listed, "mapping_evaluation") or {}
-    # "before": the detector's boxes against the capture's labels; "after": once mapped (seed 002 Algorithm 1).
-    out["detections_vs_truth"] = [{"class": c["class"], **c["before"]} for c in evaluation.get("classes", [])]
+    # The mapper's scores of its five defect classes against the capture's labels, once mapped (seed 002).
     out["mapped_detections_vs_truth"] = [{"class": c["class"], **c["after_vs_raw_ground_truth"]}
                                          for c in evaluation.get("classes", [])]
     located = artifact_json(client, listed, "located_objects") or {}
@@ -186,8 +223,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
         print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
     summary.update(findings_against_truth(client, listed, truth))
     for row in summary["detections_vs_truth"]:
-        print(f"  detected {row['class']:<16} {row['true_positives']:>5} of {row['instances']:>5} labelled boxes "
-              f"(precision {row['precision']:.2f}, AP50 {row['ap']:.2f})", file=sys.stderr)
+        print(f"  detected {row['class']:<16} {row['true_positives']:>5} of {row['ground_truth']:>5} labelled boxes, "
+              f"{row['false_positives']} false (IoU 0.5)", file=sys.stderr)
     print(f"located {summary['located_bolts']} bolts in {summary['located_connections']} connections", file=sys.stderr)
     cs = summary.get("condition_states_vs_truth", [])
     if cs:

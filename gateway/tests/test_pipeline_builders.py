@@ -45,8 +45,9 @@ def test_reconstruct_takes_the_simulated_images_camera_and_georeference() -> Non
     assert req.georeference.origin.latitude_deg == 45.0
 
 
-def test_missing_bolts_use_located_connections_before_the_sampled_clouds() -> None:
+def test_missing_bolts_take_the_twins_connections_then_located_ones_in_the_clouds_frame() -> None:
     inputs = twin_inputs()
+    _twin_capture(inputs)
     cloud = common_pb2.ArtifactRef(key="sampled.ply")
     sampled = qs.SamplePointCloudResponse(point_cloud=cloud)
     sampled.connections.add(connection_id="c-sampled")
@@ -59,9 +60,40 @@ def test_missing_bolts_use_located_connections_before_the_sampled_clouds() -> No
     located.objects.add(object_class=common_pb2.OBJECT_CLASS_BOLT)
     located.objects.add(object_class=common_pb2.OBJECT_CLASS_UNSPECIFIED)
     inputs.outputs[Stage.PIPELINE_STAGE_LOCATE_OBJECTS] = located
+    req = builders.find_missing_bolts(inputs)  # located in the twin's frame, the sampled cloud's
+    assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest)
+    assert [c.connection_id for c in req.connections] == ["c-sampled"] and len(req.bolts) == 1
+    sampled.ClearField("connections")  # no a-priori boxes: the located connections
     req = builders.find_missing_bolts(inputs)
     assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest)
-    assert [c.connection_id for c in req.connections] == ["c-located"] and len(req.bolts) == 1
+    assert [c.connection_id for c in req.connections] == ["c-located"]
+
+
+def test_located_connections_in_another_frame_than_the_cloud_are_not_used() -> None:
+    inputs = twin_inputs()
+    recon = _reconstruction()  # uploaded photos: located in sfm model 0's frame
+    recon.models[0].dense_ply.key = "sfm/m0/dense.ply"
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    located = mapper_pb2.LocateObjectsResponse()
+    located.connections.add(connection_id="c-located")
+    inputs.outputs[Stage.PIPELINE_STAGE_LOCATE_OBJECTS] = located
+    req = builders.find_missing_bolts(inputs)
+    assert isinstance(req, bolt_tda_pb2.FindMissingBoltsRequest)
+    assert req.point_cloud.key == "sfm/m0/dense.ply" and [c.connection_id for c in req.connections] == ["c-located"]
+    inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = qs.SamplePointCloudResponse(
+        point_cloud=common_pb2.ArtifactRef(key="sampled.ply"))  # the twin's cloud, another frame than sfm's
+    skipped = builders.find_missing_bolts(inputs)
+    assert isinstance(skipped, Skip), skipped
+
+
+def test_detect_tiles_at_native_resolution_unless_the_spec_says_otherwise() -> None:
+    inputs = twin_inputs()
+    _twin_capture(inputs)
+    req = builders.detect(inputs)
+    assert isinstance(req, detector_pb2.DetectRequest) and req.options.tile_size_px == builders.DETECT_TILE_PX
+    inputs.spec.detect.tile_size_px = 320
+    req = builders.detect(inputs)
+    assert isinstance(req, detector_pb2.DetectRequest) and req.options.tile_size_px == 320
 
 
 def test_a_stage_without_inputs_skips_with_a_reason_and_defaults_drop_twin_stages() -> None:

@@ -39,7 +39,8 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
             with urllib.request.urlopen(f"http://127.0.0.1:{proc.metrics_port}/metrics", timeout=5) as r:
                 assert b"bridgeinspect_" in r.read()
         stages = ["PIPELINE_STAGE_GENERATE_TWIN", "PIPELINE_STAGE_SIMULATE_CAPTURE",
-                  "PIPELINE_STAGE_SAMPLE_POINT_CLOUD", "PIPELINE_STAGE_FIND_MISSING_BOLTS",
+                  "PIPELINE_STAGE_SAMPLE_POINT_CLOUD", "PIPELINE_STAGE_DETECT", "PIPELINE_STAGE_LOCATE_OBJECTS",
+                  "PIPELINE_STAGE_MAP_DETECTIONS", "PIPELINE_STAGE_FIND_MISSING_BOLTS",
                   "PIPELINE_STAGE_BUILD_REPORT"]
         code = demo.run_demo(http=f"http://127.0.0.1:{stack.gateway.http_port}", admin_key="e2e-admin-key",
                              out=tmp_path / "out", photos=2, capture_size=(320, 240), stages=stages,
@@ -52,8 +53,11 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
         assert summary["events_received"].get("upload_event", 0) >= 2
         assert summary["events_received"].get("run_event", 0) >= len(summary["stages"])
         states = {s["stage"]: s["state"] for s in summary["stages"]}
-        for stage in stages[:4]:
+        for stage in stages:
             assert states[stage] == "OPERATION_STATE_SUCCEEDED", summary["stages"]
+        # The detector's boxes and the mapper's were scored against the capture's labels, per class.
+        assert {row["class"] for row in summary["detections_vs_truth"]} >= {"bolt"}, summary["detections_vs_truth"]
+        assert summary["report_pdf"], summary
         # bolt-tda, run by the pipeline on the cloud sampled from the capture, finds the twin's missing bolts
         # of the photographed span where its ground truth puts them (the capture covers span 0 only).
         truth, found = summary["twin_missing_bolts_enu"], summary["missing_bolts_enu"]

@@ -23,6 +23,8 @@ from bridgeinspect.sfm.v1 import sfm_pb2
 
 Built: TypeAlias = "pb_message.Message | Skip | Fail"
 # Stages that read sfm's mesh: reconstruct builds one whenever the run holds one of them.
+# Tile side for DETECT when the run spec sets none (the detector's own default is no tiling).
+DETECT_TILE_PX = 640
 NEEDS_MESH = (Stage.PIPELINE_STAGE_MAP_DETECTIONS, Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW)
 
 
@@ -243,8 +245,11 @@ def detect(inputs: StageInputs) -> Built:
     images = captured_views(inputs)
     if not images:
         return Skip("the inspection has no images")
-    return detector_pb2.DetectRequest(images=images, models=inputs.spec.detector_models,
-                                      options=inputs.spec.detect)
+    req = detector_pb2.DetectRequest(images=images, models=inputs.spec.detector_models, options=inputs.spec.detect)
+    if not req.options.tile_size_px:
+        # The built-in models were trained at native resolution: a whole frame shrunk to 640 px loses the bolts.
+        req.options.tile_size_px = DETECT_TILE_PX
+    return req
 
 
 def locate_objects(inputs: StageInputs) -> Built:
@@ -281,24 +286,30 @@ def segment_components(inputs: StageInputs) -> Built:
 
 
 def find_missing_bolts(inputs: StageInputs) -> Built:
+    """bolt-tda on the cloud, in the connections known in the cloud's frame.
+
+    A twin's connection boxes (its a-priori model, exact, in the sampled cloud's frame) come first; the
+    connections LOCATE_OBJECTS formed from detections are used when they are in the cloud's frame (the mapping
+    frame: the twin's with the sampled cloud, sfm model 0's with its dense cloud), and their bolts always then.
+    """
     cloud = dense_cloud(inputs)
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
-    located, sampled = inputs.outputs.located(), inputs.outputs.sampled_cloud()
-    known = (located is not None and len(located.connections)) or (
-        sampled is not None and cloud == sampled.point_cloud and len(sampled.connections))
-    if not known and not inputs.spec.find_missing_bolts_on_automatic_split:
+    located, sampled, frame = inputs.outputs.located(), inputs.outputs.sampled_cloud(), mapping_frame(inputs)
+    twin_cloud = sampled is not None and cloud == sampled.point_cloud
+    same_frame = located is not None and frame is not None and (frame.element_mesh is not None) == twin_cloud
+    a_priori = list(sampled.connections) if sampled is not None and twin_cloud else []
+    from_detections = list(located.connections) if located is not None and same_frame else []
+    if not (a_priori or from_detections) and not inputs.spec.find_missing_bolts_on_automatic_split:
         return Skip("no bolted connections are known (no located bolts, no twin connection boxes); set "
                     "spec.find_missing_bolts_on_automatic_split to analyse the whole cloud")
-    req = bolt_tda_pb2.FindMissingBoltsRequest(point_cloud=cloud, options=inputs.spec.find_missing_bolts)
+    req = bolt_tda_pb2.FindMissingBoltsRequest(point_cloud=cloud, options=inputs.spec.find_missing_bolts,
+                                               connections=a_priori or from_detections)
     geo = georeference(inputs)
     if geo is not None:
         req.georeference.CopyFrom(geo)
-    if located is not None:
-        req.connections.extend(located.connections)
+    if located is not None and same_frame:
         req.bolts.extend(o for o in located.objects if o.object_class == common_pb2.OBJECT_CLASS_BOLT)
-    if located is None and sampled is not None and cloud == sampled.point_cloud:
-        req.connections.extend(sampled.connections)
     return req
 
 
