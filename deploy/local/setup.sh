@@ -14,6 +14,8 @@ UV_VERSION="0.13.8"
 MINIO_VERSION="v0.0.0-20260212201848-7aac2a2c5b7c"   # MinIO server, Feb 2026
 BUF_VERSION="v1.75.0"
 HEALTH_PROBE_VERSION="v0.4.63"
+THREE_VERSION="0.187.0"                               # three.js for the web viewer (MIT), from npm
+THREE_SHA512="Qiu7R+Cmh8CstZsY1uJOSWnVlfo7ZtNLV7mF8Jltk3LB3AtDu9cRZlcnRKkAk8Y4z6KKw35z7Y7Urd7jWY8etA=="
 APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1 openssl chromium)
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*" >&2; }
@@ -62,4 +64,21 @@ pid_minio=$!
 go_tool buf github.com/bufbuild/buf/cmd/buf "$BUF_VERSION"
 go_tool grpc-health-probe github.com/grpc-ecosystem/grpc-health-probe "$HEALTH_PROBE_VERSION"
 wait "$pid_minio"
+
+# 5. The web viewer's libraries, vendored from npm at pinned versions into an ignored folder the gateway
+#    serves (/static/vendor/): the page needs nothing from a CDN at run time.
+VENDOR="$ROOT/gateway/src/bridgeinspect/gateway/static/vendor/three"
+if [ ! -f "$VENDOR/.version" ] || [ "$(cat "$VENDOR/.version")" != "$THREE_VERSION" ]; then
+  tarball="$CACHE/three-$THREE_VERSION.tgz"
+  if [ ! -f "$tarball" ]; then
+    log "npm pack three@$THREE_VERSION"
+    (cd "$CACHE" && npm pack --silent "three@$THREE_VERSION" >/dev/null)
+  fi
+  got="$(openssl dgst -sha512 -binary "$tarball" | base64 -w0)"
+  [ "$got" = "$THREE_SHA512" ] || { log "three-$THREE_VERSION.tgz sha512 mismatch"; rm -f "$tarball"; exit 1; }
+  rm -rf "$VENDOR" && mkdir -p "$VENDOR"
+  tar -xzf "$tarball" -C "$VENDOR" --strip-components=1 package/LICENSE package/build/three.module.js \
+    package/build/three.core.js package/examples/jsm/controls/OrbitControls.js
+  echo "$THREE_VERSION" > "$VENDOR/.version"
+fi
 log "ready: $(ls "$TOOLS" | tr '\n' ' ')"
