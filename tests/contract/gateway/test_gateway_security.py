@@ -142,6 +142,7 @@ def test_every_grpc_method_refuses_no_key_and_another_tenants_key(gateway, chann
     (artifact,) = a.get(f"/v1/{inspection}/artifacts").json()["artifacts"]
     started = a.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}}).json()
     run, op_name = started["run"]["name"], started["operation"]
+    pin = a.post(f"/v1/{inspection}/pins", json={"position_enu": {"x": 1, "y": 2, "z": 3}, "note": "A's pin"}).json()
 
     requests: dict[str, pb_message.Message] = {
         "/bridgeinspect.gateway.v1.BridgeService/CreateBridge": gw.CreateBridgeRequest(
@@ -173,6 +174,13 @@ def test_every_grpc_method_refuses_no_key_and_another_tenants_key(gateway, chann
             inspection=inspection),
         "/bridgeinspect.gateway.v1.ArtifactService/ListArtifacts": gw.ListArtifactsRequest(parent=inspection),
         "/bridgeinspect.gateway.v1.ArtifactService/GetArtifact": gw.GetArtifactRequest(name=artifact["name"]),
+        "/bridgeinspect.gateway.v1.PinService/CreatePin": gw.CreatePinRequest(
+            parent=inspection, pin=gw.Pin(note="pwned", position_enu={"x": 0, "y": 0, "z": 0})),
+        "/bridgeinspect.gateway.v1.PinService/GetPin": gw.GetPinRequest(name=pin["name"]),
+        "/bridgeinspect.gateway.v1.PinService/ListPins": gw.ListPinsRequest(parent=inspection),
+        "/bridgeinspect.gateway.v1.PinService/UpdatePin": gw.UpdatePinRequest(
+            pin=gw.Pin(name=pin["name"], note="pwned")),
+        "/bridgeinspect.gateway.v1.PinService/DeletePin": gw.DeletePinRequest(name=pin["name"], allow_missing=True),
         "/google.longrunning.Operations/ListOperations": lro.ListOperationsRequest(name="operations"),
         "/google.longrunning.Operations/GetOperation": lro.GetOperationRequest(name=op_name),
         "/google.longrunning.Operations/DeleteOperation": lro.DeleteOperationRequest(name=op_name),
@@ -213,6 +221,7 @@ def test_every_grpc_method_refuses_no_key_and_another_tenants_key(gateway, chann
     assert a.get(f"/v1/{inspection}").json()["display_name"] == "Test inspection"
     assert a.get(f"/v1/{pending['name']}").json()["state"] == "UPLOAD_STATE_RECEIVING"
     assert a.get(f"/v1/{artifact['name']}").status_code == 200
+    assert a.get(f"/v1/{pin['name']}").json()["note"] == "A's pin"
     assert a.get(f"/v1/{run}").json()["state"] in ("OPERATION_STATE_PENDING", "OPERATION_STATE_RUNNING")
     assert not [k for k in store_of().list(f"tenants/{tenant_a}/") if "pwned" in k]
     # ...and A itself may watch, list and cancel its own operation.

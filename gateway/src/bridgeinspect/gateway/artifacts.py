@@ -15,7 +15,8 @@ from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
-HIDDEN = ("/uploads/", "/_resource.json", "/staging/")
+# Viewer tiles (hundreds per cloud) are listed through their octree.json, not one by one.
+HIDDEN = ("/uploads/", "/_resource.json", "/staging/", "/viewer-tiles/")
 
 
 def artifact_id(relative_key: str) -> str:

@@ -18,14 +18,15 @@ from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.server import metadata_of
-from bridgeinspect.gateway import artifacts, resources, runs, uploads
+from bridgeinspect.gateway import artifacts, pins, resources, runs, uploads
 from bridgeinspect.gateway.events import EventFeed
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.gateway.v1 import gateway_pb2_grpc as gw_grpc
 
-SERVICE_NAMES = ("BridgeService", "InspectionService", "UploadService", "RunService", "ArtifactService")
+SERVICE_NAMES = ("BridgeService", "InspectionService", "UploadService", "RunService", "ArtifactService",
+                 "PinService")
 
 
 class _Tenanted:
@@ -159,11 +160,33 @@ class ArtifactServicer(_Tenanted, gw_grpc.ArtifactServiceServicer):
         return artifacts.get_artifact(self.gctx, self.tenant(context), request)
 
 
+class PinServicer(_Tenanted, gw_grpc.PinServiceServicer):
+    def CreatePin(self, request: gw.CreatePinRequest, context: grpc.ServicerContext  # noqa: N802
+                  ) -> gw.CreatePinResponse:
+        return pins.create_pin(self.gctx, self.tenant(context), request)
+
+    def GetPin(self, request: gw.GetPinRequest, context: grpc.ServicerContext) -> gw.GetPinResponse:  # noqa: N802
+        return pins.get_pin(self.gctx, self.tenant(context), request)
+
+    def ListPins(self, request: gw.ListPinsRequest, context: grpc.ServicerContext  # noqa: N802
+                 ) -> gw.ListPinsResponse:
+        return pins.list_pins(self.gctx, self.tenant(context), request)
+
+    def UpdatePin(self, request: gw.UpdatePinRequest, context: grpc.ServicerContext  # noqa: N802
+                  ) -> gw.UpdatePinResponse:
+        return pins.update_pin(self.gctx, self.tenant(context), request)
+
+    def DeletePin(self, request: gw.DeletePinRequest, context: grpc.ServicerContext  # noqa: N802
+                  ) -> gw.DeletePinResponse:
+        return pins.delete_pin(self.gctx, self.tenant(context), request)
+
+
 def add_gateway_services(server: grpc.Server, gctx: GatewayContext, ops: OperationManager) -> tuple[str, ...]:
-    """Register the five gateway services; returns their full names."""
+    """Register the six gateway services; returns their full names."""
     gw_grpc.add_BridgeServiceServicer_to_server(BridgeServicer(gctx), server)
     gw_grpc.add_InspectionServiceServicer_to_server(InspectionServicer(gctx), server)
     gw_grpc.add_UploadServiceServicer_to_server(UploadServicer(gctx), server)
     gw_grpc.add_RunServiceServicer_to_server(RunServicer(gctx, ops), server)
     gw_grpc.add_ArtifactServiceServicer_to_server(ArtifactServicer(gctx), server)
+    gw_grpc.add_PinServiceServicer_to_server(PinServicer(gctx), server)
     return tuple(gw.DESCRIPTOR.services_by_name[n].full_name for n in SERVICE_NAMES)

@@ -20,6 +20,7 @@ import grpc
 from fastapi import Body, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from bridgeinspect.core.errors import HTTP_STATUS, FieldViolation, ServiceError, invalid_argument
@@ -27,9 +28,12 @@ from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.gateway.http_routes import add_resource_routes
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import SERVICE, api_key_of, unauthenticated
+from bridgeinspect.gateway.viewer import Viewer
+from bridgeinspect.gateway.viewer_routes import viewer_routers
 
 log = logging.getLogger(__name__)
-VIEWER = Path(__file__).resolve().parent / "static" / "viewer.html"
+STATIC = Path(__file__).resolve().parent / "static"
+VIEWER = STATIC / "viewer.html"
 PROBLEM = "application/problem+json"
 REQUEST_ID = re.compile(r"^[A-Za-z0-9._-]{8,64}$")
 # JSON bodies are small documents; chunk bodies (PUT .../chunks/{i}) are streamed and bounded by the upload.
@@ -131,4 +135,8 @@ def create_app(gctx: GatewayContext, ops: OperationManager) -> FastAPI:
                                           str(body.get("display_name", ""))[:200])
 
     add_resource_routes(app, gctx, ops)
+    for router in viewer_routers(Viewer(gctx, ops)):
+        app.include_router(router)
+    # The viewer's modules and its vendored libraries (deploy/local/setup.sh): code only, no tenant data.
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
     return app

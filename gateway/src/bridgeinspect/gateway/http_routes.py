@@ -23,7 +23,7 @@ from google.protobuf import message as pb_message
 
 from bridgeinspect.core.errors import ServiceError, bad_field
 from bridgeinspect.core.operations import OperationManager
-from bridgeinspect.gateway import artifacts, resources, runs, uploads
+from bridgeinspect.gateway import artifacts, pins, resources, runs, uploads
 from bridgeinspect.gateway.events import EventFeed
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
@@ -77,7 +77,7 @@ def add_resource_routes(app: FastAPI, gctx: GatewayContext, ops: OperationManage
     """Mount the bridge, inspection, upload, run, event and artifact routers on `app`."""
     app.state.gateway = gctx
     for router in (_bridges(gctx), _inspections(gctx), _uploads(gctx), _runs(gctx, ops), _events(gctx),
-                   _artifacts(gctx)):
+                   _artifacts(gctx), _pins(gctx)):
         app.include_router(router)
 
 
@@ -311,3 +311,42 @@ def _artifacts(gctx: GatewayContext) -> APIRouter:
 
     return r
 
+
+
+def _pins(gctx: GatewayContext) -> APIRouter:
+    r = APIRouter(prefix=INSPECTION + "/pins", tags=["pins"])
+
+    @r.post("", status_code=201)
+    def create_pin(t: Tenant, tenant: str, bridge: str, inspection: str, body: dict[str, Any] = Body(...),
+                   pin_id: str = "", request_id: str = "", validate_only: bool = False) -> dict[str, Any]:
+        req = gw.CreatePinRequest(parent=insp_name(tenant, bridge, inspection), pin=parse(body, gw.Pin, "pin"),
+                                  pin_id=pin_id, request_id=request_id, validate_only=validate_only)
+        return to_json(pins.create_pin(gctx, t, req).pin)
+
+    @r.get("")
+    def list_pins(t: Tenant, tenant: str, bridge: str, inspection: str, page_size: PageSize = 0,
+                  page_token: str = "") -> dict[str, Any]:
+        return to_json(pins.list_pins(gctx, t, gw.ListPinsRequest(
+            parent=insp_name(tenant, bridge, inspection), page_size=clamp_page(page_size), page_token=page_token)))
+
+    @r.get("/{pin}")
+    def get_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str) -> dict[str, Any]:
+        name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+        return to_json(pins.get_pin(gctx, t, gw.GetPinRequest(name=name)).pin)
+
+    @r.patch("/{pin}")
+    def update_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str, body: dict[str, Any] = Body(...),
+                   update_mask: str = "", validate_only: bool = False) -> dict[str, Any]:
+        msg = parse(body, gw.Pin, "pin")
+        msg.name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+        return to_json(pins.update_pin(gctx, t, gw.UpdatePinRequest(pin=msg, update_mask=mask(update_mask),
+                                                                    validate_only=validate_only)).pin)
+
+    @r.delete("/{pin}", status_code=204)
+    def delete_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str, etag: str = "",
+                   allow_missing: bool = False) -> Response:
+        name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+        pins.delete_pin(gctx, t, gw.DeletePinRequest(name=name, etag=etag, allow_missing=allow_missing))
+        return Response(status_code=204)
+
+    return r

@@ -166,7 +166,7 @@ def _apply_mask(target: pb_message.Message, source: pb_message.Message, paths: l
 
 # -- bridges --------------------------------------------------------------------------------------------------
 BRIDGE_MUTABLE = {"display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code",
-                  "structure_type", "span_count", "year_built", "geometry", "labels"}
+                  "structure_type", "span_count", "year_built", "geometry", "labels", "units"}
 
 
 def get_bridge_doc(ctx: GatewayContext, tenant: str, name: str) -> gw.Bridge:

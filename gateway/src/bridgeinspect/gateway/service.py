@@ -25,13 +25,14 @@ from bridgeinspect.gateway.pipeline import PipelineRunner
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.settings import GatewaySettings
 from bridgeinspect.gateway.tenancy import SERVICE, Tenancy
+from bridgeinspect.gateway.tiles import TileBuilder
 from bridgeinspect.gateway.uploads import UploadSweeper
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 log = logging.getLogger(__name__)
 GRPC_SERVICES = tuple(gw.DESCRIPTOR.services_by_name[n].full_name
                       for n in ("BridgeService", "InspectionService", "UploadService", "RunService",
-                                "ArtifactService"))
+                                "ArtifactService", "PinService"))
 
 
 class Channels:
@@ -79,6 +80,9 @@ def register(server: grpc.Server, runtime: Runtime) -> None:
     channels = Channels(gctx.settings)
     runtime.operations.register(OperationSpec(gw.CreateRunRequest, gw.Run, gw.RunMetadata,
                                               PipelineRunner(gctx, channels), resumable=True))
+    # The viewer's tile builds (BuildCloudTilesRequest): rerunning one from the start is safe.
+    runtime.operations.register(OperationSpec(gw.BuildCloudTilesRequest, gw.CloudTiles, gw.BuildCloudTilesMetadata,
+                                              TileBuilder(), resumable=True))
     add_gateway_services(server, gctx, runtime.operations)
 
 

@@ -76,6 +76,13 @@ class EventKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     EVENT_KIND_ARTIFACT: _ClassVar[EventKind]
     EVENT_KIND_UPLOAD: _ClassVar[EventKind]
     EVENT_KIND_RUN: _ClassVar[EventKind]
+
+class MeasurementKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    MEASUREMENT_KIND_UNSPECIFIED: _ClassVar[MeasurementKind]
+    MEASUREMENT_KIND_DISTANCE: _ClassVar[MeasurementKind]
+    MEASUREMENT_KIND_POLYLINE: _ClassVar[MeasurementKind]
+    MEASUREMENT_KIND_AREA: _ClassVar[MeasurementKind]
 INSPECTION_STATE_UNSPECIFIED: InspectionState
 INSPECTION_STATE_OPEN: InspectionState
 INSPECTION_STATE_PROCESSING: InspectionState
@@ -112,9 +119,13 @@ EVENT_KIND_OPERATION: EventKind
 EVENT_KIND_ARTIFACT: EventKind
 EVENT_KIND_UPLOAD: EventKind
 EVENT_KIND_RUN: EventKind
+MEASUREMENT_KIND_UNSPECIFIED: MeasurementKind
+MEASUREMENT_KIND_DISTANCE: MeasurementKind
+MEASUREMENT_KIND_POLYLINE: MeasurementKind
+MEASUREMENT_KIND_AREA: MeasurementKind
 
 class Bridge(_message.Message):
-    __slots__ = ("name", "display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code", "structure_type", "span_count", "year_built", "geometry", "synthetic_twin", "labels", "inspection_count", "create_time", "update_time", "etag")
+    __slots__ = ("name", "display_name", "description", "structure_number", "road_name", "jurisdiction", "bridge_code", "structure_type", "span_count", "year_built", "geometry", "synthetic_twin", "labels", "inspection_count", "create_time", "update_time", "etag", "units")
     class LabelsEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -139,6 +150,7 @@ class Bridge(_message.Message):
     CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
     UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
     ETAG_FIELD_NUMBER: _ClassVar[int]
+    UNITS_FIELD_NUMBER: _ClassVar[int]
     name: str
     display_name: str
     description: str
@@ -156,7 +168,8 @@ class Bridge(_message.Message):
     create_time: _timestamp_pb2.Timestamp
     update_time: _timestamp_pb2.Timestamp
     etag: str
-    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., structure_number: _Optional[str] = ..., road_name: _Optional[str] = ..., jurisdiction: _Optional[str] = ..., bridge_code: _Optional[str] = ..., structure_type: _Optional[str] = ..., span_count: _Optional[int] = ..., year_built: _Optional[int] = ..., geometry: _Optional[_Union[_domain_pb2.BridgeGeometry, _Mapping]] = ..., synthetic_twin: _Optional[_Union[_quality_sim_pb2.TwinSpec, _Mapping]] = ..., labels: _Optional[_Mapping[str, str]] = ..., inspection_count: _Optional[int] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ...) -> None: ...
+    units: _reporter_pb2.UnitSystem
+    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., structure_number: _Optional[str] = ..., road_name: _Optional[str] = ..., jurisdiction: _Optional[str] = ..., bridge_code: _Optional[str] = ..., structure_type: _Optional[str] = ..., span_count: _Optional[int] = ..., year_built: _Optional[int] = ..., geometry: _Optional[_Union[_domain_pb2.BridgeGeometry, _Mapping]] = ..., synthetic_twin: _Optional[_Union[_quality_sim_pb2.TwinSpec, _Mapping]] = ..., labels: _Optional[_Mapping[str, str]] = ..., inspection_count: _Optional[int] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ..., units: _Optional[_Union[_reporter_pb2.UnitSystem, str]] = ...) -> None: ...
 
 class CreateBridgeRequest(_message.Message):
     __slots__ = ("parent", "bridge", "bridge_id", "request_id", "validate_only")
@@ -807,3 +820,174 @@ class GetArtifactResponse(_message.Message):
     download_url: str
     download_url_expire_time: _timestamp_pb2.Timestamp
     def __init__(self, artifact: _Optional[_Union[Artifact, _Mapping]] = ..., download_url: _Optional[str] = ..., download_url_expire_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ...) -> None: ...
+
+class PinMeasurement(_message.Message):
+    __slots__ = ("kind", "points_enu", "value")
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    POINTS_ENU_FIELD_NUMBER: _ClassVar[int]
+    VALUE_FIELD_NUMBER: _ClassVar[int]
+    kind: MeasurementKind
+    points_enu: _containers.RepeatedCompositeFieldContainer[_common_pb2.Vector3]
+    value: float
+    def __init__(self, kind: _Optional[_Union[MeasurementKind, str]] = ..., points_enu: _Optional[_Iterable[_Union[_common_pb2.Vector3, _Mapping]]] = ..., value: _Optional[float] = ...) -> None: ...
+
+class Pin(_message.Message):
+    __slots__ = ("name", "display_name", "position_enu", "position_wgs84", "image_id", "image_x_px", "image_y_px", "object_class", "condition_state", "note", "inspector", "properties", "finding_ref", "element_id", "measurement", "create_time", "update_time", "etag")
+    class PropertiesEntry(_message.Message):
+        __slots__ = ("key", "value")
+        KEY_FIELD_NUMBER: _ClassVar[int]
+        VALUE_FIELD_NUMBER: _ClassVar[int]
+        key: str
+        value: str
+        def __init__(self, key: _Optional[str] = ..., value: _Optional[str] = ...) -> None: ...
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    DISPLAY_NAME_FIELD_NUMBER: _ClassVar[int]
+    POSITION_ENU_FIELD_NUMBER: _ClassVar[int]
+    POSITION_WGS84_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_ID_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_X_PX_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_Y_PX_FIELD_NUMBER: _ClassVar[int]
+    OBJECT_CLASS_FIELD_NUMBER: _ClassVar[int]
+    CONDITION_STATE_FIELD_NUMBER: _ClassVar[int]
+    NOTE_FIELD_NUMBER: _ClassVar[int]
+    INSPECTOR_FIELD_NUMBER: _ClassVar[int]
+    PROPERTIES_FIELD_NUMBER: _ClassVar[int]
+    FINDING_REF_FIELD_NUMBER: _ClassVar[int]
+    ELEMENT_ID_FIELD_NUMBER: _ClassVar[int]
+    MEASUREMENT_FIELD_NUMBER: _ClassVar[int]
+    CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
+    UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
+    ETAG_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    display_name: str
+    position_enu: _common_pb2.Vector3
+    position_wgs84: _common_pb2.GeoPoint
+    image_id: str
+    image_x_px: float
+    image_y_px: float
+    object_class: _common_pb2.ObjectClass
+    condition_state: int
+    note: str
+    inspector: str
+    properties: _containers.ScalarMap[str, str]
+    finding_ref: str
+    element_id: str
+    measurement: PinMeasurement
+    create_time: _timestamp_pb2.Timestamp
+    update_time: _timestamp_pb2.Timestamp
+    etag: str
+    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., position_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., position_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., image_id: _Optional[str] = ..., image_x_px: _Optional[float] = ..., image_y_px: _Optional[float] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., condition_state: _Optional[int] = ..., note: _Optional[str] = ..., inspector: _Optional[str] = ..., properties: _Optional[_Mapping[str, str]] = ..., finding_ref: _Optional[str] = ..., element_id: _Optional[str] = ..., measurement: _Optional[_Union[PinMeasurement, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ...) -> None: ...
+
+class CreatePinRequest(_message.Message):
+    __slots__ = ("parent", "pin", "pin_id", "request_id", "validate_only")
+    PARENT_FIELD_NUMBER: _ClassVar[int]
+    PIN_FIELD_NUMBER: _ClassVar[int]
+    PIN_ID_FIELD_NUMBER: _ClassVar[int]
+    REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
+    VALIDATE_ONLY_FIELD_NUMBER: _ClassVar[int]
+    parent: str
+    pin: Pin
+    pin_id: str
+    request_id: str
+    validate_only: bool
+    def __init__(self, parent: _Optional[str] = ..., pin: _Optional[_Union[Pin, _Mapping]] = ..., pin_id: _Optional[str] = ..., request_id: _Optional[str] = ..., validate_only: _Optional[bool] = ...) -> None: ...
+
+class CreatePinResponse(_message.Message):
+    __slots__ = ("pin",)
+    PIN_FIELD_NUMBER: _ClassVar[int]
+    pin: Pin
+    def __init__(self, pin: _Optional[_Union[Pin, _Mapping]] = ...) -> None: ...
+
+class GetPinRequest(_message.Message):
+    __slots__ = ("name",)
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    def __init__(self, name: _Optional[str] = ...) -> None: ...
+
+class GetPinResponse(_message.Message):
+    __slots__ = ("pin",)
+    PIN_FIELD_NUMBER: _ClassVar[int]
+    pin: Pin
+    def __init__(self, pin: _Optional[_Union[Pin, _Mapping]] = ...) -> None: ...
+
+class ListPinsRequest(_message.Message):
+    __slots__ = ("parent", "page_size", "page_token")
+    PARENT_FIELD_NUMBER: _ClassVar[int]
+    PAGE_SIZE_FIELD_NUMBER: _ClassVar[int]
+    PAGE_TOKEN_FIELD_NUMBER: _ClassVar[int]
+    parent: str
+    page_size: int
+    page_token: str
+    def __init__(self, parent: _Optional[str] = ..., page_size: _Optional[int] = ..., page_token: _Optional[str] = ...) -> None: ...
+
+class ListPinsResponse(_message.Message):
+    __slots__ = ("pins", "next_page_token", "total_size")
+    PINS_FIELD_NUMBER: _ClassVar[int]
+    NEXT_PAGE_TOKEN_FIELD_NUMBER: _ClassVar[int]
+    TOTAL_SIZE_FIELD_NUMBER: _ClassVar[int]
+    pins: _containers.RepeatedCompositeFieldContainer[Pin]
+    next_page_token: str
+    total_size: int
+    def __init__(self, pins: _Optional[_Iterable[_Union[Pin, _Mapping]]] = ..., next_page_token: _Optional[str] = ..., total_size: _Optional[int] = ...) -> None: ...
+
+class UpdatePinRequest(_message.Message):
+    __slots__ = ("pin", "update_mask", "validate_only")
+    PIN_FIELD_NUMBER: _ClassVar[int]
+    UPDATE_MASK_FIELD_NUMBER: _ClassVar[int]
+    VALIDATE_ONLY_FIELD_NUMBER: _ClassVar[int]
+    pin: Pin
+    update_mask: _field_mask_pb2.FieldMask
+    validate_only: bool
+    def __init__(self, pin: _Optional[_Union[Pin, _Mapping]] = ..., update_mask: _Optional[_Union[_field_mask_pb2.FieldMask, _Mapping]] = ..., validate_only: _Optional[bool] = ...) -> None: ...
+
+class UpdatePinResponse(_message.Message):
+    __slots__ = ("pin",)
+    PIN_FIELD_NUMBER: _ClassVar[int]
+    pin: Pin
+    def __init__(self, pin: _Optional[_Union[Pin, _Mapping]] = ...) -> None: ...
+
+class DeletePinRequest(_message.Message):
+    __slots__ = ("name", "etag", "allow_missing")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    ETAG_FIELD_NUMBER: _ClassVar[int]
+    ALLOW_MISSING_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    etag: str
+    allow_missing: bool
+    def __init__(self, name: _Optional[str] = ..., etag: _Optional[str] = ..., allow_missing: _Optional[bool] = ...) -> None: ...
+
+class DeletePinResponse(_message.Message):
+    __slots__ = ()
+    def __init__(self) -> None: ...
+
+class BuildCloudTilesRequest(_message.Message):
+    __slots__ = ("inspection", "cloud")
+    INSPECTION_FIELD_NUMBER: _ClassVar[int]
+    CLOUD_FIELD_NUMBER: _ClassVar[int]
+    inspection: str
+    cloud: _common_pb2.ArtifactRef
+    def __init__(self, inspection: _Optional[str] = ..., cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
+
+class CloudTiles(_message.Message):
+    __slots__ = ("octree", "point_count", "node_count", "depth", "build_duration")
+    OCTREE_FIELD_NUMBER: _ClassVar[int]
+    POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
+    NODE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    DEPTH_FIELD_NUMBER: _ClassVar[int]
+    BUILD_DURATION_FIELD_NUMBER: _ClassVar[int]
+    octree: _common_pb2.ArtifactRef
+    point_count: int
+    node_count: int
+    depth: int
+    build_duration: _duration_pb2.Duration
+    def __init__(self, octree: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., point_count: _Optional[int] = ..., node_count: _Optional[int] = ..., depth: _Optional[int] = ..., build_duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ...) -> None: ...
+
+class BuildCloudTilesMetadata(_message.Message):
+    __slots__ = ("info", "points_read", "nodes_written")
+    INFO_FIELD_NUMBER: _ClassVar[int]
+    POINTS_READ_FIELD_NUMBER: _ClassVar[int]
+    NODES_WRITTEN_FIELD_NUMBER: _ClassVar[int]
+    info: _common_pb2.OperationInfo
+    points_read: int
+    nodes_written: int
+    def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., points_read: _Optional[int] = ..., nodes_written: _Optional[int] = ...) -> None: ...

@@ -1124,3 +1124,261 @@ class ArtifactService:
             timeout,
             metadata,
             _registered_method=True)
+
+
+class PinServiceStub:
+    """Inspector pins of an inspection (seed 002, "Web-Based Viewer and Report", Fig. 8b): a point on the cloud or on
+    a photo with a class, a condition state, a note and optionally a measurement, placed in the web viewer and
+    carried into the report (BuildReportRequest.pins, as bridgeinspect.reporter.v1.Pin). AIP-131..135.
+    """
+
+    def __init__(self, channel):
+        """Constructor.
+
+        Args:
+            channel: A grpc.Channel.
+        """
+        self.CreatePin = channel.unary_unary(
+                '/bridgeinspect.gateway.v1.PinService/CreatePin',
+                request_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinRequest.SerializeToString,
+                response_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinResponse.FromString,
+                _registered_method=True)
+        self.GetPin = channel.unary_unary(
+                '/bridgeinspect.gateway.v1.PinService/GetPin',
+                request_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinRequest.SerializeToString,
+                response_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinResponse.FromString,
+                _registered_method=True)
+        self.ListPins = channel.unary_unary(
+                '/bridgeinspect.gateway.v1.PinService/ListPins',
+                request_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsRequest.SerializeToString,
+                response_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsResponse.FromString,
+                _registered_method=True)
+        self.UpdatePin = channel.unary_unary(
+                '/bridgeinspect.gateway.v1.PinService/UpdatePin',
+                request_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinRequest.SerializeToString,
+                response_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinResponse.FromString,
+                _registered_method=True)
+        self.DeletePin = channel.unary_unary(
+                '/bridgeinspect.gateway.v1.PinService/DeletePin',
+                request_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinRequest.SerializeToString,
+                response_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinResponse.FromString,
+                _registered_method=True)
+
+
+class PinServiceServicer:
+    """Inspector pins of an inspection (seed 002, "Web-Based Viewer and Report", Fig. 8b): a point on the cloud or on
+    a photo with a class, a condition state, a note and optionally a measurement, placed in the web viewer and
+    carried into the report (BuildReportRequest.pins, as bridgeinspect.reporter.v1.Pin). AIP-131..135.
+    """
+
+    def CreatePin(self, request, context):
+        """Creates a pin. FAILED_PRECONDITION "INSPECTION_ARCHIVED" on an archived inspection.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def GetPin(self, request, context):
+        """Gets a pin.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def ListPins(self, request, context):
+        """Lists an inspection's pins in name order.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def UpdatePin(self, request, context):
+        """Updates a pin's fields named in the update mask.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def DeletePin(self, request, context):
+        """Deletes a pin.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+
+def add_PinServiceServicer_to_server(servicer, server):
+    rpc_method_handlers = {
+            'CreatePin': grpc.unary_unary_rpc_method_handler(
+                    servicer.CreatePin,
+                    request_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinRequest.FromString,
+                    response_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinResponse.SerializeToString,
+            ),
+            'GetPin': grpc.unary_unary_rpc_method_handler(
+                    servicer.GetPin,
+                    request_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinRequest.FromString,
+                    response_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinResponse.SerializeToString,
+            ),
+            'ListPins': grpc.unary_unary_rpc_method_handler(
+                    servicer.ListPins,
+                    request_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsRequest.FromString,
+                    response_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsResponse.SerializeToString,
+            ),
+            'UpdatePin': grpc.unary_unary_rpc_method_handler(
+                    servicer.UpdatePin,
+                    request_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinRequest.FromString,
+                    response_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinResponse.SerializeToString,
+            ),
+            'DeletePin': grpc.unary_unary_rpc_method_handler(
+                    servicer.DeletePin,
+                    request_deserializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinRequest.FromString,
+                    response_serializer=bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinResponse.SerializeToString,
+            ),
+    }
+    generic_handler = grpc.method_handlers_generic_handler(
+            'bridgeinspect.gateway.v1.PinService', rpc_method_handlers)
+    server.add_generic_rpc_handlers((generic_handler,))
+    server.add_registered_method_handlers('bridgeinspect.gateway.v1.PinService', rpc_method_handlers)
+
+
+ # This class is part of an EXPERIMENTAL API.
+class PinService:
+    """Inspector pins of an inspection (seed 002, "Web-Based Viewer and Report", Fig. 8b): a point on the cloud or on
+    a photo with a class, a condition state, a note and optionally a measurement, placed in the web viewer and
+    carried into the report (BuildReportRequest.pins, as bridgeinspect.reporter.v1.Pin). AIP-131..135.
+    """
+
+    @staticmethod
+    def CreatePin(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.gateway.v1.PinService/CreatePin',
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinRequest.SerializeToString,
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.CreatePinResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def GetPin(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.gateway.v1.PinService/GetPin',
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinRequest.SerializeToString,
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.GetPinResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def ListPins(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.gateway.v1.PinService/ListPins',
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsRequest.SerializeToString,
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.ListPinsResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def UpdatePin(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.gateway.v1.PinService/UpdatePin',
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinRequest.SerializeToString,
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.UpdatePinResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def DeletePin(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.gateway.v1.PinService/DeletePin',
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinRequest.SerializeToString,
+            bridgeinspect_dot_gateway_dot_v1_dot_gateway__pb2.DeletePinResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
