@@ -80,11 +80,12 @@ def fit_plane(points: Vec) -> tuple[Vec, Vec, float] | None:
 
 
 def pick_points(points: Vec, ray: Ray, *, r0: float, slope: float, depth_window_m: float | None = None,
-                t_min: float = 0.0) -> Pick | None:
+                t_min: float = 0.0, refine: bool = True) -> Pick | None:
     """The first surface the pick volume meets in `points` ((n, 3) metres); None when it meets none.
 
     The front surface is every point in the volume within `depth_window_m` behind the first hit (default:
     twice the pick radius there, at least 5 mm, enough for a surface tilted 60 degrees to the ray).
+    `refine=False` returns the paper's first hit.
     """
     if len(points) == 0:
         return None
@@ -97,7 +98,7 @@ def pick_points(points: Vec, ray: Ray, *, r0: float, slope: float, depth_window_
     window = depth_window_m if depth_window_m is not None else max(2.0 * float(radius_at(t_first, r0, slope)),
                                                                    0.005)
     front = points[inside][ti <= t_first + window]
-    plane = fit_plane(front)
+    plane = fit_plane(front) if refine else None
     if plane is not None:
         c, n, _ = plane
         denom = float(n @ ray.direction)
