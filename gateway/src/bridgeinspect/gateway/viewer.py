@@ -12,11 +12,12 @@ from typing import Any
 
 import grpc
 import numpy as np
+from google.protobuf import json_format
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.operations import OperationManager
-from bridgeinspect.gateway import cameras, plyio, records, scene
+from bridgeinspect.gateway import cameras, pins, plyio, records, scene
 from bridgeinspect.gateway.artifacts import relative_key
 from bridgeinspect.gateway.inventory import Inventory, inspection_frame, inventory, read_json
 from bridgeinspect.gateway.picking import Pick, Ray, ray_triangles
@@ -24,6 +25,7 @@ from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
 from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.tiles import TileReader, start_build
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.reporter.v1 import reporter_pb2
 
 MESH_ROLES = ("mesh", "twin_mesh_ply", "evaluation_elements_mesh",
               *(f"quality_{m}_ply" for m in scene.QUALITY_METRICS))
@@ -65,7 +67,8 @@ class Viewer:
         doc = scene.manifest(opened.inv)
         bridge_name = opened.inspection.name.rsplit("/inspections/", 1)[0]
         bridge = records.load(self.gctx.store, gw.Bridge, bridge_name)
-        doc["units"] = "us_customary" if bridge is not None and bridge.units == 2 else "metric"
+        doc["units"] = "us_customary" if bridge is not None and bridge.units == reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY \
+            else "metric"
         doc["elements"] = scene.twin_elements(self.gctx, opened.inv)
         frame = inspection_frame(self.gctx, opened.inspection, opened.inv)
         doc["georeference"] = None if frame is None else {"latitude_deg": frame.latitude_deg,
@@ -93,6 +96,14 @@ class Viewer:
             out["document"] = read_json(self.gctx, next((r for r in refs if r.key.endswith(".json")), None))
         out["artifacts"] = [{"artifact": scene.rel(opened.inspection.name, r), "role": r.role} for r in refs]
         return out
+
+    def report_pins(self, tenant: str, name: str) -> dict[str, Any]:
+        """The inspection's pins exactly as BuildReportRequest.pins carries them (bridgeinspect.reporter.v1.Pin)."""
+        opened = self.open(tenant, name)
+        bridge = records.load(self.gctx.store, gw.Bridge, opened.inspection.name.rsplit("/inspections/", 1)[0])
+        us = bridge is not None and bridge.units == reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY
+        return {"pins": [json_format.MessageToDict(p, preserving_proto_field_name=True)
+                         for p in pins.report_pins(self.gctx, opened.inspection.name, us_customary=us)]}
 
     def mesh(self, tenant: str, name: str, artifact: str) -> bytes:
         opened = self.open(tenant, name)

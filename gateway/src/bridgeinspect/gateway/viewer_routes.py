@@ -34,6 +34,11 @@ def viewer_routers(v: Viewer) -> list[APIRouter]:
     def get_layer(t: Tenant, tenant: str, bridge: str, inspection: str, layer: str) -> dict[str, Any]:
         return v.layer(t, insp_name(tenant, bridge, inspection), layer)
 
+    @r.get("/report-pins")
+    def report_pins(t: Tenant, tenant: str, bridge: str, inspection: str) -> dict[str, Any]:
+        """The pins as the reporter receives them (BuildReportRequest.pins)."""
+        return v.report_pins(t, insp_name(tenant, bridge, inspection))
+
     @r.get("/meshes/{artifact}")
     def get_mesh(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str) -> Response:
         data = v.mesh(t, insp_name(tenant, bridge, inspection), artifact)
