@@ -71,6 +71,10 @@ def test_cylinder_pick_lands_on_the_clicked_ray_not_on_the_nearest_sample() -> N
     hit = picking.pick_points(tilted, picking.Ray.of([0.1, 0.05, 3.0], [0, 0, -1]), r0=0.0, slope=0.02)
     assert hit is not None and abs(hit.position[2] - 1.05) < 1e-9
     assert picking.pick_points(pts, picking.Ray.of([5, 5, 3], [0, 0, -1]), r0=0.01, slope=0) is None
+    # One point in the volume: no plane, so the depth of that point on the clicked ray.
+    lone = picking.pick_points(plane[:1] + [0.004, 0, 0], picking.Ray.of(plane[0] + [0, 0, 2], [0, 0, -1]),
+                               r0=0.01, slope=0.0)
+    assert lone is not None and lone.method == "ray_depth" and np.allclose(lone.position, plane[0])
 
 
 def test_ray_triangles_finds_the_nearest_face() -> None:

@@ -51,8 +51,10 @@ def _shot(page, name: str) -> Path:
     return path
 
 
-def _bolt_pair(demo: Demo) -> tuple[dict, dict, np.ndarray, np.ndarray]:
-    """Two adjacent present bolts of one connection, both well sampled in the cloud, and their head tops."""
+def _bolt_pair(demo: Demo) -> tuple[dict, dict, np.ndarray, np.ndarray, np.ndarray]:
+    """Two adjacent present bolts of one connection, both well sampled in the cloud; the points on their axes
+    where the cloud's outermost bolt surface is (the end the capture saw: head or threaded end), and the side
+    it was seen from (the sampled points' mean normal)."""
     truth = demo.artifact_json("twin_ground_truth")
     arts = demo.client.get(f"/v1/{demo.inspection}/artifacts", params={"page_size": 1000}).json()["artifacts"]
     cloud = next(a for a in arts if a["role"] == "sampled_cloud")
@@ -61,6 +63,7 @@ def _bolt_pair(demo: Demo) -> tuple[dict, dict, np.ndarray, np.ndarray]:
     data = httpx.get(demo.client.get(f"/v1/{cloud['name']}").json()["download_url"], timeout=120).content
     v = read_ply(data)["vertex"]
     pts, bolt_ids = np.column_stack([v["x"], v["y"], v["z"]]).astype(float), np.asarray(v["bolt_id"])
+    normals = np.column_stack([v["nx"], v["ny"], v["nz"]]).astype(float)
     counts = np.bincount(bolt_ids[bolt_ids >= 0])
     bolts = [b for b in truth["bolts"] if b["present"] and b["id"] < len(counts) and counts[b["id"]] >= 40]
     best = None
@@ -72,12 +75,14 @@ def _bolt_pair(demo: Demo) -> tuple[dict, dict, np.ndarray, np.ndarray]:
                     best = (d, a, b)
     assert best is not None, "no two sampled bolts in one connection"
     _, a, b = best
+    axis = np.asarray(a["axis"], float)
+    side = np.sign(normals[bolt_ids == a["id"]].mean(axis=0) @ axis) or 1.0
     tops = []
     for bolt in (a, b):
-        axis, centre = np.asarray(bolt["axis"], float), np.asarray(bolt["centre"], float)
-        mine = pts[bolt_ids == bolt["id"]]
-        tops.append(centre + axis * float(np.max((mine - centre) @ axis)))  # the head's top face
-    return a, b, tops[0], tops[1]
+        centre = np.asarray(bolt["centre"], float)
+        along = (pts[bolt_ids == bolt["id"]] - centre) @ axis
+        tops.append(centre + axis * float(along.max() if side > 0 else along.min()))
+    return a, b, tops[0], tops[1], side * axis
 
 
 def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
@@ -107,10 +112,9 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         page.select_option("#colour", "element")
 
         # Click the cloud at a bolt of the twin: the photos that see it, best first, with its projection.
-        a, b, top_a, top_b = _bolt_pair(demo)
-        axis = np.asarray(a["axis"], float)
+        a, b, top_a, top_b, facing = _bolt_pair(demo)
         mid = (top_a + top_b) / 2
-        page.evaluate(f"window.bi.view.lookAt({mid.tolist()}, {(mid + axis * 0.6 + [0.0, 0.0, 0.05]).tolist()})")
+        page.evaluate(f"window.bi.view.lookAt({mid.tolist()}, {(mid + facing * 0.6 + [0.0, 0.0, 0.05]).tolist()})")
         page.wait_for_timeout(2500)
         x, y = page.evaluate(f"window.bi.view.project({top_a.tolist()})")
         page.mouse.click(x, y)
@@ -125,10 +129,14 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         page.click("#photo-next")
         page.wait_for_timeout(800)
         page.evaluate("window.bi.showTab('3d')")
+        page.wait_for_timeout(1500)  # the canvas is laid out again before anything is projected
 
-        # Measure the bolt pitch on the cloud: two clicks at the bolts' heads.
+        # Measure the bolt pitch on the cloud: two clicks at the bolts' ends, 0.4 m away (a click lands on whole
+        # CSS pixels, 0.3 mm here).
         page.evaluate("window.bi.setMode('measure')")
-        page.fill("#pick-radius", "8")
+        page.fill("#pick-radius", "24")  # 12 mm at 0.4 m: the sampled end faces are sparse near their axes
+        page.evaluate(f"window.bi.view.lookAt({mid.tolist()}, {(mid + facing * 0.4 + [0.0, 0.0, 0.03]).tolist()})")
+        page.wait_for_timeout(1500)
         for top in (top_a, top_b):
             x, y = page.evaluate(f"window.bi.view.project({top.tolist()})")
             page.mouse.click(x, y)

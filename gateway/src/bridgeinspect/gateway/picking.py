@@ -8,7 +8,8 @@ point inside the volume, so a pick can be off by the cloud's spacing, and more w
 noisy. Here the points of the front surface near that first hit (within a depth window) get a least-squares
 plane, and the ray is intersected with it: the picked position lies on the clicked ray itself, with the depth
 of the local surface, so its error no longer depends on the point spacing. Where the neighbourhood has no
-plane (fewer than 3 points, or a line), the first hit is returned as the paper does.
+plane (fewer than 3 points, or a line, or a plane seen edge-on), the position is still taken on the ray, at the
+first hit's depth ("ray_depth"); `refine=False` returns the paper's first-hit point itself.
 """
 
 from __future__ import annotations
@@ -108,7 +109,9 @@ def pick_points(points: Vec, ray: Ray, *, r0: float, slope: float, depth_window_
             if t_first - window <= t_hit <= t_first + window:
                 normal = -n if denom > 0 else n
                 return Pick(ray.at(t_hit), normal, t_hit, len(front), "plane")
-    return Pick(points[inside][first], None, t_first, len(front), "first_hit")
+    if not refine:
+        return Pick(points[inside][first], None, t_first, len(front), "first_hit")
+    return Pick(ray.at(t_first), None, t_first, len(front), "ray_depth")
 
 
 def ray_triangles(ray: Ray, v0: Vec, v1: Vec, v2: Vec, *, chunk: int = 262_144) -> tuple[float, int] | None:

@@ -6,6 +6,7 @@ another tenant's inspection (or an artifact outside it) is NOT_FOUND before anyt
 from __future__ import annotations
 
 import threading
+import time
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
@@ -31,6 +32,7 @@ MESH_ROLES = ("mesh", "twin_mesh_ply", "evaluation_elements_mesh",
               *(f"quality_{m}_ply" for m in scene.QUALITY_METRICS))
 SURFACE_ROLES = ("mesh", "twin_mesh_ply")  # what a photo ray is intersected with, in this order
 VISIBILITY_PX = 1.5
+INVENTORY_TTL_S = 10.0  # a finished run's outputs show in the viewer within this time
 
 
 @dataclass
@@ -46,11 +48,23 @@ class Viewer:
         self.gctx, self.ops = gctx, ops
         self.tiles = TileReader(gctx)
         self._meshes: OrderedDict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+        self._inventories: dict[str, tuple[float, Inventory]] = {}
+        self._octrees: dict[tuple[str, str], str] = {}  # (inspection, artifact) -> octree.json key, once built
         self._lock = threading.Lock()
 
     def open(self, tenant: str, name: str) -> Opened:
+        """The caller's inspection (checked on every call) and its inventory (cached for INVENTORY_TTL_S)."""
         inspection = get_inspection_doc(self.gctx, tenant, name)
-        return Opened(inspection, inventory(self.gctx, inspection.name))
+        now = time.monotonic()
+        with self._lock:
+            cached = self._inventories.get(inspection.name)
+        if cached is None or now - cached[0] > INVENTORY_TTL_S:
+            cached = (now, inventory(self.gctx, inspection.name))
+            with self._lock:
+                if len(self._inventories) > 256:
+                    self._inventories.clear()
+                self._inventories[inspection.name] = cached
+        return Opened(inspection, cached[1])
 
     def artifact(self, opened: Opened, artifact: str, roles: tuple[str, ...]) -> common_pb2.ArtifactRef:
         """The inspection's artifact of one of `roles` by its artifact id; NOT_FOUND otherwise."""
@@ -151,6 +165,9 @@ class Viewer:
         return out
 
     def _octree(self, opened: Opened, artifact: str) -> dict[str, Any]:
+        known = self._octrees.get((opened.inspection.name, artifact))
+        if known is not None:
+            return self.tiles.document(known)
         ref = self.artifact(opened, artifact, scene.CLOUD_ROLES)
         size = ref.size_bytes or (self.gctx.store.stat(ref.key) or common_pb2.ArtifactRef()).size_bytes
         op = start_build(self.ops, opened.inspection.name, common_pb2.ArtifactRef(key=ref.key, size_bytes=size))
@@ -160,6 +177,8 @@ class Viewer:
                                {"operation": op.name})
         result = gw.CloudTiles()
         op.response.Unpack(result)
+        with self._lock:
+            self._octrees[(opened.inspection.name, artifact)] = result.octree.key
         return self.tiles.document(result.octree.key)
 
     def node(self, tenant: str, name: str, artifact: str, node: str) -> bytes:

@@ -60,8 +60,8 @@ async function openInspection(inspection) {
   $("events").textContent = "";
   followEvents(inspection.name);
   if (inspection.latest_run) { state.run = inspection.latest_run; watchRun(); } else { state.run = null; renderRun(null); }
-  await refreshArtifacts();
   await openScene().catch(fail);
+  refreshArtifacts();
 }
 
 async function openScene() {
@@ -78,7 +78,7 @@ async function openScene() {
   const list = $("layers"); list.innerHTML = "";
   for (const layer of sc.layers) {
     const box = el("input", { type: "checkbox", id: `layer-${layer.id}`, "data-layer": layer.id });
-    box.checked = layer.available && !["mesh", "plan_quality", "twin_mesh"].includes(layer.id);
+    box.checked = layer.available && !["mesh", "plan_quality"].includes(layer.id);
     box.disabled = !layer.available;
     box.onchange = () => toggle(layer.id, box.checked).catch(fail);
     list.append(el("li", {}, el("label", {}, box, ` ${layer.title}`),

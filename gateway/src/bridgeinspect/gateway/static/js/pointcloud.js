@@ -14,7 +14,7 @@ void main() {
   vec4 world = modelMatrix * vec4(position, 1.0);
   vec4 mv = viewMatrix * world;
   gl_Position = projectionMatrix * mv;
-  gl_PointSize = clamp(uSize * uScale / max(-mv.z, 1e-3), 1.0, uMaxPx);
+  gl_PointSize = clamp(uSize * uScale / max(-mv.z, 1e-3), 2.0, uMaxPx);
   if (uMode == 0) { vColor = color; }
   else if (uMode == 3) { vColor = ramp(clamp((world.z - uZRange.x) / max(uZRange.y - uZRange.x, 1e-6), 0.0, 1.0)); }
   else if (element > 65534.0) { vColor = vec3(0.55); }
@@ -26,7 +26,7 @@ void main() { vec2 c = gl_PointCoord - 0.5; if (dot(c, c) > 0.25) discard; gl_Fr
 export const MODES = { rgb: 0, element: 1, component: 2, height: 3 };
 
 export class PointCloud {
-  constructor(doc, tileUrl, { budget = 1_500_000, minNodePx = 90, maxLoads = 4 } = {}) {
+  constructor(doc, tileUrl, { budget = 1_500_000, minNodePx = 30, maxLoads = 6 } = {}) {
     this.doc = doc; this.tileUrl = tileUrl; this.budget = budget; this.minNodePx = minNodePx; this.maxLoads = maxLoads;
     this.group = new THREE.Group();
     this.nodes = new Map(doc.nodes.map((n) => [n.name, { ...n, children: [], points: null, loading: false }]));
