@@ -31,7 +31,7 @@ def test_octree_partitions_points_with_one_point_per_cell_above_the_leaves() -> 
             cell = np.floor((p - node.box_min) / node.spacing).astype(np.int64)
             assert len(np.unique(cell, axis=0)) == len(p), node.name
         else:
-            assert len(p) <= 20_000
+            assert len(p) <= 20_000 and node.spacing <= node.size / 2**tree.grid_bits
     again = octree.build_octree(pts, max_node_points=20_000)
     assert all(np.array_equal(a.indices, b.indices) for a, b in zip(tree.nodes, again.nodes, strict=True))
 

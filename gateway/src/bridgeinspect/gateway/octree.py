@@ -27,7 +27,8 @@ DEFAULT_RGB = (190, 190, 190)
 
 @dataclass
 class Node:
-    """One octree node: its name ("r" and one octant digit 0-7 per level), cube and point indices."""
+    """One octree node: its name ("r" and one octant digit 0-7 per level), cube, point spacing (metres: the grid
+    cell of an inner node, the density of a leaf) and point indices."""
 
     name: str
     level: int
@@ -134,6 +135,12 @@ def build_octree(points: NDArray[np.float64], *, grid_bits: int = 7, max_node_po
             corner += (size / (2 << j)) * np.array([(d >> 2) & 1, (d >> 1) & 1, d & 1])
         nodes.append(Node(name="r" + "".join(map(str, digits)), level=lv, box_min=lo + corner, size=edge,
                           spacing=edge / (1 << grid_bits), indices=order[by_node[s:e]]))
+    # A leaf keeps every point, so its spacing is its density's, not its grid's: for points on a surface through
+    # the cube, edge / sqrt(count) (the viewer sizes points by it).
+    parents = {n.name[:-1] for n in nodes if n.level}
+    for n in nodes:
+        if n.name not in parents:
+            n.spacing = min(n.spacing, n.size / np.sqrt(len(n.indices)))
     nodes.sort(key=lambda n: (n.level, n.name))
     return Octree(box_min=lo, size=size, grid_bits=grid_bits, nodes=nodes, point_count=len(pts))
 

@@ -112,7 +112,8 @@ export class PointCloud {
       let num = node.count * 2 ** node.level * node.level, den = node.count * 2 ** node.level;
       for (const c of node.children) if (c.visibleNow) { const [a, b] = walk(c); num += a; den += b; }
       const vd = num / den;
-      node.points.material.uniforms.uSize.value = this.sizeFactor * (this.doc.root_size / this.doc.grid) / 2 ** vd;
+      // A leaf's own spacing is its density (finer than its level's grid): never draw it coarser than that.
+      node.points.material.uniforms.uSize.value = this.sizeFactor * Math.min((this.doc.root_size / this.doc.grid) / 2 ** vd, node.spacing);
       return [num, den];
     };
     if (this.root.visibleNow) walk(this.root);
