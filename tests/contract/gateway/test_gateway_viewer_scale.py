@@ -73,25 +73,33 @@ def test_ten_million_points_first_frame_and_frame_time(gateway_proc: ServiceProc
         first_frame_ms = stats["firstCloudFrameMs"]
         # Settle the level of detail, then orbit for 60 frames and time each (render + GPU finish).
         wait_for(page, "window.bi.view.stats().pendingLoads === 0", 120)
+        # Frame time = the interval between animation frames while the view turns every frame (render, the
+        # level-of-detail update and compositing); the render call alone is reported too.
         frames = page.evaluate("""async () => {
-            const v = window.bi.view, out = [];
+            const v = window.bi.view, gaps = [];
             v.frameTimes.length = 0;
+            let last = performance.now();
             for (let i = 0; i < 60; i++) {
               const t = v.controls.target, p = v.camera.position, a = 0.03;
               const dx = p.x - t.x, dy = p.y - t.y;
               p.x = t.x + dx * Math.cos(a) - dy * Math.sin(a); p.y = t.y + dx * Math.sin(a) + dy * Math.cos(a);
               v.dirty();
               await new Promise(r => requestAnimationFrame(r));
+              const now = performance.now(); gaps.push(now - last); last = now;
             }
-            return v.stats();
+            gaps.sort((x, y) => x - y);
+            return {...v.stats(), frameMedianMs: gaps[30], frameP90Ms: gaps[54]};
         }""")
+        marks = page.evaluate("Object.fromEntries(performance.getEntriesByType('mark').map(m => [m.name, Math.round(m.startTime)]))")
         OUT.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(OUT / "07-ten-million.png"))
     result = {"points": POINTS, "tiles": len(doc["nodes"]), "depth": doc["depth"], "upload_s": round(uploaded_s, 1),
               "tile_build_s": round(build_s, 1), "build_seconds_in_operation": doc["build_seconds"],
               "first_cloud_frame_ms": round(first_frame_ms), "tiles_ready_ms": round(tiles_ready or 0),
               "first_frame_after_tiles_ready_ms": round(first_frame_ms - (tiles_ready or 0)),
-              "visible_points": frames["visiblePoints"], "median_frame_ms": round(frames["medianFrameMs"], 1),
+              "marks_ms": marks, "visible_points": frames["visiblePoints"],
+              "frame_median_ms": round(frames["frameMedianMs"], 1), "frame_p90_ms": round(frames["frameP90Ms"], 1),
+              "render_call_median_ms": round(frames["medianFrameMs"], 1),
               "load": os.getloadavg()}
     (OUT / "scale.json").write_text(json.dumps(result, indent=1))
     print(json.dumps(result))

@@ -5,6 +5,7 @@ another tenant's inspection (or an artifact outside it) is NOT_FOUND before anyt
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections import OrderedDict
@@ -50,6 +51,7 @@ class Viewer:
         self._meshes: OrderedDict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
         self._inventories: dict[str, tuple[float, Inventory]] = {}
         self._octrees: dict[tuple[str, str], str] = {}  # (inspection, artifact) -> octree.json key, once built
+        self._finished: dict[tuple[str, str], bytes] = {}  # the same -> the finished build's answer
         self._lock = threading.Lock()
 
     def open(self, tenant: str, name: str) -> Opened:
@@ -138,9 +140,13 @@ class Viewer:
             "application/octet-stream"
 
     # -- clouds -----------------------------------------------------------------------------------------------
-    def tiles_status(self, tenant: str, name: str, artifact: str) -> dict[str, Any]:
-        """Start (once) or follow the tile build of a cloud; the octree document when done."""
+    def tiles_status(self, tenant: str, name: str, artifact: str) -> bytes:
+        """Start (once) or follow the tile build of a cloud, as JSON; with the octree document when done (that
+        answer is kept, serialised, since a built octree never changes)."""
         opened = self.open(tenant, name)
+        done = self._finished.get((opened.inspection.name, artifact))
+        if done is not None:
+            return done
         ref = self.artifact(opened, artifact, scene.CLOUD_ROLES)
         if not ref.size_bytes:
             stat = self.gctx.store.stat(ref.key)
@@ -162,7 +168,12 @@ class Viewer:
             doc.pop("by_name", None)
             doc.pop("tile_prefix", None)
             out["octree"] = doc
-        return out
+            answer = json.dumps(out).encode()
+            with self._lock:
+                self._finished[(opened.inspection.name, artifact)] = answer
+                self._octrees[(opened.inspection.name, artifact)] = result.octree.key
+            return answer
+        return json.dumps(out).encode()
 
     def _octree(self, opened: Opened, artifact: str) -> dict[str, Any]:
         known = self._octrees.get((opened.inspection.name, artifact))

@@ -50,9 +50,11 @@ def viewer_routers(v: Viewer) -> list[APIRouter]:
         return Response(data, media_type=media_type, headers=PRIVATE_CACHE)
 
     @r.post("/clouds/{artifact}:tiles")
-    def build_tiles(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str) -> dict[str, Any]:
-        """Start the cloud's tile build once (an operation of the gateway); the octree when it is done."""
-        return v.tiles_status(t, insp_name(tenant, bridge, inspection), artifact)
+    def build_tiles(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str) -> Response:
+        """Start the cloud's tile build once (an operation of the gateway); the octree when it is done:
+        {operation, done, state, percent, stage, error?, octree?}."""
+        return Response(v.tiles_status(t, insp_name(tenant, bridge, inspection), artifact),
+                        media_type="application/json")
 
     @r.get("/clouds/{artifact}/nodes/{node}")
     async def get_node(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str,

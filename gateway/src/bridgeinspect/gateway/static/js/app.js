@@ -6,6 +6,7 @@ import { CLASS_COLOURS, Scene3D, elementColour } from "./scene3d.js";
 import { Measure, Pins, showOrthoviewsAndReport, showTimeline } from "./tools.js";
 import { followEvents, refreshArtifacts, renderRun, watchRun } from "./run.js";
 
+performance.mark("bi:modules-loaded");  // three.js and the viewer's modules are parsed by now
 let view3d = null, measure = null, pins = null, photos = null;
 let mode = "photo";
 const hooks = { ready: false, layers: {}, lastPick: null, lastPhotos: null };
@@ -28,27 +29,37 @@ async function openTenant() {
   state.tenant = $("tenant").value.trim(); state.key = $("key").value.trim();
   sessionStorage.setItem("bi-tenant", state.tenant); sessionStorage.setItem("bi-key", state.key);
   $("error").textContent = ""; $("bridges").innerHTML = "";
+  const hash = new URLSearchParams(location.hash.slice(1));
+  const wantBridge = hash.get("bridge"), wantInspection = hash.get("inspection");
+  // A link to an inspection opens it at once (the scene brings the bridge's units); the lists fill in beside it.
+  if (wantBridge && wantInspection) {
+    const bridgeName = `tenants/${state.tenant}/bridges/${wantBridge}`;
+    state.bridge = { name: bridgeName };
+    api("GET", `/v1/${bridgeName}/inspections/${wantInspection}`).then((i) => openInspection(i)).catch(fail);
+  }
   try {
     const page = await api("GET", `/v1/tenants/${state.tenant}/bridges?page_size=200`);
     $("who").textContent = `tenants/${state.tenant}: ${(page.bridges || []).length} bridges`;
-    const want = new URLSearchParams(location.hash.slice(1)).get("bridge");
     for (const b of page.bridges || []) {
       const li = item($("bridges"), b.display_name, idOf(b.name) + (b.synthetic_twin ? " · digital twin" : ""), () => openBridge(b));
-      if (want && idOf(b.name) === want) li.click();
+      if (wantBridge && idOf(b.name) === wantBridge) { li.classList.add("sel"); openBridge(b, wantInspection); }
     }
   } catch (err) { fail(err); }
 }
 
-async function openBridge(bridge) {
+function setBridge(bridge) {
   state.bridge = bridge; state.units = bridge.units === "UNIT_SYSTEM_US_CUSTOMARY" ? "us_customary" : "metric";
+}
+
+async function openBridge(bridge, alreadyOpen = null) {
+  if (!alreadyOpen) setBridge(bridge);
   $("inspections").innerHTML = "";
   try {
     const page = await api("GET", `/v1/${bridge.name}/inspections?page_size=200`);
-    const want = new URLSearchParams(location.hash.slice(1)).get("inspection");
     for (const i of page.inspections || []) {
       const li = item($("inspections"), i.display_name, `${idOf(i.name)} · ${(i.state || "").replace("INSPECTION_STATE_", "")} · ${i.image_count || 0} images`,
                       () => openInspection(i));
-      if (want && idOf(i.name) === want) li.click();
+      if (alreadyOpen && idOf(i.name) === alreadyOpen) li.classList.add("sel");
     }
   } catch (err) { fail(err); }
 }
@@ -66,6 +77,7 @@ async function openInspection(inspection) {
 
 async function openScene() {
   const sc = await api("GET", viewerPath("/scene"));
+  performance.mark("bi:scene");
   state.scene = sc; state.units = sc.units;
   $("units").textContent = sc.units === "us_customary" ? "feet" : "metres";
   if (!view3d) {
@@ -90,8 +102,9 @@ async function openScene() {
   for (const c of clouds) pick.append(el("option", { value: c.artifact }, `${c.display_name} (${c.role})`));
   pick.onchange = () => loadCloud(pick.value).catch(fail);
   $("colour").disabled = !clouds.length;
-  await pins.refresh();
+  const pinsLoaded = pins.refresh();
   if (clouds.length) await loadCloud(clouds[0].artifact);
+  await pinsLoaded;
   for (const layer of sc.layers) if ($(`layer-${layer.id}`).checked && layer.id !== "cloud") await toggle(layer.id, true);
   photos.setDetections(await api("GET", viewerPath("/layers/detections")));
   hooks.ready = true;
@@ -103,6 +116,7 @@ async function loadCloud(artifact) {
     const st = await api("POST", viewerPath(`/clouds/${artifact}:tiles`));
     if (st.error) throw new Error(`tile build failed: ${st.error.message}`);
     if (st.done) {
+      performance.mark("bi:tiles-ready");
       await view3d.setCloud(artifact, st.octree);
       const hasEl = st.octree.has_elements && Object.keys(state.scene.elements || {}).length;
       for (const opt of $("colour").options) opt.disabled = (opt.value === "element" || opt.value === "component") && !hasEl;

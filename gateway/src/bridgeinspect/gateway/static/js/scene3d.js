@@ -59,7 +59,9 @@ export class Scene3D {
     this.renderer.getContext().finish();  // frame time includes the GPU (software GL) work
     const dt = performance.now() - t0;
     this.frames++; this.frameTimes.push(dt); if (this.frameTimes.length > 240) this.frameTimes.shift();
-    if (this.cloud && this.cloud.visiblePoints && this.firstFrameAt === null) this.firstFrameAt = performance.now();
+    if (this.cloud && this.cloud.visiblePoints && this.firstFrameAt === null) {
+      this.firstFrameAt = performance.now(); performance.mark("bi:first-cloud-frame");
+    }
   }
 
   stats() {
