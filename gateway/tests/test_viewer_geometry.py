@@ -113,6 +113,8 @@ def test_camera_ray_undoes_distortion_and_photo_ranking_prefers_close_square_vie
     assert hits[0].gsd_m == pytest.approx(3 / 700) and hits[0].angle_deg == pytest.approx(0, abs=1e-6)
     assert hits[1].angle_deg == pytest.approx(45.0) and hits[0].classes() == ("satisfactory", "satisfactory")
     assert cameras.photos_seeing(np.zeros(3), [near], visible=lambda c, q: False) == []
+    unoriented = cameras.photos_seeing(np.zeros(3), [behind, near], normal=np.array([0, 1.0, 0]), oriented=False)
+    assert {h.camera.image_id for h in unoriented} == {behind.image_id, near.image_id}
 
 
 def test_colmap_models_and_ground_truth_documents() -> None:

@@ -126,6 +126,22 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         assert scores == sorted(scores)
         wait_for(page, "document.getElementById('photo-canvas').width > 0", 60)
         _shot(page, "03-photo")
+        # The best photo's pixel of that point, back through its camera model onto the twin's mesh, lands on
+        # the bolt end (the mesh is the twin's exact surface; the point came from the noisy cloud).
+        best = photos["photos"][0]
+        back = demo.client.post(f"/v1/{demo.inspection}/viewer/photos/{best['image_id']}:ray",
+                                json={"u": best["u"], "v": best["v"]}).json()
+        assert back["surface"] == "twin_mesh_ply" and back["hit"] is not None
+        picked = np.asarray(page.evaluate("window.bi.lastPick.position"))
+        assert np.linalg.norm(np.subtract(back["hit"]["position"], picked)) < 0.01, (back, picked)
+        # Measure on the photo: two clicks through the camera model onto the mesh.
+        page.click("#photo-measure")
+        box = page.locator("#photo-canvas").bounding_box()
+        scale = box["width"] / best["width"]
+        for du in (0, 12):  # the point itself and a pixel 12 px beside it, on the same connection
+            page.mouse.click(box["x"] + (best["u"] + du) * scale, box["y"] + best["v"] * scale)
+            page.wait_for_timeout(700)
+        wait_for(page, "document.getElementById('photo-measure-value').textContent !== ''", 60)
         page.click("#photo-next")
         page.wait_for_timeout(800)
         page.evaluate("window.bi.showTab('3d')")

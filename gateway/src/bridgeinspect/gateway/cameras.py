@@ -95,10 +95,11 @@ class PhotoHit:
         return res, ori
 
 
-def photos_seeing(point: Vec, cameras: list[CameraView], *, normal: Vec | None = None,
+def photos_seeing(point: Vec, cameras: list[CameraView], *, normal: Vec | None = None, oriented: bool = True,
                   visible: Callable[[CameraView, Vec], bool] | None = None, limit: int = 24) -> list[PhotoHit]:
-    """The photos whose image holds `point` (in front of the camera, inside the frame, facing the surface when a
-    normal is given, and not occluded per `visible`), best first.
+    """The photos whose image holds `point` (in front of the camera, inside the frame, facing the surface when an
+    oriented normal is given, and not occluded per `visible`), best first. An unoriented normal (a plane fitted
+    around the point) measures the angle to whichever side the camera is on.
 
     The score is the pixel's footprint along the surface's steepest direction, GSD / cos(angle) (metres): small
     when the photo is close and square to the surface, the two Table 4 criteria in one number.
@@ -116,6 +117,7 @@ def photos_seeing(point: Vec, cameras: list[CameraView], *, normal: Vec | None =
         score = gsd
         if normal is not None:
             cos = float(np.clip(to_cam @ normal / max(dist, 1e-12), -1, 1))
+            cos = cos if oriented else abs(cos)
             if cos <= 0.05:  # behind the surface or grazing it
                 continue
             angle = float(np.degrees(np.arccos(cos)))

@@ -164,6 +164,16 @@ class TileReader:
                 self.cached_points -= len(old.points)
         return loaded
 
+    def neighbours(self, doc: dict[str, Any], point: np.ndarray, radius: float) -> np.ndarray:
+        """Every point of the cloud within `radius` metres of `point` (full resolution)."""
+        out = []
+        for n in doc["nodes"]:
+            lo = np.asarray(n["min"], float)
+            if np.all(point + radius >= lo) and np.all(point - radius <= lo + n["size"]):
+                pts = self.node(doc, n["name"]).points
+                out.append(pts[np.linalg.norm(pts - point, axis=1) <= radius])
+        return np.concatenate(out) if out else np.empty((0, 3))
+
     def pick(self, doc: dict[str, Any], ray: Ray, *, r0: float, slope: float, t_max: float = np.inf
              ) -> tuple[Pick | None, int]:
         """The first surface of the cloud in the pick volume (full resolution); also the nodes read."""

@@ -22,7 +22,7 @@ from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.gateway import cameras, pins, plyio, records, scene
 from bridgeinspect.gateway.artifacts import relative_key
 from bridgeinspect.gateway.inventory import Inventory, inspection_frame, inventory, read_json
-from bridgeinspect.gateway.picking import Pick, Ray, ray_triangles
+from bridgeinspect.gateway.picking import Pick, Ray, fit_plane, ray_triangles
 from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
 from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.tiles import TileReader, start_build
@@ -33,6 +33,7 @@ MESH_ROLES = ("mesh", "twin_mesh_ply", "evaluation_elements_mesh",
               *(f"quality_{m}_ply" for m in scene.QUALITY_METRICS))
 SURFACE_ROLES = ("mesh", "twin_mesh_ply")  # what a photo ray is intersected with, in this order
 VISIBILITY_PX = 1.5
+NORMAL_RADIUS_M = 0.03
 INVENTORY_TTL_S = 10.0  # a finished run's outputs show in the viewer within this time
 
 
@@ -217,6 +218,12 @@ class Viewer:
         doc = self._octree(opened, cloud) if cloud else None
         p = np.asarray(point, float)
         n = None if normal is None else np.asarray(normal, float) / max(np.linalg.norm(normal), 1e-12)
+        oriented = n is not None
+        if n is None and doc is not None:
+            # No normal from the pick (too few points under the cursor): the local plane of the cloud around
+            # the point, unoriented, so the angle is measured to whichever side the photo is on.
+            plane = fit_plane(self.tiles.neighbours(doc, p, NORMAL_RADIUS_M))
+            n = None if plane is None else plane[1]
 
         def visible(cam: cameras.CameraView, target: np.ndarray) -> bool:
             if doc is None:
@@ -227,7 +234,7 @@ class Viewer:
             hit, _ = self.tiles.pick(doc, Ray.of(cam.centre, to), r0=0.0, slope=slope, t_max=dist + 0.05)
             return hit is None or hit.depth_m >= dist - max(0.02, 6 * slope * dist)
 
-        hits = cameras.photos_seeing(p, views, normal=n, visible=visible, limit=limit)
+        hits = cameras.photos_seeing(p, views, normal=n, oriented=oriented, visible=visible, limit=limit)
         images = {r.key: scene.rel(opened.inspection.name, r) for r in opened.inv.all("image")}
         order = [c.image_id for c in views]
         return {"point": point, "occlusion_checked": doc is not None, "photos": [
