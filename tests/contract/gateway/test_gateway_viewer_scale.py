@@ -83,12 +83,18 @@ def test_ten_million_points_first_frame_and_frame_time(gateway_proc: ServiceProc
               const t = v.controls.target, p = v.camera.position, a = 0.03;
               const dx = p.x - t.x, dy = p.y - t.y;
               p.x = t.x + dx * Math.cos(a) - dy * Math.sin(a); p.y = t.y + dx * Math.sin(a) + dy * Math.cos(a);
-              v.dirty();
+              v.moved();
               await new Promise(r => requestAnimationFrame(r));
               const now = performance.now(); gaps.push(now - last); last = now;
             }
             gaps.sort((x, y) => x - y);
-            return {...v.stats(), frameMedianMs: gaps[30], frameP90Ms: gaps[54]};
+            const moving = v.stats();
+            // At rest the view refines to the full budget: the time until that frame is drawn.
+            const t0 = performance.now();
+            await new Promise(r => setTimeout(r, 320));
+            await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
+            return {...moving, frameMedianMs: gaps[30], frameP90Ms: gaps[54], refineMs: performance.now() - t0,
+                    idlePoints: v.stats().visiblePoints};
         }""")
         marks = page.evaluate("Object.fromEntries(performance.getEntriesByType('mark').map(m => [m.name, Math.round(m.startTime)]))")
         OUT.mkdir(parents=True, exist_ok=True)
@@ -97,7 +103,8 @@ def test_ten_million_points_first_frame_and_frame_time(gateway_proc: ServiceProc
               "tile_build_s": round(build_s, 1), "build_seconds_in_operation": doc["build_seconds"],
               "first_cloud_frame_ms": round(first_frame_ms), "tiles_ready_ms": round(tiles_ready or 0),
               "first_frame_after_tiles_ready_ms": round(first_frame_ms - (tiles_ready or 0)),
-              "marks_ms": marks, "visible_points": frames["visiblePoints"],
+              "marks_ms": marks, "moving_points": frames["visiblePoints"], "idle_points": frames["idlePoints"],
+              "refine_to_idle_ms": round(frames["refineMs"]),
               "frame_median_ms": round(frames["frameMedianMs"], 1), "frame_p90_ms": round(frames["frameP90Ms"], 1),
               "render_call_median_ms": round(frames["medianFrameMs"], 1),
               "load": os.getloadavg()}

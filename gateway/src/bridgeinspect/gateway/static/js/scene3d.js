@@ -7,6 +7,7 @@ import { PointCloud } from "./pointcloud.js";
 export const CLASS_COLOURS = { OBJECT_CLASS_CRACK: 0xe53935, OBJECT_CLASS_SPALL: 0x8e24aa, OBJECT_CLASS_EXPOSED_REBAR: 0xff6f00,
   OBJECT_CLASS_EFFLORESCENCE: 0x29b6f6, OBJECT_CLASS_CORROSION: 0xa1887f, OBJECT_CLASS_BOLT: 0x43a047,
   OBJECT_CLASS_MISSING_BOLT: 0xd50000, OBJECT_CLASS_UNSPECIFIED: 0xffd600 };
+const REFINE_MS = 300;
 const MISSION_COLOURS = [0x1e88e5, 0xfb8c00, 0x43a047, 0x8e24aa, 0xe53935, 0x00897b, 0x6d4c41, 0x3949ab];
 
 export function elementColour(id) {  // a stable colour per element id (golden-ratio hues)
@@ -28,7 +29,10 @@ export class Scene3D {
     this.camera = new THREE.PerspectiveCamera(55, 1, 0.05, 5000);
     this.camera.up.set(0, 0, 1);
     this.controls = new OrbitControls(this.camera, canvas);
-    this.controls.addEventListener("change", () => this.dirty());
+    this.controls.addEventListener("change", () => this.moved());
+    // Point budgets: small while the view moves (software GL draws ~1 M points a second), the full level of
+    // detail once it has rested for REFINE_MS.
+    this.movingBudget = 120_000; this.idleBudget = 1_000_000; this.lastMoveAt = -1e9; this.refineTimer = null;
     this.scene.add(new THREE.AmbientLight(0xffffff, 0.7));
     const sun = new THREE.DirectionalLight(0xffffff, 0.9); sun.position.set(30, -40, 60); this.scene.add(sun);
     this.layers = new Map();   // id -> THREE.Object3D
@@ -49,15 +53,22 @@ export class Scene3D {
 
   dirty() { this.needsUpdate = true; }
 
+  moved() {
+    this.lastMoveAt = performance.now(); this.dirty();
+    clearTimeout(this.refineTimer); this.refineTimer = setTimeout(() => this.dirty(), REFINE_MS + 20);
+  }
+
   render() {
     if (!this.needsUpdate && !(this.cloud && this.cloud.loads)) return;
     const t0 = performance.now();
     this.needsUpdate = false;
     this.controls.update();
-    if (this.cloud) this.cloud.update(this.camera, this.renderer.domElement.height);
+    if (this.cloud) {
+      this.cloud.budget = performance.now() - this.lastMoveAt < REFINE_MS ? this.movingBudget : this.idleBudget;
+      this.cloud.update(this.camera, this.renderer.domElement.height);
+    }
     this.renderer.render(this.scene, this.camera);
-    this.renderer.getContext().finish();  // frame time includes the GPU (software GL) work
-    const dt = performance.now() - t0;
+    const dt = performance.now() - t0;  // the render call (CPU); the GPU's share shows in the frame interval
     this.frames++; this.frameTimes.push(dt); if (this.frameTimes.length > 240) this.frameTimes.shift();
     if (this.cloud && this.cloud.visiblePoints && this.firstFrameAt === null) {
       this.firstFrameAt = performance.now(); performance.mark("bi:first-cloud-frame");
@@ -80,7 +91,7 @@ export class Scene3D {
   lookAt(target, from) {
     this.camera.position.set(...from); this.controls.target.set(...target);
     this.camera.near = Math.max(0.01, this.camera.position.distanceTo(this.controls.target) / 500);
-    this.camera.updateProjectionMatrix(); this.controls.update(); this.dirty();
+    this.camera.updateProjectionMatrix(); this.controls.update(); this.moved();
   }
 
   // Screen position (CSS pixels in the canvas) of a world point; for tests and overlays.
