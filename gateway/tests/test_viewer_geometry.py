@@ -181,3 +181,26 @@ def test_timeline_marks_new_unchanged_and_grown() -> None:
            timeline.Finding("h2", "missing_bolt", "OBJECT_CLASS_MISSING_BOLT", (1.2, 0, 0), 0.022)]
     marks = {m["finding_id"]: m["change"] for m in timeline.compare(new, old)}
     assert marks == {"h1b": "unchanged", "d1b": "grown", "d2": "new", "h2": "new"}
+
+
+def test_scene_layers_from_contract_documents() -> None:
+    from bridgeinspect.common.v1 import common_pb2
+    from bridgeinspect.gateway.inventory import Inventory
+
+    plan = {"missions": [{"mission_id": "m-1", "surface": "CAPTURE_SURFACE_BOTTOM", "first_waypoint_index": 0,
+                          "waypoint_count": 3, "battery_fraction": 0.4}],
+            "waypoints": [{"index": i, "mission_id": "m-1", "take_photo": i != 1,
+                           "position_enu": {"x": float(i), "y": 2.0, "z": 3.0}} for i in range(3)]}
+    (m,) = scene.flight_plan_layer(plan)["missions"]
+    assert m["path"] == [[0.0, 2.0, 3.0], [1.0, 2.0, 3.0], [2.0, 2.0, 3.0]] and len(m["photos"]) == 2
+    holes = scene.missing_bolts_layer({"missing_bolts": [{"missing_bolt_id": "c/hole-1", "position_enu": {"x": 1},
+                                                          "cycle": {"vertices": [{"x": 1, "y": 0.01}]}}],
+                                       "anomalies": [{"missing_bolt_id": "c/hole-2"}]})
+    assert [h["kind"] for h in holes["items"]] == ["missing_bolt", "anomaly"]
+    assert holes["items"][0]["position"] == [1.0, 0.0, 0.0] and holes["items"][0]["cycle"] == [[1.0, 0.01, 0.0]]
+    inv = Inventory("tenants/t/bridges/b/inspections/i")
+    inv.add(common_pb2.ArtifactRef(key="tenants/t/bridges/b/inspections/i/quality-sim/op/sampled_cloud.ply",
+                                   role="sampled_cloud", size_bytes=10))
+    layers = {entry["id"]: entry for entry in scene.manifest(inv)["layers"]}
+    assert layers["cloud"]["available"] and layers["cloud"]["artifacts"][0]["display_name"] == "sampled_cloud.ply"
+    assert not layers["defects"]["available"] and "map_detections" in layers["defects"]["reason"]
