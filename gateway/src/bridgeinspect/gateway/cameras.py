@@ -127,7 +127,7 @@ def photos_seeing(point: Vec, cameras: list[CameraView], *, normal: Vec | None =
     if visible is None:
         return hits[:limit]
     seen = []
-    for h in hits:
+    for h in hits[:4 * limit]:  # the occlusion test is a ray cast: bounded, best candidates first
         if visible(h.camera, p):
             seen.append(h)
             if len(seen) >= limit:

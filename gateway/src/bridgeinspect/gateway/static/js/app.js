@@ -1,6 +1,6 @@
 // The viewer's entry: tenant, bridges and inspections; the run with live progress (SSE); the 3D view and its
 // layers; clicks routed to the photo overlay, the measurement tool or pins.
-import { $, api, el, fail, idOf, note, short, state, viewerPath } from "./api.js";
+import { $, api, binary, el, fail, idOf, note, short, state, viewerPath } from "./api.js";
 import { PhotoPanel } from "./photos.js";
 import { CLASS_COLOURS, Scene3D, elementColour } from "./scene3d.js";
 import { Measure, Pins, showOrthoviewsAndReport, showTimeline } from "./tools.js";
@@ -35,7 +35,9 @@ async function openTenant() {
   if (wantBridge && wantInspection) {
     const bridgeName = `tenants/${state.tenant}/bridges/${wantBridge}`;
     state.bridge = { name: bridgeName };
-    api("GET", `/v1/${bridgeName}/inspections/${wantInspection}`).then((i) => openInspection(i)).catch(fail);
+    const name = `${bridgeName}/inspections/${wantInspection}`;
+    const doc = api("GET", `/v1/${name}`);
+    openInspection({ name }, doc).catch(fail);
   }
   try {
     const page = await api("GET", `/v1/tenants/${state.tenant}/bridges?page_size=200`);
@@ -64,14 +66,18 @@ async function openBridge(bridge, alreadyOpen = null) {
   } catch (err) { fail(err); }
 }
 
-async function openInspection(inspection) {
+// `pending`, when given, is the inspection's document still on its way: the scene (which needs only the name)
+// loads beside it.
+async function openInspection(inspection, pending = null) {
   state.inspection = inspection; hooks.ready = false;
   $("summary").textContent = inspection.name; $("start").disabled = false;
   if (state.stream) state.stream.abort();
   $("events").textContent = "";
   followEvents(inspection.name);
+  const scene = openScene().catch(fail);
+  if (pending) { inspection = await pending; state.inspection = inspection; }
   if (inspection.latest_run) { state.run = inspection.latest_run; watchRun(); } else { state.run = null; renderRun(null); }
-  await openScene().catch(fail);
+  await scene;
   refreshArtifacts();
 }
 
@@ -82,6 +88,10 @@ async function openScene() {
   $("units").textContent = sc.units === "us_customary" ? "feet" : "metres";
   if (!view3d) {
     try { view3d = new Scene3D($("view3d")); } catch (err) { $("layers").textContent = `3D view unavailable: ${err.message}`; return; }
+    // Point budgets from the link (#budget=…&moving_budget=…), for a machine with a real GPU or a benchmark.
+    const hash = new URLSearchParams(location.hash.slice(1));
+    if (hash.get("budget")) view3d.idleBudget = Number(hash.get("budget"));
+    if (hash.get("moving_budget")) view3d.movingBudget = Number(hash.get("moving_budget"));
     measure = new Measure(view3d); pins = new Pins(view3d);
     photos = new PhotoPanel({ onPoint: (pts) => view3d.drawMeasurement(pts, false), onPin: (d) => pins.place(d) });
     hooks.view = view3d; hooks.measure = measure; hooks.pins = pins; hooks.photos = photos;
@@ -112,12 +122,15 @@ async function openScene() {
 
 async function loadCloud(artifact) {
   note("building the cloud's tiles (once per cloud)…");
+  // The root tile's name is always "r": once the tiles exist it comes in beside the build request.
+  const rootFetch = binary(viewerPath(`/clouds/${artifact}/nodes/r`));
+  rootFetch.catch(() => null);
   for (;;) {
     const st = await api("POST", viewerPath(`/clouds/${artifact}:tiles`));
     if (st.error) throw new Error(`tile build failed: ${st.error.message}`);
     if (st.done) {
       performance.mark("bi:tiles-ready");
-      await view3d.setCloud(artifact, st.octree);
+      await view3d.setCloud(artifact, st.octree, rootFetch);
       const hasEl = st.octree.has_elements && Object.keys(state.scene.elements || {}).length;
       for (const opt of $("colour").options) opt.disabled = (opt.value === "element" || opt.value === "component") && !hasEl;
       view3d.setColourMode($("colour").value === "rgb" || hasEl ? $("colour").value : "rgb", state.scene.elements);

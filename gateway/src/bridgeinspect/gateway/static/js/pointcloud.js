@@ -55,7 +55,8 @@ export class PointCloud {
   async load(node) {
     node.loading = true; this.loads++;
     try {
-      const buf = await binary(this.tileUrl(node.name));
+      const early = node.name === "r" ? this.rootFetch : null;  // fetched beside the tile-build request
+      const buf = await (early ? early.catch(() => binary(this.tileUrl(node.name))) : binary(this.tileUrl(node.name)));
       const n = node.count;
       const geom = new THREE.BufferGeometry();
       geom.setAttribute("position", new THREE.BufferAttribute(new Uint16Array(buf, 0, 3 * n), 3, true));

@@ -116,10 +116,11 @@ export class Scene3D {
     return res.hit;
   }
 
-  async setCloud(artifact, doc) {
+  async setCloud(artifact, doc, rootFetch = null) {
     if (this.cloud) this.scene.remove(this.cloud.group);
     this.cloudArtifact = artifact;
     this.cloud = new PointCloud(doc, (n) => viewerPath(`/clouds/${artifact}/nodes/${n}`));
+    this.cloud.rootFetch = rootFetch;
     this.cloud.onLoad = () => this.dirty();
     this.scene.add(this.cloud.group); this.layers.set("cloud", this.cloud.group);
     this.frame(doc.bounds_min, doc.bounds_max);
