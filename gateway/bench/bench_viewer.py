@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from bridgeinspect.core.localstack import MinioServer, ServiceProcess, ZenohRouter, free_port  # noqa: E402
 from tests.contract.gateway.viewer_helpers import (  # noqa: E402
     bridge_like_cloud,
     browser_page,
@@ -31,8 +32,6 @@ from tests.contract.gateway.viewer_helpers import (  # noqa: E402
     wait_for,
 )
 from tests.contract.gateway_helpers import ADMIN, http_of, make_inspection, new_tenant  # noqa: E402
-
-from bridgeinspect.core.localstack import MinioServer, ServiceProcess, ZenohRouter, free_port  # noqa: E402
 
 TURN = """async (frames) => {
   const v = window.bi.view, gaps = [];
