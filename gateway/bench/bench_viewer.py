@@ -4,8 +4,8 @@ times in headless Chromium (Debian's, software GL), against a peer that draws ev
 A gateway on a fresh MinIO and Zenoh; the cloud (3 girders and a deck soffit over 40 m, 2 mm noise) is uploaded
 through the HTTP API as a PLY. The viewer's figures: the first frame with the cloud drawn (ms from navigation),
 the frame interval while the view turns every frame (the moving budget) and the time to the refined frame at
-rest. The peer is the same page with unlimited budgets, i.e. all points loaded and drawn: its time to the full
-cloud and its frame interval. Times are wall milliseconds under the machine's load (reported); nothing here is
+rest. The peer is the same page with unlimited budgets and no screen-size limit, i.e. every point loaded and
+drawn each frame: its time to the full cloud and its frame interval. Times are wall milliseconds under the machine's load (reported); nothing here is
 a pass/fail limit.
 
 Run: .venv/bin/python gateway/bench/bench_viewer.py [--points 10000000]. The last printed line is one JSON object.
@@ -100,7 +100,7 @@ def main() -> int:
             print(f"viewer: {json.dumps(viewer)}", file=sys.stderr)
             peer = None
             if not args.skip_peer:
-                peer = measure(url + f"&budget={args.points}&moving_budget={args.points}", max(4, args.frames // 8))
+                peer = measure(url + f"&budget={args.points}&moving_budget={args.points}&min_node_px=0", 3)
                 print(f"peer (every point drawn): {json.dumps(peer)}", file=sys.stderr)
         finally:
             proc.stop()

@@ -92,6 +92,7 @@ async function openScene() {
     const hash = new URLSearchParams(location.hash.slice(1));
     if (hash.get("budget")) view3d.idleBudget = Number(hash.get("budget"));
     if (hash.get("moving_budget")) view3d.movingBudget = Number(hash.get("moving_budget"));
+    if (hash.get("min_node_px")) view3d.minNodePx = Number(hash.get("min_node_px"));
     measure = new Measure(view3d); pins = new Pins(view3d);
     photos = new PhotoPanel({ onPoint: (pts) => view3d.drawMeasurement(pts, false), onPin: (d) => pins.place(d) });
     hooks.view = view3d; hooks.measure = measure; hooks.pins = pins; hooks.photos = photos;

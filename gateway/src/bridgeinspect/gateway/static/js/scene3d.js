@@ -121,7 +121,10 @@ export class Scene3D {
     this.cloudArtifact = artifact;
     this.cloud = new PointCloud(doc, (n) => viewerPath(`/clouds/${artifact}/nodes/${n}`));
     this.cloud.rootFetch = rootFetch;
-    this.cloud.onLoad = () => this.dirty();
+    if (this.minNodePx !== undefined) this.cloud.minNodePx = this.minNodePx;
+    // A finished tile starts the next loads at once (a traversal, no drawing): with slow software-GL frames,
+    // loads started only once per frame would trickle in.
+    this.cloud.onLoad = () => { this.cloud.update(this.camera, this.renderer.domElement.height); this.dirty(); };
     this.scene.add(this.cloud.group); this.layers.set("cloud", this.cloud.group);
     this.frame(doc.bounds_min, doc.bounds_max);
   }
