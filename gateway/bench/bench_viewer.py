@@ -53,12 +53,17 @@ TURN = """async (frames) => {
 }"""
 
 
-def measure(url: str, frames: int) -> dict[str, Any]:
+def measure(url: str, frames: int, *, settle_s: float = 900) -> dict[str, Any]:
     with browser_page(1280, 800) as page:
         page.goto(url)
         wait_for(page, "window.bi && window.bi.view && window.bi.view.stats().firstCloudFrameMs !== null", 300)
         first = page.evaluate("window.bi.view.stats().firstCloudFrameMs")
-        wait_for(page, "window.bi.view.stats().pendingLoads === 0", 900)
+        try:
+            wait_for(page, "window.bi.view.stats().pendingLoads === 0", settle_s)
+        except Exception:  # noqa: BLE001 - Playwright's timeout: report how far it got
+            stats = page.evaluate("window.bi.view.stats()")
+            return {"first_cloud_frame_ms": round(first), "timed_out_after_s": settle_s,
+                    "loaded_points": stats["loadedPoints"], "frames_drawn": stats["frames"]}
         settled = page.evaluate("performance.now()")
         marks = page.evaluate("Object.fromEntries(performance.getEntriesByType('mark')"
                               ".map(m => [m.name, Math.round(m.startTime)]))")
@@ -72,6 +77,7 @@ def main() -> int:
     ap.add_argument("--points", type=int, default=10_000_000)
     ap.add_argument("--frames", type=int, default=40)
     ap.add_argument("--skip-peer", action="store_true")
+    ap.add_argument("--peer-settle-s", type=float, default=600, help="how long the peer may take to load every point")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
@@ -100,7 +106,8 @@ def main() -> int:
             print(f"viewer: {json.dumps(viewer)}", file=sys.stderr)
             peer = None
             if not args.skip_peer:
-                peer = measure(url + f"&budget={args.points}&moving_budget={args.points}&min_node_px=0", 3)
+                peer = measure(url + f"&budget={args.points}&moving_budget={args.points}&min_node_px=0", 3,
+                               settle_s=args.peer_settle_s)
                 print(f"peer (every point drawn): {json.dumps(peer)}", file=sys.stderr)
         finally:
             proc.stop()
@@ -110,7 +117,7 @@ def main() -> int:
               "upload_s": round(upload_s, 1), "tile_build_s": round(build_s, 1),
               "tile_build_in_operation_s": st["octree"]["build_seconds"], "viewer": viewer, "peer_all_points": peer,
               "load_avg": [round(x, 2) for x in os.getloadavg()]}
-    if peer:
+    if peer and "frame_median_ms" in peer:
         result["peer_frame_over_viewer_moving_frame"] = round(peer["frame_median_ms"] / viewer["frame_median_ms"], 1)
         result["peer_all_loaded_over_viewer_first_frame"] = round(peer["all_loaded_ms"] / viewer["first_cloud_frame_ms"], 1)
     print(json.dumps(result))
