@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything bridgeinspect needs on a fresh Debian machine with Python 3.11 and Go:
 # Debian packages, uv, the Python workspace (from the committed uv.lock) and the pinned Go tools
-# (MinIO server, buf, grpc-health-probe). Safe to run again: each step is skipped when done.
+# (MinIO server, buf, grpc-health-probe, kustomize). Safe to run again: each step is skipped when done.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -16,12 +16,13 @@ BUF_VERSION="v1.75.0"
 HEALTH_PROBE_VERSION="v0.4.63"
 THREE_VERSION="0.187.0"                               # three.js for the web viewer (MIT), from npm
 THREE_SHA512="Qiu7R+Cmh8CstZsY1uJOSWnVlfo7ZtNLV7mF8Jltk3LB3AtDu9cRZlcnRKkAk8Y4z6KKw35z7Y7Urd7jWY8etA=="
-APT_PACKAGES=(libusb-1.0-0 libgl1 libgomp1 openssl chromium)
+KUSTOMIZE_VERSION="v5.8.2"   # renders deploy/k8s overlays in tests/deploy
+APT_PACKAGES=(libusb-1.0-0 libgl1 libegl1 libgomp1 openssl chromium poppler-utils)
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*" >&2; }
 
-# 1. Debian packages (open3d needs libusb and libgomp; openssl makes test certificates; chromium drives
-#    the web viewer in the end-to-end test).
+# 1. Debian packages (open3d needs libusb, libgomp, libGL and libEGL; openssl makes test certificates; poppler-utils turns report
+#    PDFs into page images; chromium drives the web viewer in the end-to-end test).
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -63,6 +64,7 @@ go_tool minio github.com/minio/minio "$MINIO_VERSION" &
 pid_minio=$!
 go_tool buf github.com/bufbuild/buf/cmd/buf "$BUF_VERSION"
 go_tool grpc-health-probe github.com/grpc-ecosystem/grpc-health-probe "$HEALTH_PROBE_VERSION"
+go_tool kustomize sigs.k8s.io/kustomize/kustomize/v5 "$KUSTOMIZE_VERSION"
 wait "$pid_minio"
 
 # 5. The web viewer's libraries, vendored from npm at pinned versions into an ignored folder the gateway

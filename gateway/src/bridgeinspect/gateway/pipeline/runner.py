@@ -111,17 +111,18 @@ class PipelineRunner:
             if isinstance(exc, ServiceError):
                 run.error.CopyFrom(exc.to_status())
             run.end_time.CopyFrom(now())
-            records.save(self.g.store, run)
+            # The inspection first: a client that sees the run finished then finds its inspection settled.
             set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_FAILED)
+            records.save(self.g.store, run)
             raise
         run.state = State.OPERATION_STATE_SUCCEEDED
         run.end_time.CopyFrom(now())
         run.progress.percent = 100.0
         report = inputs.outputs.report()
-        if report is not None and report.HasField("report_pdf"):
-            run.report.CopyFrom(report.report_pdf)
-        self._save(run, ctx)
+        if report is not None and report.HasField("pdf"):
+            run.report.CopyFrom(report.pdf)
         set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_COMPLETED)
+        self._save(run, ctx)
         return run
 
     def _images(self, inspection: str, spec: gw.RunSpec) -> list[common_pb2.ImageView]:

@@ -8,6 +8,7 @@ import zipfile
 from xml.sax.saxutils import escape
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from .flightpaths import SURFACE_NAMES
 from .plan import Plan
@@ -19,10 +20,10 @@ MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_MISSION = 3, 2
 
 
 def _llh(plan: Plan, pts: np.ndarray) -> np.ndarray:
-    return plan.frame.to_wgs84(plan.to_enu(pts))
+    return plan.frame.enu_to_geodetic(plan.to_enu(pts))
 
 
-def _ring(plan: Plan, poly) -> list[list[float]]:  # noqa: ANN001
+def _ring(plan: Plan, poly: Polygon) -> list[list[float]]:
     uv = np.asarray(poly.exterior.coords)
     llh = _llh(plan, np.c_[uv, np.zeros(len(uv))])
     return [[round(float(lon), 8), round(float(lat), 8)] for lat, lon, _ in llh]
@@ -30,7 +31,7 @@ def _ring(plan: Plan, poly) -> list[list[float]]:  # noqa: ANN001
 
 def geojson(plan: Plan) -> dict:
     """FeatureCollection: region, piers, one LineString per mission, one Point per waypoint (lon, lat, ellipsoidal h)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     feats = [{"type": "Feature", "properties": {"kind": "region"},
               "geometry": {"type": "Polygon", "coordinates": [_ring(plan, plan.region.polygon)]}}]
@@ -53,7 +54,7 @@ def geojson(plan: Plan) -> dict:
 
 def kml(plan: Plan) -> str:
     """KML document: the region, and one folder per mission with its path and waypoints (absolute altitudes)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     ring = " ".join(f"{lon},{lat},0" for lon, lat in _ring(plan, plan.region.polygon))
     out = ['<?xml version="1.0" encoding="UTF-8"?>', '<kml xmlns="http://www.opengis.net/kml/2.2"><Document>',
            "<name>bridgeinspect flight plan</name>",
@@ -83,11 +84,11 @@ def _zip(files: dict[str, bytes]) -> bytes:
 
 def qgc_plans(plan: Plan) -> dict[str, dict]:
     """One QGroundControl .plan document per mission: takeoff, per waypoint gimbal + waypoint + photo, RTL."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     docs = {}
     for m in plan.missions:
-        home = plan.frame.to_wgs84(plan.to_enu(m.home))[0]
+        home = plan.frame.enu_to_geodetic(plan.to_enu(m.home))[0]
         items: list[dict[str, object]] = []
 
         def item(cmd: int, params: list[float | None], frame: int = MAV_FRAME_MISSION,
@@ -129,7 +130,7 @@ LITCHI_HEADER = ("latitude,longitude,altitude(m),heading(deg),curvesize(m),rotat
 def litchi_csvs(plan: Plan) -> dict[str, str]:
     """One Litchi waypoint CSV per mission (altitude above take-off, gimbal interpolated; action 1 = photo,
     0 = stay for milliseconds)."""
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     out = {}
     for m in plan.missions:
@@ -150,7 +151,7 @@ def litchi_zip(plan: Plan) -> bytes:
 def wpml_kmz(plan: Plan, mission_index: int) -> bytes:
     """DJI WPML (KMZ: wpmz/template.kml + wpmz/waylines.wpml) of one mission; heights relative to take-off."""
     m = plan.missions[mission_index]
-    llh = plan.frame.to_wgs84(plan.positions_enu())
+    llh = plan.frame.enu_to_geodetic(plan.positions_enu())
     heads = plan.headings_deg()
     ns = 'xmlns="http://www.opengis.net/kml/2.2" xmlns:wpml="http://www.dji.com/wpmz/1.0.2"'
     marks = []
