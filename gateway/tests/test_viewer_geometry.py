@@ -129,7 +129,7 @@ def test_colmap_models_and_ground_truth_documents() -> None:
         cameras.from_sfm({**doc, "cameras": [{**doc["cameras"][0], "model": "FISHEYE"}]}, str)
 
 
-def test_measurements_are_exact_on_known_shapes_and_convert_units() -> None:
+def test_measurements_are_exact_on_known_shapes() -> None:
     square = [[0, 0, 5], [2, 0, 5], [2, 3, 5], [0, 3, 5]]
     assert measurements.measure("area", square) == pytest.approx(6.0)
     tilted = np.array(square, float) @ np.array([[1, 0, 0], [0, 0.6, 0.8], [0, -0.8, 0.6]]) + 1000.0
@@ -138,8 +138,6 @@ def test_measurements_are_exact_on_known_shapes_and_convert_units() -> None:
     assert measurements.measure("distance", square[:2]) == pytest.approx(2.0)
     with pytest.raises(ValueError):
         measurements.measure("distance", square[:3])
-    assert measurements.in_units(3.048, kind="distance", us_customary=True) == pytest.approx((10.0, "ft"))
-    assert measurements.in_units(1.0, kind="area", us_customary=False) == (1.0, "m²")
 
 
 def test_ply_reader_and_mesh_payload() -> None:

@@ -53,12 +53,37 @@ def test_pin_standard_methods_validation_and_tenancy(gateway, channel_to) -> Non
                         ({**PIN, "properties": {"Bad Key": "v"}}, "pin.properties.Bad Key"),
                         ({**PIN, "measurement": {"kind": "MEASUREMENT_KIND_AREA", "points_enu": [{"x": 1}]}},
                          "pin.measurement.points_enu"),
-                        ({**PIN, "note": "n" * 1001}, "pin.note")):
+                        ({**PIN, "note": "n" * 1001}, "pin.note"),
+                        ({**PIN, "action": "PIN_ACTION_ADD", "object_class": "OBJECT_CLASS_BOLT"}, "pin.object_class"),
+                        ({**PIN, "action": "PIN_ACTION_ADD", "finding_ref": "d-1"}, "pin.finding_ref"),
+                        ({**PIN, "action": "PIN_ACTION_REJECT"}, "pin.finding_ref")):
         bad = client.post(f"/v1/{inspection}/pins", json=body)
         assert bad.status_code == 400, (field, bad.text)
         assert field in [v["field"] for v in bad.json()["field_violations"]], (field, bad.json())
     assert client.post(f"/v1/{inspection}/pins", params={"pin_id": "Bad.Id"}, json=PIN).status_code == 400
     assert client.get(f"/v1/{inspection}/pins").json()["total_size"] == 2  # nothing half-written
+
+    # What BuildReportRequest.pins receives: the crack adds a finding (SI sizes, element, title); a bare note and
+    # a bolt-class measurement stay out, each with its reason; a rejection of a detected defect goes in.
+    assert client.post(f"/v1/{inspection}/pins", params={"pin_id": "note-1"},
+                       json={"position_enu": {"x": 1}, "note": "access ladder here"}).status_code == 201
+    assert client.post(f"/v1/{inspection}/pins", params={"pin_id": "pitch-1"},
+                       json={**PIN, "object_class": "OBJECT_CLASS_BOLT", "display_name": "pitch"}).status_code == 201
+    assert client.post(f"/v1/{inspection}/pins", params={"pin_id": "rej-1"}, json={
+        "position_enu": {"x": 2}, "finding_ref": "defect-3", "action": "PIN_ACTION_REJECT"}).status_code == 201
+    report = client.get(f"/v1/{inspection}/viewer/report-pins")
+    assert report.status_code == 200, report.text
+    sent = {p["pin_id"]: p for p in report.json()["pins"]}
+    assert set(sent) == {"p-1", first["name"].rsplit("/", 1)[-1], "rej-1"}, sent
+    assert sent["p-1"]["element_id"] == "17" and sent["p-1"]["object_class"] == "OBJECT_CLASS_CRACK"
+    assert sent["p-1"]["measurement"] == {"length_m": pytest.approx(0.7)}
+    assert sent["p-1"]["properties"] == {"member": "G2", "span": "1", "title": PIN["display_name"]}
+    assert sent["p-1"]["condition_state"] == 4 and sent["p-1"]["position_enu"] == PIN["position_enu"]
+    assert sent["rej-1"]["action"] == "PIN_ACTION_REJECT" and sent["rej-1"]["finding_ref"] == "defect-3"
+    notes = {n["pin_id"]: n["reason"] for n in report.json()["notes"]}
+    assert set(notes) == {"note-1", "pitch-1"} and "OBJECT_CLASS_BOLT" in notes["pitch-1"], notes
+    for p in ("note-1", "pitch-1", "rej-1"):
+        assert client.delete(f"/v1/{inspection}/pins/{p}").status_code == 204
 
     # Another tenant's key sees none of it.
     other = http_of(proc, other_key)

@@ -1,9 +1,9 @@
 """The web viewer in headless Chromium (Debian's, software GL) on a real demo inspection (issue #20).
 
 The demo inspection is a twin run through the real quality-sim and bolt-tda services (twin, simulated capture
-with poses, sampled cloud, missing bolts with cycles; the reporter answers not implemented). The browser loads
+with poses, sampled cloud, missing bolts with cycles, report). The browser loads
 it, toggles every layer, clicks a point and gets its photos, measures a bolt pitch of the twin on the cloud
-against the twin's ground truth, places a pin and finds it in what the report receives; every step saves a
+against the twin's ground truth, places a pin and sees it listed with what the report receives; every step saves a
 screenshot under out/viewer/. Another tenant's key gets 404 from every viewer route.
 """
 
@@ -179,10 +179,12 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         assert pin["condition_state"] == 2 and abs(pin["measurement"]["value"] - measured) < 1e-6
         page.evaluate("window.bi.showTab('ortho')")
         wait_for(page, "document.getElementById('report-pins').textContent.includes('Bolt pitch check')", 60)
-        sent = json.loads(page.inner_text("#report-pins"))["pins"]
-        (mine,) = [p for p in sent if p["pin_id"] == pin["name"].rsplit("/", 1)[-1]]
-        assert mine["properties"]["title"] == "Bolt pitch check" and mine["condition_state"] == 2
-        assert mine["position_wgs84"]["latitude_deg"] != 0  # the twin's georeference
+        shown = json.loads(page.inner_text("#report-pins"))
+        # A bolt-class measurement names no finding: the report leaves it out and the page says why.
+        (note,) = [n for n in shown["notes"] if n["pin_id"] == pin["name"].rsplit("/", 1)[-1]]
+        assert note["title"] == "Bolt pitch check" and "OBJECT_CLASS_BOLT" in note["reason"], note
+        assert not [p for p in shown["pins"] if p["pin_id"] == note["pin_id"]]
+        assert pin["position_wgs84"]["latitude_deg"] != 0  # the twin's georeference
         _shot(page, "05-pin-and-report")
         page.evaluate("window.bi.showTab('timeline')")
         wait_for(page, "document.querySelectorAll('.tl-item').length > 0", 60)

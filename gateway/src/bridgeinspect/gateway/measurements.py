@@ -13,7 +13,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 Kind = Literal["distance", "polyline", "area"]
-FOOT_M = 0.3048
 MIN_POINTS: dict[str, int] = {"distance": 2, "polyline": 2, "area": 3}
 
 
@@ -39,9 +38,3 @@ def measure(kind: Kind, points: ArrayLike) -> float:
         raise ValueError(f"a {kind} needs {'exactly' if kind == 'distance' else 'at least'} {MIN_POINTS[kind]} points")
     return polygon_area(p) if kind == "area" else polyline_length(p)
 
-
-def in_units(value_m: float, *, kind: Kind, us_customary: bool) -> tuple[float, str]:
-    """A measured value in the bridge's units: (value, unit symbol); metres/m² or feet/ft²."""
-    if not us_customary:
-        return value_m, "m²" if kind == "area" else "m"
-    return (value_m / FOOT_M**2, "ft²") if kind == "area" else (value_m / FOOT_M, "ft")

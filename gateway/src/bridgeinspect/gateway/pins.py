@@ -2,7 +2,8 @@
 
 A pin is a document under its resource name, like every other resource, so it is scoped by the same name
 grammar and tenancy rules: another tenant's pin answers NOT_FOUND. `report_pins` turns an inspection's pins into
-the reporter's `Pin` messages that BuildReportRequest.pins carries.
+the reporter's `Pin` messages that BuildReportRequest.pins carries; a pin that is only a note (no finding_ref and
+no finding class) stays out of them, since the reporter takes pins as edits of its findings.
 """
 
 from __future__ import annotations
@@ -35,11 +36,16 @@ from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.reporter.v1 import reporter_pb2
 
 PIN_MUTABLE = {"display_name", "position_enu", "image_id", "image_x_px", "image_y_px", "object_class",
-               "condition_state", "note", "inspector", "properties", "finding_ref", "element_id", "measurement"}
+               "condition_state", "note", "inspector", "properties", "finding_ref", "element_id", "measurement",
+               "action"}
 MAX_PROPERTIES = 32
 MAX_PROPERTY_VALUE = 200
 MAX_MEASUREMENT_POINTS = 1000
 PROPERTY_KEY = re.compile(r"^[a-z][a-z0-9_-]{0,62}$")
+# The classes the reporter accepts on a pin (its PIN_CLASSES): the defect classes and a missing bolt.
+FINDING_CLASSES = frozenset({common_pb2.OBJECT_CLASS_CRACK, common_pb2.OBJECT_CLASS_SPALL,
+                             common_pb2.OBJECT_CLASS_EXPOSED_REBAR, common_pb2.OBJECT_CLASS_EFFLORESCENCE,
+                             common_pb2.OBJECT_CLASS_CORROSION, common_pb2.OBJECT_CLASS_MISSING_BOLT})
 KINDS: dict[int, measurements.Kind] = {gw.MEASUREMENT_KIND_DISTANCE: "distance",
                                        gw.MEASUREMENT_KIND_POLYLINE: "polyline",
                                        gw.MEASUREMENT_KIND_AREA: "area"}
@@ -82,6 +88,7 @@ def check_pin(v: Violations, pin: gw.Pin, field: str = "pin") -> None:
         v.add(f"{field}.image_id", "is required with image_x_px / image_y_px")
     if pin.object_class not in common_pb2.ObjectClass.values():
         v.add(f"{field}.object_class", "is not an ObjectClass")
+    _check_action(v, pin, field)
     if len(pin.properties) > MAX_PROPERTIES:
         v.add(f"{field}.properties", f"at most {MAX_PROPERTIES} properties")
     for key, value in list(pin.properties.items())[:MAX_PROPERTIES]:
@@ -101,6 +108,22 @@ def check_pin(v: Violations, pin: gw.Pin, field: str = "pin") -> None:
                 measurements.measure(kind, [(p.x, p.y, p.z) for p in m.points_enu])
             except ValueError as exc:
                 v.add(f"{field}.measurement.points_enu", str(exc))
+
+
+def _check_action(v: Violations, pin: gw.Pin, field: str) -> None:
+    """An explicit action follows the reporter's rules, so a pin the API accepted never fails the report."""
+    if pin.action not in reporter_pb2.PinAction.values():
+        v.add(f"{field}.action", "is not a PinAction")
+    elif pin.action == reporter_pb2.PIN_ACTION_ADD:
+        if pin.object_class not in FINDING_CLASSES:
+            v.add(f"{field}.object_class", "PIN_ACTION_ADD needs a defect class or OBJECT_CLASS_MISSING_BOLT")
+        if pin.finding_ref:
+            v.add(f"{field}.finding_ref", "must be empty for PIN_ACTION_ADD")
+    elif pin.action:
+        if not pin.finding_ref:
+            v.add(f"{field}.finding_ref", f"is required for {reporter_pb2.PinAction.Name(pin.action)}")
+        if pin.object_class and pin.object_class not in FINDING_CLASSES:
+            v.add(f"{field}.object_class", "a finding's class is a defect class or OBJECT_CLASS_MISSING_BOLT")
 
 
 def _finish(ctx: GatewayContext, inspection: gw.Inspection, pin: gw.Pin) -> None:
@@ -188,31 +211,45 @@ def delete_pin(ctx: GatewayContext, tenant: str, req: gw.DeletePinRequest) -> gw
     return gw.DeletePinResponse()
 
 
-def report_pin(pin: gw.Pin, *, us_customary: bool = False) -> reporter_pb2.Pin:
-    """The reporter's Pin for BuildReportRequest.pins: the same fields; title, element and measurement go into
-    `properties` (title, element_id, measurement_kind, measurement_value, measurement_unit)."""
+def note_reason(pin: gw.Pin) -> str:
+    """Why the report does not receive the pin ("" when it does): it names no finding and adds none."""
+    if pin.object_class and pin.object_class not in FINDING_CLASSES:
+        return (f"{common_pb2.ObjectClass.Name(pin.object_class)} is not a finding class (a defect class or "
+                "OBJECT_CLASS_MISSING_BOLT): the pin is a note")
+    if not pin.object_class and not pin.finding_ref:
+        return "no finding_ref and no finding class: the pin is a note"
+    return ""
+
+
+def report_pin(pin: gw.Pin) -> reporter_pb2.Pin:
+    """The reporter's Pin for BuildReportRequest.pins: the same fields; the measurement's value as length_m
+    (distance, polyline) or area_m2 (area), SI whatever the bridge's units; the title as properties["title"]."""
     out = reporter_pb2.Pin(pin_id=pin.name.rsplit("/", 1)[-1], image_id=pin.image_id,
                            object_class=pin.object_class, condition_state=pin.condition_state, note=pin.note,
-                           inspector=pin.inspector, finding_ref=pin.finding_ref)
+                           inspector=pin.inspector, finding_ref=pin.finding_ref, element_id=pin.element_id,
+                           action=pin.action)
     out.position_enu.CopyFrom(pin.position_enu)
     if pin.HasField("position_wgs84"):
         out.position_wgs84.CopyFrom(pin.position_wgs84)
     out.properties.update(pin.properties)
     if pin.display_name:
         out.properties["title"] = pin.display_name
-    if pin.element_id:
-        out.properties["element_id"] = pin.element_id
     if pin.HasField("measurement") and pin.measurement.kind in KINDS:
-        kind = KINDS[pin.measurement.kind]
-        value, unit = measurements.in_units(pin.measurement.value, kind=kind, us_customary=us_customary)
-        out.properties.update({"measurement_kind": kind, "measurement_value": f"{value:.4f}",
-                               "measurement_unit": unit})
+        if KINDS[pin.measurement.kind] == "area":
+            out.measurement.area_m2 = pin.measurement.value
+        else:
+            out.measurement.length_m = pin.measurement.value
     return out
 
 
-def report_pins(ctx: GatewayContext, inspection: str, *, us_customary: bool = False) -> list[reporter_pb2.Pin]:
-    """Every pin of an inspection (a name the caller already resolved), oldest first, as reporter Pins."""
+def inspection_pins(ctx: GatewayContext, inspection: str) -> list[gw.Pin]:
+    """Every pin of an inspection (a name the caller already resolved), oldest first."""
     names = records.child_names(ctx.store, inspection, "pins")
     pins = [p for p in (records.load(ctx.store, gw.Pin, n) for n in names) if p is not None]
     pins.sort(key=lambda p: (p.create_time.seconds, p.create_time.nanos, p.name))
-    return [report_pin(p, us_customary=us_customary) for p in pins]
+    return pins
+
+
+def report_pins(ctx: GatewayContext, inspection: str) -> list[reporter_pb2.Pin]:
+    """BuildReportRequest.pins of an inspection: its pins that are not notes, oldest first."""
+    return [report_pin(p) for p in inspection_pins(ctx, inspection) if not note_reason(p)]

@@ -115,12 +115,17 @@ class Viewer:
         return out
 
     def report_pins(self, tenant: str, name: str) -> dict[str, Any]:
-        """The inspection's pins exactly as BuildReportRequest.pins carries them (bridgeinspect.reporter.v1.Pin)."""
+        """The inspection's pins exactly as BuildReportRequest.pins carries them (bridgeinspect.reporter.v1.Pin),
+        and the notes it leaves out, each with the reason."""
         opened = self.open(tenant, name)
-        bridge = records.load(self.gctx.store, gw.Bridge, opened.inspection.name.rsplit("/inspections/", 1)[0])
-        us = bridge is not None and bridge.units == reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY
-        return {"pins": [json_format.MessageToDict(p, preserving_proto_field_name=True)
-                         for p in pins.report_pins(self.gctx, opened.inspection.name, us_customary=us)]}
+        sent, notes = [], []
+        for pin in pins.inspection_pins(self.gctx, opened.inspection.name):
+            reason = pins.note_reason(pin)
+            if reason:
+                notes.append({"pin_id": pin.name.rsplit("/", 1)[-1], "title": pin.display_name, "reason": reason})
+            else:
+                sent.append(json_format.MessageToDict(pins.report_pin(pin), preserving_proto_field_name=True))
+        return {"pins": sent, "notes": notes}
 
     def mesh(self, tenant: str, name: str, artifact: str) -> bytes:
         opened = self.open(tenant, name)

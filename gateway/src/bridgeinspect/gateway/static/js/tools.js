@@ -65,6 +65,8 @@ export class Pins {
     $("pin-title").value = pin ? pin.display_name || "" : ""; $("pin-note").value = pin ? pin.note || "" : "";
     $("pin-class").value = pin ? pin.object_class || CLASSES[0] : CLASSES[0];
     $("pin-cs").value = String(pin ? pin.condition_state || 0 : 0);
+    $("pin-finding").value = pin ? pin.finding_ref || "" : "";
+    $("pin-action").value = pin ? pin.action || "PIN_ACTION_UNSPECIFIED" : "PIN_ACTION_UNSPECIFIED";
     const at = pin ? pin.position_enu : { x: this.draft.position[0], y: this.draft.position[1], z: this.draft.position[2] };
     $("pin-where").textContent = `at ${(at.x || 0).toFixed(3)}, ${(at.y || 0).toFixed(3)}, ${(at.z || 0).toFixed(3)} m` +
       (pin && pin.image_id ? ` · photo ${pin.image_id}` : this.draft && this.draft.image_id ? ` · photo ${this.draft.image_id}` : "");
@@ -72,9 +74,10 @@ export class Pins {
   closeForm() { $("pin-form").hidden = true; this.editing = null; this.draft = null; }
   async save() {
     const body = { display_name: $("pin-title").value, note: $("pin-note").value, object_class: $("pin-class").value,
-                   condition_state: Number($("pin-cs").value) };
+                   condition_state: Number($("pin-cs").value), finding_ref: $("pin-finding").value.trim(),
+                   action: $("pin-action").value };
     if (this.editing) {
-      await api("PATCH", `/v1/${this.editing.name}?update_mask=display_name,note,object_class,condition_state`, body);
+      await api("PATCH", `/v1/${this.editing.name}?update_mask=display_name,note,object_class,condition_state,finding_ref,action`, body);
     } else {
       const d = this.draft;
       Object.assign(body, { position_enu: { x: d.position[0], y: d.position[1], z: d.position[2] } });

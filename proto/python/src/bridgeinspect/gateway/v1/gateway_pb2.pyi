@@ -834,7 +834,7 @@ class PinMeasurement(_message.Message):
     def __init__(self, kind: _Optional[_Union[MeasurementKind, str]] = ..., points_enu: _Optional[_Iterable[_Union[_common_pb2.Vector3, _Mapping]]] = ..., value: _Optional[float] = ...) -> None: ...
 
 class Pin(_message.Message):
-    __slots__ = ("name", "display_name", "position_enu", "position_wgs84", "image_id", "image_x_px", "image_y_px", "object_class", "condition_state", "note", "inspector", "properties", "finding_ref", "element_id", "measurement", "create_time", "update_time", "etag")
+    __slots__ = ("name", "display_name", "position_enu", "position_wgs84", "image_id", "image_x_px", "image_y_px", "object_class", "condition_state", "note", "inspector", "properties", "finding_ref", "element_id", "measurement", "create_time", "update_time", "etag", "action")
     class PropertiesEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -860,6 +860,7 @@ class Pin(_message.Message):
     CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
     UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
     ETAG_FIELD_NUMBER: _ClassVar[int]
+    ACTION_FIELD_NUMBER: _ClassVar[int]
     name: str
     display_name: str
     position_enu: _common_pb2.Vector3
@@ -878,7 +879,8 @@ class Pin(_message.Message):
     create_time: _timestamp_pb2.Timestamp
     update_time: _timestamp_pb2.Timestamp
     etag: str
-    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., position_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., position_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., image_id: _Optional[str] = ..., image_x_px: _Optional[float] = ..., image_y_px: _Optional[float] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., condition_state: _Optional[int] = ..., note: _Optional[str] = ..., inspector: _Optional[str] = ..., properties: _Optional[_Mapping[str, str]] = ..., finding_ref: _Optional[str] = ..., element_id: _Optional[str] = ..., measurement: _Optional[_Union[PinMeasurement, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ...) -> None: ...
+    action: _reporter_pb2.PinAction
+    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., position_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., position_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., image_id: _Optional[str] = ..., image_x_px: _Optional[float] = ..., image_y_px: _Optional[float] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., condition_state: _Optional[int] = ..., note: _Optional[str] = ..., inspector: _Optional[str] = ..., properties: _Optional[_Mapping[str, str]] = ..., finding_ref: _Optional[str] = ..., element_id: _Optional[str] = ..., measurement: _Optional[_Union[PinMeasurement, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ..., action: _Optional[_Union[_reporter_pb2.PinAction, str]] = ...) -> None: ...
 
 class CreatePinRequest(_message.Message):
     __slots__ = ("parent", "pin", "pin_id", "request_id", "validate_only")
