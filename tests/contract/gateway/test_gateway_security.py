@@ -381,3 +381,53 @@ def test_grpc_internal_errors_carry_an_id_and_no_key_is_unauthenticated(gateway,
         stub(gw.ListBridgesRequest(parent=f"tenants/{tenant}/../x"), metadata=[("x-api-key", key)], timeout=10)
     assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
     assert harness.decode_error(err.value)[1] == ["parent"]
+
+
+def test_every_http_route_refuses_no_key_and_another_tenants_key(gateway, blackhole) -> None:
+    """Every tenant route in the OpenAPI schema (resources, pins, the viewer's scene, layers, tiles, picks, photos,
+    files, timeline) on A's real resources: 401 without a key, 404 with B's key, and A's resources unchanged."""
+    proc = gateway(BRIDGEINSPECT_REPORTER_TARGET=blackhole)
+    tenant_a, key_a = new_tenant(proc)
+    _, key_b = new_tenant(proc)
+    a = http_of(proc, key_a)
+    inspection = make_inspection(a, tenant_a)
+    data = jpeg_bytes(64, 48, seed=7)
+    done = create_upload(a, inspection, "a.jpg", data)
+    assert put_chunk(a, done, 0, data).status_code == 200 and a.post(f"/v1/{done['name']}:commit").status_code == 200
+    pending = create_upload(a, inspection, "b.jpg", data)
+    (artifact,) = a.get(f"/v1/{inspection}/artifacts").json()["artifacts"]
+    run = a.post(f"/v1/{inspection}/runs", json={"spec": {"stages": ["PIPELINE_STAGE_BUILD_REPORT"]}}).json()["run"]
+    pin = a.post(f"/v1/{inspection}/pins", json={"position_enu": {"x": 1}, "note": "A's pin"}).json()
+    parts = inspection.split("/")
+    values = {"tenant": tenant_a, "bridge": parts[3], "inspection": parts[5], "upload": pending["name"].split("/")[-1],
+              "index": "0", "run": run["name"].split("/")[-1], "artifact": artifact["name"].split("/")[-1],
+              "pin": pin["name"].split("/")[-1], "layer": "cameras", "node": "r", "image_id": "a"}
+    schema = httpx.get(f"http://127.0.0.1:{proc.http_port}/openapi.json", timeout=10).json()
+    probed = []
+    for template, ops in schema["paths"].items():
+        if not template.startswith("/v1/tenants/{tenant}/"):
+            continue
+        path = template
+        for name, value in values.items():
+            path = path.replace("{" + name + "}", value)
+        assert "{" not in path, f"no value for a parameter of {template}"
+        for method in ops:
+            probed.append(f"{method.upper()} {template}")
+            for key, expected in ((None, 401), (key_b, 404), ("bik_forged", 401)):
+                headers = {"x-api-key": key} if key else {}
+                body = {"u": 1, "v": 1} if template.endswith(":ray") else {}  # valid, so only tenancy can refuse
+                kwargs = {"content": b"x"} if method == "put" else {"json": body} if method in ("post", "patch") else {}
+                resp = httpx.request(method, f"http://127.0.0.1:{proc.http_port}{path}", params={"at": "1,2,3"},
+                                     headers=headers, timeout=15, **kwargs)
+                assert resp.status_code == expected, (method, template, key and key[:6], resp.status_code, resp.text)
+    viewer = {"GET {i}/viewer/scene", "GET {i}/viewer/layers/{layer}", "GET {i}/viewer/report-pins",
+              "GET {i}/viewer/meshes/{artifact}", "GET {i}/viewer/files/{artifact}", "POST {i}/viewer/clouds/{artifact}:tiles",
+              "GET {i}/viewer/clouds/{artifact}/nodes/{node}", "POST {i}/viewer/clouds/{artifact}:pick",
+              "GET {i}/viewer/photos", "POST {i}/viewer/photos/{image_id}:ray", "POST {i}/pins", "GET {i}/pins",
+              "GET {i}/pins/{pin}", "PATCH {i}/pins/{pin}", "DELETE {i}/pins/{pin}"}
+    i = "/v1/tenants/{tenant}/bridges/{bridge}/inspections/{inspection}"
+    assert {v.replace("{i}", i) for v in viewer} | {"GET /v1/tenants/{tenant}/bridges/{bridge}/viewer/timeline"} \
+        <= set(probed), sorted(probed)
+    assert a.get(f"/v1/{pin['name']}").json()["note"] == "A's pin"
+    assert a.get(f"/v1/{inspection}").json()["display_name"] == "Test inspection"
+    assert a.get(f"/v1/{pending['name']}").json()["state"] == "UPLOAD_STATE_RECEIVING"
