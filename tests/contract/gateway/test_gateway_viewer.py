@@ -192,6 +192,26 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         _shot(page, "06-timeline")
 
 
+def test_a_report_link_opens_the_viewer_at_its_finding(demo: Demo) -> None:
+    """The reporter's hyperlink of a finding (BuildReportOptions.viewer_base_url) opens the inspection in the
+    viewer looking at the finding, with a marker on it."""
+    layer = demo.client.get(f"/v1/{demo.inspection}/viewer/layers/report").json()
+    assert layer["available"], layer
+    linked = [f for f in layer["document"]["findings"] if f["viewer_url"]]
+    assert linked and len(linked) == len(layer["document"]["findings"]), layer["document"]["findings"][:2]
+    finding = linked[0]
+    with browser_page() as page:
+        page.goto(f"{finding['viewer_url']}#key={demo.key}")
+        focus = wait_for(page, "window.bi && window.bi.ready && window.bi.focus", 300)
+        assert focus["finding"] == finding["finding_id"]
+        assert np.allclose(focus["at"], finding["position_enu"], atol=1e-3), (focus, finding["position_enu"])
+        target = page.evaluate("window.bi.view.controls.target.toArray()")
+        assert np.allclose(target, finding["position_enu"], atol=1e-3)
+        assert page.evaluate("window.bi.view.stats().visiblePoints") > 0
+        page.wait_for_timeout(1500)
+        _shot(page, "07-report-link")
+
+
 def test_another_tenants_key_sees_none_of_it(demo: Demo) -> None:
     _, other = new_tenant(demo.gateway)
     mine, theirs = demo.client, http_of(demo.gateway, other)

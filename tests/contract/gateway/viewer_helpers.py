@@ -60,7 +60,7 @@ def start_processes(env: dict[str, str], log_dir: Path, names: list[str]) -> dic
 
 
 def run_demo(gateway: ServiceProcess, *, spacing_mm: float = 4.0, size: tuple[int, int] = (320, 240)) -> Demo:
-    """A twin bridge and one inspection whose run generates the twin, captures, samples and finds holes."""
+    """A twin bridge and one inspection whose run generates the twin, captures, samples, finds holes and reports."""
     tenant, key = new_tenant(gateway)
     client = http_of(gateway, key)
     bridge = client.post(f"/v1/tenants/{tenant}/bridges", params={"bridge_id": "twin-1"},
@@ -68,7 +68,9 @@ def run_demo(gateway: ServiceProcess, *, spacing_mm: float = 4.0, size: tuple[in
     insp = client.post(f"/v1/{bridge['name']}/inspections", params={"inspection_id": "demo"},
                        json={"display_name": "Demo inspection"}).json()
     spec = {"spec": {"stages": STAGES, "simulate_capture": {"width_px": size[0], "height_px": size[1]},
-                     "sample_point_cloud": {"point_spacing_mm": spacing_mm, "max_view_distance_m": 8.0}}}
+                     "sample_point_cloud": {"point_spacing_mm": spacing_mm, "max_view_distance_m": 8.0},
+                     # the report links each finding to this viewer
+                     "build_report": {"viewer_base_url": f"http://127.0.0.1:{gateway.http_port}/"}}}
     run = client.post(f"/v1/{insp['name']}/runs", params={"run_id": "run-1"}, json=spec).json()["run"]["name"]
     deadline = time.monotonic() + 1500
     while time.monotonic() < deadline:

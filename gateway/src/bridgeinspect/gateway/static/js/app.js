@@ -12,8 +12,21 @@ let mode = "photo";
 const hooks = { ready: false, layers: {}, lastPick: null, lastPhotos: null };
 window.bi = hooks;
 
+// The link's parameters: the hash (#tenant=…&key=…&bridge=…&inspection=…), or a report's finding link (the
+// reporter's viewer_url: ?inspection=tenants/t/bridges/b/inspections/i&finding=F-001&x=…&y=…&z=…), which opens
+// that inspection looking at the finding; the key then comes from the hash or this session.
+function linkParams() {
+  const hash = new URLSearchParams(location.hash.slice(1)), query = new URLSearchParams(location.search);
+  const m = /^tenants\/([^/]+)\/bridges\/([^/]+)\/inspections\/([^/]+)$/.exec(query.get("inspection") || "");
+  if (m) { hash.set("tenant", m[1]); hash.set("bridge", m[2]); hash.set("inspection", m[3]); }
+  const at = ["x", "y", "z"].map((k) => Number(query.get(k)));
+  const focus = m && ["x", "y", "z"].every((k) => query.has(k)) && at.every(Number.isFinite)
+    ? { at, finding: query.get("finding") || "" } : null;
+  return { hash, focus };
+}
+
 function fromHash() {
-  const params = new URLSearchParams(location.hash.slice(1));
+  const params = linkParams().hash;
   $("tenant").value = params.get("tenant") || sessionStorage.getItem("bi-tenant") || "";
   $("key").value = params.get("key") || sessionStorage.getItem("bi-key") || "";
 }
@@ -29,7 +42,7 @@ async function openTenant() {
   state.tenant = $("tenant").value.trim(); state.key = $("key").value.trim();
   sessionStorage.setItem("bi-tenant", state.tenant); sessionStorage.setItem("bi-key", state.key);
   $("error").textContent = ""; $("bridges").innerHTML = "";
-  const hash = new URLSearchParams(location.hash.slice(1));
+  const hash = linkParams().hash;
   const wantBridge = hash.get("bridge"), wantInspection = hash.get("inspection");
   // A link to an inspection opens it at once (the scene brings the bridge's units); the lists fill in beside it.
   if (wantBridge && wantInspection) {
@@ -89,7 +102,7 @@ async function openScene() {
   if (!view3d) {
     try { view3d = new Scene3D($("view3d")); } catch (err) { $("layers").textContent = `3D view unavailable: ${err.message}`; return; }
     // Point budgets from the link (#budget=…&moving_budget=…), for a machine with a real GPU or a benchmark.
-    const hash = new URLSearchParams(location.hash.slice(1));
+    const hash = linkParams().hash;
     if (hash.get("budget")) view3d.idleBudget = Number(hash.get("budget"));
     if (hash.get("moving_budget")) view3d.movingBudget = Number(hash.get("moving_budget"));
     if (hash.get("min_node_px")) view3d.minNodePx = Number(hash.get("min_node_px"));
@@ -118,6 +131,14 @@ async function openScene() {
   await pinsLoaded;
   for (const layer of sc.layers) if ($(`layer-${layer.id}`).checked && layer.id !== "cloud") await toggle(layer.id, true);
   photos.setDetections(await api("GET", viewerPath("/layers/detections")));
+  const { focus } = linkParams();
+  if (focus) {  // 4 m from the finding, from the south-east and above, with a marker on it
+    const [x, y, z] = focus.at;
+    view3d.lookAt(focus.at, [x + 1.6, y - 3.2, z + 1.8]);
+    view3d.addMarkers("finding", [{ position: focus.at, colour: 0xffea00, radius: 0.04 }], { lines: false });
+    note(`finding ${focus.finding} at ${focus.at.map((v) => v.toFixed(3)).join(", ")} m`);
+    hooks.focus = focus;
+  }
   hooks.ready = true;
 }
 
