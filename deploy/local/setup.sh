@@ -76,7 +76,7 @@ if [ ! -f "$VENDOR/.version" ] || [ "$(cat "$VENDOR/.version")" != "$THREE_VERSI
     if ! command -v npm >/dev/null 2>&1; then  # Debian packages npm apart from nodejs
       log "apt-get install npm"
       SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
-      DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null
+      $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null
     fi
     log "npm pack three@$THREE_VERSION"
     (cd "$CACHE" && npm pack --silent "three@$THREE_VERSION" >/dev/null)
