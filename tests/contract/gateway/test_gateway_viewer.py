@@ -203,7 +203,9 @@ def test_a_report_link_opens_the_viewer_at_its_finding(demo: Demo) -> None:
     with browser_page() as page:
         page.goto(f"{finding['viewer_url']}#key={demo.key}")
         focus = wait_for(page, "window.bi && window.bi.ready && window.bi.focus", 300)
-        assert focus["finding"] == finding["finding_id"]
+        assert focus["finding"] == finding["finding_id"] and focus["photo"] in finding["photos"] + [
+            p["image_id"] for p in demo.client.get(f"/v1/{demo.inspection}/viewer/photos", params={
+                "at": ",".join(map(str, finding["position_enu"]))}).json()["photos"]]  # seen from a photo of it
         assert np.allclose(focus["at"], finding["position_enu"], atol=1e-3), (focus, finding["position_enu"])
         target = page.evaluate("window.bi.view.controls.target.toArray()")
         assert np.allclose(target, finding["position_enu"], atol=1e-3)

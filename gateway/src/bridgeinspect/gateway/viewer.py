@@ -244,6 +244,7 @@ class Viewer:
         order = [c.image_id for c in views]
         return {"point": point, "occlusion_checked": doc is not None, "photos": [
             {"image_id": h.camera.image_id, "artifact": images.get(h.camera.image_key, ""), "u": h.u, "v": h.v,
+             "centre": h.camera.centre.tolist(),
              "width": h.camera.width, "height": h.camera.height, "distance_m": h.distance_m, "gsd_m": h.gsd_m,
              "angle_deg": h.angle_deg, "footprint_m": h.score, "resolution_class": h.classes()[0],
              "orientation_class": h.classes()[1], "sequence": order.index(h.camera.image_id)}

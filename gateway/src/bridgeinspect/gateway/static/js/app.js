@@ -132,14 +132,26 @@ async function openScene() {
   for (const layer of sc.layers) if ($(`layer-${layer.id}`).checked && layer.id !== "cloud") await toggle(layer.id, true);
   photos.setDetections(await api("GET", viewerPath("/layers/detections")));
   const { focus } = linkParams();
-  if (focus) {  // 4 m from the finding, from the south-east and above, with a marker on it
-    const [x, y, z] = focus.at;
-    view3d.lookAt(focus.at, [x + 1.6, y - 3.2, z + 1.8]);
-    view3d.addMarkers("finding", [{ position: focus.at, colour: 0xffea00, radius: 0.04 }], { lines: false });
-    note(`finding ${focus.finding} at ${focus.at.map((v) => v.toFixed(3)).join(", ")} m`);
-    hooks.focus = focus;
-  }
+  if (focus) await lookAtFinding(focus, clouds.length ? clouds[0].artifact : "");
   hooks.ready = true;
+}
+
+// The finding seen from where its best photo was taken (pulled back to 1.5 m at least): a surface between an
+// arbitrary viewpoint and the finding would hide it. The marker is drawn over everything.
+async function lookAtFinding(focus, cloud) {
+  const [x, y, z] = focus.at;
+  let eye = [x + 1.6, y - 3.2, z + 1.8];
+  const seen = await api("GET", viewerPath(`/photos?at=${x},${y},${z}&limit=1${cloud ? `&cloud=${cloud}` : ""}`));
+  if (seen.photos.length) {
+    const c = seen.photos[0].centre, d = Math.hypot(c[0] - x, c[1] - y, c[2] - z), k = Math.max(1, 1.5 / (d || 1));
+    eye = [x + (c[0] - x) * k, y + (c[1] - y) * k, z + (c[2] - z) * k];
+    focus.photo = seen.photos[0].image_id;
+  }
+  view3d.lookAt(focus.at, eye);
+  view3d.addMarkers("finding", [{ position: focus.at, colour: 0xffea00, radius: 0.02, onTop: true }], { lines: false });
+  note(`finding ${focus.finding} at ${focus.at.map((v) => v.toFixed(3)).join(", ")} m` +
+       (focus.photo ? `, seen from ${focus.photo}` : ""));
+  hooks.focus = focus;
 }
 
 async function loadCloud(artifact) {

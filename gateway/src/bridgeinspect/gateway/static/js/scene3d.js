@@ -197,8 +197,9 @@ export class Scene3D {
   addMarkers(id, items, { radius = 0.02, lines = true } = {}) {  // items: {position, colour, cycle?, outline?}
     const g = new THREE.Group();
     for (const it of items) {
-      const s = new THREE.Mesh(new THREE.SphereGeometry(it.radius || radius, 12, 8), new THREE.MeshBasicMaterial({ color: it.colour }));
-      s.position.set(...it.position); s.userData = it; g.add(s);
+      const s = new THREE.Mesh(new THREE.SphereGeometry(it.radius || radius, 12, 8),
+                               new THREE.MeshBasicMaterial({ color: it.colour, depthTest: !it.onTop }));
+      s.position.set(...it.position); s.userData = it; if (it.onTop) s.renderOrder = 10; g.add(s);
       const poly = it.cycle || it.outline;
       if (lines && poly && poly.length > 1) {
         const loop = it.cycle ? [...poly, poly[0]] : poly;
