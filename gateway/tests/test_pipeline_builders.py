@@ -200,3 +200,15 @@ def test_detect_sees_every_captured_image_registered_or_not() -> None:
     req = builders.detect(inputs)
     assert isinstance(req, detector_pb2.DetectRequest)
     assert [v.image_id for v in req.images] == ["img-0", "img-1", "img-2"]
+
+
+def test_the_report_takes_the_inspections_pins_and_the_bridges_units() -> None:
+    inputs = twin_inputs()
+    inputs.bridge.units = reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY
+    inputs.pins = [reporter_pb2.Pin(pin_id="p-1", finding_ref="connection-21/hole-1")]
+    req = builders.build_report(inputs)
+    assert isinstance(req, reporter_pb2.BuildReportRequest)
+    assert [p.pin_id for p in req.pins] == ["p-1"] and req.options.units == reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY
+    inputs.spec.build_report.units = reporter_pb2.UNIT_SYSTEM_METRIC  # the run's choice wins
+    req = builders.build_report(inputs)
+    assert isinstance(req, reporter_pb2.BuildReportRequest) and req.options.units == reporter_pb2.UNIT_SYSTEM_METRIC

@@ -363,4 +363,7 @@ def build_report(inputs: StageInputs) -> Built:
             req.result_files.append(ref)
     if inputs.inspection.previous_inspection:
         req.previous_inspection = inputs.inspection.previous_inspection
+    req.pins.extend(inputs.pins)
+    if not req.options.units:
+        req.options.units = b.units  # the bridge's unit system unless the run asks for another
     return req

@@ -103,3 +103,5 @@ class StageInputs:
     outputs: Outputs = field(default_factory=Outputs)
     request_id: str = ""
     stages: tuple[int, ...] = ()  # every stage of the run, so a stage can prepare what a later one needs
+    # The inspection's pins (viewer) that confirm, correct, reject or add findings, as the reporter takes them.
+    pins: list[reporter_pb2.Pin] = field(default_factory=list)

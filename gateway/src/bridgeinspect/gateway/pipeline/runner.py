@@ -26,6 +26,7 @@ from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
 from bridgeinspect.core.operations import OperationCancelled, OperationContext
 from bridgeinspect.events.v1 import events_pb2
 from bridgeinspect.gateway import records
+from bridgeinspect.gateway.pins import report_pins
 from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, StageInputs
 from bridgeinspect.gateway.pipeline.stages import BY_STAGE, StageDef, stage_name
 from bridgeinspect.gateway.resources import GatewayContext, now, set_inspection_fields
@@ -97,7 +98,8 @@ class PipelineRunner:
         set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_PROCESSING, latest_run=run.name)
         images = self._images(inspection_name, run.spec)
         inputs = StageInputs(inspection=inspection, bridge=bridge, spec=run.spec, images=images,
-                             stages=tuple(s.stage for s in run.stages))
+                             stages=tuple(s.stage for s in run.stages),
+                             pins=report_pins(self.g, inspection_name))
         try:
             for index, status in enumerate(run.stages):
                 ctx.check_cancelled()
