@@ -340,19 +340,21 @@ class RenderOrthoviewRequest(_message.Message):
     def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., surface: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., cameras: _Optional[_Union[CameraSet, _Mapping]] = ..., views: _Optional[_Iterable[_Union[OrthoviewSpec, _Mapping]]] = ..., texture_source: _Optional[_Union[TextureSource, str]] = ..., defects: _Optional[_Iterable[_Union[_domain_pb2.Defect3D, _Mapping]]] = ..., objects: _Optional[_Iterable[_Union[_domain_pb2.LocatedObject, _Mapping]]] = ..., annotation_files: _Optional[_Iterable[_Union[_common_pb2.ArtifactRef, _Mapping]]] = ..., disable_callouts: _Optional[bool] = ..., disable_blending: _Optional[bool] = ...) -> None: ...
 
 class OrthoviewAnnotation(_message.Message):
-    __slots__ = ("annotation_id", "object_class", "box", "occluded")
+    __slots__ = ("annotation_id", "object_class", "box", "occluded", "outline_px")
     ANNOTATION_ID_FIELD_NUMBER: _ClassVar[int]
     OBJECT_CLASS_FIELD_NUMBER: _ClassVar[int]
     BOX_FIELD_NUMBER: _ClassVar[int]
     OCCLUDED_FIELD_NUMBER: _ClassVar[int]
+    OUTLINE_PX_FIELD_NUMBER: _ClassVar[int]
     annotation_id: str
     object_class: _common_pb2.ObjectClass
     box: _common_pb2.BoundingBox2D
     occluded: bool
-    def __init__(self, annotation_id: _Optional[str] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., box: _Optional[_Union[_common_pb2.BoundingBox2D, _Mapping]] = ..., occluded: _Optional[bool] = ...) -> None: ...
+    outline_px: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, annotation_id: _Optional[str] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., box: _Optional[_Union[_common_pb2.BoundingBox2D, _Mapping]] = ..., occluded: _Optional[bool] = ..., outline_px: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class RenderedOrthoview(_message.Message):
-    __slots__ = ("spec", "width_px", "height_px", "gsd_mm_per_px", "origin_enu", "pixel_x_enu", "pixel_y_enu", "orthophoto", "depth", "annotated", "metadata_json", "annotations", "coverage")
+    __slots__ = ("spec", "width_px", "height_px", "gsd_mm_per_px", "origin_enu", "pixel_x_enu", "pixel_y_enu", "orthophoto", "depth", "annotated", "metadata_json", "annotations", "coverage", "world_file", "geotiff", "annotations_geojson", "crs", "source_image_ids")
     SPEC_FIELD_NUMBER: _ClassVar[int]
     WIDTH_PX_FIELD_NUMBER: _ClassVar[int]
     HEIGHT_PX_FIELD_NUMBER: _ClassVar[int]
@@ -366,6 +368,11 @@ class RenderedOrthoview(_message.Message):
     METADATA_JSON_FIELD_NUMBER: _ClassVar[int]
     ANNOTATIONS_FIELD_NUMBER: _ClassVar[int]
     COVERAGE_FIELD_NUMBER: _ClassVar[int]
+    WORLD_FILE_FIELD_NUMBER: _ClassVar[int]
+    GEOTIFF_FIELD_NUMBER: _ClassVar[int]
+    ANNOTATIONS_GEOJSON_FIELD_NUMBER: _ClassVar[int]
+    CRS_FIELD_NUMBER: _ClassVar[int]
+    SOURCE_IMAGE_IDS_FIELD_NUMBER: _ClassVar[int]
     spec: OrthoviewSpec
     width_px: int
     height_px: int
@@ -379,13 +386,20 @@ class RenderedOrthoview(_message.Message):
     metadata_json: _common_pb2.ArtifactRef
     annotations: _containers.RepeatedCompositeFieldContainer[OrthoviewAnnotation]
     coverage: float
-    def __init__(self, spec: _Optional[_Union[OrthoviewSpec, _Mapping]] = ..., width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., gsd_mm_per_px: _Optional[float] = ..., origin_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., pixel_x_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., pixel_y_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., orthophoto: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., depth: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., annotated: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., metadata_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., annotations: _Optional[_Iterable[_Union[OrthoviewAnnotation, _Mapping]]] = ..., coverage: _Optional[float] = ...) -> None: ...
+    world_file: _common_pb2.ArtifactRef
+    geotiff: _common_pb2.ArtifactRef
+    annotations_geojson: _common_pb2.ArtifactRef
+    crs: str
+    source_image_ids: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, spec: _Optional[_Union[OrthoviewSpec, _Mapping]] = ..., width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., gsd_mm_per_px: _Optional[float] = ..., origin_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., pixel_x_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., pixel_y_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., orthophoto: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., depth: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., annotated: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., metadata_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., annotations: _Optional[_Iterable[_Union[OrthoviewAnnotation, _Mapping]]] = ..., coverage: _Optional[float] = ..., world_file: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., geotiff: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., annotations_geojson: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., crs: _Optional[str] = ..., source_image_ids: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class RenderOrthoviewResponse(_message.Message):
-    __slots__ = ("views",)
+    __slots__ = ("views", "image_errors")
     VIEWS_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_ERRORS_FIELD_NUMBER: _ClassVar[int]
     views: _containers.RepeatedCompositeFieldContainer[RenderedOrthoview]
-    def __init__(self, views: _Optional[_Iterable[_Union[RenderedOrthoview, _Mapping]]] = ...) -> None: ...
+    image_errors: _containers.RepeatedCompositeFieldContainer[ImageIssue]
+    def __init__(self, views: _Optional[_Iterable[_Union[RenderedOrthoview, _Mapping]]] = ..., image_errors: _Optional[_Iterable[_Union[ImageIssue, _Mapping]]] = ...) -> None: ...
 
 class RenderOrthoviewMetadata(_message.Message):
     __slots__ = ("info", "views_done", "views_total", "images_blended")
