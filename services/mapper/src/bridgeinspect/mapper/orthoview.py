@@ -434,3 +434,37 @@ def vertex_coloured(model: DepthModel, surface: Surface, colours: NDArray[np.uin
     col = colours[f[:, 0]] * wa[:, None] + colours[f[:, 1]] * wb[:, None] + colours[f[:, 2]] * wc[:, None]
     out[ok] = np.clip(col, 0, 255).astype(np.uint8)
     return out.reshape(h, w, 3)
+
+
+SEAM_RATIO = 1.5  # a border is a visible seam when its colour step is this many times the step beside it
+
+
+def seam_share(rgb: NDArray[np.uint8], label: IntArray) -> tuple[float, int]:
+    """Share of patch borders that show as seams, and the number of borders (pairs of source images meeting).
+
+    For every pair of neighbouring pixels from two different images, the intensity step across the border is
+    compared with the steps one pixel to either side along the same line (inside the patches). A border (all
+    pixel pairs between the same two images) is a visible seam when its mean step exceeds SEAM_RATIO times
+    the mean step beside it; the share is counted in border length."""
+    g = rgb.astype(np.float32).mean(axis=2)
+    keys, across, beside = [], [], []
+    for gg, ll in ((g, label), (g.T, label.T)):
+        if ll.shape[1] < 4:
+            continue
+        a, b = ll[:, 1:-2], ll[:, 2:-1]  # the pair (c+1, c+2), with c and c+3 beside it
+        left, right = ll[:, :-3], ll[:, 3:]
+        m = (a >= 0) & (b >= 0) & (a != b) & (left == a) & (right == b)
+        step = np.abs(gg[:, 2:-1] - gg[:, 1:-2])[m]
+        side = 0.5 * (np.abs(gg[:, 1:-2] - gg[:, :-3]) + np.abs(gg[:, 3:] - gg[:, 2:-1]))[m]
+        lo, hi = np.minimum(a[m], b[m]), np.maximum(a[m], b[m])
+        keys.append(lo * (int(label.max()) + 1) + hi)
+        across.append(step)
+        beside.append(side)
+    if not keys or not sum(len(k) for k in keys):
+        return 0.0, 0
+    k, s, r = np.concatenate(keys), np.concatenate(across), np.concatenate(beside)
+    uniq, inv, counts = np.unique(k, return_inverse=True, return_counts=True)
+    mean_s = np.bincount(inv, weights=s) / counts
+    mean_r = np.bincount(inv, weights=r) / counts
+    visible = mean_s > SEAM_RATIO * np.maximum(mean_r, 0.5)
+    return float(counts[visible].sum() / counts.sum()), len(uniq)

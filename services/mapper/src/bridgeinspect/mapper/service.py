@@ -1,9 +1,10 @@
-"""mapper service, gRPC layer: LocateObjects (seed 000 §3.3.2) and MapDetections (seed 002 Algorithm 1).
+"""mapper service, gRPC layer: LocateObjects (seed 000 §3.3.2), MapDetections (seed 002 Algorithm 1) and
+RenderOrthoview (seed 002 Fig. 6 and 8c; its operation is rendering.py's).
 
 The servicer checks each request and starts an operation; the handlers read the cameras, detections and
 surfaces, check what only the stored inputs can show (an image the cameras lack, a box outside its image, a
 file that is no mesh) before any work, run the library, write the artifacts and fill the response.
-RenderOrthoview and SegmentComponents land with issue #19.
+SegmentComponents lands with issue #19.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from bridgeinspect.core.validation import check_request
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from bridgeinspect.mapper.v1 import mapper_pb2_grpc
 
-from . import requests, responses
+from . import orthorequests, rendering, requests, responses
 from .connections import build_connections
 from .defects3d import build_defects
 from .evaluation import average_precision
@@ -40,7 +41,6 @@ from .surface import Surface, SurfaceError, load_surface
 
 SERVICE = "mapper"
 PENDING = {
-    "RenderOrthoview": Pending("orthoview rendering of bridge surfaces", 19),
     "SegmentComponents": Pending("component recognition in point clouds (seed 001)", 19),
 }
 IMAGE_CACHE = 6  # decoded images kept while defects are measured (each defect reads up to 4)
@@ -61,6 +61,12 @@ class MapperServicer(with_pending(mapper_pb2_grpc.MapperServiceServicer, service
     def MapDetections(self, request: pb.MapDetectionsRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
         v = check_request(request, service=SERVICE)
         requests.check_map_detections(request, v)
+        v.raise_if_any()
+        return start_operation(self.runtime, request, service=SERVICE)
+
+    def RenderOrthoview(self, request: pb.RenderOrthoviewRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+        v = check_request(request, service=SERVICE)
+        orthorequests.check_render_orthoview(request, v)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
@@ -334,6 +340,7 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
 
 locate_objects = _scratch(_locate_objects)  # type: ignore[arg-type]
 map_detections = _scratch(_map_detections)  # type: ignore[arg-type]
+render_orthoview = _scratch(rendering.render_orthoview)  # type: ignore[arg-type]
 
 
 def _footprints(rd) -> list[np.ndarray]:  # noqa: ANN001
@@ -351,6 +358,8 @@ def register(server: grpc.Server, runtime: Runtime) -> None:
         pb.LocateObjectsRequest, pb.LocateObjectsResponse, pb.LocateObjectsMetadata, locate_objects))
     runtime.operations.register(OperationSpec(
         pb.MapDetectionsRequest, pb.MapDetectionsResponse, pb.MapDetectionsMetadata, map_detections))
+    runtime.operations.register(OperationSpec(
+        pb.RenderOrthoviewRequest, pb.RenderOrthoviewResponse, pb.RenderOrthoviewMetadata, render_orthoview))
     mapper_pb2_grpc.add_MapperServiceServicer_to_server(MapperServicer(runtime), server)
 
 
