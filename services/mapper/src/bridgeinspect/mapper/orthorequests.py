@@ -43,8 +43,6 @@ def check_render_orthoview(req: pb.RenderOrthoviewRequest, v: Violations) -> Non
             v.add("cameras", "is required for TEXTURE_SOURCE_IMAGES (the images and their poses)")
         else:
             _check_camera_set(v, req.cameras, "cameras")
-    if not len(req.views):
-        v.add("views", "needs at least one OrthoviewSpec")
     seen: set[str] = set()
     for i, s in enumerate(req.views):
         f = f"views[{i}]"

@@ -165,7 +165,9 @@ def _candidate(depth_maps: _DepthMaps, views: Views, v: int, flat_pts: FloatArra
     c = views.centres[v]
     ray = p - c
     dist = np.linalg.norm(ray, axis=1)
-    cos = np.abs(np.einsum("ij,ij->i", ray, n)) / np.maximum(dist, 1e-9)
+    # The depth model's normals face the orthoview's viewer: an image from the other side of a thin plate sees
+    # its other face, whatever the depth test says.
+    cos = -np.einsum("ij,ij->i", ray, n) / np.maximum(dist, 1e-9)
     ok = cos >= np.cos(np.radians(MAX_INCIDENCE_DEG))
     if not ok.any():
         return None
