@@ -2,7 +2,9 @@
 3 m, defects every 2 m, two camera lines) from 100 to 1,000 images at constant density: seconds per 100
 images and per 1,000 detections, and how the time grows (10x the images: ~10x the time when neighbours come
 from the k-d tree). The peer is the same library with every view a neighbour of every other (all pairs),
-measured on the same machine in the same run at the smaller sizes.
+measured on the same machine in the same run at the smaller sizes. RenderOrthoview's library: seconds per
+square metre of view at 2 mm GSD on a photographed wall (8 images), against its peer in the same run: the
+same view with plain patches (no gains, no multi-band blending).
 
     python services/mapper/bench/bench_mapper.py [--sizes 100,200,500,1000] [--peer-sizes 100,200]
 
@@ -27,8 +29,10 @@ from simulated_detector import DetectorErrors, simulate  # noqa: E402
 
 from bridgeinspect.mapper.locate import LocateOptions, locate_objects  # noqa: E402
 from bridgeinspect.mapper.mapping import MappingOptions, map_set  # noqa: E402
+from bridgeinspect.mapper.orthoframes import ViewRequest, bridge_axes, view_frame  # noqa: E402
+from bridgeinspect.mapper.orthoview import depth_model, texture  # noqa: E402
 from bridgeinspect.mapper.surface import Surface  # noqa: E402
-from bridgeinspect.mapper.synthetic import BOLT, boxes_of, long_wall, squares_boxes  # noqa: E402
+from bridgeinspect.mapper.synthetic import BOLT, boxes_of, long_wall, photographed_wall, squares_boxes  # noqa: E402
 
 SPALL = 2
 ALL_PAIRS_M = 1e6
@@ -83,6 +87,22 @@ def run(sizes: list[int], peer_sizes: list[int]) -> dict:
     return out
 
 
+def orthoview(gsd_m: float = 0.002) -> dict:
+    """Seconds per square metre of a 2 m x 1 m elevation of the photographed wall at `gsd_m`."""
+    views, surface, photos, _ = photographed_wall()
+    ax = bridge_axes(surface.vertices, axis_hint=views.centres)
+    fr = view_frame(ViewRequest("custom", gsd_m, 16384, centre=np.array([0.0, 0.0, 1.25]), width_m=2.0, height_m=1.0,
+                                direction=np.array([0.0, 1.0, 0.0])), ax)
+    area = fr.width_px * fr.height_px * gsd_m ** 2
+    out = {"gsd_mm": gsd_m * 1000, "view_m2": round(area, 3), "pixels": fr.width_px * fr.height_px}
+    for name, blend in (("ours", True), ("peer_plain_patches", False)):
+        t, _ = _time(lambda: texture(depth_model(surface, fr, start_m=-2.0), surface, views,  # noqa: B023
+                                     lambda v: photos[v], blend=blend))  # noqa: B023
+        out[f"{name}_s_per_m2"] = round(t / area, 3)
+    out["ratio_ours_over_peer"] = round(out["ours_s_per_m2"] / max(out["peer_plain_patches_s_per_m2"], 1e-9), 3)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="100,200,500,1000")
@@ -90,7 +110,9 @@ def main() -> None:
     a = ap.parse_args()
     sizes = [int(x) for x in a.sizes.split(",") if x]
     peers = [int(x) for x in a.peer_sizes.split(",") if x]
-    print(json.dumps(run(sizes, peers)))
+    out = run(sizes, peers)
+    out["orthoview"] = orthoview()
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

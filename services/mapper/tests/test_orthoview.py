@@ -10,52 +10,24 @@ import numpy as np
 from PIL import Image
 
 from bridgeinspect.mapper import georaster
-from bridgeinspect.mapper.cameras import Intrinsics, Views
+from bridgeinspect.mapper.cameras import Views
 from bridgeinspect.mapper.orthoannotations import Annotation3D, place
 from bridgeinspect.mapper.orthoframes import FrameError, ViewRequest, bridge_axes, view_frame
 from bridgeinspect.mapper.orthoview import depth_model, seam_share, texture
 from bridgeinspect.mapper.surface import Surface
-from bridgeinspect.mapper.synthetic import camera_line, wall_mesh
+from bridgeinspect.mapper.synthetic import checker_albedo, photographed_wall
 
-LENS = Intrinsics(640, 480, 500.0, 500.0, 320.0, 240.0, (-0.03, 0.01, 0.0005, -0.0003, 0.0, 0.0, 0.0, 0.0))
 CHECKER_M = 0.07
 CHECKER_OFFSET_M = 0.013  # keeps the checker's edges off the texture patches' borders (every 0.25 m)
 
 
 def _albedo(p: np.ndarray) -> np.ndarray:
-    """The wall's paint at points (N, 3): a 7 cm checkerboard of two greys with a 0.2 m rust square at x 0.35..0.55,
-    z 1.15..1.35."""
-    q = (p - CHECKER_OFFSET_M) / CHECKER_M
-    k = (np.floor(q[:, 0]) + np.floor(q[:, 2])).astype(np.int64) % 2
-    col = np.where(k[:, None] == 0, [[90.0, 90.0, 90.0]], [[170.0, 170.0, 165.0]])
-    rust = (p[:, 0] > 0.35) & (p[:, 0] < 0.55) & (p[:, 2] > 1.15) & (p[:, 2] < 1.35)
-    col[rust] = (150.0, 70.0, 30.0)
-    return col
-
-
-def _photos(views: Views, surface: Surface, gains: np.ndarray) -> list[np.ndarray]:
-    rng = np.random.default_rng(3)
-    out = []
-    for v in range(len(views)):
-        w, h = (int(s) for s in views.sizes[v])
-        ys, xs = np.mgrid[0:h, 0:w]
-        o, d = views.rays(np.full(h * w, v), np.column_stack([xs.ravel(), ys.ravel()]).astype(float))
-        p, _, _ = surface.hit_points(o, d)
-        ok = np.isfinite(p).all(axis=1)
-        img = np.full((h * w, 3), 200.0)
-        img[ok] = _albedo(p[ok])
-        img = img * gains[v] + rng.normal(0, 2.0, img.shape)
-        out.append(np.clip(img, 0, 255).astype(np.uint8).reshape(h, w, 3))
-    return out
+    return checker_albedo(p, square_m=CHECKER_M, offset_m=CHECKER_OFFSET_M)
 
 
 def _scene() -> tuple[Views, Surface, list[np.ndarray]]:
-    views = camera_line(8, start=np.array([-1.4, -2.5, 1.2]), step=np.array([0.4, 0.0, 0.0]),
-                        target_offset=np.array([0.0, 2.5, 0.0]), lens=LENS)
-    v, f = wall_mesh(x=(-3.0, 3.0), z=(0.0, 2.5))
-    surface = Surface(v, f)
-    gains = 1 + 0.12 * np.sin(np.arange(len(views)) * 1.7)  # exposures differ by up to a quarter
-    return views, surface, _photos(views, surface, gains)
+    views, surface, photos, _ = photographed_wall(square_m=CHECKER_M, offset_m=CHECKER_OFFSET_M)
+    return views, surface, photos
 
 
 def _elevation(views: Views, surface: Surface, gsd: float):  # noqa: ANN202

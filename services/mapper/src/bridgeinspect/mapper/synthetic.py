@@ -154,3 +154,53 @@ def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: 
                      [f"{views.image_ids[v]}/sq-{k}" for v, k in zip(v_idx, s_idx, strict=True)])
     det.truth = s_idx  # type: ignore[attr-defined]
     return det
+
+
+def checker_albedo(p: np.ndarray, *, square_m: float = 0.07, offset_m: float = 0.013,
+                   rust: tuple[float, float, float, float] = (0.35, 0.55, 1.15, 1.35)) -> np.ndarray:
+    """Paint of a wall y = 0 at points (N, 3): a checkerboard of two greys (`square_m` squares, edges shifted by
+    `offset_m`) with a rust rectangle (x0, x1, z0, z1)."""
+    q = (p - offset_m) / square_m
+    k = (np.floor(q[:, 0]) + np.floor(q[:, 2])).astype(np.int64) % 2
+    col = np.where(k[:, None] == 0, [[90.0, 90.0, 90.0]], [[170.0, 170.0, 165.0]])
+    x0, x1, z0, z1 = rust
+    col[(p[:, 0] > x0) & (p[:, 0] < x1) & (p[:, 2] > z0) & (p[:, 2] < z1)] = (150.0, 70.0, 30.0)
+    return col
+
+
+def photograph(views: Views, surface, albedo, gains: np.ndarray, *, seed: int = 3) -> list[np.ndarray]:  # noqa: ANN001
+    """RGB images of a surface painted by `albedo(points)`, each scaled by its exposure gain, with noise."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for v in range(len(views)):
+        w, h = (int(s) for s in views.sizes[v])
+        ys, xs = np.mgrid[0:h, 0:w]
+        o, d = views.rays(np.full(h * w, v), np.column_stack([xs.ravel(), ys.ravel()]).astype(float))
+        p, _, _ = surface.hit_points(o, d)
+        ok = np.isfinite(p).all(axis=1)
+        img = np.full((h * w, 3), 200.0)
+        img[ok] = albedo(p[ok])
+        img = img * gains[v] + rng.normal(0, 2.0, img.shape)
+        out.append(np.clip(img, 0, 255).astype(np.uint8).reshape(h, w, 3))
+    return out
+
+
+def photographed_wall(*, square_m: float = 0.07, offset_m: float = 0.013
+                      ) -> tuple[Views, object, list[np.ndarray], object]:
+    """A 6 m x 2.5 m checkered wall (y = 0) with a rust square, photographed by 8 distorted 640x480 cameras
+    2.5 m in front of it, 0.4 m apart, their exposures differing by up to a quarter: views, surface, photos and
+    the albedo function (the orthoview tests' and benchmark's scene)."""
+    from .cameras import Intrinsics
+    from .surface import Surface
+
+    lens = Intrinsics(640, 480, 500.0, 500.0, 320.0, 240.0, (-0.03, 0.01, 0.0005, -0.0003, 0.0, 0.0, 0.0, 0.0))
+    views = camera_line(8, start=np.array([-1.4, -2.5, 1.2]), step=np.array([0.4, 0.0, 0.0]),
+                        target_offset=np.array([0.0, 2.5, 0.0]), lens=lens)
+    v, f = wall_mesh(x=(-3.0, 3.0), z=(0.0, 2.5))
+    surface = Surface(v, f)
+    gains = 1 + 0.12 * np.sin(np.arange(len(views)) * 1.7)
+
+    def albedo(p: np.ndarray) -> np.ndarray:
+        return checker_albedo(p, square_m=square_m, offset_m=offset_m)
+
+    return views, surface, photograph(views, surface, albedo, gains), albedo
