@@ -5,6 +5,7 @@ two-span box structure; annotations; the GeoTIFF's keys."""
 from __future__ import annotations
 
 import io
+from functools import lru_cache
 
 import numpy as np
 from PIL import Image
@@ -25,6 +26,7 @@ def _albedo(p: np.ndarray) -> np.ndarray:
     return checker_albedo(p, square_m=CHECKER_M, offset_m=CHECKER_OFFSET_M)
 
 
+@lru_cache(maxsize=1)
 def _scene() -> tuple[Views, Surface, list[np.ndarray]]:
     views, surface, photos, _ = photographed_wall(square_m=CHECKER_M, offset_m=CHECKER_OFFSET_M)
     return views, surface, photos
