@@ -132,40 +132,39 @@ def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: A
             "pitch_true_mm": 80.0, "images_used": len(stats.images_used), "seconds": round(secs, 1)}
 
 
-def _defect_offsets(gt: dict, fr, rgb: np.ndarray, hit: np.ndarray) -> list[dict]:  # noqa: ANN001
-    """Per twin defect on the deck underside inside the view: the centroid of the pixels that depart from the
-    ring around the outline, against the outline's own centroid (both in the view), in GSD."""
+def _defect_offsets(gt: dict, fr, rgb: np.ndarray, hit: np.ndarray, max_shift: int = 8) -> list[dict]:  # noqa: ANN001
+    """Per areal twin defect on the deck underside inside the view: the shift (pixels = GSD) that best lays its
+    drawn outline on its texture (pixels whose CIELAB colour departs from the ring around it), searched over
+    +-max_shift pixels; 0 means drawn exactly where the photos show it. Cracks are left out: 1-2 mm wide, they
+    are no texture at a centimetre GSD."""
     lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).astype(np.float32)
     out = []
     for d in gt["defects"]:
-        if d["element_id"] != 1:
+        if d["element_id"] != 1 or d["class"] == "crack":
             continue
-        pts = np.array(d["points"], float)
-        uv, _ = fr.to_pixels(pts)
+        uv, _ = fr.to_pixels(np.array(d["points"], float))
         x0, y0 = uv.min(0)
         x1, y1 = uv.max(0)
-        pad = max(6.0, 0.5 * max(x1 - x0, y1 - y0))
-        a0, b0, a1, b1 = int(x0 - 2 * pad), int(y0 - 2 * pad), int(x1 + 2 * pad) + 1, int(y1 + 2 * pad) + 1
+        pad = int(max(2 * max_shift, 0.5 * max(x1 - x0, y1 - y0)))
+        a0, b0, a1, b1 = int(x0) - pad, int(y0) - pad, int(x1) + pad + 1, int(y1) + pad + 1
         if a0 < 0 or b0 < 0 or a1 > rgb.shape[1] or b1 > rgb.shape[0] or not hit[b0:b1, a0:a1].all():
             continue
         crop = lab[b0:b1, a0:a1]
-        yy, xx = np.mgrid[b0:b1, a0:a1] + 0.5
-        inner = (xx > x0 - pad) & (xx < x1 + pad) & (yy > y0 - pad) & (yy < y1 + pad)
-        ring = ~inner
+        poly = np.zeros(crop.shape[:2], np.uint8)
+        cv2.fillPoly(poly, [np.round((uv - [a0, b0]) * 8).astype(np.int32)], 1, shift=3)
+        ring = cv2.dilate(poly, np.ones((2 * max_shift + 1,) * 2, np.uint8)) == 0
         med = np.median(crop[ring], axis=0)
         mad = np.median(np.abs(crop[ring] - med), axis=0) * 1.4826 + 1.0
-        z = np.sqrt((((crop - med) / mad) ** 2).sum(axis=2))
-        mask = inner & (z > 4)
-        if mask.sum() < 5:
-            out.append({"id": d["id"], "class": d["class"], "found": False})
-            continue
-        cu, cv = (xx[mask] * z[mask]).sum() / z[mask].sum(), (yy[mask] * z[mask]).sum() / z[mask].sum()
-        if d["class"] == "crack":  # a polyline: the drawn centre is its points' mean
-            du, dv = uv.mean(0)
-        else:
-            du, dv = uv.mean(0)
-        out.append({"id": d["id"], "class": d["class"], "found": True,
-                    "offset_gsd": round(float(np.hypot(cu - du, cv - dv)), 2)})
+        z = np.clip(np.sqrt((((crop - med) / mad) ** 2).sum(axis=2)) - 2, 0, 6)
+        best, score = (0, 0), -1.0
+        for dy in range(-max_shift, max_shift + 1):
+            for dx in range(-max_shift, max_shift + 1):
+                sh = np.roll(np.roll(poly, dy, 0), dx, 1)
+                s = float((z * sh).sum())
+                if s > score:
+                    best, score = (dx, dy), s
+        out.append({"id": d["id"], "class": d["class"], "offset_gsd": round(float(np.hypot(*best)), 2),
+                    "shift_px": list(best), "texture_contrast": round(float(z[poly > 0].mean()), 2)})
     return out
 
 
@@ -189,14 +188,15 @@ def main() -> None:
     cv2.imwrite(str(OUT / "under_deck_span1.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
     plain = _render(views, surface, ax, image, span, blend=False)
     cv2.imwrite(str(OUT / "under_deck_span1_unblended.png"), cv2.cvtColor(plain[2], cv2.COLOR_RGB2BGR))
-    share, borders = seam_share(rgb, label)
-    share0, _ = seam_share(plain[2], plain[3])
+    share, borders = seam_share(rgb, label, model.depth)
+    share0, _ = seam_share(plain[2], plain[3], model.depth)
+    share_any, _ = seam_share(rgb, label)
     out["span1_under_deck"] = {
         "gsd_requested_mm": a.gsd_mm, "gsd_achieved_mm": fr.gsd_m * 1000, "width_px": fr.width_px,
         "height_px": fr.height_px, "extent_m": [fr.width_px * fr.gsd_m, fr.height_px * fr.gsd_m],
         "coverage_surface": model.coverage, "coverage_textured": float((label >= 0).mean()),
         "images_used": len(stats.images_used), "seconds": round(secs, 1),
-        "seam_share_blended": round(share, 4), "seam_share_unblended": round(share0, 4), "borders": borders,
+        "seam_share_blended": round(share, 4), "seam_share_blended_geometry_edges_too": round(share_any, 4), "seam_share_unblended": round(share0, 4), "borders": borders,
         "defects": _defect_offsets(cap.ground_truth(), fr, rgb, label >= 0)}
     _log(out["span1_under_deck"])
     crop = ViewRequest("under_deck", 0.002, 16384, centre=np.array([15.0, 0.0, 5.0]), width_m=2.0, height_m=2.0)

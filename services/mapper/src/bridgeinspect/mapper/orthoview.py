@@ -441,21 +441,26 @@ def vertex_coloured(model: DepthModel, surface: Surface, colours: NDArray[np.uin
 SEAM_RATIO = 1.5  # a border is a visible seam when its colour step is this many times the step beside it
 
 
-def seam_share(rgb: NDArray[np.uint8], label: IntArray) -> tuple[float, int]:
+def seam_share(rgb: NDArray[np.uint8], label: IntArray, depth: NDArray[np.float32] | None = None,
+               edge_m: float = 0.02) -> tuple[float, int]:
     """Share of patch borders that show as seams, and the number of borders (pairs of source images meeting).
 
     For every pair of neighbouring pixels from two different images, the intensity step across the border is
     compared with the steps one pixel to either side along the same line (inside the patches). A border (all
     pixel pairs between the same two images) is a visible seam when its mean step exceeds SEAM_RATIO times
-    the mean step beside it; the share is counted in border length."""
+    the mean step beside it; the share is counted in border length. With `depth`, pairs across a step in
+    depth of more than `edge_m` are left out: there the surface itself has an edge (a flange over the deck)
+    and its colour step is real."""
     g = rgb.astype(np.float32).mean(axis=2)
+    dd = np.zeros(label.shape, np.float32) if depth is None else np.nan_to_num(depth, nan=1e6)
     keys, across, beside = [], [], []
-    for gg, ll in ((g, label), (g.T, label.T)):
+    for gg, ll, zz in ((g, label, dd), (g.T, label.T, dd.T)):
         if ll.shape[1] < 4:
             continue
         a, b = ll[:, 1:-2], ll[:, 2:-1]  # the pair (c+1, c+2), with c and c+3 beside it
         left, right = ll[:, :-3], ll[:, 3:]
-        m = (a >= 0) & (b >= 0) & (a != b) & (left == a) & (right == b)
+        flat = np.abs(zz[:, 3:] - zz[:, :-3]) <= edge_m
+        m = (a >= 0) & (b >= 0) & (a != b) & (left == a) & (right == b) & flat
         step = np.abs(gg[:, 2:-1] - gg[:, 1:-2])[m]
         side = 0.5 * (np.abs(gg[:, 1:-2] - gg[:, :-3]) + np.abs(gg[:, 3:] - gg[:, 2:-1]))[m]
         lo, hi = np.minimum(a[m], b[m]), np.maximum(a[m], b[m])
