@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import twin_capture as tc  # noqa: E402
 
 from bridgeinspect.mapper import requests as rq  # noqa: E402
-from bridgeinspect.mapper.orthoframes import ViewRequest, bridge_axes, under_deck_start, view_frame  # noqa: E402
+from bridgeinspect.mapper.orthoframes import ViewRequest, bridge_axes, ray_start, view_frame  # noqa: E402
 from bridgeinspect.mapper.orthoview import depth_model, seam_share, texture  # noqa: E402
 from bridgeinspect.mapper.surface import load_surface  # noqa: E402
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb  # noqa: E402
@@ -61,8 +61,7 @@ def _setup():  # noqa: ANN202
 
 def _render(views, surface, ax, image, req: ViewRequest, *, blend: bool = True):  # noqa: ANN001, ANN202
     fr = view_frame(req, ax)
-    up = views.centres[views.axes[:, 2] > 0.5, 2]
-    start = under_deck_start(fr, ax, up)
+    start = ray_start(fr, ax, req.kind, views.centres[views.axes[:, 2] > 0.5, 2])
     t0 = time.perf_counter()
     model = depth_model(surface, fr, start_m=start)
     rgb, label, stats = texture(model, surface, views, image, blend=blend)
@@ -107,7 +106,9 @@ def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray]:
 def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: ANN001
     gt = cap.ground_truth()
     conns = {c["id"] for c in gt["connections"] if c["kind"] == "flange_splice" and c["centre"][0] < 30}
-    bolts = np.array([b["centre"] for b in gt["bolts"] if b["connection_id"] in conns and b["present"]])
+    rows = [b for b in gt["bolts"] if b["connection_id"] in conns and b["present"]]
+    bolts = np.array([b["centre"] for b in rows])
+    conn_of = np.array([b["connection_id"] for b in rows])
     centre = bolts.mean(0)
     req = ViewRequest("under_deck", gsd_m, 16384, centre=centre, width_m=0.8, height_m=float(np.ptp(bolts[:, 1])) + 0.4)
     fr, model, rgb, label, stats, secs = _render(views, surface, ax, image, req)
@@ -115,9 +116,19 @@ def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: A
     gray = rgb.astype(np.float32).mean(axis=2)
     uv, _ = fr.to_pixels(bolts)
     radius_px = 0.018 / gsd_m  # the head with its washer, about 36 mm across on an M22
-    got = [(_blob_centre(gray, p, radius_px), p) for p in uv]
-    meas = np.array([g for g, _ in got if g is not None])
-    true = np.array([p for g, p in got if g is not None])
+    got = [(_blob_centre(gray, p, radius_px), p, c) for p, c in zip(uv, conn_of, strict=True)]
+    meas = np.array([g for g, _, _ in got if g is not None])
+    true = np.array([p for g, p, _ in got if g is not None])
+    conn = np.array([c for g, _, c in got if g is not None])
+    # Each splice's bolt grid on its own (24 heads, 0.4 m x 0.24 m): its size as measured over its true size.
+    per_grid = {}
+    for c in np.unique(conn):
+        m = conn == c
+        if m.sum() >= 6:
+            sc, rr = _similarity(true[m], meas[m])
+            ok = rr < 3 * np.median(rr) + 1e-9
+            sc, _ = _similarity(true[m][ok], meas[m][ok])
+            per_grid[int(c)] = {"heads": int(ok.sum()), "scale_error_pct": round(100 * (sc - 1), 3)}
     scale, res = _similarity(true, meas)
     keep = res < 3 * np.median(res) + 1e-9
     scale_k, res_k = _similarity(true[keep], meas[keep])
@@ -129,7 +140,7 @@ def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: A
             "scale_error_pct": round(100 * (scale_k - 1), 3), "scale_error_all_pct": round(100 * (scale - 1), 3),
             "residual_median_px": round(float(np.median(res_k)), 3), "residual_p90_px": round(float(np.percentile(res_k, 90)), 3),
             "pitch_pairs": int(len(pairs)), "pitch_measured_mm_median": round(1000 * float(np.median(d_meas)), 2),
-            "pitch_true_mm": 80.0, "images_used": len(stats.images_used), "seconds": round(secs, 1)}
+            "pitch_true_mm": 80.0, "per_grid": per_grid, "images_used": len(stats.images_used), "seconds": round(secs, 1)}
 
 
 def _defect_offsets(gt: dict, fr, rgb: np.ndarray, hit: np.ndarray, max_shift: int = 8) -> list[dict]:  # noqa: ANN001

@@ -221,12 +221,18 @@ def view_frame(req: ViewRequest, ax: BridgeAxes) -> ViewFrame:
     return ViewFrame(centre, right, down, forward, gsd, w_px, h_px, near, far)
 
 
-def under_deck_start(frame: ViewFrame, ax: BridgeAxes, camera_heights: FloatArray | None) -> float:
-    """Where the rays of an upward view start, as a depth relative to the plane: from the cameras' median height
-    when cameras look up (they flew between the ground and the deck), else from the structure's mid height, so
-    the terrain under the bridge does not hide it."""
-    if camera_heights is not None and len(camera_heights):
-        z0 = float(np.median(camera_heights))
-    else:
-        z0 = float(ax.lo[2] + 0.5 * (ax.hi[2] - ax.lo[2]))
-    return z0 - float(frame.centre[2])
+def ray_start(frame: ViewFrame, ax: BridgeAxes, kind: str, camera_heights: FloatArray | None) -> float:
+    """Where a view's rays start, as a depth relative to its plane: just outside the structure's extent, so
+    terrain beyond it stays out of an elevation; an upward view (under-deck) starts at the up-looking cameras'
+    median height when known (they flew between the ground and the deck), else at the structure's mid
+    height, so the terrain under the bridge does not hide it."""
+    corners = ax.to_enu(np.array([[x, y, z] for x in (ax.lo[0], ax.hi[0]) for y in (ax.lo[1], ax.hi[1])
+                                  for z in (ax.lo[2], ax.hi[2])]))
+    start = float(((corners - frame.centre) @ frame.forward).min()) - 0.5
+    if kind == "under_deck":
+        if camera_heights is not None and len(camera_heights):
+            z0 = float(np.median(camera_heights))
+        else:
+            z0 = float(ax.lo[2] + 0.5 * (ax.hi[2] - ax.lo[2]))
+        start = max(start, z0 - float(frame.centre[2]))
+    return start

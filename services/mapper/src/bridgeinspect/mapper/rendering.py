@@ -16,7 +16,7 @@ from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import georaster, orthorequests, responses
 from .orthoannotations import Annotation3D, draw, place, vector_outlines
-from .orthoframes import FrameError, bridge_axes, under_deck_start, view_frame
+from .orthoframes import FrameError, bridge_axes, ray_start, view_frame
 from .orthoview import depth_model, shaded, texture, vertex_coloured
 from .surface import SurfaceError, load_surface, read_ply
 
@@ -98,12 +98,8 @@ def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> p
         lo, hi = 5 + 90 * i / n, 5 + 90 * (i + 1) / n
         report = _progress(ctx, lo, hi)
         ctx.check_cancelled()
-        corners = axes.to_enu(np.array([[x, y, z] for x in (axes.lo[0], axes.hi[0]) for y in (axes.lo[1], axes.hi[1])
-                                        for z in (axes.lo[2], axes.hi[2])]))
-        start = float(((corners - fr.centre) @ fr.forward).min()) - 0.5
-        if s.kind == pb.ORTHOVIEW_KIND_UNDER_DECK and not (s.near_m or s.far_m):
-            up = views.centres[views.axes[:, 2] > 0.5, 2] if views is not None else None
-            start = max(start, under_deck_start(fr, axes, up))
+        heights = views.centres[views.axes[:, 2] > 0.5, 2] if views is not None else None
+        start = -np.inf if (s.near_m or s.far_m) else ray_start(fr, axes, orthorequests.KINDS[s.kind], heights)
         model = depth_model(surface, fr, start_m=start, progress=lambda f, _r=report, _v=s.view_id: _r("depth", 0.3 * f, _v))
         if not model.hit.any():
             raise bad_field(f"views[{i}]", f"the surface has nothing inside view {s.view_id!r} (centre, extent or "
