@@ -50,7 +50,8 @@ def _setup():  # noqa: ANN202
     views = rq.views_from_inline(pb.CameraSet(images=[si.view for si in cap.images],
                                               cameras=[cap.response.camera])).views
     surface = load_surface(cap.mesh_ply())
-    ax = bridge_axes(surface.vertices, axis_hint=views.centres, heading_hint=np.array([1.0, 0.0, 0.0]))
+    ax = bridge_axes(surface.vertices, axis_hint=views.centres, heading_hint=np.array([1.0, 0.0, 0.0]),
+                     cast=surface.cast)
 
     def image(v: int) -> np.ndarray:
         im = cv2.imread(str(cap.store.root / cap.images[v].view.image.key))

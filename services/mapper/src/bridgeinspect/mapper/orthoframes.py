@@ -66,14 +66,16 @@ def _horizontal_axis(points: FloatArray) -> FloatArray:
 
 
 def bridge_axes(vertices: FloatArray, *, axis_hint: FloatArray | None = None,
-                heading_hint: FloatArray | None = None) -> BridgeAxes:
+                heading_hint: FloatArray | None = None, cast=None) -> BridgeAxes:  # noqa: ANN001
     """Axes, extent and spans of a structure from its surface vertices (V, 3), local ENU metres.
 
     The axis is the principal horizontal direction of `axis_hint` points (the camera centres, which fly along
     the bridge) when given, else of the vertices; its sign follows `heading_hint` (the georeference's heading)
     or points east-north. Vertex counts weigh detail, so a terrain of a few large triangles barely moves the
     robust extent. Supports are the surface found between 15 % and 60 % of the structure's height (piers,
-    abutments); the spans run between the deck's ends and the interior supports' centres."""
+    abutments); the spans run between the deck's ends and the interior supports' centres. With `cast` (a
+    Surface.cast), the top and the width come from rays cast down on the footprint instead: vertex counts miss
+    long, simple parts (a barrier is a box of eight vertices at its ends)."""
     v = np.asarray(vertices, float)
     a = _horizontal_axis(np.asarray(axis_hint, float) if axis_hint is not None and len(axis_hint) >= 2 else v)
     ref = heading_hint if heading_hint is not None else np.array([1.0, 1e-3, 0.0])
@@ -86,14 +88,41 @@ def bridge_axes(vertices: FloatArray, *, axis_hint: FloatArray | None = None,
     hi = np.percentile(q, 100 - EXTENT_PERCENTILE, axis=0)
     height = max(hi[2] - lo[2], 1e-6)
     inside = np.all((q >= lo) & (q <= hi), axis=1)
-    deck = inside & (q[:, 2] >= hi[2] - DECK_BAND * height)
+    deck = inside & (q[:, 2] >= hi[2] - 2 * DECK_BAND * height)
     a0, a1 = (np.percentile(q[deck, 0], [EXTENT_PERCENTILE, 100 - EXTENT_PERCENTILE]) if deck.sum() > 10
               else (lo[0], hi[0]))
     band = inside & (q[:, 2] > lo[2] + SUPPORT_BAND[0] * height) & (q[:, 2] < lo[2] + SUPPORT_BAND[1] * height)
     cuts = [float(x) for x in _support_centres(q[band, 0]) if a0 + SUPPORT_GAP_M < x < a1 - SUPPORT_GAP_M]
     edges = [float(a0), *cuts, float(a1)]
     spans = tuple((edges[k], edges[k + 1]) for k in range(len(edges) - 1))
+    if cast is not None:  # after the spans: their bands are shares of the vertices' own height
+        lo, hi = _widen_to_top(cast, a, c, lo, hi)
     return BridgeAxes(origin, a, c, lo, hi, spans)
+
+
+def _widen_to_top(cast, a: FloatArray, c: FloatArray, lo: FloatArray, hi: FloatArray,  # noqa: ANN001
+                  step_m: float = 0.25) -> tuple[FloatArray, FloatArray]:
+    """The extent widened to the surface seen from above over the footprint (grown by 20 % across): its
+    highest point, and the across extent of what lies in the top fifth of the structure's height."""
+    lo, hi = lo.copy(), hi.copy()
+    w = hi[1] - lo[1]
+    al = np.arange(lo[0], hi[0] + step_m, step_m)
+    ac = np.arange(lo[1] - 0.2 * w, hi[1] + 0.2 * w + step_m, step_m)
+    ga, gc = np.meshgrid(al, ac)
+    z0 = hi[2] + 10 * max(hi[2] - lo[2], 1.0)
+    o = ga.reshape(-1, 1) * a + gc.reshape(-1, 1) * c + np.array([0.0, 0.0, z0])
+    d = np.tile([0.0, 0.0, -1.0], (len(o), 1))
+    t, _, _ = cast(np.ascontiguousarray(o), d)
+    ok = np.isfinite(t)
+    if not ok.any():
+        return lo, hi
+    z = z0 - t[ok]
+    hi[2] = max(hi[2], float(z.max()))
+    top = z >= hi[2] - 2 * DECK_BAND * (hi[2] - lo[2])
+    if top.any():
+        lo[1] = min(lo[1], float(gc.reshape(-1)[ok][top].min()))
+        hi[1] = max(hi[1], float(gc.reshape(-1)[ok][top].max()))
+    return lo, hi
 
 
 def _support_centres(along: FloatArray) -> list[float]:

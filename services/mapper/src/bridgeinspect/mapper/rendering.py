@@ -77,7 +77,8 @@ def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> p
         hd = np.radians(req.cameras.georeference.heading_deg)
         heading = np.array([np.sin(hd), np.cos(hd), 0.0])
     views = cams.views if cams is not None else None
-    axes = bridge_axes(surface.vertices, axis_hint=views.centres if views is not None else None, heading_hint=heading)
+    axes = bridge_axes(surface.vertices, axis_hint=views.centres if views is not None else None, heading_hint=heading,
+                       cast=surface.cast)
     frames = []
     for i, s in enumerate(req.views):
         try:
