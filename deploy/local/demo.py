@@ -179,6 +179,12 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     spec: dict[str, Any] = {"spec": {
         "simulate_capture": {"width_px": capture_size[0], "height_px": capture_size[1]},
         "sample_point_cloud": {"point_spacing_mm": sample_spacing_mm, "max_view_distance_m": 8.0},
+        # The photographed span from below and one side, at 20 mm/px: about a minute each on 2 cores.
+        "orthoviews": [
+            {"view_id": "under-deck-span-1", "kind": "ORTHOVIEW_KIND_UNDER_DECK", "span_number": 1,
+             "gsd_mm_per_px": 20},
+            {"view_id": "elevation-right", "kind": "ORTHOVIEW_KIND_ELEVATION_RIGHT", "gsd_mm_per_px": 20},
+        ],
     }}
     if stages:
         spec["spec"]["stages"] = stages

@@ -212,3 +212,25 @@ def test_the_report_takes_the_inspections_pins_and_the_bridges_units() -> None:
     inputs.spec.build_report.units = reporter_pb2.UNIT_SYSTEM_METRIC  # the run's choice wins
     req = builders.build_report(inputs)
     assert isinstance(req, reporter_pb2.BuildReportRequest) and req.options.units == reporter_pb2.UNIT_SYSTEM_METRIC
+
+
+def test_orthoviews_default_to_under_deck_and_both_elevations_with_the_findings_drawn() -> None:
+    inputs = twin_inputs()
+    _twin_capture(inputs)
+    sampled = common_pb2.ArtifactRef(key="sampled.ply")
+    inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = qs.SamplePointCloudResponse(point_cloud=sampled)
+    mapped = mapper_pb2.MapDetectionsResponse()
+    mapped.defects.add(defect_id="crack-0001")
+    inputs.outputs[Stage.PIPELINE_STAGE_MAP_DETECTIONS] = mapped
+    inputs.outputs[Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS] = bolt_tda_pb2.FindMissingBoltsResponse(
+        result_json=common_pb2.ArtifactRef(key="bolt-tda/missing_bolts.json"))
+    req = builders.render_orthoview(inputs)
+    assert isinstance(req, mapper_pb2.RenderOrthoviewRequest)
+    assert [v.kind for v in req.views] == [mapper_pb2.ORTHOVIEW_KIND_UNDER_DECK, mapper_pb2.ORTHOVIEW_KIND_ELEVATION_LEFT,
+                                           mapper_pb2.ORTHOVIEW_KIND_ELEVATION_RIGHT]
+    assert req.surface.key == "twin/mesh.ply" and req.cameras.cameras_json.key == "cap/cameras.json"
+    assert [d.defect_id for d in req.defects] == ["crack-0001"]
+    assert [f.key for f in req.annotation_files] == ["bolt-tda/missing_bolts.json"]  # the twin's cloud, its frame
+    inputs.spec.orthoviews.add(view_id="under-deck-span-1", kind=mapper_pb2.ORTHOVIEW_KIND_UNDER_DECK, span_number=1)
+    req = builders.render_orthoview(inputs)
+    assert isinstance(req, mapper_pb2.RenderOrthoviewRequest) and [v.view_id for v in req.views] == ["under-deck-span-1"]

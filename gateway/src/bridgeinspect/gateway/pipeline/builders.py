@@ -23,6 +23,12 @@ from bridgeinspect.sfm.v1 import sfm_pb2
 
 Built: TypeAlias = "pb_message.Message | Skip | Fail"
 # Stages that read sfm's mesh: reconstruct builds one whenever the run holds one of them.
+# RENDER_ORTHOVIEW when the run spec names no views (gateway.proto RunSpec.orthoviews), at the mapper's GSD.
+DEFAULT_ORTHOVIEWS = (
+    mapper_pb2.OrthoviewSpec(view_id="under-deck", kind=mapper_pb2.ORTHOVIEW_KIND_UNDER_DECK),
+    mapper_pb2.OrthoviewSpec(view_id="elevation-left", kind=mapper_pb2.ORTHOVIEW_KIND_ELEVATION_LEFT),
+    mapper_pb2.OrthoviewSpec(view_id="elevation-right", kind=mapper_pb2.ORTHOVIEW_KIND_ELEVATION_RIGHT),
+)
 # Tile side for DETECT when the run spec sets none (the detector's own default is no tiling).
 DETECT_TILE_PX = 640
 NEEDS_MESH = (Stage.PIPELINE_STAGE_MAP_DETECTIONS, Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW)
@@ -119,6 +125,14 @@ def mapping_frame(inputs: StageInputs) -> MappingFrame | None:
 def camera_set(inputs: StageInputs) -> mapper_pb2.CameraSet | None:
     frame = mapping_frame(inputs)
     return frame.cameras if frame is not None else None
+
+
+def cloud_in_mapping_frame(inputs: StageInputs) -> bool:
+    """Whether the cloud bolt-tda reads is in the mapping frame (the twin's sampled cloud with the twin's frame,
+    sfm's dense cloud with sfm's), so located objects and missing bolts can be drawn and used together."""
+    frame, sampled, cloud = mapping_frame(inputs), inputs.outputs.sampled_cloud(), dense_cloud(inputs)
+    twin_cloud = sampled is not None and cloud is not None and cloud == sampled.point_cloud
+    return frame is not None and cloud is not None and (frame.element_mesh is not None) == twin_cloud
 
 
 def capture_labels(inputs: StageInputs) -> mapper_pb2.DetectionSet | None:
@@ -295,9 +309,9 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
     cloud = dense_cloud(inputs)
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
-    located, sampled, frame = inputs.outputs.located(), inputs.outputs.sampled_cloud(), mapping_frame(inputs)
+    located, sampled = inputs.outputs.located(), inputs.outputs.sampled_cloud()
     twin_cloud = sampled is not None and cloud == sampled.point_cloud
-    same_frame = located is not None and frame is not None and (frame.element_mesh is not None) == twin_cloud
+    same_frame = located is not None and cloud_in_mapping_frame(inputs)
     a_priori = list(sampled.connections) if sampled is not None and twin_cloud else []
     from_detections = list(located.connections) if located is not None and same_frame else []
     if not (a_priori or from_detections) and not inputs.spec.find_missing_bolts_on_automatic_split:
@@ -314,15 +328,23 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
 
 
 def render_orthoview(inputs: StageInputs) -> Built:
-    if not len(inputs.spec.orthoviews):
-        return Skip("the run spec names no orthoviews")
+    """The run's views (by default the under-deck view and both elevations) textured from the photos, with the
+    mapped defects, located objects and missing bolts drawn on them."""
     frame = mapping_frame(inputs)
     if frame is None or frame.surface is None:
         if inputs.outputs.reconstruction() is not None:
             return Fail("reconstruct produced no mesh (no dense cloud to mesh); an orthoview needs one")
         return Skip("needs a mesh from reconstruct (or a twin's), which did not run")
-    return mapper_pb2.RenderOrthoviewRequest(surface=frame.surface, views=inputs.spec.orthoviews,
-                                             cameras=frame.cameras)
+    req = mapper_pb2.RenderOrthoviewRequest(surface=frame.surface, views=inputs.spec.orthoviews or DEFAULT_ORTHOVIEWS,
+                                            cameras=frame.cameras)
+    mapped, located, bolts = inputs.outputs.mapped(), inputs.outputs.located(), inputs.outputs.missing_bolts()
+    if mapped is not None:
+        req.defects.extend(mapped.defects)
+    if located is not None:
+        req.objects.extend(located.objects)
+    if bolts is not None and bolts.HasField("result_json") and cloud_in_mapping_frame(inputs):
+        req.annotation_files.append(bolts.result_json)
+    return req
 
 
 def build_report(inputs: StageInputs) -> Built:
