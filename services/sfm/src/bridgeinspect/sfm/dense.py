@@ -19,8 +19,12 @@ concatenated; duplicates are thinned in ``surface.clean``.
 
 from __future__ import annotations
 
+import os
+import threading
+import time
 import warnings
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -34,7 +38,8 @@ MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs ar
 
 @dataclass(frozen=True)
 class DenseOptions:
-    image_size_px: int = 1600
+    image_size_px: int = 2000  # longest side of the working resolution (COLMAP's dense default); never enlarged
+    target_gsd: float = 0.0  # model units per pixel at a view's median scene depth; 0: image_size_px alone
     neighbor_views: int = 6
     min_triangulation_angle_deg: float = 3.0
     max_triangulation_angle_deg: float = 45.0
@@ -97,13 +102,31 @@ class _View:
         return np.concatenate([xy, np.ones((h, w, 1))], 2)
 
 
-def _views(rec: pycolmap.Reconstruction, max_side: int) -> dict[int, _View]:
+def working_scale(cam: pycolmap.Camera, max_side: int, median_depth: float = 0.0, target_gsd: float = 0.0) -> float:
+    """Scale of a view for stereo: at most max_side pixels along its longer side and, with a target ground sampling
+    distance, no finer than it at the view's median scene depth (a pixel spans depth / focal); never above 1."""
+    s = min(1.0, max_side / max(cam.width, cam.height))
+    if target_gsd > 0 and median_depth > 0:
+        s = min(s, median_depth / (cam.mean_focal_length() * target_gsd))
+    return s
+
+
+def _median_depth(rec: pycolmap.Reconstruction, im: pycolmap.Image) -> float:
+    pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
+    if not len(pts):
+        return 0.0
+    pose = im.cam_from_world()
+    z = pts @ np.asarray(pose.rotation.matrix()).T[:, 2] + float(np.asarray(pose.translation)[2])
+    return float(np.median(z[z > 0])) if (z > 0).any() else 0.0
+
+
+def _views(rec: pycolmap.Reconstruction, max_side: int, target_gsd: float = 0.0) -> dict[int, _View]:
     out = {}
     for iid, im in rec.images.items():
         if not im.has_pose:
             continue
         cam = im.camera
-        s = min(1.0, max_side / max(cam.width, cam.height))
+        s = working_scale(cam, max_side, _median_depth(rec, im) if target_gsd > 0 else 0.0, target_gsd)
         p = np.asarray(cam.params, float)
         name = cam.model_name
         if name in ("SIMPLE_PINHOLE", "SIMPLE_RADIAL", "RADIAL"):
@@ -359,15 +382,58 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     return np.where(agree >= need, mean, np.nan).astype(np.float32)
 
 
+@dataclass(frozen=True)
+class ViewTiming:
+    """One reference view's stereo and fusion: wall seconds, source views used, points kept."""
+
+    image: str
+    seconds: float
+    sources: int
+    points: int
+    size_px: int  # longest side matched at
+
+
+class _ImageCache:
+    """Decoded images at dense resolution, shared by the worker threads; at most `capacity` kept (oldest out)."""
+
+    def __init__(self, image_dir: Path, views: dict[int, _View], capacity: int) -> None:
+        self._dir, self._views, self._capacity = image_dir, views, capacity
+        self._images: dict[int, np.ndarray] = {}
+        self._lock = threading.Lock()
+
+    def __call__(self, i: int) -> np.ndarray:
+        with self._lock:
+            if i in self._images:
+                return self._images[i]
+        img = _load(self._dir, self._views[i])  # decoded outside the lock: two threads may both load one image
+        with self._lock:
+            while len(self._images) >= self._capacity:
+                self._images.pop(next(iter(self._images)))
+            self._images[i] = img
+        return img
+
+
+def workers_for(options: DenseOptions) -> int:
+    """Reference views computed at once: `threads`, else every core."""
+    return max(1, options.threads or os.cpu_count() or 1)
+
+
 def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: DenseOptions,
-            progress: Callable[[int, int, str], None] | None = None) -> Cloud | None:
-    """Fused dense cloud of a registered model (CPU SGBM, or pycolmap PatchMatch when options.cuda)."""
+            progress: Callable[[int, int, str], None] | None = None,
+            stats: list[ViewTiming] | None = None) -> Cloud | None:
+    """Fused dense cloud of a registered model (CPU SGBM, or pycolmap PatchMatch when options.cuda).
+
+    CPU: reference views run `workers_for(options)` at a time on threads (SGBM, remap and numpy release the GIL);
+    memory grows with the workers, each holding one reference's rays and depth maps and the cache its images. Each
+    view's result depends only on its own inputs and the cloud is assembled in view order, so it is the same at any
+    thread count. `stats`, when given, receives each view's timing in view order."""
     progress = progress or (lambda *a: None)
     if options.cuda:
         return _patch_match(rec, image_dir, work, options, progress)
-    if options.threads:
-        cv2.setNumThreads(options.threads)
-    views = _views(rec, options.image_size_px)
+    workers = workers_for(options)
+    # One OpenCV thread per worker: the views are the parallel unit, and nested pools would oversubscribe the cores.
+    cv2.setNumThreads(1 if workers > 1 else max(options.threads, 0))
+    views = _views(rec, options.image_size_px, options.target_gsd)
     neighbors = select_neighbors(rec, views, options)
     refs = sorted(views)
     if options.max_reference_views:
@@ -378,26 +444,31 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
         if len(pts) >= 10:
             scenes[iid] = pts
-    cache: dict[int, np.ndarray] = {}
-
-    def image(i: int) -> np.ndarray:
-        if i not in cache:
-            if len(cache) > 2 * options.neighbor_views + 2:
-                cache.pop(next(iter(cache)))
-            cache[i] = _load(image_dir, views[i])
-        return cache[i]
-
+    image = _ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
     need = max(options.min_views - 1, 1)
-    clouds = []
-    for k, iid in enumerate(refs):
-        progress(k, len(refs), f"dense view {k + 1} of {len(refs)}")
-        if iid not in scenes or len(neighbors.get(iid, [])) < need:
-            continue
+    todo = [iid for iid in refs if iid in scenes and len(neighbors.get(iid, [])) >= need]
+
+    def one(iid: int) -> tuple[Cloud | None, ViewTiming]:
+        t0 = time.perf_counter()
         fused = reference_depth(views[iid], [views[j] for j in neighbors[iid]], image, scenes[iid], options)
-        if fused is not None:
-            clouds.append(_backproject(views[iid], fused, image(iid)))
-        views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: keep only the current reference's
-    progress(len(refs), len(refs), "fused")
+        cloud = _backproject(views[iid], fused, image(iid)) if fused is not None else None
+        views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: kept only while it is a reference
+        return cloud, ViewTiming(views[iid].name, time.perf_counter() - t0, len(neighbors[iid]),
+                                 0 if cloud is None else len(cloud.points), max(views[iid].size))
+
+    clouds = []
+    progress(0, len(todo), f"dense: {len(todo)} reference views, {workers} at a time")
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dense")
+    try:
+        for k, (cloud, timing) in enumerate(pool.map(one, todo)):
+            if cloud is not None:
+                clouds.append(cloud)
+            if stats is not None:
+                stats.append(timing)
+            progress(k + 1, len(todo), f"dense view {k + 1} of {len(todo)}")  # may raise to cancel
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    progress(len(todo), len(todo), "fused")
     if not clouds:
         return None
     return Cloud(np.vstack([c.points for c in clouds]), np.vstack([c.colors for c in clouds]),

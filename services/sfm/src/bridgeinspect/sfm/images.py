@@ -14,6 +14,8 @@ from pathlib import Path
 
 from PIL import Image, ImageOps, UnidentifiedImageError
 
+from .cameradb import lookup
+
 FORMATS = {"JPEG", "PNG", "TIFF", "MPO"}
 DEFAULT_FOCAL_FACTOR = 1.2  # focal length = 1.2 x the longer side when nothing better is known (COLMAP's)
 _TAG_ORIENTATION = 0x0112
@@ -63,12 +65,17 @@ class ImageInfo:
         return (self.make, self.model, round(self.focal_length_mm, 2), self.width, self.height)
 
     def focal_length_px(self) -> tuple[float, str]:
-        """Prior focal length in pixels and where it came from ("exif_sensor", "exif_35mm", "default")."""
+        """Prior focal length in pixels and where it came from ("exif_sensor", "camera_db", "exif_35mm",
+        "default"), best first: the maker's own focal-plane resolution, the camera database's sensor width, the
+        35 mm equivalent (a rounded number over a guessed crop factor), 1.2 x the longer side."""
         long_side = max(self.width, self.height)
         if self.focal_length_mm > 0 and self.sensor_width_mm > 0:
             # The sensor width is along the stored x axis; a 90 degree orientation swaps the axes.
             stored_w = self.height if self.orientation in (5, 6, 7, 8) else self.width
             return self.focal_length_mm / self.sensor_width_mm * stored_w, "exif_sensor"
+        sensor = lookup(self.make, self.model) if self.focal_length_mm > 0 else None
+        if sensor is not None:
+            return self.focal_length_mm / sensor.width_mm * long_side, "camera_db"  # the database's width is the long side
         if self.focal_length_35mm > 0:
             return self.focal_length_35mm / 36.0 * long_side, "exif_35mm"
         return DEFAULT_FOCAL_FACTOR * long_side, "default"

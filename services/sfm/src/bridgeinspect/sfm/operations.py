@@ -158,7 +158,8 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         summary.sparse_ply.CopyFrom(ctx.put_file(ply, f"{base}/sparse.ply", role="sparse_cloud",
                                                  media_type="application/vnd.ply"))
         if do_dense:
-            _dense(ctx, req, m, work, base, k, summary, timings, warnings, backend)
+            _dense(ctx, req, m, work, base, k, summary, timings, warnings, backend, response.quality.dense_views,
+                   got.image_ids)
         response.models.append(summary)
         for entry in doc["images"]:
             response.registered_images.append(
@@ -169,17 +170,21 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         if k == 0:
             for cam in doc["cameras"]:
                 response.cameras.append(responses.camera_message(cam))
-    _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0)
-    png = quality.report_png(centres_plot, gps_plot, f"{response.quality.registered_image_count}/{n} registered, "
-                             f"{len(models)} model(s), reprojection {response.quality.mean_reprojection_error_px:.2f} px, "
-                             f"GPS RMSE {response.quality.gps_rmse_m:.2f} m")
+    with_gps = sum(im.position_enu is not None for im in got.images)
+    _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0, with_gps)
+    q = response.quality
+    title = (f"{q.registered_image_count}/{n} registered, {len(models)} model(s), reprojection "
+             f"{q.mean_reprojection_error_px:.2f} px, ")
+    title += f"GPS RMSE {q.gps_rmse_m:.2f} m" if q.georeferenced else quality.not_georeferenced(with_gps)
+    png = quality.report_png(centres_plot, gps_plot, title, georeferenced=q.georeferenced)
     response.quality_report_png.CopyFrom(ctx.put_bytes(png, "quality_report.png", role="sfm_quality_report_png",
                                                        media_type="image/png"))
     return response
 
 
 def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result, registered: set[str],  # noqa: ANN001
-                    n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float) -> None:
+                    n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float,
+                    with_gps: int) -> None:
     """The response's quality figures and their JSON report (role sfm_quality_report)."""
     stats = quality.combined_stats([m.reconstruction for m in result.models])
     q = response.quality
@@ -191,6 +196,17 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
     q.mean_points_per_image = stats["mean_points_per_image"]
     q.gps_rmse_m = result.models[0].georegistration.rmse_m if result.models[0].georegistration else 0.0
     q.dense_backend = backend
+    q.georeferenced = result.models[0].georegistration is not None
+    if not q.georeferenced:
+        warnings.append(f"{quality.not_georeferenced(with_gps)}: poses, clouds and mesh are in the reconstruction's "
+                        "arbitrary frame and scale (model units, not metres); GPS positions (EXIF or "
+                        "ImageView.recorded_position) on at least 3 registered images would georeference it")
+    for c in result.calibrations:
+        q.camera_calibrations.add(
+            camera_id=c.camera_id, prior_source=c.source, treatment=c.treatment, prior_focal_px=c.prior_focal_px,
+            refined_focal_px=c.refined_focal_px, focal_change_percent=100 * c.focal_change, data_focal_px=c.data_focal_px,
+            prior_sigma_px=c.prior_sigma_px, data_sigma_px=c.data_sigma_px if np.isfinite(c.data_sigma_px) else 0.0,
+            prior_params=c.prior_params, refined_params=c.refined_params)
     if q.registered_image_count < n:
         warnings.append(f"{n - q.registered_image_count} of {n} images not registered")
     q.warnings.extend(warnings)
@@ -213,24 +229,30 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
 
 
 def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model, work: Path, base: str, k: int,  # noqa: ANN001
-           summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: int) -> None:
+           summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: int,
+           dense_views, image_ids: dict[str, str]) -> None:  # noqa: ANN001
     from . import dense, surface
 
     meta: pb.ReconstructMetadata = ctx.metadata  # type: ignore[assignment]
     o = req.options
-    opts = dense.DenseOptions(
-        image_size_px=o.dense_image_size_px or 1600, neighbor_views=o.dense_neighbor_views or 6,
-        min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0, min_views=o.fusion_min_views or 3,
-        max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0, threads=o.threads or 0,
-        cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH,
-    )
+    georeferenced = model.georegistration is not None
+    opts = requests.dense_options(req, cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH, georeferenced=georeferenced,
+                                  full_side=max(max(c.width, c.height) for c in model.reconstruction.cameras.values()))
+    if o.dense_target_gsd_m and not georeferenced:
+        warnings.append(f"model {k}: dense_target_gsd_m ignored: the model is not georegistered, so its units are "
+                        "not metres; stereo ran at dense_image_size_px")
 
     def progress(done: int, total: int, message: str) -> None:
         meta.dense_views_done, meta.dense_views_total = done, total
         ctx.progress("dense", 78 + 14 * done / max(total, 1), message, done=done, total=total)
 
     with timings.step("dense"):
-        cloud = dense.densify(model.reconstruction, work / "images", work / f"dense_{k}", opts, progress=progress)
+        views: list[dense.ViewTiming] = []
+        cloud = dense.densify(model.reconstruction, work / "images", work / f"dense_{k}", opts, progress=progress,
+                              stats=views)
+    for v in views:
+        dense_views.add(model_index=k, image_id=image_ids.get(v.image, v.image), duration=responses.duration(v.seconds),
+                        source_view_count=v.sources, point_count=v.points, image_size_px=v.size_px)
     if cloud is None or len(cloud.points) == 0:
         warnings.append(f"model {k}: dense reconstruction produced no points")
         return

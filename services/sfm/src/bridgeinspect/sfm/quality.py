@@ -55,9 +55,17 @@ def digest(recs: list[pycolmap.Reconstruction]) -> str:
     return h.hexdigest()
 
 
+def not_georeferenced(with_gps: int) -> str:
+    """Why a model has no georeference, for the report."""
+    if with_gps == 0:
+        return "not georeferenced (no GPS)"
+    return f"not georeferenced ({with_gps} images with GPS: too few agree with the model)"
+
+
 def report_png(centres_enu: list[np.ndarray], gps_enu: list[np.ndarray | None], title: str,
-               residual_scale: float = 1.0) -> bytes:
-    """Plan view (east, north) of camera centres per model, GPS positions and residual vectors; PNG bytes."""
+               residual_scale: float = 1.0, georeferenced: bool = True) -> bytes:
+    """Plan view (east, north) of camera centres per model, GPS positions and residual vectors; PNG bytes. A model
+    that is not georeferenced is drawn in its own frame (x, y in model units) with what would georeference it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -77,14 +85,23 @@ def report_png(centres_enu: list[np.ndarray], gps_enu: list[np.ndarray | None], 
             res = np.linalg.norm((g[ok] - c[ok]), axis=1)
             bx.hist(res, bins=20, alpha=0.6, label=f"model {k}")
         ax.scatter(c[:, 0], c[:, 1], s=0)
-    ax.set_xlabel("east (m)")
-    ax.set_ylabel("north (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=7)
-    ax.set_title("camera centres and GPS residuals (red)")
-    bx.set_xlabel("GPS residual (m)")
-    bx.set_ylabel("images")
-    bx.set_title("GPS residuals")
+    if georeferenced:
+        ax.set_xlabel("east (m)")
+        ax.set_ylabel("north (m)")
+        ax.set_title("camera centres and GPS residuals (red)")
+        bx.set_xlabel("GPS residual (m)")
+        bx.set_ylabel("images")
+        bx.set_title("GPS residuals")
+    else:
+        ax.set_xlabel("x (model units, arbitrary frame)")
+        ax.set_ylabel("y (model units, arbitrary frame)")
+        ax.set_title("camera centres (not georeferenced)")
+        bx.axis("off")
+        bx.text(0.02, 0.6, "Not georeferenced: no GPS residuals.\n\nThe model's frame, orientation and scale are\n"
+                "arbitrary: distances are in model units, not metres.\n\nTo georeference it: photos with GPS (EXIF or\n"
+                "the request's recorded_position) on at least\n3 registered images.", fontsize=10, va="top")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     buf = io.BytesIO()

@@ -10,6 +10,7 @@ from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
+from .dense import DenseOptions
 from .matching import PairingOptions, Strategy
 from .pipeline import CameraHint
 from .sparse import SparseOptions
@@ -60,7 +61,7 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
                  "outlier_neighbors", "outlier_min_neighbors", "poisson_depth", "max_images_per_submodel",
                  "submodel_overlap_images", "threads"):
         v.check(getattr(o, name) >= 0, f"options.{name}", "must not be negative")
-    for name in ("spatial_max_distance_m", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m",
+    for name in ("dense_target_gsd_m", "spatial_max_distance_m", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m",
                  "georegistration_max_error_m", "dense_min_triangulation_angle_deg",
                  "fusion_max_reprojection_error_px", "outlier_std_ratio", "outlier_radius_m", "voxel_size_m"):
         v.check(getattr(o, name) >= 0, f"options.{name}", "must not be negative")
@@ -98,6 +99,20 @@ def sparse_options(req: pb.ReconstructRequest, vocab_path: str) -> SparseOptions
         vocab_tree_path=vocab_path, merge=o.multi_model_policy != pb.MULTI_MODEL_POLICY_RETURN_ALL,
         max_images_per_submodel=o.max_images_per_submodel or 1500,
         submodel_overlap_images=o.submodel_overlap_images or 30,
+    )
+
+
+def dense_options(req: pb.ReconstructRequest, *, cuda: bool, georeferenced: bool, full_side: int) -> DenseOptions:
+    """Dense options from the request: the working resolution (dense_image_size_px, default 2,000 px like COLMAP's
+    dense step; full_side, the images' longest side, with dense_full_resolution) and a target GSD where the model
+    is in metres."""
+    o = req.options
+    side = full_side if o.dense_full_resolution else (o.dense_image_size_px or 2000)
+    return DenseOptions(
+        image_size_px=side, target_gsd=o.dense_target_gsd_m if georeferenced and not o.dense_full_resolution else 0.0,
+        neighbor_views=o.dense_neighbor_views or 6, min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0,
+        min_views=o.fusion_min_views or 3, max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0,
+        threads=o.threads or 0, cuda=cuda,
     )
 
 

@@ -24,6 +24,7 @@ import pycolmap
 
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
+from .intrinsics import Calibration, refine_intrinsics
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
 from .merge import drop_failed_seeds, merge_models, register_once, weld
 from .splitmerge import Submodel, split
@@ -66,7 +67,7 @@ class CameraPrior:
     width: int
     height: int
     params: tuple[float, ...]
-    source: str  # "hint", "exif_sensor", "exif_35mm", "default"
+    source: str  # "hint", "exif_sensor", "camera_db", "exif_35mm", "default"
     fixed: bool = False  # True when the caller gave calibrated intrinsics (focal length and distortion): held in mapping
 
 
@@ -149,6 +150,7 @@ class SparseResult:
     gps_prior_used: bool
     no_features: list[str]  # file names without features
     warnings: list[str] = field(default_factory=list)
+    calibrations: list[Calibration] = field(default_factory=list)  # the largest model's cameras against their priors
 
 
 def default_camera_prior(camera_id: str, info: ImageInfo, model: str = "RADIAL") -> CameraPrior:
@@ -179,7 +181,7 @@ def _write_cameras(db: pycolmap.Database, priors: dict[str, CameraPrior]) -> dic
     for cid, p in priors.items():
         cam = pycolmap.Camera.create_from_model_name(0, p.model, p.params[0], p.width, p.height)
         cam.params = np.asarray(p.params, float)
-        cam.has_prior_focal_length = p.source in ("hint", "exif_sensor", "exif_35mm")
+        cam.has_prior_focal_length = p.source in ("hint", "exif_sensor", "camera_db", "exif_35mm")
         ids[cid] = db.write_camera(cam)
     return ids
 
@@ -493,6 +495,12 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
             warnings.extend(register_once(models, options.min_model_size))
             if len(recs) > 1:
                 warnings.append(f"images split into {len(recs)} models; all returned (no merging requested)")
+    calibrations: list[Calibration] = []
+    with timings.step("intrinsics"):
+        for k, m in enumerate(models):
+            progress("bundle_adjustment", k, len(models), "intrinsics under their priors")
+            got = refine_intrinsics(m.reconstruction, priors, colmap_cam, options.refine_intrinsics)
+            calibrations = calibrations or got
     gps_by_name = {im.file_name: im.position_enu for im in images if im.position_enu is not None}
     if options.georegister:
         with timings.step("georegistration"):
@@ -501,4 +509,5 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
                 w = georegister(m, gps_by_name, options)
                 if w:
                     warnings.append(f"model {k}: {w}")
-    return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings)
+    return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings, calibrations)
+

@@ -77,7 +77,7 @@ MESH_METHOD_POISSON: MeshMethod
 MESH_METHOD_BALL_PIVOTING: MeshMethod
 
 class ReconstructOptions(_message.Message):
-    __slots__ = ("matching", "sequential_window", "gps_cluster_count", "spatial_neighbors", "spatial_max_distance_m", "vocab_tree", "max_feature_image_size_px", "max_features", "camera_model", "camera_per_image", "mapper", "disable_gps_prior", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m", "multi_model_policy", "disable_georegistration", "georegistration_max_error_m", "dense", "dense_image_size_px", "dense_neighbor_views", "dense_min_triangulation_angle_deg", "fusion_min_views", "fusion_max_reprojection_error_px", "outlier_neighbors", "outlier_std_ratio", "outlier_radius_m", "outlier_min_neighbors", "voxel_size_m", "mesh", "mesh_method", "poisson_depth", "poisson_trim_quantile", "max_images_per_submodel", "submodel_overlap_images", "threads", "keep_depth_maps")
+    __slots__ = ("matching", "sequential_window", "gps_cluster_count", "spatial_neighbors", "spatial_max_distance_m", "vocab_tree", "max_feature_image_size_px", "max_features", "camera_model", "camera_per_image", "mapper", "disable_gps_prior", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m", "multi_model_policy", "disable_georegistration", "georegistration_max_error_m", "dense", "dense_image_size_px", "dense_neighbor_views", "dense_min_triangulation_angle_deg", "fusion_min_views", "fusion_max_reprojection_error_px", "outlier_neighbors", "outlier_std_ratio", "outlier_radius_m", "outlier_min_neighbors", "voxel_size_m", "mesh", "mesh_method", "poisson_depth", "poisson_trim_quantile", "max_images_per_submodel", "submodel_overlap_images", "threads", "keep_depth_maps", "dense_full_resolution", "dense_target_gsd_m")
     MATCHING_FIELD_NUMBER: _ClassVar[int]
     SEQUENTIAL_WINDOW_FIELD_NUMBER: _ClassVar[int]
     GPS_CLUSTER_COUNT_FIELD_NUMBER: _ClassVar[int]
@@ -114,6 +114,8 @@ class ReconstructOptions(_message.Message):
     SUBMODEL_OVERLAP_IMAGES_FIELD_NUMBER: _ClassVar[int]
     THREADS_FIELD_NUMBER: _ClassVar[int]
     KEEP_DEPTH_MAPS_FIELD_NUMBER: _ClassVar[int]
+    DENSE_FULL_RESOLUTION_FIELD_NUMBER: _ClassVar[int]
+    DENSE_TARGET_GSD_M_FIELD_NUMBER: _ClassVar[int]
     matching: MatchingStrategy
     sequential_window: int
     gps_cluster_count: int
@@ -150,7 +152,9 @@ class ReconstructOptions(_message.Message):
     submodel_overlap_images: int
     threads: int
     keep_depth_maps: bool
-    def __init__(self, matching: _Optional[_Union[MatchingStrategy, str]] = ..., sequential_window: _Optional[int] = ..., gps_cluster_count: _Optional[int] = ..., spatial_neighbors: _Optional[int] = ..., spatial_max_distance_m: _Optional[float] = ..., vocab_tree: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., max_feature_image_size_px: _Optional[int] = ..., max_features: _Optional[int] = ..., camera_model: _Optional[_Union[_common_pb2.CameraModel, str]] = ..., camera_per_image: _Optional[bool] = ..., mapper: _Optional[_Union[MapperKind, str]] = ..., disable_gps_prior: _Optional[bool] = ..., gps_prior_horizontal_sigma_m: _Optional[float] = ..., gps_prior_vertical_sigma_m: _Optional[float] = ..., multi_model_policy: _Optional[_Union[MultiModelPolicy, str]] = ..., disable_georegistration: _Optional[bool] = ..., georegistration_max_error_m: _Optional[float] = ..., dense: _Optional[_Union[DenseMode, str]] = ..., dense_image_size_px: _Optional[int] = ..., dense_neighbor_views: _Optional[int] = ..., dense_min_triangulation_angle_deg: _Optional[float] = ..., fusion_min_views: _Optional[int] = ..., fusion_max_reprojection_error_px: _Optional[float] = ..., outlier_neighbors: _Optional[int] = ..., outlier_std_ratio: _Optional[float] = ..., outlier_radius_m: _Optional[float] = ..., outlier_min_neighbors: _Optional[int] = ..., voxel_size_m: _Optional[float] = ..., mesh: _Optional[bool] = ..., mesh_method: _Optional[_Union[MeshMethod, str]] = ..., poisson_depth: _Optional[int] = ..., poisson_trim_quantile: _Optional[float] = ..., max_images_per_submodel: _Optional[int] = ..., submodel_overlap_images: _Optional[int] = ..., threads: _Optional[int] = ..., keep_depth_maps: _Optional[bool] = ...) -> None: ...
+    dense_full_resolution: bool
+    dense_target_gsd_m: float
+    def __init__(self, matching: _Optional[_Union[MatchingStrategy, str]] = ..., sequential_window: _Optional[int] = ..., gps_cluster_count: _Optional[int] = ..., spatial_neighbors: _Optional[int] = ..., spatial_max_distance_m: _Optional[float] = ..., vocab_tree: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., max_feature_image_size_px: _Optional[int] = ..., max_features: _Optional[int] = ..., camera_model: _Optional[_Union[_common_pb2.CameraModel, str]] = ..., camera_per_image: _Optional[bool] = ..., mapper: _Optional[_Union[MapperKind, str]] = ..., disable_gps_prior: _Optional[bool] = ..., gps_prior_horizontal_sigma_m: _Optional[float] = ..., gps_prior_vertical_sigma_m: _Optional[float] = ..., multi_model_policy: _Optional[_Union[MultiModelPolicy, str]] = ..., disable_georegistration: _Optional[bool] = ..., georegistration_max_error_m: _Optional[float] = ..., dense: _Optional[_Union[DenseMode, str]] = ..., dense_image_size_px: _Optional[int] = ..., dense_neighbor_views: _Optional[int] = ..., dense_min_triangulation_angle_deg: _Optional[float] = ..., fusion_min_views: _Optional[int] = ..., fusion_max_reprojection_error_px: _Optional[float] = ..., outlier_neighbors: _Optional[int] = ..., outlier_std_ratio: _Optional[float] = ..., outlier_radius_m: _Optional[float] = ..., outlier_min_neighbors: _Optional[int] = ..., voxel_size_m: _Optional[float] = ..., mesh: _Optional[bool] = ..., mesh_method: _Optional[_Union[MeshMethod, str]] = ..., poisson_depth: _Optional[int] = ..., poisson_trim_quantile: _Optional[float] = ..., max_images_per_submodel: _Optional[int] = ..., submodel_overlap_images: _Optional[int] = ..., threads: _Optional[int] = ..., keep_depth_maps: _Optional[bool] = ..., dense_full_resolution: _Optional[bool] = ..., dense_target_gsd_m: _Optional[float] = ...) -> None: ...
 
 class ReconstructRequest(_message.Message):
     __slots__ = ("inspection", "request_id", "images", "cameras", "georeference", "flight_plan", "options")
@@ -238,8 +242,50 @@ class StepTiming(_message.Message):
     peak_memory_bytes: int
     def __init__(self, step: _Optional[str] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., peak_memory_bytes: _Optional[int] = ...) -> None: ...
 
+class CameraCalibration(_message.Message):
+    __slots__ = ("camera_id", "prior_source", "treatment", "prior_focal_px", "refined_focal_px", "focal_change_percent", "data_focal_px", "prior_sigma_px", "data_sigma_px", "prior_params", "refined_params")
+    CAMERA_ID_FIELD_NUMBER: _ClassVar[int]
+    PRIOR_SOURCE_FIELD_NUMBER: _ClassVar[int]
+    TREATMENT_FIELD_NUMBER: _ClassVar[int]
+    PRIOR_FOCAL_PX_FIELD_NUMBER: _ClassVar[int]
+    REFINED_FOCAL_PX_FIELD_NUMBER: _ClassVar[int]
+    FOCAL_CHANGE_PERCENT_FIELD_NUMBER: _ClassVar[int]
+    DATA_FOCAL_PX_FIELD_NUMBER: _ClassVar[int]
+    PRIOR_SIGMA_PX_FIELD_NUMBER: _ClassVar[int]
+    DATA_SIGMA_PX_FIELD_NUMBER: _ClassVar[int]
+    PRIOR_PARAMS_FIELD_NUMBER: _ClassVar[int]
+    REFINED_PARAMS_FIELD_NUMBER: _ClassVar[int]
+    camera_id: str
+    prior_source: str
+    treatment: str
+    prior_focal_px: float
+    refined_focal_px: float
+    focal_change_percent: float
+    data_focal_px: float
+    prior_sigma_px: float
+    data_sigma_px: float
+    prior_params: _containers.RepeatedScalarFieldContainer[float]
+    refined_params: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, camera_id: _Optional[str] = ..., prior_source: _Optional[str] = ..., treatment: _Optional[str] = ..., prior_focal_px: _Optional[float] = ..., refined_focal_px: _Optional[float] = ..., focal_change_percent: _Optional[float] = ..., data_focal_px: _Optional[float] = ..., prior_sigma_px: _Optional[float] = ..., data_sigma_px: _Optional[float] = ..., prior_params: _Optional[_Iterable[float]] = ..., refined_params: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class DenseViewTiming(_message.Message):
+    __slots__ = ("model_index", "image_id", "duration", "source_view_count", "point_count", "image_size_px")
+    MODEL_INDEX_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_ID_FIELD_NUMBER: _ClassVar[int]
+    DURATION_FIELD_NUMBER: _ClassVar[int]
+    SOURCE_VIEW_COUNT_FIELD_NUMBER: _ClassVar[int]
+    POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_SIZE_PX_FIELD_NUMBER: _ClassVar[int]
+    model_index: int
+    image_id: str
+    duration: _duration_pb2.Duration
+    source_view_count: int
+    point_count: int
+    image_size_px: int
+    def __init__(self, model_index: _Optional[int] = ..., image_id: _Optional[str] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., source_view_count: _Optional[int] = ..., point_count: _Optional[int] = ..., image_size_px: _Optional[int] = ...) -> None: ...
+
 class QualityReport(_message.Message):
-    __slots__ = ("total_image_count", "registered_image_count", "model_count", "mean_reprojection_error_px", "mean_track_length", "mean_points_per_image", "gps_rmse_m", "warnings", "timings", "dense_backend")
+    __slots__ = ("total_image_count", "registered_image_count", "model_count", "mean_reprojection_error_px", "mean_track_length", "mean_points_per_image", "gps_rmse_m", "warnings", "timings", "dense_backend", "camera_calibrations", "dense_views", "georeferenced")
     TOTAL_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     REGISTERED_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     MODEL_COUNT_FIELD_NUMBER: _ClassVar[int]
@@ -250,6 +296,9 @@ class QualityReport(_message.Message):
     WARNINGS_FIELD_NUMBER: _ClassVar[int]
     TIMINGS_FIELD_NUMBER: _ClassVar[int]
     DENSE_BACKEND_FIELD_NUMBER: _ClassVar[int]
+    CAMERA_CALIBRATIONS_FIELD_NUMBER: _ClassVar[int]
+    DENSE_VIEWS_FIELD_NUMBER: _ClassVar[int]
+    GEOREFERENCED_FIELD_NUMBER: _ClassVar[int]
     total_image_count: int
     registered_image_count: int
     model_count: int
@@ -260,7 +309,10 @@ class QualityReport(_message.Message):
     warnings: _containers.RepeatedScalarFieldContainer[str]
     timings: _containers.RepeatedCompositeFieldContainer[StepTiming]
     dense_backend: DenseMode
-    def __init__(self, total_image_count: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., model_count: _Optional[int] = ..., mean_reprojection_error_px: _Optional[float] = ..., mean_track_length: _Optional[float] = ..., mean_points_per_image: _Optional[float] = ..., gps_rmse_m: _Optional[float] = ..., warnings: _Optional[_Iterable[str]] = ..., timings: _Optional[_Iterable[_Union[StepTiming, _Mapping]]] = ..., dense_backend: _Optional[_Union[DenseMode, str]] = ...) -> None: ...
+    camera_calibrations: _containers.RepeatedCompositeFieldContainer[CameraCalibration]
+    dense_views: _containers.RepeatedCompositeFieldContainer[DenseViewTiming]
+    georeferenced: bool
+    def __init__(self, total_image_count: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., model_count: _Optional[int] = ..., mean_reprojection_error_px: _Optional[float] = ..., mean_track_length: _Optional[float] = ..., mean_points_per_image: _Optional[float] = ..., gps_rmse_m: _Optional[float] = ..., warnings: _Optional[_Iterable[str]] = ..., timings: _Optional[_Iterable[_Union[StepTiming, _Mapping]]] = ..., dense_backend: _Optional[_Union[DenseMode, str]] = ..., camera_calibrations: _Optional[_Iterable[_Union[CameraCalibration, _Mapping]]] = ..., dense_views: _Optional[_Iterable[_Union[DenseViewTiming, _Mapping]]] = ..., georeferenced: _Optional[bool] = ...) -> None: ...
 
 class ReconstructResponse(_message.Message):
     __slots__ = ("models", "registered_images", "cameras", "skipped_images", "quality", "quality_report_json", "quality_report_png")
