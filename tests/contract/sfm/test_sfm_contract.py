@@ -89,6 +89,13 @@ def test_reconstruct_splice_plate_end_to_end(start_service, channel_to, store, t
     assert alignment_rmse(est, gt)[0] < 0.05
     assert all(abs(v.pose.centre_wgs84.latitude_deg - ORIGIN.latitude_deg) < 1e-3 for v in resp.registered_images)
     assert resp.cameras[0].intrinsics.model == common_pb2.CAMERA_MODEL_RADIAL
+    # Intrinsics by provenance: the twin's EXIF focal length and focal-plane resolution are a soft prior, refined
+    # after mapping and reported against it; the twin's focal length is exact, so it stays within 1 %.
+    assert q.georeferenced
+    (cal,) = q.camera_calibrations
+    assert cal.prior_source == "exif_sensor" and cal.treatment == "soft_prior" and cal.prior_sigma_px > 0
+    assert abs(cal.refined_focal_px / cap.camera["fx"] - 1) < 0.01 and abs(cal.focal_change_percent) < 1.0
+    assert cal.camera_id == resp.cameras[0].camera_id and len(cal.refined_params) == 5
     m = resp.models[0]
     assert m.georegistration.inlier_count >= 10 and m.georegistration.rmse_m == q.gps_rmse_m
     for ref in (m.sparse_model, m.cameras_json, m.sparse_ply, resp.quality_report_json, resp.quality_report_png):

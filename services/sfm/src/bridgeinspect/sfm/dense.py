@@ -20,7 +20,6 @@ concatenated; duplicates are thinned in ``surface.clean``.
 from __future__ import annotations
 
 import os
-import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -32,6 +31,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pycolmap
+
+from .dense_views import ImageCache, ViewTiming, median_depth, working_scale
 
 MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs are cropped to the scene)
 
@@ -102,31 +103,13 @@ class _View:
         return np.concatenate([xy, np.ones((h, w, 1))], 2)
 
 
-def working_scale(cam: pycolmap.Camera, max_side: int, median_depth: float = 0.0, target_gsd: float = 0.0) -> float:
-    """Scale of a view for stereo: at most max_side pixels along its longer side and, with a target ground sampling
-    distance, no finer than it at the view's median scene depth (a pixel spans depth / focal); never above 1."""
-    s = min(1.0, max_side / max(cam.width, cam.height))
-    if target_gsd > 0 and median_depth > 0:
-        s = min(s, median_depth / (cam.mean_focal_length() * target_gsd))
-    return s
-
-
-def _median_depth(rec: pycolmap.Reconstruction, im: pycolmap.Image) -> float:
-    pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
-    if not len(pts):
-        return 0.0
-    pose = im.cam_from_world()
-    z = pts @ np.asarray(pose.rotation.matrix()).T[:, 2] + float(np.asarray(pose.translation)[2])
-    return float(np.median(z[z > 0])) if (z > 0).any() else 0.0
-
-
 def _views(rec: pycolmap.Reconstruction, max_side: int, target_gsd: float = 0.0) -> dict[int, _View]:
     out = {}
     for iid, im in rec.images.items():
         if not im.has_pose:
             continue
         cam = im.camera
-        s = working_scale(cam, max_side, _median_depth(rec, im) if target_gsd > 0 else 0.0, target_gsd)
+        s = working_scale(cam, max_side, median_depth(rec, im) if target_gsd > 0 else 0.0, target_gsd)
         p = np.asarray(cam.params, float)
         name = cam.model_name
         if name in ("SIMPLE_PINHOLE", "SIMPLE_RADIAL", "RADIAL"):
@@ -171,15 +154,6 @@ def select_neighbors(rec: pycolmap.Reconstruction, views: dict[int, _View], opti
                 scored.append((len(pts) * min(1.0, ang / np.radians(15.0)), b))
         out[a] = [b for _, b in sorted(scored, reverse=True)[: options.neighbor_views]]
     return out
-
-
-def _load(image_dir: Path, v: _View) -> np.ndarray:
-    img = cv2.imread(str(image_dir / v.name), cv2.IMREAD_COLOR)
-    if img is None:
-        raise FileNotFoundError(image_dir / v.name)
-    if img.shape[1] != v.size[0]:
-        img = cv2.resize(img, v.size, interpolation=cv2.INTER_AREA)
-    return img
 
 
 def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
@@ -382,37 +356,6 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     return np.where(agree >= need, mean, np.nan).astype(np.float32)
 
 
-@dataclass(frozen=True)
-class ViewTiming:
-    """One reference view's stereo and fusion: wall seconds, source views used, points kept."""
-
-    image: str
-    seconds: float
-    sources: int
-    points: int
-    size_px: int  # longest side matched at
-
-
-class _ImageCache:
-    """Decoded images at dense resolution, shared by the worker threads; at most `capacity` kept (oldest out)."""
-
-    def __init__(self, image_dir: Path, views: dict[int, _View], capacity: int) -> None:
-        self._dir, self._views, self._capacity = image_dir, views, capacity
-        self._images: dict[int, np.ndarray] = {}
-        self._lock = threading.Lock()
-
-    def __call__(self, i: int) -> np.ndarray:
-        with self._lock:
-            if i in self._images:
-                return self._images[i]
-        img = _load(self._dir, self._views[i])  # decoded outside the lock: two threads may both load one image
-        with self._lock:
-            while len(self._images) >= self._capacity:
-                self._images.pop(next(iter(self._images)))
-            self._images[i] = img
-        return img
-
-
 def workers_for(options: DenseOptions) -> int:
     """Reference views computed at once: `threads`, else every core."""
     return max(1, options.threads or os.cpu_count() or 1)
@@ -444,7 +387,7 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
         if len(pts) >= 10:
             scenes[iid] = pts
-    image = _ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
+    image = ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
     need = max(options.min_views - 1, 1)
     todo = [iid for iid in refs if iid in scenes and len(neighbors.get(iid, [])) >= need]
 

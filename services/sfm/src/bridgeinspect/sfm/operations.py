@@ -170,12 +170,13 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         if k == 0:
             for cam in doc["cameras"]:
                 response.cameras.append(responses.camera_message(cam))
-    with_gps = sum(im.position_enu is not None for im in got.images)
-    _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0, with_gps)
+    why_not = quality.not_georeferenced(sum(im.position_enu is not None for im in got.images),
+                                        req.options.disable_georegistration)
+    _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0, why_not)
     q = response.quality
     title = (f"{q.registered_image_count}/{n} registered, {len(models)} model(s), reprojection "
              f"{q.mean_reprojection_error_px:.2f} px, ")
-    title += f"GPS RMSE {q.gps_rmse_m:.2f} m" if q.georeferenced else quality.not_georeferenced(with_gps)
+    title += f"GPS RMSE {q.gps_rmse_m:.2f} m" if q.georeferenced else why_not
     png = quality.report_png(centres_plot, gps_plot, title, georeferenced=q.georeferenced)
     response.quality_report_png.CopyFrom(ctx.put_bytes(png, "quality_report.png", role="sfm_quality_report_png",
                                                        media_type="image/png"))
@@ -184,7 +185,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
 
 def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result, registered: set[str],  # noqa: ANN001
                     n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float,
-                    with_gps: int) -> None:
+                    why_not_georeferenced: str) -> None:
     """The response's quality figures and their JSON report (role sfm_quality_report)."""
     stats = quality.combined_stats([m.reconstruction for m in result.models])
     q = response.quality
@@ -198,7 +199,7 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
     q.dense_backend = backend
     q.georeferenced = result.models[0].georegistration is not None
     if not q.georeferenced:
-        warnings.append(f"{quality.not_georeferenced(with_gps)}: poses, clouds and mesh are in the reconstruction's "
+        warnings.append(f"{why_not_georeferenced}: poses, clouds and mesh are in the reconstruction's "
                         "arbitrary frame and scale (model units, not metres); GPS positions (EXIF or "
                         "ImageView.recorded_position) on at least 3 registered images would georeference it")
     for c in result.calibrations:

@@ -55,8 +55,10 @@ def digest(recs: list[pycolmap.Reconstruction]) -> str:
     return h.hexdigest()
 
 
-def not_georeferenced(with_gps: int) -> str:
+def not_georeferenced(with_gps: int, disabled: bool = False) -> str:
     """Why a model has no georeference, for the report."""
+    if disabled:
+        return "not georeferenced (georegistration disabled)"
     if with_gps == 0:
         return "not georeferenced (no GPS)"
     return f"not georeferenced ({with_gps} images with GPS: too few agree with the model)"
