@@ -5,11 +5,11 @@ Prints per step times, registered images, mean reprojection error, every camera'
 provenance; with --calibration (a 3 x 3 K matrix as text, e.g. openMVG's K.txt) the refined focal length against
 the published one; with the CLI (on PATH) its registered images, reprojection error and focal length, and the
 ratio ours / CLI. --dense SIZES (comma-separated longest sides, 0 = full resolution) runs the CPU dense step at
-each size; the first is the reference the others' completeness and accuracy are measured against (share of its
-points within 2 / 5 / 10 median point spacings of the other cloud, and back).
+each size; the finest is the reference the others' completeness and accuracy are measured against (share of its
+points within 2 / 5 / 10 of its median point spacings of the other cloud, and back).
 
     .venv/bin/python services/sfm/bench/real_photos.py /work/data/photos/sceaux/images \
-        --calibration /work/data/photos/sceaux/images/K.txt --dense 0,2000
+        --calibration /work/data/photos/sceaux/images/K.txt --dense 2000,0
 
 The last printed line is one JSON object. Photos stay where they are (a scratch copy goes to the work folder).
 """
@@ -23,6 +23,7 @@ import shutil
 import sys
 import tempfile
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -129,16 +130,18 @@ def dense_study(result, image_dir: Path, work: Path, sizes: list[int], threads: 
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         pts = cloud.points if cloud is not None else np.zeros((0, 3))
         clouds.append(pts)
-        runs.append({"size_px": side, "wall_s": wall, "cpu_s": cpu, "points": len(pts), "views": stats})
+        runs.append({"size_px": side, "wall_s": wall, "cpu_s": cpu, "points": len(pts),
+                     "views": [asdict(v) for v in stats]})
         print(f"dense at {side} px: {len(pts)} points, {wall:.1f} s wall, {cpu:.1f} s CPU (this process)", flush=True)
-    if len(clouds) > 1 and len(clouds[0]):
-        ref = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(clouds[0].astype(float)))
+    best = int(np.argmax([r["size_px"] for r in runs]))  # the reference: the finest resolution run
+    if len(clouds) > 1 and len(clouds[best]):
+        ref = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(clouds[best].astype(float)))
         spacing = float(np.median(np.asarray(ref.compute_nearest_neighbor_distance())))
-        for run, pts in zip(runs[1:], clouds[1:], strict=True):
-            if len(pts):
-                run["spacing_of_reference"] = spacing
-                run["accuracy_vs_reference"] = _coverage(pts, clouds[0], spacing)
-                run["completeness_vs_reference"] = _coverage(clouds[0], pts, spacing)
+        for k, (run, pts) in enumerate(zip(runs, clouds, strict=True)):
+            if k != best and len(pts):
+                run["reference_size_px"], run["spacing_of_reference"] = runs[best]["size_px"], spacing
+                run["accuracy_vs_reference"] = _coverage(pts, clouds[best], spacing)
+                run["completeness_vs_reference"] = _coverage(clouds[best], pts, spacing)
     return runs
 
 

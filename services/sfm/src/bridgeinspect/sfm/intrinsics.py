@@ -93,6 +93,7 @@ def _adjust(rec: pycolmap.Reconstruction, *, refine_focal: bool, constant: set[i
         cfg.set_constant_cam_intrinsics(cid)
     cfg.fix_gauge(pycolmap.BundleAdjustmentGauge.THREE_POINTS)
     summary = pycolmap.create_default_bundle_adjuster(bo, cfg, rec).solve()
+    rec.update_point_3d_errors()  # the reconstruction's reprojection figures read each point's stored error
     return float(summary.todict()["ceres_summary"]["final_cost"]), int(summary.num_residuals)
 
 
