@@ -162,7 +162,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
         "display_name": "Built-in synthetic plate-girder bridge", "structure_type": "steel plate girder",
         "span_count": 2, "synthetic_twin": TWIN})
     inspection = client.call("POST", f"/v1/{bridge['name']}/inspections", params={"inspection_id": "demo"},
-                             json={"display_name": "Demo inspection", "inspectors": ["bridgeinspect demo"]})
+                             json={"display_name": "Demo inspection", "inspectors": ["bridgeinspect demo"],
+                                   "inspection_time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
     name = inspection["name"]
     print(f"tenant {tenant_id}, inspection {name}", file=sys.stderr)
 

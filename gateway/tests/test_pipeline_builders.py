@@ -208,6 +208,7 @@ def test_the_report_takes_the_inspections_pins_and_the_bridges_units() -> None:
     inputs.pins = [reporter_pb2.Pin(pin_id="p-1", finding_ref="connection-21/hole-1")]
     req = builders.build_report(inputs)
     assert isinstance(req, reporter_pb2.BuildReportRequest)
+    assert not req.inspection_info.HasField("inspection_time")  # the report says "date not given", not 1970
     assert [p.pin_id for p in req.pins] == ["p-1"] and req.options.units == reporter_pb2.UNIT_SYSTEM_US_CUSTOMARY
     inputs.spec.build_report.units = reporter_pb2.UNIT_SYSTEM_METRIC  # the run's choice wins
     req = builders.build_report(inputs)

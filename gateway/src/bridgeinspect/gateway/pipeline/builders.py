@@ -356,11 +356,12 @@ def build_report(inputs: StageInputs) -> Built:
                                        bridge_code=b.bridge_code, span_count=b.span_count,
                                        year_built=b.year_built, state_code=b.state_code),
         inspection_info=reporter_pb2.InspectionInfo(type=inputs.inspection.type,
-                                                    inspection_time=inputs.inspection.inspection_time,
                                                     inspectors=inputs.inspection.inspectors,
                                                     conditions=inputs.inspection.conditions),
         options=inputs.spec.build_report,
     )
+    if inputs.inspection.HasField("inspection_time"):  # unset is "date not given", not 1970-01-01
+        req.inspection_info.inspection_time.CopyFrom(inputs.inspection.inspection_time)
     bolts = inputs.outputs.missing_bolts()
     if bolts is not None:
         req.missing_bolts.extend(bolts.missing_bolts)  # missing bolts only: anomalies are not findings
