@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 import uuid
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -144,6 +145,14 @@ def findings_against_truth(client: Client, listed: list[dict[str, Any]], truth: 
     return out
 
 
+def stage_seconds(stage: dict[str, Any]) -> float | None:
+    """Wall seconds of a stage from its RFC 3339 start and end times; None when it did not run."""
+    if not stage.get("start_time") or not stage.get("end_time"):
+        return None
+    start, end = (datetime.fromisoformat(stage[k].replace("Z", "+00:00")) for k in ("start_time", "end_time"))
+    return round((end - start).total_seconds(), 1)
+
+
 def _distance(a: list[float], b: list[float]) -> float:
     return float(sum((x - y) ** 2 for x, y in zip(a, b, strict=True)) ** 0.5)
 
@@ -193,7 +202,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
                           json=spec)
     run_name = started["run"]["name"]
     bar = tqdm(total=100, desc="pipeline", unit="%", file=sys.stderr, bar_format="{l_bar}{bar}| {n:.0f}% {postfix}")
-    deadline = time.monotonic() + 3600
+    run_started = time.monotonic()
+    deadline = run_started + 3600
     run: dict[str, Any] = started["run"]
     while time.monotonic() < deadline:
         run = client.call("GET", f"/v1/{run_name}")
@@ -204,6 +214,7 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
             break
         time.sleep(1.0)
     bar.close()
+    run_seconds = round(time.monotonic() - run_started, 1)
     time.sleep(1.0)
     stop.set()
     artifacts = client.call("GET", f"/v1/{name}/artifacts", params={"page_size": 1000})
@@ -214,9 +225,11 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
         "inspection": name,
         "run": run_name,
         "state": run.get("state"),
+        "run_seconds": run_seconds,
         "stages": [{"stage": s["stage"], "state": s.get("state"), "service": s.get("service"),
                     "operation": s.get("operation", ""), "skip_reason": s.get("skip_reason", ""),
-                    "outputs": len(s.get("outputs", []))} for s in run.get("stages", [])],
+                    "outputs": len(s.get("outputs", [])), "seconds": stage_seconds(s)}
+                   for s in run.get("stages", [])],
         "uploads": [c["file_name"] for c in committed],
         "artifacts": len(listed),
         "twin_missing_bolts_enu": [b["centre"] for b in truth.get("bolts", []) if not b.get("present", True)],
@@ -226,7 +239,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     for stage in summary["stages"]:
-        line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28}"
+        took = f"{stage['seconds']:7.1f} s" if stage["seconds"] is not None else " " * 9
+        line = f"  {stage['stage'].removeprefix('PIPELINE_STAGE_').lower():<20} {stage['state']:<28} {took}"
         print(line + (f" {stage['skip_reason']}" if stage["skip_reason"] else ""), file=sys.stderr)
     summary.update(findings_against_truth(client, listed, truth))
     for row in summary["detections_vs_truth"]:
@@ -246,7 +260,7 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"missing bolts: {len(found)} reported by bolt-tda, {len(within)} of the twin's {len(truth)} "
           "found within 5 mm (the capture covers the first span only)", file=sys.stderr)
-    print(f"run {summary['state']}; {summary['artifacts']} artifacts; events {summary['events_received']}",
+    print(f"run {summary['state']} in {run_seconds:.0f} s; {summary['artifacts']} artifacts; events {summary['events_received']}",
           file=sys.stderr)
     print(f"summary: {out / 'summary.json'}", file=sys.stderr)
     print(json.dumps({k: summary[k] for k in ("inspection", "run", "state", "artifacts", "events_received")}))

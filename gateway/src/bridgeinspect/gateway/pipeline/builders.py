@@ -127,12 +127,18 @@ def camera_set(inputs: StageInputs) -> mapper_pb2.CameraSet | None:
     return frame.cameras if frame is not None else None
 
 
+def reads_twin_cloud(inputs: StageInputs) -> bool:
+    """Whether the cloud the cloud stages read is the twin's sampled cloud (not sfm's dense cloud)."""
+    sampled, cloud = inputs.outputs.sampled_cloud(), dense_cloud(inputs)
+    return sampled is not None and cloud is not None and cloud == sampled.point_cloud
+
+
 def cloud_in_mapping_frame(inputs: StageInputs) -> bool:
     """Whether the cloud bolt-tda reads is in the mapping frame (the twin's sampled cloud with the twin's frame,
     sfm's dense cloud with sfm's), so located objects and missing bolts can be drawn and used together."""
-    frame, sampled, cloud = mapping_frame(inputs), inputs.outputs.sampled_cloud(), dense_cloud(inputs)
-    twin_cloud = sampled is not None and cloud is not None and cloud == sampled.point_cloud
-    return frame is not None and cloud is not None and (frame.element_mesh is not None) == twin_cloud
+    frame = mapping_frame(inputs)
+    return (frame is not None and dense_cloud(inputs) is not None
+            and (frame.element_mesh is not None) == reads_twin_cloud(inputs))
 
 
 def capture_labels(inputs: StageInputs) -> mapper_pb2.DetectionSet | None:
@@ -310,9 +316,8 @@ def find_missing_bolts(inputs: StageInputs) -> Built:
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
     located, sampled = inputs.outputs.located(), inputs.outputs.sampled_cloud()
-    twin_cloud = sampled is not None and cloud == sampled.point_cloud
     same_frame = located is not None and cloud_in_mapping_frame(inputs)
-    a_priori = list(sampled.connections) if sampled is not None and twin_cloud else []
+    a_priori = list(sampled.connections) if sampled is not None and reads_twin_cloud(inputs) else []
     from_detections = list(located.connections) if located is not None and same_frame else []
     if not (a_priori or from_detections) and not inputs.spec.find_missing_bolts_on_automatic_split:
         return Skip("no bolted connections are known (no located bolts, no twin connection boxes); set "
