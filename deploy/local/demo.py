@@ -220,6 +220,7 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     artifacts = client.call("GET", f"/v1/{name}/artifacts", params={"page_size": 1000})
     listed = artifacts.get("artifacts", [])
     truth = artifact_json(client, listed, "twin_ground_truth") or {}
+    inspection_now = client.call("GET", f"/v1/{name}")
     found = artifact_json(client, listed, "missing_bolts") or {}
     summary = {
         "inspection": name,
@@ -231,6 +232,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
                     "outputs": len(s.get("outputs", [])), "seconds": stage_seconds(s)}
                    for s in run.get("stages", [])],
         "uploads": [c["file_name"] for c in committed],
+        "images": {"uploaded": inspection_now.get("image_count", 0),
+                   "simulated": inspection_now.get("simulated_image_count", 0)},
         "artifacts": len(listed),
         "twin_missing_bolts_enu": [b["centre"] for b in truth.get("bolts", []) if not b.get("present", True)],
         "missing_bolts_enu": [[m["position_enu"].get(k, 0.0) for k in ("x", "y", "z")]

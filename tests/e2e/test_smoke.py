@@ -49,6 +49,9 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
         assert code == 0, summary
         assert summary["state"] == "OPERATION_STATE_SUCCEEDED"
         assert len(summary["uploads"]) == 2
+        # The inspection counts its uploads and the run's simulated capture apart (the viewer shows both).
+        assert summary["images"]["uploaded"] == 2, summary["images"]
+        assert summary["images"]["simulated"] > 0, summary["images"]
         # Events arrived over SSE from Zenoh: the uploads' and the run's.
         assert summary["events_received"].get("upload_event", 0) >= 2
         assert summary["events_received"].get("run_event", 0) >= len(summary["stages"])

@@ -95,6 +95,10 @@ def test_viewer_layers_photos_bolt_pitch_and_pin(demo: Demo) -> None:
         for missing in ("defects", "bolts", "orthoviews", "detections"):
             assert not layers[missing]["available"]
             assert "not available" in page.inner_text(f"#na-{missing}")
+        # The inspection list counts the run's simulated capture (it has no uploads).
+        wait_for(page, "document.querySelector('#inspections li.sel') !== null", 60)
+        simulated = demo.client.get(f"/v1/{demo.inspection}").json()["simulated_image_count"]
+        assert simulated > 0 and f"{simulated} simulated images" in page.inner_text("#inspections li.sel")
         _shot(page, "01-loaded")
 
         # Every layer on, then off again, then the default set back on (twin mesh kept on for the shot).

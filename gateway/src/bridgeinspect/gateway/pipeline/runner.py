@@ -95,7 +95,9 @@ class PipelineRunner:
         run.state = State.OPERATION_STATE_RUNNING
         if not run.HasField("start_time"):
             run.start_time.CopyFrom(now())
-        set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_PROCESSING, latest_run=run.name)
+        fresh = {"simulated_image_count": 0} if ctx.attempt == 1 else {}  # a resumed run keeps its count
+        set_inspection_fields(self.g, inspection_name, state=gw.INSPECTION_STATE_PROCESSING, latest_run=run.name,
+                              **fresh)
         images = self._images(inspection_name, run.spec)
         inputs = StageInputs(inspection=inspection, bridge=bridge, spec=run.spec, images=images,
                              stages=tuple(s.stage for s in run.stages),
@@ -258,6 +260,10 @@ class PipelineRunner:
                 continue
             if op.HasField("response"):
                 inputs.outputs[status.stage] = _unpack(op.response)
+                if status.stage == Stage.PIPELINE_STAGE_SIMULATE_CAPTURE:
+                    capture = inputs.outputs.capture()
+                    set_inspection_fields(self.g, inputs.inspection.name,
+                                          simulated_image_count=len(capture.images) if capture else 0)
                 status.ClearField("outputs")
                 status.outputs.extend(_artifact_refs(inputs.outputs[status.stage]))
                 self._finish(ctx, run, index, status, State.OPERATION_STATE_SUCCEEDED)

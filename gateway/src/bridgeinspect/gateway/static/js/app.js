@@ -66,13 +66,21 @@ function setBridge(bridge) {
   state.bridge = bridge; state.units = bridge.units === "UNIT_SYSTEM_US_CUSTOMARY" ? "us_customary" : "metric";
 }
 
+// Uploaded photos and the latest run's simulated capture of the twin are counted apart: both are photos.
+function imageWords(inspection) {
+  const uploaded = inspection.image_count || 0, simulated = inspection.simulated_image_count || 0;
+  if (simulated && uploaded) return `${uploaded} uploaded + ${simulated} simulated images`;
+  if (simulated) return `${simulated} simulated images`;
+  return `${uploaded} images`;
+}
+
 async function openBridge(bridge, alreadyOpen = null) {
   if (!alreadyOpen) setBridge(bridge);
   $("inspections").innerHTML = "";
   try {
     const page = await api("GET", `/v1/${bridge.name}/inspections?page_size=200`);
     for (const i of page.inspections || []) {
-      const li = item($("inspections"), i.display_name, `${idOf(i.name)} · ${(i.state || "").replace("INSPECTION_STATE_", "")} · ${i.image_count || 0} images`,
+      const li = item($("inspections"), i.display_name, `${idOf(i.name)} · ${(i.state || "").replace("INSPECTION_STATE_", "")} · ${imageWords(i)}`,
                       () => openInspection(i));
       if (alreadyOpen && idOf(i.name) === alreadyOpen) li.classList.add("sel");
     }

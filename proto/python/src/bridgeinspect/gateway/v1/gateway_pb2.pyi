@@ -262,7 +262,7 @@ class DeleteBridgeResponse(_message.Message):
     def __init__(self) -> None: ...
 
 class Inspection(_message.Message):
-    __slots__ = ("name", "display_name", "description", "type", "state", "inspection_time", "inspectors", "conditions", "camera", "previous_inspection", "labels", "image_count", "latest_run", "manifest", "create_time", "update_time", "etag")
+    __slots__ = ("name", "display_name", "description", "type", "state", "inspection_time", "inspectors", "conditions", "camera", "previous_inspection", "labels", "image_count", "latest_run", "manifest", "create_time", "update_time", "etag", "simulated_image_count")
     class LabelsEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -287,6 +287,7 @@ class Inspection(_message.Message):
     CREATE_TIME_FIELD_NUMBER: _ClassVar[int]
     UPDATE_TIME_FIELD_NUMBER: _ClassVar[int]
     ETAG_FIELD_NUMBER: _ClassVar[int]
+    SIMULATED_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     name: str
     display_name: str
     description: str
@@ -304,7 +305,8 @@ class Inspection(_message.Message):
     create_time: _timestamp_pb2.Timestamp
     update_time: _timestamp_pb2.Timestamp
     etag: str
-    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., type: _Optional[_Union[_reporter_pb2.InspectionType, str]] = ..., state: _Optional[_Union[InspectionState, str]] = ..., inspection_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., inspectors: _Optional[_Iterable[str]] = ..., conditions: _Optional[str] = ..., camera: _Optional[_Union[_common_pb2.Camera, _Mapping]] = ..., previous_inspection: _Optional[str] = ..., labels: _Optional[_Mapping[str, str]] = ..., image_count: _Optional[int] = ..., latest_run: _Optional[str] = ..., manifest: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ...) -> None: ...
+    simulated_image_count: int
+    def __init__(self, name: _Optional[str] = ..., display_name: _Optional[str] = ..., description: _Optional[str] = ..., type: _Optional[_Union[_reporter_pb2.InspectionType, str]] = ..., state: _Optional[_Union[InspectionState, str]] = ..., inspection_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., inspectors: _Optional[_Iterable[str]] = ..., conditions: _Optional[str] = ..., camera: _Optional[_Union[_common_pb2.Camera, _Mapping]] = ..., previous_inspection: _Optional[str] = ..., labels: _Optional[_Mapping[str, str]] = ..., image_count: _Optional[int] = ..., latest_run: _Optional[str] = ..., manifest: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., create_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., update_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., etag: _Optional[str] = ..., simulated_image_count: _Optional[int] = ...) -> None: ...
 
 class CreateInspectionRequest(_message.Message):
     __slots__ = ("parent", "inspection", "inspection_id", "request_id", "validate_only")
