@@ -121,6 +121,10 @@ def test_mesh_is_asked_for_when_a_later_stage_needs_it_and_its_absence_fails_tha
     inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = sfm_pb2.ReconstructResponse()
     failed = builders.render_orthoview(inputs)
     assert isinstance(failed, Fail) and "no mesh" in failed.reason
+    # A capture of the twin maps in the twin's frame on the twin's mesh: sfm is not asked to mesh for nothing.
+    _twin_capture(inputs)
+    req = builders.reconstruct(inputs)
+    assert isinstance(req, sfm_pb2.ReconstructRequest) and not req.options.mesh
 
 
 def test_missing_bolts_are_not_searched_on_an_automatic_split_unless_asked() -> None:

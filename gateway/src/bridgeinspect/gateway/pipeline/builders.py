@@ -93,6 +93,13 @@ class MappingFrame:
     name: str
 
 
+def maps_in_twin_frame(inputs: StageInputs) -> bool:
+    """Whether the mapping frame is the twin's: a simulated capture with its true poses and the twin's mesh."""
+    sim, twin = inputs.outputs.capture(), inputs.outputs.twin()
+    return (sim is not None and sim.HasField("cameras_ground_truth")
+            and twin is not None and twin.HasField("mesh_ply"))
+
+
 def mapping_frame(inputs: StageInputs) -> MappingFrame | None:
     """The twin's frame for a simulated capture of a twin, else sfm's largest model.
 
@@ -103,7 +110,7 @@ def mapping_frame(inputs: StageInputs) -> MappingFrame | None:
     """
     geo = georeference(inputs)
     sim, twin = inputs.outputs.capture(), inputs.outputs.twin()
-    if sim is not None and sim.HasField("cameras_ground_truth") and twin is not None and twin.HasField("mesh_ply"):
+    if sim is not None and twin is not None and maps_in_twin_frame(inputs):
         cams = mapper_pb2.CameraSet(cameras_json=sim.cameras_ground_truth, images=captured_views(inputs))
         if geo is not None:
             cams.georeference.CopyFrom(geo)
@@ -245,8 +252,8 @@ def reconstruct(inputs: StageInputs) -> Built:
     if not images:
         return Skip("the inspection has no images (upload them, or simulate a capture of a twin)")
     req = sfm_pb2.ReconstructRequest(images=images, options=inputs.spec.reconstruct)
-    if any(s in inputs.stages for s in NEEDS_MESH):
-        req.options.mesh = True
+    if any(s in inputs.stages for s in NEEDS_MESH) and not maps_in_twin_frame(inputs):
+        req.options.mesh = True  # the twin's frame brings the twin's mesh: sfm's would go unused
     if inputs.inspection.HasField("camera"):
         req.cameras.append(inputs.inspection.camera)
     sim = inputs.outputs.capture()
