@@ -1,0 +1,83 @@
+"""Component recognition end to end on plain arrays: voxels, multimodal supervoxels, the region-growing
+baseline's classes, instances with boxes, NMS, per-point labels. The SC-Transformer path (seed 001's learned
+classifier) is not here yet: no trained model exists (see the README).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .components import Instance, connected_instances, nms, point_labels
+from .regiongrowing import GROUND, BridgeFrame, GrowParams, region_growing_classes
+from .supervoxels import (
+    FloatArray,
+    IntArray,
+    SupervoxelParams,
+    Supervoxels,
+    describe,
+    grow_supervoxels,
+    voxelize,
+)
+
+
+@dataclass(frozen=True)
+class RecognitionParams:
+    """Everything the recogniser needs besides the cloud (defaults: the contract's)."""
+
+    supervoxels: SupervoxelParams = SupervoxelParams()
+    grow: GrowParams = GrowParams()
+    nms_iou_threshold: float = 0.6
+    confidence_threshold: float = 0.5
+    min_instance_points: int = 50
+    link_m: float = 0.0  # instance linkage; 0 means 2.5 voxel sizes
+    types: tuple[int, ...] = ()  # ComponentType values to report; empty: all
+    report_ground: bool = False  # the ground is context, not a component: no instance unless asked for
+
+
+@dataclass
+class Recognition:
+    """What recognition found, per point and per instance."""
+
+    point_class: IntArray  # (N,) ComponentType value per input point
+    point_instance: IntArray  # (N,) index into instances, -1 when none
+    point_supervoxel: IntArray  # (N,)
+    instances: list[Instance]
+    supervoxels: Supervoxels
+    frame: BridgeFrame
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None = None, *,
+              response: FloatArray | None = None, params: RecognitionParams = RecognitionParams(),
+              progress: Callable[[str, float, str], None] | None = None) -> Recognition:
+    """Seed 001's RG baseline: region classes by rules, supervoxels for the features and counts."""
+    report = progress or (lambda stage, frac, msg: None)
+    t = {"start": time.perf_counter()}
+    sp = params.supervoxels
+    report("voxels", 0.0, f"{len(points)} points on a {sp.voxel_size_m} m grid")
+    vc = voxelize(points, normals=normals, colors=colors, response=response, params=sp)
+    t["voxels"] = time.perf_counter()
+    report("supervoxels", 0.2, f"{len(vc)} voxels; growing supervoxels")
+    label = grow_supervoxels(vc, sp)
+    sv = describe(vc, label)
+    t["supervoxels"] = time.perf_counter()
+    report("regions", 0.5, f"{len(sv)} supervoxels; growing smooth regions")
+    vcls, _, frame = region_growing_classes(vc, sp.voxel_size_m, params.grow)
+    t["regions"] = time.perf_counter()
+    report("instances", 0.75, "grouping classes into instances")
+    skip = (0,) if params.report_ground else (0, GROUND)
+    link = params.link_m or 2.5 * sp.voxel_size_m
+    inst = connected_instances(vc.centres, vcls, vc.point_voxel, np.asarray(points, np.float64), link_m=link,
+                               min_points=params.min_instance_points, supervoxel_of=label, skip=skip)
+    inst = [i for i in inst if i.confidence >= params.confidence_threshold and (not params.types or i.cls in params.types)]
+    inst = nms(inst, params.nms_iou_threshold)
+    inst.sort(key=lambda i: (i.cls, tuple(np.round(i.box.centre, 3))))
+    pcls, pinst = point_labels(len(points), inst, vcls[vc.point_voxel])
+    t["instances"] = time.perf_counter()
+    secs = {k: t[k] - t[p] for p, k in zip(list(t)[:-1], list(t)[1:], strict=True)}
+    secs["total"] = t["instances"] - t["start"]
+    return Recognition(pcls, pinst, label[vc.point_voxel], inst, sv, frame, secs)
