@@ -38,7 +38,7 @@ from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from tests.contract import harness
 
 SERVICE_NAME = "bridgeinspect.mapper.v1.MapperService"
-PENDING = {"SegmentComponents": "component recognition"}
+PENDING: dict[str, str] = {}
 INSPECTION = harness.GOOD_INSPECTION
 GEO = common_pb2.GeoReference(origin=common_pb2.GeoPoint(latitude_deg=-33.8166, longitude_deg=150.871, altitude_m=30))
 LENS = Intrinsics(1024, 768, 700.0, 700.0, 512.0, 384.0, (-0.02, 0.01, 0.0005, -0.0003, 0.0, 0.0, 0.0, 0.0))

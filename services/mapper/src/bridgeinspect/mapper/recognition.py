@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .components import Instance, connected_instances, nms, point_labels
 from .regiongrowing import GROUND, BridgeFrame, GrowParams, region_growing_classes
@@ -33,7 +34,7 @@ class RecognitionParams:
     nms_iou_threshold: float = 0.6
     confidence_threshold: float = 0.5
     min_instance_points: int = 50
-    link_m: float = 0.0  # instance linkage; 0 means 2.5 voxel sizes
+    link_m: float = 0.0  # instance linkage; 0 means 2.5 voxel sizes or median voxel spacings, the larger
     types: tuple[int, ...] = ()  # ComponentType values to report; empty: all
     report_ground: bool = False  # the ground is context, not a component: no instance unless asked for
 
@@ -70,7 +71,9 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
     t["regions"] = time.perf_counter()
     report("instances", 0.75, "grouping classes into instances")
     skip = (0,) if params.report_ground else (0, GROUND)
-    link = params.link_m or 2.5 * sp.voxel_size_m
+    # A sparse cloud leaves gaps wider than the voxel: link over 2.5 median voxel spacings then.
+    spacing = float(np.median(cKDTree(vc.centres).query(vc.centres, k=2)[0][:, 1])) if len(vc) > 1 else 0.0
+    link = params.link_m or 2.5 * max(sp.voxel_size_m, spacing)
     inst = connected_instances(vc.centres, vcls, vc.point_voxel, np.asarray(points, np.float64), link_m=link,
                                min_points=params.min_instance_points, supervoxel_of=label, skip=skip)
     inst = [i for i in inst if i.confidence >= params.confidence_threshold and (not params.types or i.cls in params.types)]

@@ -7,7 +7,8 @@ region is a connected component of smooth voxels, and each edge voxel joins the 
 neighbour.
 
 The bridge frame (`estimate_frame`): the deck soffit is the heaviest level of downward-facing points, the girder
-bottom the heaviest such level 0.4-2.5 m below it, the deck top the heaviest upward-facing level within 0.6 m
+bottom the highest such level 0.4-2.5 m below it with a quarter of the heaviest's weight (bottom flanges; seats
+and cap bottoms lie lower), the deck top the heaviest upward-facing level within 0.6 m
 above it, the ground the 2nd percentile of upward-facing points; the axis is perpendicular to the dominant
 horizontal normal of vertical surfaces between girder bottom and soffit (girder webs, beam sides).
 
@@ -99,13 +100,18 @@ class BridgeFrame:
         return np.stack([d @ self.axis, d @ self.across, np.asarray(p)[:, 2]], 1)
 
 
-def _level(z: FloatArray, w: FloatArray, lo: float, hi: float, bin_m: float = 0.05) -> float | None:
+def _level(z: FloatArray, w: FloatArray, lo: float, hi: float, bin_m: float = 0.05, *, highest: float = 0.0
+           ) -> float | None:
+    """Weighted mean height of the heaviest 5 cm level in [lo, hi]; with `highest`, of the highest level
+    holding at least that share of the heaviest's weight."""
     sel = (z >= lo) & (z <= hi)
     if w[sel].sum() <= 0:
         return None
     edges = np.arange(lo, hi + bin_m, bin_m)
     h, e = np.histogram(z[sel], edges, weights=w[sel])
     b = int(np.argmax(h))
+    if highest > 0:
+        b = int(np.flatnonzero(h >= highest * h[b]).max())
     inb = sel & (z >= e[b]) & (z < e[b + 1])
     return float(np.average(z[inb], weights=w[inb])) if inb.any() else float(0.5 * (e[b] + e[b + 1]))
 
@@ -118,7 +124,7 @@ def estimate_frame(vc: VoxelCloud) -> BridgeFrame:
     down, up = n[:, 2] < -0.8, n[:, 2] > 0.8
     soffit = _level(z, w * down, zmin, zmax) if down.any() else None
     soffit = zmax - 0.3 if soffit is None else soffit
-    girder = _level(z, w * down, soffit - 2.5, soffit - 0.4)
+    girder = _level(z, w * down, soffit - 2.5, soffit - 0.4, highest=0.25)
     girder = soffit - 1.2 if girder is None else girder
     top = _level(z, w * up, soffit + 0.05, soffit + 0.6)
     top = soffit + 0.25 if top is None else top

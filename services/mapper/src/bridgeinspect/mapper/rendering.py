@@ -41,7 +41,7 @@ def _vertex_colours(data: bytes, surface, field: str) -> np.ndarray:  # noqa: AN
 
 
 def _annotations(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> list[Annotation3D]:
-    from .service import _read
+    from .inputs import _read
 
     out = [a for k, d in enumerate(req.defects) if (a := orthorequests.defect_annotation(d, k)) is not None]
     out += [orthorequests.object_annotation(o, k) for k, o in enumerate(req.objects)]
@@ -56,7 +56,7 @@ def _annotations(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> list[
 
 
 def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> pb.RenderOrthoviewResponse:
-    from .service import _cameras, _Images, _progress, _read
+    from .inputs import _cameras, _Images, _progress, _read
 
     meta: pb.RenderOrthoviewMetadata = ctx.metadata  # type: ignore[assignment]
     meta.views_total = len(req.views)

@@ -47,7 +47,7 @@ class VoxelCloud:
     """Points averaged on a voxel grid, with the per-voxel features supervoxels are grown on."""
 
     centres: FloatArray  # (V, 3) metres
-    normals: FloatArray  # (V, 3) the cloud's own (oriented towards the sensor), mean per voxel; zeros if none
+    normals: FloatArray  # (V, 3) PCA normal oriented as most of the cloud's own normals (towards the sensor); zeros if none
     pca_normals: FloatArray  # (V, 3) smallest-eigenvalue axis of the k nearest voxels (unoriented)
     curvature: FloatArray  # (V,) lambda_min / (lambda_1 + lambda_2 + lambda_3)
     density: FloatArray  # (V,) points within the density radius (a cube, `local_density`), normalised to [0, 1]
@@ -113,10 +113,6 @@ def voxelize(points: FloatArray, *, normals: FloatArray | None = None, colors: n
     _, inv, counts = np.unique(cell_keys(pts, params.voxel_size_m), return_inverse=True, return_counts=True)
     inv = inv.ravel()
     centres = _mean_by(inv, pts, counts)
-    nrm = np.zeros_like(centres)
-    if normals is not None:
-        nrm = _mean_by(inv, np.asarray(normals, np.float64), counts)
-        nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
     if colors is None:
         col = np.full_like(centres, 0.5)
     else:
@@ -127,6 +123,12 @@ def voxelize(points: FloatArray, *, normals: FloatArray | None = None, colors: n
         r = _mean_by(inv, np.asarray(response, np.float64)[:, None], counts)[:, 0]
         resp = (r - r.min()) / max(float(np.ptp(r)), 1e-6)
     pca, curv = local_geometry(centres, params.normal_neighbors)
+    nrm = np.zeros_like(centres)
+    if normals is not None:
+        # The PCA normal turned to the side most of the voxel's own normals face: averaging the normals instead
+        # would cancel on thin plates (a 12 mm web seen from both sides falls in one voxel).
+        agree = np.bincount(inv, weights=np.sum(np.asarray(normals, np.float64) * pca[inv], axis=1), minlength=counts.size)
+        nrm = pca * np.where(agree < 0, -1.0, 1.0)[:, None]
     near = local_density(pts, centres, params.density_radius_m)
     dens = (near - near.min()) / (near.max() - near.min() + 1e-6)  # seed 001: normalised count, epsilon 1e-6
     return VoxelCloud(centres, nrm, pca, curv, dens, col, resp, counts.astype(np.int64), inv.astype(np.int64))

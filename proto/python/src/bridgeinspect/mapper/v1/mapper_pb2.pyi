@@ -414,7 +414,7 @@ class RenderOrthoviewMetadata(_message.Message):
     def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., views_done: _Optional[int] = ..., views_total: _Optional[int] = ..., images_blended: _Optional[int] = ...) -> None: ...
 
 class SupervoxelOptions(_message.Message):
-    __slots__ = ("voxel_size_m", "seed_resolution_m", "normal_neighbors", "density_radius_m", "weight_spatial", "weight_normal", "weight_density", "weight_response", "similarity_threshold")
+    __slots__ = ("voxel_size_m", "seed_resolution_m", "normal_neighbors", "density_radius_m", "weight_spatial", "weight_normal", "weight_density", "weight_response", "similarity_threshold", "weight_color")
     VOXEL_SIZE_M_FIELD_NUMBER: _ClassVar[int]
     SEED_RESOLUTION_M_FIELD_NUMBER: _ClassVar[int]
     NORMAL_NEIGHBORS_FIELD_NUMBER: _ClassVar[int]
@@ -424,6 +424,7 @@ class SupervoxelOptions(_message.Message):
     WEIGHT_DENSITY_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_RESPONSE_FIELD_NUMBER: _ClassVar[int]
     SIMILARITY_THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_COLOR_FIELD_NUMBER: _ClassVar[int]
     voxel_size_m: float
     seed_resolution_m: float
     normal_neighbors: int
@@ -433,7 +434,8 @@ class SupervoxelOptions(_message.Message):
     weight_density: float
     weight_response: float
     similarity_threshold: float
-    def __init__(self, voxel_size_m: _Optional[float] = ..., seed_resolution_m: _Optional[float] = ..., normal_neighbors: _Optional[int] = ..., density_radius_m: _Optional[float] = ..., weight_spatial: _Optional[float] = ..., weight_normal: _Optional[float] = ..., weight_density: _Optional[float] = ..., weight_response: _Optional[float] = ..., similarity_threshold: _Optional[float] = ...) -> None: ...
+    weight_color: float
+    def __init__(self, voxel_size_m: _Optional[float] = ..., seed_resolution_m: _Optional[float] = ..., normal_neighbors: _Optional[int] = ..., density_radius_m: _Optional[float] = ..., weight_spatial: _Optional[float] = ..., weight_normal: _Optional[float] = ..., weight_density: _Optional[float] = ..., weight_response: _Optional[float] = ..., similarity_threshold: _Optional[float] = ..., weight_color: _Optional[float] = ...) -> None: ...
 
 class SegmentComponentsOptions(_message.Message):
     __slots__ = ("method", "supervoxels", "graph_radius_m", "confidence_threshold", "nms_iou_threshold", "min_instance_points", "types", "downsample_voxel_m")
@@ -456,7 +458,7 @@ class SegmentComponentsOptions(_message.Message):
     def __init__(self, method: _Optional[_Union[SegmentationMethod, str]] = ..., supervoxels: _Optional[_Union[SupervoxelOptions, _Mapping]] = ..., graph_radius_m: _Optional[float] = ..., confidence_threshold: _Optional[float] = ..., nms_iou_threshold: _Optional[float] = ..., min_instance_points: _Optional[int] = ..., types: _Optional[_Iterable[_Union[_domain_pb2.ComponentType, str]]] = ..., downsample_voxel_m: _Optional[float] = ...) -> None: ...
 
 class SegmentComponentsRequest(_message.Message):
-    __slots__ = ("inspection", "request_id", "point_cloud", "structural_response", "model_weights", "ground_truth", "options")
+    __slots__ = ("inspection", "request_id", "point_cloud", "structural_response", "model_weights", "ground_truth", "options", "ground_truth_labels")
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
     REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
     POINT_CLOUD_FIELD_NUMBER: _ClassVar[int]
@@ -464,6 +466,7 @@ class SegmentComponentsRequest(_message.Message):
     MODEL_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
     GROUND_TRUTH_FIELD_NUMBER: _ClassVar[int]
     OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    GROUND_TRUTH_LABELS_FIELD_NUMBER: _ClassVar[int]
     inspection: str
     request_id: str
     point_cloud: _common_pb2.ArtifactRef
@@ -471,7 +474,8 @@ class SegmentComponentsRequest(_message.Message):
     model_weights: _common_pb2.ArtifactRef
     ground_truth: _common_pb2.ArtifactRef
     options: SegmentComponentsOptions
-    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., point_cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., structural_response: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., model_weights: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., ground_truth: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., options: _Optional[_Union[SegmentComponentsOptions, _Mapping]] = ...) -> None: ...
+    ground_truth_labels: _common_pb2.ArtifactRef
+    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., point_cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., structural_response: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., model_weights: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., ground_truth: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., options: _Optional[_Union[SegmentComponentsOptions, _Mapping]] = ..., ground_truth_labels: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
 
 class ComponentInstance(_message.Message):
     __slots__ = ("instance_id", "type", "confidence", "box", "centre_wgs84", "point_count", "supervoxel_count", "matched_element_id")
@@ -494,32 +498,56 @@ class ComponentInstance(_message.Message):
     def __init__(self, instance_id: _Optional[str] = ..., type: _Optional[_Union[_domain_pb2.ComponentType, str]] = ..., confidence: _Optional[float] = ..., box: _Optional[_Union[_common_pb2.BoundingBox3D, _Mapping]] = ..., centre_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., point_count: _Optional[int] = ..., supervoxel_count: _Optional[int] = ..., matched_element_id: _Optional[str] = ...) -> None: ...
 
 class SegmentationEvaluation(_message.Message):
-    __slots__ = ("miou", "instance_accuracy", "position_rmse_m", "mean_rotation_error_deg")
+    __slots__ = ("miou", "instance_accuracy", "position_rmse_m", "mean_rotation_error_deg", "class_iou", "instance_precision", "instance_recall", "predicted_instances", "ground_truth_instances")
     MIOU_FIELD_NUMBER: _ClassVar[int]
     INSTANCE_ACCURACY_FIELD_NUMBER: _ClassVar[int]
     POSITION_RMSE_M_FIELD_NUMBER: _ClassVar[int]
     MEAN_ROTATION_ERROR_DEG_FIELD_NUMBER: _ClassVar[int]
+    CLASS_IOU_FIELD_NUMBER: _ClassVar[int]
+    INSTANCE_PRECISION_FIELD_NUMBER: _ClassVar[int]
+    INSTANCE_RECALL_FIELD_NUMBER: _ClassVar[int]
+    PREDICTED_INSTANCES_FIELD_NUMBER: _ClassVar[int]
+    GROUND_TRUTH_INSTANCES_FIELD_NUMBER: _ClassVar[int]
     miou: float
     instance_accuracy: float
     position_rmse_m: float
     mean_rotation_error_deg: float
-    def __init__(self, miou: _Optional[float] = ..., instance_accuracy: _Optional[float] = ..., position_rmse_m: _Optional[float] = ..., mean_rotation_error_deg: _Optional[float] = ...) -> None: ...
+    class_iou: _containers.RepeatedCompositeFieldContainer[ComponentIoU]
+    instance_precision: float
+    instance_recall: float
+    predicted_instances: int
+    ground_truth_instances: int
+    def __init__(self, miou: _Optional[float] = ..., instance_accuracy: _Optional[float] = ..., position_rmse_m: _Optional[float] = ..., mean_rotation_error_deg: _Optional[float] = ..., class_iou: _Optional[_Iterable[_Union[ComponentIoU, _Mapping]]] = ..., instance_precision: _Optional[float] = ..., instance_recall: _Optional[float] = ..., predicted_instances: _Optional[int] = ..., ground_truth_instances: _Optional[int] = ...) -> None: ...
+
+class ComponentIoU(_message.Message):
+    __slots__ = ("type", "iou", "ground_truth_points")
+    TYPE_FIELD_NUMBER: _ClassVar[int]
+    IOU_FIELD_NUMBER: _ClassVar[int]
+    GROUND_TRUTH_POINTS_FIELD_NUMBER: _ClassVar[int]
+    type: _domain_pb2.ComponentType
+    iou: float
+    ground_truth_points: int
+    def __init__(self, type: _Optional[_Union[_domain_pb2.ComponentType, str]] = ..., iou: _Optional[float] = ..., ground_truth_points: _Optional[int] = ...) -> None: ...
 
 class SegmentComponentsResponse(_message.Message):
-    __slots__ = ("instances", "supervoxel_count", "labelled_cloud", "supervoxels", "instances_json", "evaluation")
+    __slots__ = ("instances", "supervoxel_count", "labelled_cloud", "supervoxels", "instances_json", "evaluation", "method", "evaluation_json")
     INSTANCES_FIELD_NUMBER: _ClassVar[int]
     SUPERVOXEL_COUNT_FIELD_NUMBER: _ClassVar[int]
     LABELLED_CLOUD_FIELD_NUMBER: _ClassVar[int]
     SUPERVOXELS_FIELD_NUMBER: _ClassVar[int]
     INSTANCES_JSON_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_FIELD_NUMBER: _ClassVar[int]
+    METHOD_FIELD_NUMBER: _ClassVar[int]
+    EVALUATION_JSON_FIELD_NUMBER: _ClassVar[int]
     instances: _containers.RepeatedCompositeFieldContainer[ComponentInstance]
     supervoxel_count: int
     labelled_cloud: _common_pb2.ArtifactRef
     supervoxels: _common_pb2.ArtifactRef
     instances_json: _common_pb2.ArtifactRef
     evaluation: SegmentationEvaluation
-    def __init__(self, instances: _Optional[_Iterable[_Union[ComponentInstance, _Mapping]]] = ..., supervoxel_count: _Optional[int] = ..., labelled_cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., supervoxels: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., instances_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., evaluation: _Optional[_Union[SegmentationEvaluation, _Mapping]] = ...) -> None: ...
+    method: SegmentationMethod
+    evaluation_json: _common_pb2.ArtifactRef
+    def __init__(self, instances: _Optional[_Iterable[_Union[ComponentInstance, _Mapping]]] = ..., supervoxel_count: _Optional[int] = ..., labelled_cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., supervoxels: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., instances_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., evaluation: _Optional[_Union[SegmentationEvaluation, _Mapping]] = ..., method: _Optional[_Union[SegmentationMethod, str]] = ..., evaluation_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
 
 class SegmentComponentsMetadata(_message.Message):
     __slots__ = ("info", "points_done", "supervoxels")

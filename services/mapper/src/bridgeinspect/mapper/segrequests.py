@@ -1,0 +1,171 @@
+"""SegmentComponents' request rules and defaults: the request checked field by field, the options turned into
+the recogniser's parameters (each default applied here once), the stored cloud and ground truth read."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import grpc
+import numpy as np
+from scipy.spatial import cKDTree
+
+from bridgeinspect.common.v1 import domain_pb2
+from bridgeinspect.core.errors import FieldViolation, ServiceError, bad_field
+from bridgeinspect.core.validation import Violations
+from bridgeinspect.mapper.v1 import mapper_pb2 as pb
+
+from .recognition import RecognitionParams
+from .regiongrowing import GrowParams
+from .requests import _check_ref
+from .segmentation_eval import Truth, truth_from_twin
+from .supervoxels import SupervoxelParams
+from .surface import SurfaceError, read_ply
+
+SERVICE = "mapper"
+METHODS = {pb.SEGMENTATION_METHOD_UNSPECIFIED: pb.SEGMENTATION_METHOD_SC_TRANSFORMER,
+           pb.SEGMENTATION_METHOD_SC_TRANSFORMER: pb.SEGMENTATION_METHOD_SC_TRANSFORMER,
+           pb.SEGMENTATION_METHOD_REGION_GROWING: pb.SEGMENTATION_METHOD_REGION_GROWING}
+WEIGHTS = ("weight_spatial", "weight_normal", "weight_density", "weight_response", "weight_color")
+MAX_POINTS = 30_000_000
+GT_MATCH_M = 0.05  # a ground-truth point farther than this from every cloud point labels nothing
+
+
+def method(req: pb.SegmentComponentsRequest) -> int:
+    return METHODS.get(req.options.method, req.options.method)
+
+
+def check_segment_components(req: pb.SegmentComponentsRequest, v: Violations) -> None:
+    """SegmentComponents' own rules (REQUIRED fields and finite numbers are core's)."""
+    o, s = req.options, req.options.supervoxels
+    if req.HasField("point_cloud"):
+        _check_ref(v, req.point_cloud, "point_cloud")
+    if o.method not in METHODS:
+        v.add("options.method", f"unknown SegmentationMethod {o.method}")
+    elif method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER and not req.HasField("model_weights"):
+        v.add("model_weights", "is required for SEGMENTATION_METHOD_SC_TRANSFORMER (also what UNSPECIFIED means) "
+              "and no trained model is bundled yet (issue #19); set options.method to "
+              "SEGMENTATION_METHOD_REGION_GROWING, which needs no model")
+    for name in WEIGHTS:
+        val = getattr(s, name)
+        v.check(0.0 <= val <= 1.0, f"options.supervoxels.{name}", f"must be in [0, 1] (got {val:g}; 0: the default)")
+    v.check(0.0 <= s.similarity_threshold < 1.0, "options.supervoxels.similarity_threshold",
+            f"must be in [0, 1) (got {s.similarity_threshold:g}; 0: 0.6)")
+    v.check(0.0 <= s.voxel_size_m <= 1.0, "options.supervoxels.voxel_size_m", "must be in [0, 1] m (0: 0.02 m)")
+    v.check(0.0 <= s.seed_resolution_m <= 5.0, "options.supervoxels.seed_resolution_m", "must be in [0, 5] m (0: 0.15 m)")
+    if s.seed_resolution_m and s.seed_resolution_m < (s.voxel_size_m or 0.02):
+        v.add("options.supervoxels.seed_resolution_m", "must be at least the voxel size")
+    v.check(0 <= s.normal_neighbors <= 200, "options.supervoxels.normal_neighbors", "must be in [0, 200] (0: 20)")
+    v.check(0.0 <= s.density_radius_m <= 2.0, "options.supervoxels.density_radius_m", "must be in [0, 2] m (0: 0.05 m)")
+    v.check(o.graph_radius_m >= 0, "options.graph_radius_m", "must be >= 0 (0: 0.5 m)")
+    v.check(0.0 <= o.confidence_threshold <= 1.0, "options.confidence_threshold", "must be in [0, 1] (0: 0.5)")
+    v.check(0.0 <= o.nms_iou_threshold <= 1.0, "options.nms_iou_threshold", "must be in (0, 1] (0: 0.6)")
+    v.check(o.min_instance_points >= 0, "options.min_instance_points", "must be >= 0 (0: 50)")
+    v.check(0.0 <= o.downsample_voxel_m <= 1.0, "options.downsample_voxel_m", "must be in [0, 1] m (0: none)")
+    for i, t in enumerate(o.types):
+        if t == domain_pb2.COMPONENT_TYPE_UNSPECIFIED or t not in domain_pb2.ComponentType.values():
+            v.add(f"options.types[{i}]", f"must be a known ComponentType other than UNSPECIFIED (got {t})")
+    if req.HasField("ground_truth"):
+        _check_ref(v, req.ground_truth, "ground_truth")
+        if not req.HasField("ground_truth_labels"):
+            v.add("ground_truth_labels", "is required with ground_truth (the legend maps its element ids to types)")
+    if req.HasField("structural_response"):
+        v.add("structural_response", "is not read yet: the response feature (seed 001 eq. 9-10) needs a FE field "
+              "format nobody produces here; leave it out (weight_response is then 0)")
+
+
+def check_method_runs(req: pb.SegmentComponentsRequest) -> None:
+    """UNIMPLEMENTED for the SC-Transformer even with weights: its runtime is not built (no silent fallback)."""
+    if method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER:
+        raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "METHOD_NOT_BUILT", "options.method: the SC-Transformer "
+                           "runtime is not built yet (issue #19); SEGMENTATION_METHOD_REGION_GROWING runs", SERVICE,
+                           {"field": "options.method"}, (FieldViolation("options.method", "not built yet"),))
+
+
+def recognition_params(req: pb.SegmentComponentsRequest) -> RecognitionParams:
+    """The options with every documented default applied."""
+    o, s = req.options, req.options.supervoxels
+    sp = SupervoxelParams(
+        voxel_size_m=s.voxel_size_m or 0.02, seed_resolution_m=s.seed_resolution_m or 0.15,
+        normal_neighbors=s.normal_neighbors or 20, density_radius_m=s.density_radius_m or 0.05,
+        weight_spatial=s.weight_spatial or 0.4, weight_normal=s.weight_normal or 0.3,
+        weight_density=s.weight_density or 0.2, weight_response=s.weight_response or 0.1,
+        weight_color=s.weight_color or 0.1, similarity_threshold=s.similarity_threshold or 0.6,
+    )  # fmt: skip
+    return RecognitionParams(supervoxels=sp, grow=GrowParams(), nms_iou_threshold=o.nms_iou_threshold or 0.6,
+                             confidence_threshold=o.confidence_threshold or 0.5,
+                             min_instance_points=o.min_instance_points or 50, types=tuple(int(t) for t in o.types))
+
+
+@dataclass
+class Cloud:
+    """A point cloud as arrays (local ENU metres)."""
+
+    points: np.ndarray  # (N, 3)
+    normals: np.ndarray | None
+    colors: np.ndarray | None  # (N, 3) uint8
+
+
+def read_cloud(data: bytes, field: str, *, need_normals: bool) -> Cloud:
+    """A PLY point cloud; INVALID_ARGUMENT naming the field when it is none, empty or lacks needed normals."""
+    try:
+        ply = read_ply(data)
+    except SurfaceError as exc:
+        raise bad_field(field, f"is not a PLY point cloud: {exc}", service=SERVICE) from None
+    pts = np.asarray(ply.vertices, np.float64)
+    if pts.shape[0] == 0:
+        raise bad_field(field, "holds no points", service=SERVICE)
+    if pts.shape[0] > MAX_POINTS:
+        raise bad_field(field, f"holds {pts.shape[0]} points; at most {MAX_POINTS} (set options.downsample_voxel_m "
+                        "upstream)", service=SERVICE)
+    if not np.isfinite(pts).all():
+        raise bad_field(field, "has non-finite coordinates", service=SERVICE)
+    nrm = None if ply.normals is None else np.asarray(ply.normals, np.float64)
+    if nrm is not None and not (np.linalg.norm(nrm, axis=1) > 0.5).mean() > 0.9:
+        nrm = None  # all-zero normal columns carry no orientation
+    if need_normals and nrm is None:
+        raise bad_field(field, "has no normals (vertex nx, ny, nz): region growing needs normals oriented towards "
+                        "the sensor (up- and down-facing surfaces tell the deck top from its soffit), which a "
+                        "PCA of neighbours cannot orient", service=SERVICE)
+    p = ply.vertex_props
+    col = None
+    if all(k in p for k in ("red", "green", "blue")):
+        c = np.column_stack([p["red"], p["green"], p["blue"]]).astype(np.float64)
+        col = np.clip(c * 255 if c.max(initial=0) <= 1.0 else c, 0, 255).astype(np.uint8)
+    return Cloud(pts, nrm, col)
+
+
+def downsample(cloud: Cloud, voxel_m: float) -> tuple[Cloud, np.ndarray]:
+    """First point of each voxel (keeps the cloud's own normals and colours); indices kept into the input."""
+    if voxel_m <= 0:
+        return cloud, np.arange(cloud.points.shape[0])
+    from .supervoxels import cell_keys
+
+    _, first = np.unique(cell_keys(cloud.points, voxel_m), return_index=True)
+    first = np.sort(first)
+    return Cloud(cloud.points[first], None if cloud.normals is None else cloud.normals[first],
+                 None if cloud.colors is None else cloud.colors[first]), first
+
+
+def read_truth(cloud_data: bytes, labels_data: bytes, points: np.ndarray) -> Truth:
+    """Ground truth per point of `points`: the same order when the counts match, else nearest within 5 cm."""
+    try:
+        ply = read_ply(cloud_data)
+    except SurfaceError as exc:
+        raise bad_field("ground_truth", f"is not a PLY point cloud: {exc}", service=SERVICE) from None
+    if "element_id" not in ply.vertex_props:
+        raise bad_field("ground_truth", "has no per-point element_id (quality-sim's sampled cloud has)", service=SERVICE)
+    try:
+        legend = json.loads(labels_data)
+        types = {int(k): str(e["type"]) for k, e in legend["elements"].items()}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise bad_field("ground_truth_labels", f"is not a legend JSON with elements {{id: {{type}}}}: {exc}",
+                        service=SERVICE) from None
+    eid = np.asarray(ply.vertex_props["element_id"], np.int64)
+    gp = np.asarray(ply.vertices, np.float64)
+    if gp.shape[0] != points.shape[0] or not np.allclose(gp, points, atol=1e-4):
+        if gp.shape[0] == 0:
+            raise bad_field("ground_truth", "holds no points", service=SERVICE)
+        d, j = cKDTree(gp).query(points)
+        eid = np.where(d <= GT_MATCH_M, eid[j], -1)
+    return truth_from_twin(eid, types)
