@@ -4,7 +4,9 @@ images and per 1,000 detections, and how the time grows (10x the images: ~10x th
 from the k-d tree). The peer is the same library with every view a neighbour of every other (all pairs),
 measured on the same machine in the same run at the smaller sizes. RenderOrthoview's library: seconds per
 square metre of view at 2 mm GSD on a photographed wall (8 images), against its peer in the same run: the
-same view with plain patches (no gains, no multi-band blending).
+same view with plain patches (no gains, no multi-band blending). SegmentComponents' library (region-growing
+baseline): seconds per million points on the benchmark-35 twin's cloud (5 cm spacing, 3 cm voxels), per stage;
+it has no peer here (no library recognises bridge components), so no ratio.
 
     python services/mapper/bench/bench_mapper.py [--sizes 100,200,500,1000] [--peer-sizes 100,200]
 
@@ -103,6 +105,22 @@ def orthoview(gsd_m: float = 0.002) -> dict:
     return out
 
 
+def segmentation(spacing_m: float = 0.05, voxel_m: float = 0.03) -> dict:
+    """Seconds per million points of the region-growing recogniser on the benchmark-35 twin's cloud."""
+    from twin_cloud import twin_cloud
+
+    from bridgeinspect.mapper.recognition import RecognitionParams, recognise
+    from bridgeinspect.mapper.supervoxels import SupervoxelParams
+    from bridgeinspect.quality_sim.twin.bridges import preset
+
+    pts, nrm, col, _, _ = twin_cloud(preset("benchmark-35"), 0, spacing_m=spacing_m)
+    t, rec = _time(lambda: recognise(pts, nrm, col, params=RecognitionParams(supervoxels=SupervoxelParams(voxel_size_m=voxel_m))))
+    mpts = len(pts) / 1e6
+    return {"points": len(pts), "voxel_m": voxel_m, "s_per_million_points": round(t / mpts, 2),
+            "stage_s_per_million_points": {k: round(v / mpts, 2) for k, v in rec.seconds.items() if k != "total"},
+            "load_average": [round(x, 2) for x in os.getloadavg()]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="100,200,500,1000")
@@ -112,6 +130,7 @@ def main() -> None:
     peers = [int(x) for x in a.peer_sizes.split(",") if x]
     out = run(sizes, peers)
     out["orthoview"] = orthoview()
+    out["segmentation"] = segmentation()
     print(json.dumps(out))
 
 

@@ -72,6 +72,7 @@ def test_segment_components_region_growing_end_to_end(start_service, channel_to,
     cls, inst = ply.vertex_props["component_type"], ply.vertex_props["instance_id"]
     assert set(np.unique(cls)) <= set(domain_pb2.ComponentType.values()) and inst.max() == len(resp.instances) - 1
     assert int((inst == 0).sum()) == resp.instances[0].point_count
+    assert np.array_equal(ply.vertex_props["element_id"], inst) and ply.normals is not None  # MapDetections' element_mesh
     sv = read_ply(store.get_bytes(resp.supervoxels.key)).vertex_props["supervoxel_id"]
     assert int(sv.max()) + 1 == resp.supervoxel_count
     doc = json.loads(store.get_bytes(resp.instances_json.key))

@@ -27,21 +27,23 @@ def _type_name(t: int) -> str:
     return domain_pb2.ComponentType.Name(t).removeprefix("COMPONENT_TYPE_").lower()
 
 
-def labelled_ply(points: np.ndarray, cls: np.ndarray, inst: np.ndarray, sv: np.ndarray) -> bytes:
-    """Binary PLY: x y z (float32), red green blue by class, component_type, instance_id (-1: none), supervoxel_id."""
+def labelled_ply(points: np.ndarray, normals: np.ndarray, cls: np.ndarray, inst: np.ndarray, sv: np.ndarray) -> bytes:
+    """Binary PLY: x y z, nx ny nz (float32), red green blue by class, component_type, instance_id (-1: none),
+    element_id (= instance_id: MapDetections reads it, so this cloud as its element_mesh names each defect's
+    component instance), supervoxel_id."""
     n = points.shape[0]
-    dt = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"), ("blue", "u1"),
-                   ("component_type", "<i4"), ("instance_id", "<i4"), ("supervoxel_id", "<i4")])
-    a = np.empty(n, dt)
+    props = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4"), ("red", "u1"),
+             ("green", "u1"), ("blue", "u1"), ("component_type", "<i4"), ("instance_id", "<i4"), ("element_id", "<i4"),
+             ("supervoxel_id", "<i4")]
+    a = np.empty(n, np.dtype(props))
     a["x"], a["y"], a["z"] = points.T
+    a["nx"], a["ny"], a["nz"] = normals.T
     lut = np.array([PALETTE.get(k, OTHER) for k in range(max(int(cls.max(initial=0)), 13) + 1)], np.uint8)
-    rgb = lut[cls]
-    a["red"], a["green"], a["blue"] = rgb.T
-    a["component_type"], a["instance_id"], a["supervoxel_id"] = cls, inst, sv
-    head = (f"ply\nformat binary_little_endian 1.0\ncomment bridgeinspect mapper SegmentComponents\nelement vertex {n}\n"
-            "property float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
-            "property uchar blue\nproperty int component_type\nproperty int instance_id\nproperty int supervoxel_id\n"
-            "end_header\n")
+    a["red"], a["green"], a["blue"] = lut[cls].T
+    a["component_type"], a["instance_id"], a["element_id"], a["supervoxel_id"] = cls, inst, inst, sv
+    kinds = {"<f4": "float", "u1": "uchar", "<i4": "int"}
+    head = (f"ply\nformat binary_little_endian 1.0\ncomment bridgeinspect mapper SegmentComponents\n"
+            f"element vertex {n}\n" + "".join(f"property {kinds[t]} {k}\n" for k, t in props) + "end_header\n")
     return head.encode() + a.tobytes()
 
 
@@ -135,7 +137,7 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
         resp.instances.append(m)
     ctx.progress("artifacts", 90, "writing the labelled cloud, supervoxels and instances")
     resp.labelled_cloud.CopyFrom(ctx.put_bytes(
-        labelled_ply(cloud.points, rec.point_class, rec.point_instance, rec.point_supervoxel), "components_cloud.ply",
+        labelled_ply(cloud.points, cloud.normals, rec.point_class, rec.point_instance, rec.point_supervoxel), "components_cloud.ply",
         role="components_cloud", media_type="application/vnd.ply"))
     resp.supervoxels.CopyFrom(ctx.put_bytes(supervoxel_ply(cloud.points, rec.point_supervoxel), "supervoxels.ply",
                                             role="supervoxels", media_type="application/vnd.ply"))

@@ -1,0 +1,88 @@
+"""SegmentComponents' region-growing baseline (seed 001's RG) on held-back random twins: quality-sim's
+`random_params(family="val")` (spans, widths, heights, girder counts and pier shapes outside the training
+ranges; nothing here is trained, so every twin is held back), each sampled on its faces (`twin_cloud`: 2 mm
+noise, faces in contact with another solid left out). Per twin and on average: point IoU of girders, deck,
+cross-frames (with diaphragms), piers (with caps), bearings, their mean (mIoU), instance precision and recall
+(point IoU >= 0.5), centre RMSE, and seconds per million points on this machine (state `uptime` with them).
+
+    python services/mapper/bench/segmentation_study.py [--twins 4] [--first-seed 1001] [--spacing 0.05]
+        [--voxel 0.03] [--json out.json]
+
+The last printed line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from twin_cloud import twin_cloud  # noqa: E402
+
+from bridgeinspect.mapper.recognition import RecognitionParams, recognise  # noqa: E402
+from bridgeinspect.mapper.segmentation_eval import CLASS_NAMES, EVAL_CLASSES, evaluate, truth_from_twin  # noqa: E402
+from bridgeinspect.mapper.supervoxels import SupervoxelParams  # noqa: E402
+
+
+def one(seed: int, spacing_m: float, voxel_m: float) -> dict:
+    from bridgeinspect.quality_sim.twin.bridges import random_params
+
+    p = random_params(np.random.default_rng(seed), family="val")
+    pts, nrm, col, eid, bridge = twin_cloud(p, seed, spacing_m=spacing_m)
+    params = RecognitionParams(supervoxels=SupervoxelParams(voxel_size_m=voxel_m))
+    t0 = time.perf_counter()
+    rec = recognise(pts, nrm, col, params=params)
+    secs = time.perf_counter() - t0
+    ev = evaluate(rec.point_class, rec.instances, truth_from_twin(eid, {e.id: e.type for e in bridge.elements}), pts,
+                  min_points=params.min_instance_points)
+    return {"seed": seed, "structure": p.structure, "spans_m": [round(s, 1) for s in p.span_lengths],
+            "girders": p.girder_count, "pier_shape": p.pier_shape if len(p.span_lengths) > 1 else None,
+            "points": len(pts), "supervoxels": len(rec.supervoxels),
+            "iou": {CLASS_NAMES[c]: round(ev.iou.get(c, float("nan")), 3) for c in EVAL_CLASSES if ev.points.get(c, 0)},
+            "miou": round(ev.miou, 3), "precision": round(ev.precision, 3), "recall": round(ev.recall, 3),
+            "instances": [ev.predicted, ev.ground_truth], "position_rmse_m": round(ev.position_rmse_m, 3),
+            "seconds": round(secs, 2), "s_per_million_points": round(secs / len(pts) * 1e6, 2),
+            "stage_seconds": {k: round(v, 2) for k, v in rec.seconds.items()}}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--twins", type=int, default=4)
+    ap.add_argument("--first-seed", type=int, default=1001)
+    ap.add_argument("--spacing", type=float, default=0.05)
+    ap.add_argument("--voxel", type=float, default=0.03)
+    ap.add_argument("--json", default="")
+    a = ap.parse_args()
+    rows = []
+    for s in range(a.first_seed, a.first_seed + a.twins):
+        r = one(s, a.spacing, a.voxel)
+        rows.append(r)
+        print(json.dumps(r), file=sys.stderr)
+    names = [CLASS_NAMES[c] for c in EVAL_CLASSES]
+    mean_iou = {n: round(float(np.mean([r["iou"][n] for r in rows if n in r["iou"]])), 3)
+                for n in names if any(n in r["iou"] for r in rows)}
+    print(f"{'twin':>6} {'type':>18} " + " ".join(f"{n:>11}" for n in names) + "   mIoU     P     R  s/Mpt",
+          file=sys.stderr)
+    for r in rows:
+        print(f"{r['seed']:>6} {r['structure']:>18} " + " ".join(f"{r['iou'].get(n, float('nan')):>11.3f}" for n in names)
+              + f"  {r['miou']:.3f} {r['precision']:.3f} {r['recall']:.3f} {r['s_per_million_points']:6.1f}", file=sys.stderr)
+    out = {"method": "region_growing", "twins": len(rows), "family": "val (held back)", "spacing_m": a.spacing,
+           "voxel_m": a.voxel, "mean_iou": mean_iou, "miou": round(float(np.mean([r["miou"] for r in rows])), 3),
+           "precision": round(float(np.mean([r["precision"] for r in rows])), 3),
+           "recall": round(float(np.mean([r["recall"] for r in rows])), 3),
+           "s_per_million_points": round(float(np.mean([r["s_per_million_points"] for r in rows])), 2),
+           "load_average": [round(x, 2) for x in os.getloadavg()], "cpus": os.cpu_count(), "rows": rows}
+    if a.json:
+        Path(a.json).write_text(json.dumps(out, indent=1))
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
