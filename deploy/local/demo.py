@@ -141,6 +141,9 @@ def findings_against_truth(client: Client, listed: list[dict[str, Any]], truth: 
         out["condition_states_vs_truth"] = [
             {"element_id": r["element_id"], "name": r["name"], "worst_error_fraction": round(r["worst_error_fraction"], 4)}
             for r in rows]
+    components = artifact_json(client, listed, "components_evaluation") or {}
+    out["components_vs_truth"] = {k: components[k] for k in ("miou", "iou", "precision", "recall", "predicted",
+                                                              "ground_truth") if k in components}
     out["report_pdf"] = next((a["name"] for a in listed if a.get("role") == "report_pdf"), "")
     return out
 
@@ -249,6 +252,11 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
     for row in summary["detections_vs_truth"]:
         print(f"  detected {row['class']:<16} {row['true_positives']:>5} of {row['ground_truth']:>5} labelled boxes, "
               f"{row['false_positives']} false (IoU 0.5)", file=sys.stderr)
+    seg = summary["components_vs_truth"]
+    if seg:
+        per_class = ", ".join(f"{k} {v:.2f}" for k, v in seg.get("iou", {}).items())
+        print(f"components: mean IoU {seg['miou']:.3f} against the twin ({per_class}); instances precision "
+              f"{seg['precision']:.2f}, recall {seg['recall']:.2f}", file=sys.stderr)
     print(f"located {summary['located_bolts']} bolts in {summary['located_connections']} connections", file=sys.stderr)
     cs = summary.get("condition_states_vs_truth", [])
     if cs:

@@ -239,3 +239,33 @@ def test_orthoviews_default_to_under_deck_and_both_elevations_with_the_findings_
     inputs.spec.orthoviews.add(view_id="under-deck-span-1", kind=mapper_pb2.ORTHOVIEW_KIND_UNDER_DECK, span_number=1)
     req = builders.render_orthoview(inputs)
     assert isinstance(req, mapper_pb2.RenderOrthoviewRequest) and [v.view_id for v in req.views] == ["under-deck-span-1"]
+
+
+def test_components_are_segmented_by_region_growing_scored_on_the_twin_and_are_the_elements_without_one() -> None:
+    inputs = twin_inputs()
+    sampled = qs.SamplePointCloudResponse(point_cloud=common_pb2.ArtifactRef(key="sampled.ply"),
+                                          labels=common_pb2.ArtifactRef(key="sampled_labels.json"))
+    inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = sampled
+    req = builders.segment_components(inputs)
+    assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
+    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING  # no graph Transformer ships
+    assert req.options.downsample_voxel_m == req.options.supervoxels.voxel_size_m == builders.SEGMENT_VOXEL_M
+    assert req.ground_truth.key == "sampled.ply" and req.ground_truth_labels.key == "sampled_labels.json"
+    inputs.spec.segment_components.method = mapper_pb2.SEGMENTATION_METHOD_SC_TRANSFORMER
+    inputs.spec.segment_components.downsample_voxel_m = 0.01
+    req = builders.segment_components(inputs)
+    assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
+    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_SC_TRANSFORMER
+    assert req.options.downsample_voxel_m == 0.01  # what the run asks for wins
+
+    segmented = mapper_pb2.SegmentComponentsResponse()
+    segmented.instances.add(instance_id="3", type=domain_pb2.COMPONENT_TYPE_GIRDER)
+    segmented.instances.add(instance_id="4", type=domain_pb2.COMPONENT_TYPE_GROUND)
+    inputs.outputs[Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS] = segmented
+    report = builders.build_report(inputs)  # no twin: the recognised members are the inventory
+    assert isinstance(report, reporter_pb2.BuildReportRequest)
+    assert [(e.element_id, e.type) for e in report.elements] == [("3", domain_pb2.COMPONENT_TYPE_GIRDER)]
+    inputs.outputs[Stage.PIPELINE_STAGE_GENERATE_TWIN] = qs.GenerateTwinResponse(
+        ground_truth=common_pb2.ArtifactRef(key="twin/truth.json"))
+    report = builders.build_report(inputs)  # the twin's inventory is read by the reporter instead
+    assert isinstance(report, reporter_pb2.BuildReportRequest) and not len(report.elements)

@@ -31,6 +31,8 @@ DEFAULT_ORTHOVIEWS = (
 )
 # Tile side for DETECT when the run spec sets none (the detector's own default is no tiling).
 DETECT_TILE_PX = 640
+# Voxel for SEGMENT_COMPONENTS when the run spec sets none, metres: the mapper's segmentation study's setting.
+SEGMENT_VOXEL_M = 0.03
 NEEDS_MESH = (Stage.PIPELINE_STAGE_MAP_DETECTIONS, Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW)
 
 
@@ -309,7 +311,20 @@ def segment_components(inputs: StageInputs) -> Built:
     cloud = dense_cloud(inputs)
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
-    return mapper_pb2.SegmentComponentsRequest(point_cloud=cloud, options=inputs.spec.segment_components)
+    req = mapper_pb2.SegmentComponentsRequest(point_cloud=cloud, options=inputs.spec.segment_components)
+    opts = req.options
+    if opts.method == mapper_pb2.SEGMENTATION_METHOD_UNSPECIFIED:
+        # The contract's default is seed 001's graph Transformer, which needs a model; none ships yet (#19).
+        opts.method = mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING
+    if not opts.downsample_voxel_m:
+        opts.downsample_voxel_m = SEGMENT_VOXEL_M  # a whole bridge's cloud, not a splice plate
+    if not opts.supervoxels.voxel_size_m:
+        opts.supervoxels.voxel_size_m = SEGMENT_VOXEL_M
+    sampled = inputs.outputs.sampled_cloud()
+    if sampled is not None and reads_twin_cloud(inputs) and sampled.HasField("labels"):
+        req.ground_truth.CopyFrom(sampled.point_cloud)  # the twin's cloud carries its element ids: scored
+        req.ground_truth_labels.CopyFrom(sampled.labels)
+    return req
 
 
 def find_missing_bolts(inputs: StageInputs) -> Built:
@@ -359,6 +374,25 @@ def render_orthoview(inputs: StageInputs) -> Built:
     return req
 
 
+# Recognised components that are no bridge element of their own (the reporter would not inspect them).
+NOT_ELEMENTS = (domain_pb2.COMPONENT_TYPE_UNSPECIFIED, domain_pb2.COMPONENT_TYPE_GROUND,
+                domain_pb2.COMPONENT_TYPE_OTHER, domain_pb2.COMPONENT_TYPE_BOLT)
+
+
+def recognised_elements(segmented: mapper_pb2.SegmentComponentsResponse) -> list[domain_pb2.BridgeElement]:
+    """SEGMENT_COMPONENTS' instances as the report's elements (AASHTO numbers from their types, by the reporter),
+    so findings on a bridge without a twin are placed on the members recognised in its cloud."""
+    out = []
+    for k, inst in enumerate(segmented.instances):
+        if inst.type in NOT_ELEMENTS:
+            continue
+        kind = domain_pb2.ComponentType.Name(inst.type).removeprefix("COMPONENT_TYPE_").replace("_", " ").lower()
+        out.append(domain_pb2.BridgeElement(element_id=inst.instance_id or f"component-{k}", type=inst.type,
+                                            display_name=f"{kind.capitalize()} {k + 1} (recognised)",
+                                            bounds=inst.box))
+    return out
+
+
 def build_report(inputs: StageInputs) -> Built:
     """Everything the run found, with the photos, the surface they are checked against and the appendix files."""
     b = inputs.bridge
@@ -396,6 +430,9 @@ def build_report(inputs: StageInputs) -> Built:
                 twin.ground_truth if twin is not None else None):  # of the twin only its element inventory is read
         if ref is not None and ref.key:
             req.result_files.append(ref)
+    segmented = inputs.outputs.components()
+    if (twin is None or not twin.HasField("ground_truth")) and segmented is not None:
+        req.elements.extend(recognised_elements(segmented))  # no a-priori inventory: the recognised components
     if inputs.inspection.previous_inspection:
         req.previous_inspection = inputs.inspection.previous_inspection
     req.pins.extend(inputs.pins)
