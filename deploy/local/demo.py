@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 import uuid
+from collections import Counter
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -144,6 +145,8 @@ def findings_against_truth(client: Client, listed: list[dict[str, Any]], truth: 
     components = artifact_json(client, listed, "components_evaluation") or {}
     out["components_vs_truth"] = {k: components[k] for k in ("miou", "iou", "precision", "recall", "predicted",
                                                               "ground_truth") if k in components}
+    instances = (artifact_json(client, listed, "components") or {}).get("instances", [])
+    out["components_found"] = dict(sorted(Counter(str(i.get("type", "")) for i in instances).items()))
     out["report_pdf"] = next((a["name"] for a in listed if a.get("role") == "report_pdf"), "")
     return out
 
@@ -253,6 +256,10 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
         print(f"  detected {row['class']:<16} {row['true_positives']:>5} of {row['ground_truth']:>5} labelled boxes, "
               f"{row['false_positives']} false (IoU 0.5)", file=sys.stderr)
     seg = summary["components_vs_truth"]
+    if summary["components_found"]:
+        kinds = ", ".join(f"{k} {n}" for k, n in summary["components_found"].items())
+        print(f"components recognised: {kinds}" + ("" if seg else " (not scored: sfm's cloud is in its own "
+                                                               "GPS-registered frame, not the twin's)"), file=sys.stderr)
     if seg:
         per_class = ", ".join(f"{k} {v:.2f}" for k, v in seg.get("iou", {}).items())
         print(f"components: mean IoU {seg['miou']:.3f} against the twin ({per_class}); instances precision "

@@ -269,3 +269,20 @@ def test_components_are_segmented_by_region_growing_scored_on_the_twin_and_are_t
         ground_truth=common_pb2.ArtifactRef(key="twin/truth.json"))
     report = builders.build_report(inputs)  # the twin's inventory is read by the reporter instead
     assert isinstance(report, reporter_pb2.BuildReportRequest) and not len(report.elements)
+
+
+def test_components_are_segmented_in_the_whole_structures_cloud_never_in_the_plates_only_sample() -> None:
+    inputs = twin_inputs()
+    twin = qs.GenerateTwinResponse(mesh_ply=common_pb2.ArtifactRef(key="twin/mesh.ply"))
+    twin.summary.connections.add(connection_id="c-0", element_id="7")
+    inputs.outputs[Stage.PIPELINE_STAGE_GENERATE_TWIN] = twin
+    inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = qs.SamplePointCloudResponse(
+        point_cloud=common_pb2.ArtifactRef(key="plates.ply"), labels=common_pb2.ArtifactRef(key="labels.json"))
+    skipped = builders.segment_components(inputs)  # the default sample holds the bolted plates only
+    assert isinstance(skipped, Skip) and "bolted plates" in skipped.reason
+    recon = sfm_pb2.ReconstructResponse()
+    recon.models.add(dense_ply=common_pb2.ArtifactRef(key="sfm/dense.ply"))
+    inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    req = builders.segment_components(inputs)  # the photos' dense cloud: no twin truth in sfm's frame
+    assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
+    assert req.point_cloud.key == "sfm/dense.ply" and not req.HasField("ground_truth")

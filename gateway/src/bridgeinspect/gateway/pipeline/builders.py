@@ -230,15 +230,22 @@ def simulate_capture(inputs: StageInputs) -> Built:
     return req
 
 
+def samples_plates_only(inputs: StageInputs) -> bool:
+    """Whether SAMPLE_POINT_CLOUD samples only the twin's bolted plates: its default when the run spec names no
+    elements and no crop. Photogrammetry-density clouds of a whole bridge are huge, and the plates are what
+    bolt-tda and the mapper's connection work need."""
+    opts, twin = inputs.spec.sample_point_cloud, inputs.outputs.twin()
+    return (not len(opts.element_ids) and not opts.HasField("crop") and twin is not None
+            and len(twin.summary.connections) > 0)
+
+
 def sample_point_cloud(inputs: StageInputs) -> Built:
     source = twin_source(inputs)
     if isinstance(source, Skip):
         return source
     req = qs.SamplePointCloudRequest(twin=source, options=inputs.spec.sample_point_cloud)
     twin = inputs.outputs.twin()
-    if not len(req.options.element_ids) and not req.options.HasField("crop") and twin is not None:
-        # Photogrammetry-density clouds of a whole bridge are huge: by default sample the bolted plates,
-        # which is what bolt-tda and the mapper's connection work need.
+    if samples_plates_only(inputs) and twin is not None:
         req.options.element_ids.extend(sorted({c.element_id for c in twin.summary.connections}))
     sim = inputs.outputs.capture()
     plan = flight_plan(inputs)
@@ -308,7 +315,16 @@ def map_detections(inputs: StageInputs) -> Built:
 
 
 def segment_components(inputs: StageInputs) -> Built:
-    cloud = dense_cloud(inputs)
+    """Components recognised in the whole structure's cloud: sfm's dense cloud of the photos (what a customer
+    has), else the twin's sampled cloud when it was sampled whole (then scored on its element ids)."""
+    recon = inputs.outputs.reconstruction()
+    cloud = next((m.dense_ply for m in recon.models if m.HasField("dense_ply")), None) if recon else None
+    sampled = inputs.outputs.sampled_cloud()
+    if cloud is None and sampled is not None and sampled.HasField("point_cloud"):
+        if samples_plates_only(inputs):
+            return Skip("the twin's sampled cloud holds only its bolted plates; segmenting components needs the "
+                        "whole structure: reconstruct the photos, or name spec.sample_point_cloud.element_ids")
+        cloud = sampled.point_cloud
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
     req = mapper_pb2.SegmentComponentsRequest(point_cloud=cloud, options=inputs.spec.segment_components)
@@ -320,8 +336,7 @@ def segment_components(inputs: StageInputs) -> Built:
         opts.downsample_voxel_m = SEGMENT_VOXEL_M  # a whole bridge's cloud, not a splice plate
     if not opts.supervoxels.voxel_size_m:
         opts.supervoxels.voxel_size_m = SEGMENT_VOXEL_M
-    sampled = inputs.outputs.sampled_cloud()
-    if sampled is not None and reads_twin_cloud(inputs) and sampled.HasField("labels"):
+    if sampled is not None and cloud == sampled.point_cloud and sampled.HasField("labels"):
         req.ground_truth.CopyFrom(sampled.point_cloud)  # the twin's cloud carries its element ids: scored
         req.ground_truth_labels.CopyFrom(sampled.labels)
     return req
