@@ -26,6 +26,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from bridgeinspect.core.errors import HTTP_STATUS, FieldViolation, ServiceError, invalid_argument
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.gateway.http_routes import add_resource_routes
+from bridgeinspect.gateway.key_routes import key_router
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import SERVICE, api_key_of, unauthenticated
 from bridgeinspect.gateway.viewer import Viewer
@@ -43,8 +44,10 @@ MAX_JSON_BODY = 1024 * 1024
 def problem(err: ServiceError, request_id: str) -> JSONResponse:
     body = err.with_service(SERVICE).to_problem()
     body["request_id"] = request_id
-    return JSONResponse(body, status_code=HTTP_STATUS.get(err.code, 500), media_type=PROBLEM,
-                        headers={"X-Request-Id": request_id})
+    headers = {"X-Request-Id": request_id}
+    if "retry_after_s" in err.metadata:
+        headers["Retry-After"] = str(err.metadata["retry_after_s"])
+    return JSONResponse(body, status_code=HTTP_STATUS.get(err.code, 500), media_type=PROBLEM, headers=headers)
 
 
 def _request_id(request: Request) -> str:
@@ -135,6 +138,7 @@ def create_app(gctx: GatewayContext, ops: OperationManager) -> FastAPI:
                                           str(body.get("display_name", ""))[:200])
 
     add_resource_routes(app, gctx, ops)
+    app.include_router(key_router(gctx))
     for router in viewer_routers(Viewer(gctx, ops)):
         app.include_router(router)
     # The viewer's modules and its vendored libraries (deploy/local/setup.sh): code only, no tenant data.

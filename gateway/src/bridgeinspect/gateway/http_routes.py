@@ -64,9 +64,10 @@ def insp_name(tenant: str, bridge: str, inspection: str) -> str:
 
 def caller_tenant(request: Request, _key: str | None = Security(API_KEY), _bearer: object = Security(BEARER)
                   ) -> str:
-    """The caller's tenant from its API key (x-api-key or Bearer); UNAUTHENTICATED (401) otherwise."""
+    """The caller's tenant from its API key (x-api-key or Bearer); UNAUTHENTICATED (401) otherwise, 429 past
+    the tenant's rate limit."""
     gctx: GatewayContext = request.app.state.gateway
-    return gctx.tenancy.authenticate_headers({k.lower(): v for k, v in request.headers.items()})
+    return gctx.tenancy.admit_headers({k.lower(): v for k, v in request.headers.items()})
 
 
 # The one dependency every tenant route takes.

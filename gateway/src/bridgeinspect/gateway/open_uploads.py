@@ -57,7 +57,13 @@ def entries(store: ArtifactStore, prefix: str = "") -> Iterator[OpenUpload]:
             yield OpenUpload(str(doc.get("upload", "")), int(doc.get("size_bytes", 0)), int(doc.get("expire_s", 0)))
 
 
+def in_flight(store: ArtifactStore, tenant: str, *, now_s: float | None = None) -> tuple[int, int]:
+    """(count, declared bytes) of the tenant's uploads that are still receiving and not yet expired."""
+    now_s = time.time() if now_s is None else now_s
+    live = [e.size_bytes for e in entries(store, f"tenants/{tenant}/") if e.expire_s > now_s]
+    return len(live), sum(live)
+
+
 def bytes_in_flight(store: ArtifactStore, tenant: str, *, now_s: float | None = None) -> int:
     """Declared bytes of the tenant's uploads that are still receiving and not yet expired."""
-    now_s = time.time() if now_s is None else now_s
-    return sum(e.size_bytes for e in entries(store, f"tenants/{tenant}/") if e.expire_s > now_s)
+    return in_flight(store, tenant, now_s=now_s)[1]

@@ -11,6 +11,7 @@ from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.gateway import records
+from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.pipeline import BY_STAGE, default_stages
 from bridgeinspect.gateway.resources import (
     GatewayContext,
@@ -23,6 +24,37 @@ from bridgeinspect.gateway.resources import (
 )
 from bridgeinspect.gateway.tenancy import SERVICE
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+# One empty object per run that may still be pending or running, keyed by the run's name, so a tenant's
+# entries share a prefix; entries of finished or deleted runs are dropped when the tenant's count is taken.
+ACTIVE_RUNS = "_gateway/active-runs/"
+_ACTIVE_STATES = (common_pb2.OPERATION_STATE_UNSPECIFIED, common_pb2.OPERATION_STATE_PENDING,
+                  common_pb2.OPERATION_STATE_RUNNING)
+
+
+def active_runs(ctx: GatewayContext, tenant: str) -> list[str]:
+    """The tenant's runs still pending or running (its index entries, pruned of finished runs)."""
+    out = []
+    for key in list(ctx.store.list(f"{ACTIVE_RUNS}tenants/{tenant}/")):
+        run = records.load(ctx.store, gw.Run, key[len(ACTIVE_RUNS):])
+        if run is None or run.state not in _ACTIVE_STATES:
+            ctx.store.delete(key)
+        else:
+            out.append(run.name)
+    return out
+
+
+def _check_run_quota(ctx: GatewayContext, tenant: str) -> None:
+    """RESOURCE_EXHAUSTED when the tenant already has max_tenant_concurrent_runs runs unfinished.
+
+    Two runs created at the same instant may both pass (a soft limit): the count is read, not reserved.
+    """
+    limit = ctx.settings.max_tenant_concurrent_runs
+    active = active_runs(ctx, tenant)
+    if len(active) >= limit:
+        raise exhausted("TENANT_CONCURRENT_RUNS", "max_tenant_concurrent_runs", limit,
+                        f"the tenant has {len(active)} runs pending or running; wait for one to finish or "
+                        "cancel one", retry_after_s=30, active_runs=str(len(active)))
 
 
 def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CreateRunRequest) -> lro.Operation:
@@ -56,6 +88,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
                                f"{latest.name} is still running; wait for it or cancel it", SERVICE,
                                {"run": latest.name})
     bridge = get_bridge_doc(ctx, tenant, inspection.name.rsplit("/inspections/", 1)[0])
+    _check_run_quota(ctx, tenant)
     run = gw.Run()
     run.CopyFrom(req.run)
     run.name = f"{inspection.name}/runs/{req.run_id or new_id()}"
@@ -68,6 +101,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
     run.state = common_pb2.OPERATION_STATE_PENDING
     run.create_time.CopyFrom(now())
     records.save(ctx.store, run)
+    ctx.store.put_bytes(b"", f"{ACTIVE_RUNS}{run.name}", media_type="text/plain")
     op = ops.start(gw.CreateRunRequest(parent=req.parent, run=gw.Run(name=run.name)),
                    inspection=inspection.name, request_id=req.request_id,
                    initial_metadata=gw.RunMetadata(run=run.name, stages=run.stages,

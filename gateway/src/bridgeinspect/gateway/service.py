@@ -21,6 +21,7 @@ from bridgeinspect.core.server import (
 )
 from bridgeinspect.gateway.grpc_api import add_gateway_services
 from bridgeinspect.gateway.http_api import create_app
+from bridgeinspect.gateway.limits import RateLimiter
 from bridgeinspect.gateway.pipeline import PipelineRunner
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.settings import GatewaySettings
@@ -64,15 +65,20 @@ def gateway_context(runtime: Runtime) -> GatewayContext:
     if "gateway" not in runtime.shared:
         settings = runtime.settings
         assert isinstance(settings, GatewaySettings)
+        limiter = RateLimiter(settings.tenant_rate_limit_per_s, settings.tenant_rate_burst)
+        tenancy = Tenancy(runtime.store, settings.admin_key, settings.api_key_secret, admit=limiter)
         runtime.shared["gateway"] = GatewayContext(settings=settings, store=runtime.store, bus=runtime.bus,
-                                                   tenancy=Tenancy(runtime.store, settings.admin_key))
+                                                   tenancy=tenancy)
     gctx: GatewayContext = runtime.shared["gateway"]
     return gctx
 
 
 def authenticator(runtime: Runtime) -> Callable[[Mapping[str, str]], str]:
-    """The API-key check of every gRPC call the gateway serves (health and reflection excepted)."""
-    return gateway_context(runtime).tenancy.authenticate_headers
+    """The API-key check and rate limit of every gRPC call the gateway serves (health and reflection excepted).
+
+    The Operations servicers call it again to scope their answers, so an Operations call costs two units.
+    """
+    return gateway_context(runtime).tenancy.admit_headers
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:

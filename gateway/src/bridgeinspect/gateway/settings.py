@@ -23,6 +23,17 @@ class GatewaySettings(ServiceSettings):
     admin_key: str = Field(
         default="", description="Key that may create tenants (POST /v1/tenants); empty disables the admin API."
     )
+    api_key_secret: str = Field(
+        default="", description="Server secret that API keys are HMAC-SHA256'd with before storage; empty: a "
+                                "random one kept in the bucket (set one from a secret store in production).")
+    tenant_rate_limit_per_s: float = Field(
+        default=100.0, ge=0, description="API calls a tenant may make per second on one gateway process "
+                                         "(token bucket refill); 0 turns the limit off.")
+    tenant_rate_burst: int = Field(default=1000, ge=1, description="Calls a tenant may make at once (bucket size).")
+    max_tenant_concurrent_runs: int = Field(
+        default=20, ge=1, description="Runs a tenant may have pending or running at once.")
+    max_tenant_uploads_in_flight: int = Field(
+        default=1000, ge=1, description="Uploads a tenant may have still receiving chunks at once.")
     targets: dict[str, str] = Field(
         default_factory=_targets_from_environment, validate_default=True,
         description="host:port of each service by name, from BRIDGEINSPECT_<MODULE>_TARGET (e.g. "

@@ -32,6 +32,7 @@ from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
 from bridgeinspect.gateway import open_uploads, records
 from bridgeinspect.gateway.imaging import EXTENSIONS, MEDIA_TYPES, ImageCheckError, inspect_image, sniff_image
+from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.resources import (
     GatewayContext,
     check_id,
@@ -236,13 +237,19 @@ def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest)
     upload.create_time.CopyFrom(now())
     upload.update_time.CopyFrom(upload.create_time)
     upload.expire_time.FromSeconds(upload.create_time.seconds + ctx.settings.upload_expiry_s)
-    in_flight = open_uploads.bytes_in_flight(ctx.store, tenant)
+    open_count, in_flight = open_uploads.in_flight(ctx.store, tenant)
+    if open_count >= ctx.settings.max_tenant_uploads_in_flight:
+        raise exhausted("TENANT_UPLOADS_IN_FLIGHT", "max_tenant_uploads_in_flight",
+                        ctx.settings.max_tenant_uploads_in_flight,
+                        f"the tenant has {open_count} uploads still receiving; commit them or let them expire",
+                        retry_after_s=60, uploads_in_flight=str(open_count))
     limit = ctx.settings.max_tenant_upload_bytes_in_flight
     if in_flight + upload.size_bytes > limit:
         raise ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, "UPLOAD_BYTES_IN_FLIGHT",
                            f"upload.size_bytes: the tenant's uploads still receiving declare {in_flight} bytes; "
                            f"with this one they would pass the limit of {limit} bytes. Commit or let uploads "
                            "expire first", SERVICE, {"field": "upload.size_bytes", "limit_bytes": str(limit),
+                                                     "limit": "max_tenant_upload_bytes_in_flight",
                                                      "in_flight_bytes": str(in_flight)})
     open_uploads.add(ctx.store, upload)
     records.save(ctx.store, upload)
