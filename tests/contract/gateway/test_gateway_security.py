@@ -401,7 +401,8 @@ def test_every_http_route_refuses_no_key_and_another_tenants_key(gateway, blackh
     parts = inspection.split("/")
     values = {"tenant": tenant_a, "bridge": parts[3], "inspection": parts[5], "upload": pending["name"].split("/")[-1],
               "index": "0", "run": run["name"].split("/")[-1], "artifact": artifact["name"].split("/")[-1],
-              "pin": pin["name"].split("/")[-1], "layer": "cameras", "node": "r", "image_id": "a"}
+              "pin": pin["name"].split("/")[-1], "layer": "cameras", "node": "r", "image_id": "a",
+              "key_id": a.get(f"/v1/tenants/{tenant_a}/apiKeys").json()["api_keys"][0]["key_id"]}
     schema = httpx.get(f"http://127.0.0.1:{proc.http_port}/openapi.json", timeout=10).json()
     probed = []
     for template, ops in schema["paths"].items():
