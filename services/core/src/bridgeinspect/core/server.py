@@ -28,7 +28,7 @@ from grpc_reflection.v1alpha import reflection
 from bridgeinspect.core import registry
 from bridgeinspect.core.bus import BusConfig, EventBus
 from bridgeinspect.core.config import ConfigError, ServiceSettings, load_settings
-from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.errors import FieldViolation, ServiceError
 from bridgeinspect.core.logs import configure_logging, log_context
 from bridgeinspect.core.metrics import Metrics
 from bridgeinspect.core.operation_api import add_operation_services
@@ -145,6 +145,22 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                                {"error_id": error_id})
             context.abort_with_status(err.to_grpc_status())
 
+        # A unary request is decoded inside the wrapper, not by grpc before it: grpc answers bytes that are no
+        # message with a bare INTERNAL, where the caller's mistake is INVALID_ARGUMENT naming the request.
+        deserialize = handler.request_deserializer
+        lazy = deserialize is not None and not handler.request_streaming
+
+        def decoded(request: Any) -> Any:
+            if not lazy:
+                return request
+            try:
+                return deserialize(request)
+            except Exception:
+                raise ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "REQUEST_UNDECODABLE",
+                                   f"{method}: the request bytes are not a message of this method", self.service,
+                                   violations=(FieldViolation("request", "is not a valid protobuf message"),)
+                                   ) from None
+
         def wrap_unary(fn: Callable[..., Any]) -> Callable[..., Any]:
             def inner(request: Any, context: grpc.ServicerContext) -> Any:
                 started = time.perf_counter()
@@ -154,7 +170,7 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                 try:
                     with log_context(tenant=tenant, inspection=inspection):
                         authenticate()
-                        return fn(request, context)
+                        return fn(decoded(request), context)
                 except ServiceError as err:
                     exc = err
                     abort(context, err)
@@ -174,7 +190,7 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                 try:
                     with log_context(tenant=tenant, inspection=inspection):
                         authenticate()
-                        yield from fn(request, context)
+                        yield from fn(decoded(request), context)
                 except ServiceError as err:
                     exc = err
                     abort(context, err)
@@ -186,10 +202,11 @@ class _ServerInterceptor(grpc.ServerInterceptor):
 
             return inner
 
+        raw = {"request_deserializer": None} if lazy else {}
         if handler.unary_unary:
-            return handler._replace(unary_unary=wrap_unary(handler.unary_unary))
+            return handler._replace(unary_unary=wrap_unary(handler.unary_unary), **raw)
         if handler.unary_stream:
-            return handler._replace(unary_stream=wrap_stream(handler.unary_stream))
+            return handler._replace(unary_stream=wrap_stream(handler.unary_stream), **raw)
         if handler.stream_unary:
             return handler._replace(stream_unary=wrap_unary(handler.stream_unary))
         if handler.stream_stream:
