@@ -112,6 +112,9 @@ def create_app(gctx: GatewayContext, ops: OperationManager) -> FastAPI:
                     f"internal error (request id {request.state.request_id}); the request may be retried",
                     SERVICE, {"request_id": request.state.request_id}), request.state.request_id)
         response.headers["X-Request-Id"] = request.state.request_id
+        # Uploaded files are served back (viewer photos, files): a JPEG that is also a ZIP or an HTML page must
+        # be taken for what its Content-Type says, never sniffed into something a browser would run.
+        response.headers["X-Content-Type-Options"] = "nosniff"
         if metrics is not None:
             route = request.scope.get("route")
             path = getattr(route, "path", "unmatched")

@@ -33,17 +33,25 @@ def _header(data: bytes) -> tuple[str, list[_Element], int]:
         t = line.split()
         if not t or t[0] in ("comment", "obj_info", "ply"):
             continue
-        if t[0] == "format":
-            fmt = t[1]
-        elif t[0] == "element":
-            elements.append(_Element(t[1], int(t[2]), []))
-        elif t[0] == "property" and elements:
-            if t[1] == "list":
-                elements[-1].props.append((t[4], TYPES[t[3]], TYPES[t[2]]))
-            else:
-                elements[-1].props.append((t[2], TYPES[t[1]], None))
+        try:
+            if t[0] == "format":
+                fmt = t[1]
+            elif t[0] == "element":
+                elements.append(_Element(t[1], int(t[2]), []))
+            elif t[0] == "property" and elements:
+                if t[1] == "list":
+                    elements[-1].props.append((t[4], TYPES[t[3]], TYPES[t[2]]))
+                else:
+                    elements[-1].props.append((t[2], TYPES[t[1]], None))
+        except (IndexError, KeyError, ValueError):
+            raise ValueError(f"malformed PLY header line {line[:80]!r}") from None
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
         raise ValueError(f"unknown PLY format {fmt!r}")
+    # Every record takes at least one byte, so a count beyond the file's size is a lie: refused before
+    # anything is allocated for it (a 60-byte header claiming 10^11 vertices asked for a terabyte).
+    for el in elements:
+        if not 0 <= el.count <= len(data) - body:
+            raise ValueError(f"PLY element {el.name} claims {el.count} records in a {len(data)}-byte file")
     return fmt, elements, body
 
 
@@ -72,6 +80,8 @@ def _binary(data: bytes, pos: int, el: _Element, endian: str) -> tuple[np.ndarra
 
 def _ascii(lines: list[str], start: int, el: _Element) -> tuple[np.ndarray, int]:
     rows = [ln.split() for ln in lines[start:start + el.count]]
+    if len(rows) != el.count:
+        raise ValueError(f"PLY element {el.name} declares {el.count} records but the file holds {len(rows)}")
     fields: list[tuple[str, str] | tuple[str, str, tuple[int]]] = []
     col, spans = 0, []
     for name, item, count_type in el.props:
@@ -86,6 +96,8 @@ def _ascii(lines: list[str], start: int, el: _Element) -> tuple[np.ndarray, int]
             col += 1 + k
     arr = np.zeros(el.count, np.dtype(fields))
     if rows:
+        if min(len(r) for r in rows) < col:
+            raise ValueError(f"PLY element {el.name} has records shorter than its {col} values")
         table = np.array([r[:col] for r in rows], dtype=float)
         for name, first, k in spans:
             arr[name] = table[:, first] if k == 1 and arr[name].ndim == 1 else table[:, first:first + k]
