@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import base64
 import re
+from urllib.parse import parse_qs, urlsplit, urlunsplit
 
 import grpc
-from google.protobuf import descriptor_pool, json_format
+import httpx
+from google.protobuf import descriptor_pool, duration_pb2, json_format
 from google.protobuf import message as pb_message
 from google.protobuf.message_factory import GetMessageClass
 from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
 
 from bridgeinspect.core.server import PUBLIC_SERVICES
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from tests.contract import harness
 from tests.security.conftest import ADMIN, Gateway
 from tests.security.world import World, build_world, record
@@ -192,3 +195,26 @@ def test_tenant_b_reads_and_learns_nothing_of_tenant_a(start_gateway, blackhole)
     assert [b["name"] for b in g.http(w.key_b).get(f"/v1/tenants/{w.tenant_b}/bridges").json().get("bridges", [])
             ] == []
     assert g.http(ADMIN).get(f"/v1/{w.names['tenant']}/apiKeys").status_code == 200
+
+
+def test_presigned_urls_open_one_object_for_a_short_time(start_gateway, blackhole) -> None:
+    g = start_gateway(targets={"reporter": blackhole})
+    w = build_world(g)
+    a = g.http(w.key_a)
+    got = a.get(f"/v1/{w.names['artifact']}").json()
+    url = got["download_url"]
+    assert httpx.get(url, timeout=10).status_code == 200
+    expires = int(parse_qs(urlsplit(url).query)["X-Amz-Expires"][0])
+    assert expires <= 900, expires  # settings.url_ttl_s; a request may ask for at most 3,600 s
+    # The same signature on any other object (another of A's, B's bucket prefix, the key index) is refused.
+    for other in (w.names["committed_upload"] + ".pb", "_gateway/api-key-secret", f"tenants/{w.tenant_b}/x"):
+        parts = urlsplit(url)
+        bucket = parts.path.split("/")[1]
+        forged = urlunsplit(parts._replace(path=f"/{bucket}/{other}"))
+        assert httpx.get(forged, timeout=10).status_code == 403, other
+    longest = g.channel.unary_unary("/bridgeinspect.gateway.v1.ArtifactService/GetArtifact",
+                                    request_serializer=gw.GetArtifactRequest.SerializeToString,
+                                    response_deserializer=gw.GetArtifactResponse.FromString)(
+        gw.GetArtifactRequest(name=w.names["artifact"], url_ttl=duration_pb2.Duration(seconds=10**9)),
+        metadata=[("x-api-key", w.key_a)], timeout=10)
+    assert int(parse_qs(urlsplit(longest.download_url).query)["X-Amz-Expires"][0]) <= 3600

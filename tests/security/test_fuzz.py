@@ -85,7 +85,6 @@ def test_fuzz_every_http_route(start_gateway, blackhole) -> None:
 
     for method, template, op in ops:
         fuzzer(method, template, op)()
-    print("HTTP statuses", dict(statuses))
     record("fuzz_http", http_fuzzed=sum(statuses.values()), http_5xx=sum(n for s, n in statuses.items() if s >= 500),
            http_routes_fuzzed=len(ops))
     assert not failures, "\n".join(failures[:20])
@@ -148,7 +147,6 @@ def test_fuzz_every_grpc_method(start_gateway, blackhole) -> None:
                 # Before the fix in core.server grpc answered these INTERNAL ("Exception deserializing request!").
                 if err.code() != grpc.StatusCode.INVALID_ARGUMENT or harness.decode_error(err)[1] != ["request"]:
                     failures.append(f"{path} junk {junk!r}: {err.code()} {err.details()}")
-    print("gRPC codes", dict(codes))
     record("fuzz_grpc", grpc_fuzzed=sum(codes.values()), grpc_internal=codes["INTERNAL"] + codes["UNKNOWN"],
            grpc_methods_fuzzed=len(methods))
     assert not failures, "\n".join(failures[:20])

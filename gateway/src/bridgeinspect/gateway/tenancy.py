@@ -183,8 +183,9 @@ class Tenancy:
         if known is not None and known[1] > now:
             return known[0]
         record = self._record(key, digest)
-        stored = str(record.get("digest", "")) if isinstance(record, dict) else ""
-        if not stored or not hmac.compare_digest(stored.encode(), digest.encode()) or "tenant" not in record:
+        if not isinstance(record, dict) or "tenant" not in record:
+            raise unauthenticated("the API key is not valid")
+        if not hmac.compare_digest(str(record.get("digest", "")).encode(), digest.encode()):
             raise unauthenticated("the API key is not valid")
         tenant = str(record["tenant"])
         with self._lock:
