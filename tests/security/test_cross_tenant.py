@@ -56,7 +56,7 @@ def _signature(status: int, body: dict) -> tuple:
 
 
 def sweep_http(g: Gateway, w: World) -> dict[str, int]:
-    """Every (route, method) with B's key on A's names and on ghost names of A's tenant."""
+    """Every (route, method) with B's key on A's names, on ghost names in A's tenant and in a ghost tenant."""
     b = g.http(w.key_b)
     schema = b.get("/openapi.json").json()
     attempts = reads = leaks = routes = 0
@@ -68,7 +68,7 @@ def sweep_http(g: Gateway, w: World) -> dict[str, int]:
                 f"{method.upper()} {template} is neither a tenant route nor in PUBLIC_ROUTES"
             routes += 1
             answers = []
-            for values in (w.values, w.values | GHOST):
+            for values in (w.values, w.values | GHOST, w.values | {"tenant": "ghost-tenant"}):
                 path = _fill(template, values)
                 kwargs = ({"content": b"x"} if method == "put" else
                           {"json": _body(template)} if method in ("post", "patch") else {})
@@ -80,8 +80,9 @@ def sweep_http(g: Gateway, w: World) -> dict[str, int]:
                 assert resp.status_code == 404 and body["reason"].endswith("NOT_FOUND"), \
                     (method, template, resp.status_code, resp.text[:300])
                 answers.append(_signature(resp.status_code, body))
-            assert answers[0] == answers[1], f"{method.upper()} {template}: A's names answer {answers[0]}, " \
-                                             f"names that exist nowhere {answers[1]}"
+            assert answers[0] == answers[1] == answers[2], \
+                f"{method.upper()} {template}: A's names answer {answers[0]}, names that exist nowhere {answers[1]}, " \
+                f"a tenant that exists nowhere {answers[2]}"
     return {"http_routes": routes, "http_attempts": attempts, "http_reads": reads, "http_leaks": leaks}
 
 
@@ -146,12 +147,14 @@ def _call(channel: grpc.Channel, md, request: pb_message.Message, key: str) -> p
 
 
 def sweep_grpc(g: Gateway, w: World) -> dict[str, int]:
-    """Every served method with B's key on A's names and on ghost names; only ListOperations may answer OK."""
+    """Every served method with B's key on A's names, ghost names and a ghost tenant's; only ListOperations may
+    answer OK (with none of A's operations)."""
     attempts = reads = leaks = 0
     methods = _served(g.channel)
     for md in methods:
         answers = []
-        for names in (w.names, _ghosts(w.names)):
+        ghost_tenant = {k: v.replace(w.names["tenant"], "tenants/ghost-tenant") for k, v in w.names.items()}
+        for names in (w.names, _ghosts(w.names), ghost_tenant):
             request = _request_for(md, names)
             sent = json_format.MessageToJson(request)
             attempts += 1
@@ -167,7 +170,8 @@ def sweep_grpc(g: Gateway, w: World) -> dict[str, int]:
             leaks += w.leaks(text, sent)
             reads += md.name != "ListOperations" or bool(getattr(result, "operations", []))
             answers.append(("OK", md.name))
-        assert answers[0] == answers[1], f"{md.full_name}: A's names answer {answers[0]}, ghosts {answers[1]}"
+        assert answers[0] == answers[1] == answers[2], \
+            f"{md.full_name}: A's names answer {answers[0]}, ghost names {answers[1]}, a ghost tenant {answers[2]}"
     return {"grpc_methods": len(methods), "grpc_attempts": attempts, "grpc_reads": reads, "grpc_leaks": leaks}
 
 
