@@ -29,11 +29,12 @@ class Client:
     def __init__(self, base: str, key: str) -> None:
         self.http = httpx.Client(base_url=base, headers={"x-api-key": key}, timeout=60)
 
-    def call(self, method: str, path: str, **kw: Any) -> Any:
+    def call(self, method: str, path: str, **kw: Any) -> dict[str, Any]:
+        """The response's JSON object; {} for an empty body (a chunk PUT, a delete)."""
         resp = self.http.request(method, path, **kw)
         if resp.status_code >= 400:
             raise RuntimeError(f"{method} {path}: {resp.status_code} {resp.text}")
-        return resp.json() if resp.content else None
+        return resp.json() if resp.content else {}
 
 
 def render_photos(out: Path, count: int) -> list[Path]:
@@ -74,7 +75,7 @@ def follow_events(base: str, key: str, inspection: str, seen: list[dict[str, Any
                 seen.append({"kind": kind, **json.loads(line[6:])})
 
 
-def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) -> Any:
+def artifact_json(client: Client, artifacts: list[dict[str, Any]], role: str) -> dict[str, Any] | None:
     """The JSON content of the first artifact with `role`, through its presigned URL; None when absent."""
     for art in artifacts:
         if art.get("role") == role:

@@ -46,7 +46,7 @@ import traceback
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import grpc
 from google.longrunning import operations_grpc_pb2
@@ -55,6 +55,9 @@ from google.protobuf import message_factory
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 
 from bridgeinspect.core import registry
+
+if TYPE_CHECKING:
+    from bridgeinspect.core.localstack import ManagedProcess, MinioServer, ZenohRouter
 
 SERVICES = tuple(s.name for s in (*registry.SERVICES, registry.GATEWAY))
 GRPC_WORKERS = 16  # the runtime's default (ServiceSettings.grpc_workers); the baseline uses the same
@@ -258,7 +261,7 @@ def rss_mib(pid: int) -> dict[str, float]:
     return out
 
 
-def wait_serving(address: str, proc: Any, timeout_s: float) -> float:
+def wait_serving(address: str, proc: ManagedProcess, timeout_s: float) -> float:
     """Poll the health check every 20 ms until SERVING; the monotonic time it first answered."""
     from bridgeinspect.core.localstack import grpc_serving
 
@@ -276,7 +279,7 @@ def wait_serving(address: str, proc: Any, timeout_s: float) -> float:
 
 
 def start_process(name: str, args: list[str], log_dir: Path, env: dict[str, str], address: str,
-                  timeout_s: float) -> tuple[Any, float]:
+                  timeout_s: float) -> tuple[ManagedProcess, float]:
     """Launch a process (localstack.ManagedProcess); seconds from launch to SERVING."""
     from bridgeinspect.core.localstack import ManagedProcess
 
@@ -290,7 +293,7 @@ def start_process(name: str, args: list[str], log_dir: Path, env: dict[str, str]
     return proc, ready - t0
 
 
-def stop_process(proc: Any) -> dict[str, Any]:
+def stop_process(proc: ManagedProcess) -> dict[str, Any]:
     t = time.monotonic()
     code = proc.stop(grace_s=15)
     return {"stop_s": round(time.monotonic() - t, 3), "exit_code": code}
@@ -350,7 +353,7 @@ def gateway_api_key(http_port: int, timeout_s: float = 15.0) -> tuple[str, str]:
     return "", why
 
 
-def service_env(module: str, work: Path, minio: Any, router: Any, grpc_port: int,
+def service_env(module: str, work: Path, minio: MinioServer, router: ZenohRouter, grpc_port: int,
                 http_port: int = 0) -> dict[str, str]:
     from bridgeinspect.core.localstack import free_port, infra_env
 
@@ -476,7 +479,7 @@ def run_all(service: str, work: Path, max_calls: int, max_s: float, rounds: int)
 
 # ---------------------------------------------------------------------------------------------- report
 
-def ratio(a: Any, b: Any) -> float | None:
+def ratio(a: float | str | None, b: float | str | None) -> float | None:
     try:
         return round(float(a) / float(b), 3) if b else None
     except (TypeError, ValueError):
@@ -515,7 +518,7 @@ def table(result: dict[str, Any]) -> str:
     run, base, proc = result.get("runtime", {}), result.get("baseline", {}), result.get("baseline_process", {})
     rows: list[tuple[str, Any, Any, Any]] = []
 
-    def h(side: dict[str, Any], key: str, field: str) -> Any:
+    def h(side: dict[str, Any], key: str, field: str) -> float | None:
         return side.get("health", {}).get(key, {}).get(field)
 
     for key in ("threads_1", f"threads_{THREADS}"):
@@ -532,7 +535,7 @@ def table(result: dict[str, Any]) -> str:
         ("stop (SIGTERM) s", run.get("stop_s"), None, proc.get("stop_s")),
     ]
 
-    def fmt(v: Any) -> str:
+    def fmt(v: object) -> str:
         return "-" if v is None else (f"{v:.3f}" if isinstance(v, float) and v < 10 else str(v))
 
     lines = [f"bench {result['service']} on {result['machine']['cores']} cores "

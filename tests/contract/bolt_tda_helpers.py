@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from bridgeinspect.bolt_tda.synthetic import SyntheticConnection
 from bridgeinspect.common.v1 import common_pb2
 
 
-def plate_box(conn, offset: np.ndarray | None = None, depth_m: float = 0.04) -> common_pb2.BoundingBox3D:
+def plate_box(conn: SyntheticConnection, offset: np.ndarray | None = None, depth_m: float = 0.04) -> common_pb2.BoundingBox3D:
     """The plate's oriented box in ENU from a synthetic connection's pose, optionally shifted."""
     w, h, _ = conn.plate_size_m
     x, y, z, qw = Rotation.from_matrix(conn.plate_rotation).as_quat()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import urllib.request
 import uuid
+from collections.abc import Callable
 
 import grpc
 from google.longrunning import operations_grpc_pb2
@@ -59,7 +60,7 @@ def call(channel: grpc.Channel, service_name: str, method: str, request: pb_mess
     return stub(request, timeout=10)
 
 
-def expect_error(code: grpc.StatusCode, fn, *args) -> tuple[error_details_pb2.ErrorInfo, list[str], str]:
+def expect_error(code: grpc.StatusCode, fn: Callable[..., object], *args: object) -> tuple[error_details_pb2.ErrorInfo, list[str], str]:
     try:
         fn(*args)
     except grpc.RpcError as err:

@@ -26,7 +26,7 @@ SERVICE = "bridgeinspect.bolt_tda.v1.BoltTdaService"
 FAST_TAKEOVER = {"BRIDGEINSPECT_TAKEOVER_INTERVAL_S": "0.5", "BRIDGEINSPECT_OPERATION_WORKERS": "1"}
 
 
-def _cloud(store, tmp_path: Path, copies: int, name: str) -> tuple[common_pb2.ArtifactRef, list]:  # noqa: ANN001
+def _cloud(store, tmp_path: Path, copies: int, name: str) -> tuple[common_pb2.ArtifactRef, list]:
     conn = benchmark_connection()
     clouds, regions = [], []
     for i in range(copies):
@@ -60,7 +60,7 @@ def _wait(ops: operations_grpc_pb2.OperationsStub, name: str, timeout_s: float) 
 
 
 def test_two_replicas_share_the_operations_and_the_survivor_finishes_a_killed_ones_work(
-        start_service, store, tmp_path: Path) -> None:  # noqa: ANN001
+        start_service, store, tmp_path: Path) -> None:
     a = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_INSTANCE_ID="bolt-tda-a", **FAST_TAKEOVER)
     b = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_INSTANCE_ID="bolt-tda-b", **FAST_TAKEOVER)
     ids = {"bolt-tda-a": a, "bolt-tda-b": b}

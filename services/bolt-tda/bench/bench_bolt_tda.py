@@ -31,7 +31,7 @@ from bridgeinspect.bolt_tda.preprocessing import prepare_connection  # noqa: E40
 CAP_M = 0.021
 
 
-def _measure(kind: str, n_points: int, q) -> None:
+def _measure(kind: str, n_points: int, q: mp.Queue) -> None:
     c = benchmark_connection(n_points=n_points)
     p = prepare_connection(c.points)
     pts = {"alpha3d": p.points[p.front_mask], "alpha2d": p.uv[p.front_mask], "rips": p.uv[p.front_mask]}[kind]

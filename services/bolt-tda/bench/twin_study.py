@@ -24,8 +24,12 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from twin_clouds import analyse, score, twin_connections  # noqa: E402
@@ -33,7 +37,8 @@ from twin_clouds import analyse, score, twin_connections  # noqa: E402
 from bridgeinspect.bolt_tda.preprocessing import PointCloudError  # noqa: E402
 
 
-def sample_cloud(cache: Path, rebuild: bool = False, missing_probability: float | None = None):  # noqa: ANN201
+def sample_cloud(cache: Path, rebuild: bool = False, missing_probability: float | None = None,
+                 ) -> tuple[Bridge, np.ndarray]:
     """The bridge and the cached span-0 cloud (points, element and bolt ids), sampled on first use."""
     from dataclasses import replace
 

@@ -8,19 +8,23 @@ and the nut side 36 mm behind), the case where the front face and its orientatio
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
 
 pytest.importorskip("bridgeinspect.quality_sim")
 
-from twin_clouds import analyse, score, twin_connections  # noqa: E402
+from twin_clouds import TwinConnection, analyse, score, twin_connections  # noqa: E402
 
 from bridgeinspect.bolt_tda.connections import analyse_connection  # noqa: E402
 
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
+
 
 @pytest.fixture(scope="module")
-def twin():  # noqa: ANN201
+def twin() -> tuple[Bridge, list[TwinConnection]]:
     from bridgeinspect.quality_sim.pointclouds import sample_point_cloud
     from bridgeinspect.quality_sim.render.cameras import camera_from_preset, look_at
     from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset
@@ -40,7 +44,7 @@ def twin():  # noqa: ANN201
     return bridge, conns
 
 
-def test_twin_web_splices_exact_missing_bolts_no_false_positives(twin) -> None:  # noqa: ANN001
+def test_twin_web_splices_exact_missing_bolts_no_false_positives(twin) -> None:
     bridge, conns = twin
     assert len(conns) == 2 and sum(len(c.missing_centres) for c in conns) == 1
     for c in conns:
@@ -54,7 +58,7 @@ def test_twin_web_splices_exact_missing_bolts_no_false_positives(twin) -> None: 
         assert len(r.present_bolts_enu) == 35 - len(c.missing_centres)
 
 
-def test_twin_front_face_follows_the_plate_normal_hint(twin) -> None:  # noqa: ANN001
+def test_twin_front_face_follows_the_plate_normal_hint(twin) -> None:
     _, conns = twin
     c = next(c for c in conns if len(c.missing_centres))
     n = c.box_axes[:, 2]

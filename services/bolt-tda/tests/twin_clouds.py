@@ -19,12 +19,16 @@ analysed from the nut side.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bridgeinspect.bolt_tda.connections import AnalysisOptions, ConnectionResult, analyse_connection
 from bridgeinspect.bolt_tda.requests import build_regions, connection_options
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
+
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
 
 MATCH_M = 0.005
 SEEN_FACE_M = 0.003
@@ -59,7 +63,7 @@ def hole_seen(points: np.ndarray, centre: np.ndarray, axes: np.ndarray, hole_rad
     return bool((counts >= SEEN_MIN_PER_SECTOR).all())
 
 
-def twin_connections(bridge, points: np.ndarray, *, connection_ids: set[int] | None = None,  # noqa: ANN001
+def twin_connections(bridge: Bridge, points: np.ndarray, *, connection_ids: set[int] | None = None,
                      base: AnalysisOptions | None = None, min_points: int = 1) -> list[TwinConnection]:
     """The twin's connections as the pipeline analyses them (regions with at least ``min_points`` points)."""
     from bridgeinspect.quality_sim.responses import connection_regions

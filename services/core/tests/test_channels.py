@@ -7,7 +7,6 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
 
 import grpc
 import pytest
@@ -19,20 +18,25 @@ from bridgeinspect.core.config import ServiceSettings
 COUNTED = "counted"  # the health "service" the test calls; the channel's own watch asks for ""
 
 
+# Ports, health servicers and calls answered per replica.
+Replicas = tuple[list[int], list[health.HealthServicer], Counter[str]]
+
+
 class _CountChecks(grpc.ServerInterceptor):
     """Counts the Check calls a replica answers, by replica."""
 
     def __init__(self, name: str, seen: Counter[str]) -> None:
         self.name, self.seen = name, seen
 
-    def intercept_service(self, continuation: Callable[[Any], Any], details: Any) -> Any:
+    def intercept_service(self, continuation: Callable[[grpc.HandlerCallDetails], grpc.RpcMethodHandler | None],
+                          details: grpc.HandlerCallDetails) -> grpc.RpcMethodHandler | None:
         if details.method.endswith("/Check"):
             self.seen[self.name] += 1
         return continuation(details)
 
 
 @pytest.fixture
-def replicas() -> Iterator[tuple[list[int], list[health.HealthServicer], Counter[str]]]:
+def replicas() -> Iterator[Replicas]:
     """Two health servers on 127.0.0.1, each counting the calls it answers."""
     seen: Counter[str] = Counter()
     servers, ports, healths = [], [], []
@@ -85,7 +89,7 @@ def test_only_resolver_scheme_targets_are_balanced() -> None:
     assert channel_options("dns:///sfm:50063", [own]) == [own]
 
 
-def test_calls_alternate_over_replicas_and_skip_a_draining_one(replicas: Any) -> None:
+def test_calls_alternate_over_replicas_and_skip_a_draining_one(replicas: Replicas) -> None:
     ports, healths, seen = replicas
     target = "ipv4:" + ",".join(f"127.0.0.1:{p}" for p in ports)
     with open_channel(target, ServiceSettings()) as channel:
@@ -106,7 +110,7 @@ def test_calls_alternate_over_replicas_and_skip_a_draining_one(replicas: Any) ->
         _until(lambda: _b_share(channel, seen) > 0, 10, lambda: None)
 
 
-def test_plain_target_stays_on_one_address(replicas: Any) -> None:
+def test_plain_target_stays_on_one_address(replicas: Replicas) -> None:
     ports, _healths, seen = replicas
     with open_channel(f"127.0.0.1:{ports[0]}", ServiceSettings()) as channel:
         _calls(channel, 10)

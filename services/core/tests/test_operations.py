@@ -5,7 +5,9 @@ from __future__ import annotations
 import threading
 import time
 import uuid
+from typing import Never
 
+from google.longrunning import operations_proto_pb2 as lro
 from google.rpc import code_pb2, error_details_pb2
 
 from bridgeinspect.common.v1 import common_pb2
@@ -27,7 +29,7 @@ def _manager(store: ArtifactStore, bus: EventBus | None, handler, *, resumable: 
     return m
 
 
-def _wait_done(m: OperationManager, name: str, timeout: float = 10.0):
+def _wait_done(m: OperationManager, name: str, timeout: float = 10.0) -> lro.Operation:
     op = m.wait(name, timeout)
     assert op.done, f"{name} not done after {timeout}s"
     return op
@@ -68,7 +70,7 @@ def test_operation_succeeds_with_progress_events_and_artifact(store: ArtifactSto
 def test_cancel_takes_effect_between_steps_and_removes_partial_outputs(store: ArtifactStore) -> None:
     started = threading.Event()
 
-    def handler(ctx: OperationContext, request):
+    def handler(ctx: OperationContext, request) -> Never:
         ctx.put_bytes(b"partial", "half.bin", role="partial", media_type="application/octet-stream")
         started.set()
         for i in range(200):
@@ -99,7 +101,7 @@ def test_request_id_makes_create_idempotent(store: ArtifactStore) -> None:
 def test_restart_fails_interrupted_operation_as_retryable(store: ArtifactStore) -> None:
     release = threading.Event()
 
-    def blocking(ctx, request):
+    def blocking(ctx, request) -> Never:
         ctx.progress("stuck", 10, "waiting")
         release.wait(10)
         raise RuntimeError("the crashed instance never gets here in the test")
@@ -121,7 +123,7 @@ def test_restart_fails_interrupted_operation_as_retryable(store: ArtifactStore) 
 def test_restart_resumes_resumable_operation(store: ArtifactStore) -> None:
     release = threading.Event()
 
-    def resumable(ctx, request):
+    def resumable(ctx: OperationContext, request: planner_pb2.PlanFlightRequest) -> planner_pb2.PlanFlightResponse:
         if ctx.attempt == 1:
             release.wait(10)
             raise RuntimeError("first attempt dies with its instance")

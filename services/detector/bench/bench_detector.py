@@ -76,7 +76,7 @@ def model_path() -> Path:
     return Path(str(resources.files("bridgeinspect.detector") / "models" / "builtin-yolov8n-bridge6.onnx"))
 
 
-def timed(images, run: ModelRun, settings: DetectSettings, repeats: int) -> dict[str, float]:
+def timed(images: list[tuple[str, np.ndarray]], run: ModelRun, settings: DetectSettings, repeats: int) -> dict[str, float]:
     list(detect(images[:1], [run], settings))  # warm-up: first-run allocations are not throughput
     reset_peak()
     best = float("inf")

@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bridgeinspect.detector.engine import GraphError, Layout, check_graph, open_session
+from bridgeinspect.detector.engine import DetectorGraph, GraphError, Layout, check_graph, open_session
 from bridgeinspect.detector.pipeline import DetectSettings, ModelRun, detect
 
 GRAPHS = Path(__file__).parent / "graphs"
 
 
-def _graph(name: str, *, layout: Layout = Layout.YOLOV8, nc: int = 2, size: int = 256):
+def _graph(name: str, *, layout: Layout = Layout.YOLOV8, nc: int = 2, size: int = 256) -> DetectorGraph:
     return check_graph(open_session((GRAPHS / name).read_bytes(), device="cpu"), layout=layout, nc=nc,
                        input_width=size, input_height=size, device="cpu")
 

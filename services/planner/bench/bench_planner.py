@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ def rect(u0: float, v0: float, u1: float, v1: float) -> np.ndarray:
     return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], float)
 
 
-def project(length: float, width: float, top: float, bottom: float, piers_x: list[float], **kw) -> dict:  # noqa: ANN003
+def project(length: float, width: float, top: float, bottom: float, piers_x: list[float], **kw: Any) -> dict:
     region = build_region(rect(0, -width / 2, length, width / 2),
                           [rect(x - 0.8, -width / 2 + 0.3, x + 0.8, width / 2 - 0.3) for x in piers_x], [])
     t0 = time.perf_counter()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import xml.etree.ElementTree as ET
+from typing import Any
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ from bridgeinspect.planner.flightpaths import BOTTOM, LEFT, RIGHT, TOP, PlanPara
 from bridgeinspect.planner.footprints import CAMERA_PRESETS, stations
 from bridgeinspect.planner.geodesy import GeometryError, build_region
 from bridgeinspect.planner.missions import max_angle_deg
-from bridgeinspect.planner.plan import make_plan, world_to_camera
+from bridgeinspect.planner.plan import Plan, make_plan, world_to_camera
 
 P4P = CAMERA_PRESETS["dji-phantom-4-pro"]
 FRAME = LocalFrame(-33.8166, 150.8710, 30.0, 90.0)
@@ -28,7 +29,7 @@ def rect(u0: float, v0: float, u1: float, v1: float) -> np.ndarray:
     return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], float)
 
 
-def project1(**kw):  # noqa: ANN201
+def project1(**kw: Any) -> Plan:
     region = build_region(rect(0, -3, 36, 3), [rect(x - 0.8, -2.7, x + 0.8, 2.7) for x in (12, 24)], [])
     return make_plan(region, PlanParams(deck_top_m=6.8, deck_bottom_m=4.5, camera=P4P, **kw), FRAME)
 
@@ -72,7 +73,7 @@ def test_world_to_camera_axes() -> None:
     (rect(0, 0, 10, 5), [rect(20, 0, 21, 1)], "geometry.piers[0]", "inside"),
     (np.array([[0, 0], [1, 1]], float), [], "geometry.region.vertices", "3 vertices"),
 ])  # fmt: skip
-def test_bad_polygons_name_field_and_rule(region, piers, field, words) -> None:  # noqa: ANN001
+def test_bad_polygons_name_field_and_rule(region, piers, field, words) -> None:
     with pytest.raises(GeometryError) as exc:
         build_region(region, piers, [])
     assert exc.value.field == field and words in exc.value.rule
@@ -103,7 +104,7 @@ def test_exports_parse() -> None:
 
 # -- properties on random valid bridges --------------------------------------------------------------------------
 @st.composite
-def bridges(draw):  # noqa: ANN201
+def bridges(draw: st.DrawFn) -> tuple[np.ndarray, list[np.ndarray], dict[str, Any]]:
     length = draw(st.floats(15, 120))
     width = draw(st.floats(4, 25))
     skew = draw(st.floats(-0.3, 0.3)) * width
@@ -125,7 +126,7 @@ def bridges(draw):  # noqa: ANN201
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(bridges())
-def test_random_bridges_are_safe_spaced_and_within_battery_and_line_of_sight(bridge) -> None:  # noqa: ANN001
+def test_random_bridges_are_safe_spaced_and_within_battery_and_line_of_sight(bridge) -> None:
     region_uv, piers, kw = bridge
     region = build_region(region_uv, piers, [])
     p = PlanParams(**kw)

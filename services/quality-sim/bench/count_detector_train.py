@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from bridgeinspect.quality_sim.datasets import CLASSES, detector_shots
+from bridgeinspect.quality_sim.render.cameras import Camera, Pose
 from bridgeinspect.quality_sim.render.labels import frame_labels
 from bridgeinspect.quality_sim.render.raycaster import Frame, Renderer, RenderSettings
 from bridgeinspect.quality_sim.twin.bridges import build_bridge
@@ -31,7 +32,7 @@ from bridgeinspect.quality_sim.twin.bridges import build_bridge
 TARGETS = {"bolt": 5000, **{c: 1000 for c in CLASSES[1:]}}
 
 
-def id_frame(r: Renderer, cam, pose) -> Frame:  # noqa: ANN001
+def id_frame(r: Renderer, cam: Camera, pose: Pose) -> Frame:
     """The id buffers and depth of a frame without shading (renderer internals; falls back to a cheap render)."""
     try:
         w, h = cam.width, cam.height

@@ -10,6 +10,7 @@ import pytest
 from bridgeinspect.quality_sim.datasets import (
     CLASSES,
     DETECTOR_DEFECT_COUNTS,
+    Shot,
     detector_poses,
     detector_shots,
     detector_targets,
@@ -17,20 +18,20 @@ from bridgeinspect.quality_sim.datasets import (
 from bridgeinspect.quality_sim.render.cameras import camera_from_preset
 from bridgeinspect.quality_sim.render.labels import frame_labels
 from bridgeinspect.quality_sim.render.raycaster import Renderer, RenderSettings
-from bridgeinspect.quality_sim.twin.bridges import build_bridge
+from bridgeinspect.quality_sim.twin.bridges import Bridge, build_bridge
 
 
 @pytest.fixture(scope="module")
-def train_shots():
+def train_shots() -> list[Shot]:
     return detector_shots("train", bridges=[0], per=60, width=512, height=384)
 
 
 @pytest.fixture(scope="module")
-def bridge(train_shots):
+def bridge(train_shots: list[Shot]) -> Bridge:
     return build_bridge(train_shots[0].params, train_shots[0].bridge_seed)
 
 
-def test_views_aim_at_every_class_of_the_bridge(train_shots, bridge):
+def test_views_aim_at_every_class_of_the_bridge(train_shots, bridge) -> None:
     assert train_shots[0].params.structure == "steel_plate_girder"  # has bolts
     assert train_shots[0].params.defect_counts == DETECTOR_DEFECT_COUNTS
     targets = detector_targets(bridge)
@@ -45,14 +46,14 @@ def test_views_aim_at_every_class_of_the_bridge(train_shots, bridge):
             assert bridge.defects[oid].cls == cls
 
 
-def test_same_rng_same_views(bridge):
+def test_same_rng_same_views(bridge) -> None:
     a, aims_a = detector_poses(bridge, np.random.default_rng(3), 10, with_aims=True)
     b, aims_b = detector_poses(bridge, np.random.default_rng(3), 10, with_aims=True)
     assert aims_a == aims_b
     assert all(np.array_equal(p.R, q.R) and np.array_equal(p.t, q.t) for p, q in zip(a, b, strict=True))
 
 
-def test_aimed_objects_are_labelled(train_shots, bridge):
+def test_aimed_objects_are_labelled(train_shots, bridge) -> None:
     r = Renderer(bridge)
     st = RenderSettings(shadows=False, sky_visibility=False, antialias=False, noise=0.0, exposure_ev=0.0)
     first = {}  # the first view aimed at each class
@@ -66,7 +67,7 @@ def test_aimed_objects_are_labelled(train_shots, bridge):
     assert len(seen) >= 5, f"aimed object labelled only for {seen}"
 
 
-def test_val_uses_other_bridges(train_shots):
+def test_val_uses_other_bridges(train_shots) -> None:
     val = detector_shots("val", bridges=[0], per=2, width=64, height=48)
     assert val[0].bridge_seed != train_shots[0].bridge_seed
     assert val[0].params != train_shots[0].params

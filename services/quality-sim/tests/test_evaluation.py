@@ -86,7 +86,7 @@ def test_subsampled_grid_agrees_with_full_resolution() -> None:
     assert np.abs(obs_full - obs_sub).max() <= 2
 
 
-def test_block_model_split_into_target_count_and_outputs(tmp_path) -> None:  # noqa: ANN001
+def test_block_model_split_into_target_count_and_outputs(tmp_path) -> None:
     block = ev.block_model(REGION, PIERS, deck_top_m=6.8, deck_bottom_m=4.5)
     assert block.element_ids == ["deck", "pier-1", "pier-2", "ground"]
     split = ev.split_target_count(block, 45)

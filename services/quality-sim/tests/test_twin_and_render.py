@@ -14,29 +14,29 @@ from bridgeinspect.quality_sim.render.cameras import camera_from_preset, look_at
 from bridgeinspect.quality_sim.render.exif import exif_bytes, jpeg_bytes, read_exif
 from bridgeinspect.quality_sim.render.labels import frame_labels, rle_decode, rle_encode
 from bridgeinspect.quality_sim.render.raycaster import Renderer, RenderSettings
-from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset
+from bridgeinspect.quality_sim.twin.bridges import Bridge, build_bridge, preset
 from bridgeinspect.quality_sim.twin.groundtruth import ground_truth_document
 from bridgeinspect.quality_sim.twin.meshing import read_ply_face_ids, write_ply
 
 
 @pytest.fixture(scope="module")
-def bench_bridge():
+def bench_bridge() -> Bridge:
     return build_bridge(preset("benchmark-35"), seed=3)
 
 
 @pytest.fixture(scope="module")
-def renderer(bench_bridge):
+def renderer(bench_bridge: Bridge) -> Renderer:
     return Renderer(bench_bridge)
 
 
-def test_benchmark_connection_has_35_bolts_one_missing(bench_bridge):
+def test_benchmark_connection_has_35_bolts_one_missing(bench_bridge) -> None:
     conn = next(c for c in bench_bridge.connections if c.kind == "web_splice")
     bolts = [bench_bridge.bolts[i] for i in conn.bolt_ids]
     assert len(bolts) == 35
     assert sum(not b.present for b in bolts) == 1
 
 
-def test_same_seed_same_ground_truth_and_images(tmp_path):
+def test_same_seed_same_ground_truth_and_images(tmp_path) -> None:
     a = generate("splice-plate", tmp_path / "a", seed=5, small=True)
     b = generate("splice-plate", tmp_path / "b", seed=5, small=True)
     assert (a / "ground_truth.json").read_text() == (b / "ground_truth.json").read_text()
@@ -47,7 +47,7 @@ def test_same_seed_same_ground_truth_and_images(tmp_path):
     assert json.dumps(other["defects"]) != json.dumps(json.loads((a / "ground_truth.json").read_text())["defects"])
 
 
-def test_visible_bolt_centres_project_into_their_boxes(bench_bridge, renderer):
+def test_visible_bolt_centres_project_into_their_boxes(bench_bridge, renderer) -> None:
     cam = camera_from_preset("generic", width=320, height=240)
     poses = splice_plate_poses(bench_bridge, count=12)
     checked = 0
@@ -63,7 +63,7 @@ def test_visible_bolt_centres_project_into_their_boxes(bench_bridge, renderer):
     assert checked >= 20
 
 
-def test_depth_map_agrees_with_mesh(bench_bridge, renderer):
+def test_depth_map_agrees_with_mesh(bench_bridge, renderer) -> None:
     cam = camera_from_preset("phantom4pro", width=160, height=120)
     pose = splice_plate_poses(bench_bridge, count=8)[3]
     frame = renderer.render(cam, pose, RenderSettings(antialias=False, noise=0.0))
@@ -81,7 +81,7 @@ def test_depth_map_agrees_with_mesh(bench_bridge, renderer):
     assert np.abs(uv - np.stack([u[pick], v[pick]], 1)).max() < 0.05
 
 
-def test_exif_round_trip():
+def test_exif_round_trip() -> None:
     cam = camera_from_preset("phantom4pro", width=64, height=48)
     taken = datetime(2025, 6, 1, 10, 0, 3, 250000)
     data = jpeg_bytes(np.zeros((48, 64, 3), np.uint8), exif_bytes(camera=cam, latitude=-33.81661234, longitude=150.87101234, altitude=41.237, taken=taken))
@@ -94,7 +94,7 @@ def test_exif_round_trip():
     assert rec.taken == taken
 
 
-def test_bolt_behind_plate_has_no_label():
+def test_bolt_behind_plate_has_no_label() -> None:
     bridge = build_bridge(preset("default"), seed=2)
     r = Renderer(bridge)
     conns = [c for c in bridge.connections if c.kind == "web_splice"]
@@ -113,7 +113,7 @@ def test_bolt_behind_plate_has_no_label():
     assert not labelled & hidden  # ...but the ones behind the web are not
 
 
-def test_missing_bolt_is_an_open_hole(bench_bridge, renderer):
+def test_missing_bolt_is_an_open_hole(bench_bridge, renderer) -> None:
     missing = [b for b in bench_bridge.bolts if not b.present]
     present = [b for b in bench_bridge.bolts if b.present][:5]
     for b in missing + present:
@@ -124,27 +124,27 @@ def test_missing_bolt_is_an_open_hole(bench_bridge, renderer):
         assert through == (not b.present)
 
 
-def test_ply_keeps_face_element_ids(tmp_path, bench_bridge):
+def test_ply_keeps_face_element_ids(tmp_path, bench_bridge) -> None:
     write_ply(bench_bridge.mesh, tmp_path / "m.ply")
     v, f, e = read_ply_face_ids(tmp_path / "m.ply")
     assert f.shape == bench_bridge.mesh.faces.shape and np.array_equal(e, bench_bridge.mesh.element_ids)
 
 
-def test_rle_round_trip():
+def test_rle_round_trip() -> None:
     m = np.zeros((7, 9), bool)
     m[2:5, 3:8] = True
     m[0, 0] = True
     assert np.array_equal(rle_decode(rle_encode(m)), m)
 
 
-def test_georeference_round_trip(bench_bridge):
+def test_georeference_round_trip(bench_bridge) -> None:
     g = bench_bridge.params.georef
     p = np.array([[10.0, -20.0, 5.0], [0.0, 0.0, 0.0]])
     assert np.allclose(g.geodetic_to_enu(g.enu_to_geodetic(p)), p, atol=1e-6)
     assert np.allclose(g.enu_to_geodetic(np.zeros(3))[0], [g.latitude_deg, g.longitude_deg, g.height_m], atol=1e-9)
 
 
-def test_point_cloud_sees_only_what_the_cameras_see(tmp_path, bench_bridge, renderer):
+def test_point_cloud_sees_only_what_the_cameras_see(tmp_path, bench_bridge, renderer) -> None:
     from bridgeinspect.quality_sim.pointclouds import read_ply, sample_point_cloud, write_ply
 
     cam = camera_from_preset("generic", width=320, height=240)

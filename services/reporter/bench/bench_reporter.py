@@ -32,11 +32,11 @@ from test_twin_report import condition_table  # noqa: E402
 from bridgeinspect.core.geodesy import LocalFrame  # noqa: E402
 from bridgeinspect.quality_sim.datasets import girder_span_poses  # noqa: E402
 from bridgeinspect.quality_sim.render.cameras import camera_from_preset  # noqa: E402
-from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset  # noqa: E402
+from bridgeinspect.quality_sim.twin.bridges import Bridge, build_bridge, preset  # noqa: E402
 from bridgeinspect.quality_sim.twin.groundtruth import ground_truth_document  # noqa: E402
 from bridgeinspect.reporter import fhwa, requests  # noqa: E402
 from bridgeinspect.reporter.assemble import Prior, ReportInputs, assemble  # noqa: E402
-from bridgeinspect.reporter.document import ReportImage, read_record, to_record  # noqa: E402
+from bridgeinspect.reporter.document import Report, ReportImage, read_record, to_record  # noqa: E402
 from bridgeinspect.reporter.elements import Inventory  # noqa: E402
 from bridgeinspect.reporter.html import render_html  # noqa: E402
 from bridgeinspect.reporter.pdf import render_pdf  # noqa: E402
@@ -56,7 +56,7 @@ def twin_doc(scale: int) -> tuple[dict, object]:
     return ground_truth_document(bridge), bridge
 
 
-def capture(bridge) -> tuple[list[View], bytes]:
+def capture(bridge: Bridge) -> tuple[list[View], bytes]:
     """Views of a planner-style capture of both spans and one synthetic 1024 px JPEG for all of them."""
     cam = camera_from_preset("phantom4pro", width=1024)
     model = CameraModel(cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2)
@@ -118,7 +118,7 @@ def comparison_study() -> dict[str, int | bool]:
     first_doc = ti.ground_truth(0)
     inv = Inventory([requests.element(e) for e in ti.elements(first_doc)])
 
-    def report(doc: dict, seed: int, prior: Prior | None):
+    def report(doc: dict, seed: int, prior: Prior | None) -> Report:
         f = [requests.defect_finding(d) for d in ti.reported_defects(doc, seed)]
         f += [requests.missing_bolt_finding(b) for b in ti.reported_missing_bolts(doc, seed)]
         return assemble(ReportInputs(inspection=INSPECTION, bridge={"bridge_id": "TWIN-0001"}, inspection_info={},

@@ -11,14 +11,14 @@ import twin_inputs as ti
 
 from bridgeinspect.reporter import fhwa, requests
 from bridgeinspect.reporter.assemble import Prior, ReportInputs, assemble
-from bridgeinspect.reporter.document import read_record, to_record
+from bridgeinspect.reporter.document import Report, read_record, to_record
 from bridgeinspect.reporter.elements import Inventory
 from bridgeinspect.reporter.twin_truth import compare_with_truth, true_states
 
 INSPECTION = "tenants/acme/bridges/br-1/inspections/in-1"
 
 
-def _report(doc: dict, seed: int, prior: Prior | None = None, inspection: str = INSPECTION):
+def _report(doc: dict, seed: int, prior: Prior | None = None, inspection: str = INSPECTION) -> Report:
     findings = [requests.defect_finding(d) for d in ti.reported_defects(doc, seed)]
     findings += [requests.missing_bolt_finding(b) for b in ti.reported_missing_bolts(doc, seed)]
     inventory = Inventory([requests.element(e) for e in ti.elements(doc)])

@@ -10,7 +10,10 @@ is seeded.
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +22,9 @@ from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.quality_sim.twin.bridges import Bridge, build_bridge, preset
 from bridgeinspect.quality_sim.twin.defects import place_defects
 from bridgeinspect.quality_sim.twin.groundtruth import ground_truth_document
+
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.render.raycaster import Renderer
 
 CLASS_ENUM = {"crack": common_pb2.OBJECT_CLASS_CRACK, "spall": common_pb2.OBJECT_CLASS_SPALL,
               "exposed_rebar": common_pb2.OBJECT_CLASS_EXPOSED_REBAR,
@@ -48,7 +54,7 @@ def _ground_truth(seed: int) -> dict:
     return ground_truth_document(twin(seed))
 
 
-def vec(p) -> common_pb2.Vector3:
+def vec(p: Sequence[float] | np.ndarray) -> common_pb2.Vector3:
     return common_pb2.Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
 
@@ -185,13 +191,13 @@ def twin_photos(doc: dict, targets: list[np.ndarray], normals: list[np.ndarray],
 
 
 @lru_cache(maxsize=1)
-def _renderer():
+def _renderer() -> Renderer:
     from bridgeinspect.quality_sim.render.raycaster import Renderer
 
     return Renderer(twin(0))
 
 
-def write_twin_mesh(path) -> None:
+def write_twin_mesh(path: Path) -> None:
     """The twin's surface mesh as PLY (what GENERATE_TWIN stores as twin_mesh_ply)."""
     from bridgeinspect.quality_sim.twin.meshing import write_ply
 

@@ -37,7 +37,7 @@ def _start(channel: grpc.Channel, request: pb.FindMissingBoltsRequest) -> lro.Op
     return harness.call(channel, SERVICE_NAME, "FindMissingBolts", request)
 
 
-def _follow(channel, op, timeout_s: float = 90):
+def _follow(channel, op, timeout_s: float = 90) -> lro.Operation:
     return harness.follow(channel, op, timeout_s)
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 import grpc
 import numpy as np
 from google.protobuf import field_mask_pb2, json_format
+from google.protobuf import message as pb_message
+from google.rpc import error_details_pb2
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.detector.samples import jpeg, png_header_bomb, truncated_jpeg
@@ -26,13 +28,14 @@ ACME = (("x-bridgeinspect-tenant", "acme"),)
 OTHER = (("x-bridgeinspect-tenant", "other"),)
 
 
-def _call(channel, method, request, response_type, metadata=ACME):
+def _call(channel, method, request, response_type, metadata=ACME) -> pb_message.Message:
     stub = channel.unary_unary(f"/{SERVICE_NAME}/{method}", request_serializer=type(request).SerializeToString,
                                response_deserializer=response_type.FromString)
     return stub(request, timeout=60, metadata=metadata)
 
 
-def _expect(code, channel, method, request, response_type, metadata=ACME):
+def _expect(code, channel, method, request, response_type, metadata=ACME,
+            ) -> tuple[error_details_pb2.ErrorInfo, list[str], str]:
     return harness.expect_error(code, _call, channel, method, request, response_type, metadata)
 
 

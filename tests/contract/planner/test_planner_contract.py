@@ -7,6 +7,7 @@ import io
 import json
 import uuid
 import zipfile
+from typing import Any
 
 import grpc
 import numpy as np
@@ -34,7 +35,7 @@ def _poly(uv: list[tuple[float, float]]) -> common_pb2.GeoPolygon:
                                            for a, b, c in llh])
 
 
-def project1(**options) -> planner_pb2.PlanFlightRequest:
+def project1(**options: Any) -> planner_pb2.PlanFlightRequest:
     geo = domain_pb2.BridgeGeometry(
         region=_poly([(0, -3), (36, -3), (36, 3), (0, 3)]), deck_top_height_m=6.8, deck_bottom_height_m=4.5,
         piers=[_poly([(x - 0.8, -2.7), (x + 0.8, -2.7), (x + 0.8, 2.7), (x - 0.8, 2.7)]) for x in (12, 24)],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from google.longrunning import operations_proto_pb2 as lro
+
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2
 from tests.contract import harness
 
@@ -13,7 +15,7 @@ def test_quality_sim_contract(start_service, channel_to) -> None:
     harness.run_contract(proc, channel_to(proc), quality_sim_pb2, "bridgeinspect.quality_sim.v1.QualitySimService", PENDING)
 
 
-def _follow(channel, op, timeout_s: float = 180):
+def _follow(channel, op, timeout_s: float = 180) -> lro.Operation:
     return harness.follow(channel, op, timeout_s)
 
 
@@ -130,7 +132,7 @@ def test_evaluate_plan_through_the_process(start_service, channel_to, store) -> 
     assert resp.rays_cast == lib.rays_cast
 
 
-def _bad_request_fields(status) -> list[str]:  # noqa: ANN001
+def _bad_request_fields(status) -> list[str]:
     from google.rpc import error_details_pb2
 
     fields: list[str] = []
@@ -170,7 +172,7 @@ def test_twin_given_as_an_earlier_ground_truth(start_service, channel_to, store)
     vl = domain_pb2.ViewpointList(camera=common_pb2.Camera(preset="generic"))
     vl.viewpoints.add(viewpoint_id="vp0", pose=pose_message(splice_plate_poses(bridge, count=12)[5], bridge))
 
-    def capture(source: quality_sim_pb2.TwinSource):  # noqa: ANN202
+    def capture(source: quality_sim_pb2.TwinSource) -> lro.Operation:
         req = quality_sim_pb2.SimulateCaptureRequest(
             inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), twin=source, viewpoint_list=vl,
             options=quality_sim_pb2.SimulateCaptureOptions(width_px=160, height_px=120))  # fmt: skip

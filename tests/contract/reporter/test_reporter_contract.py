@@ -11,6 +11,7 @@ import sys
 import uuid
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import grpc
 import numpy as np
@@ -43,7 +44,7 @@ def _start(channel: grpc.Channel, request: pb.BuildReportRequest) -> lro.Operati
     return harness.call(channel, SERVICE_NAME, "BuildReport", request)
 
 
-def _request(inspection: str, doc: dict, seed: int, **fields) -> pb.BuildReportRequest:
+def _request(inspection: str, doc: dict, seed: int, **fields: Any) -> pb.BuildReportRequest:
     g = doc["georeference"]
     req = pb.BuildReportRequest(
         inspection=inspection, request_id=str(uuid.uuid4()),

@@ -14,10 +14,14 @@ the edge length, for comparability.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import gudhi
 import numpy as np
+
+# Filtration values (squared radius for alpha, edge length for Rips) -> scale in metres, vectorised.
+ToScale = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass
@@ -44,7 +48,8 @@ class H1Diagram:
         return self.deaths_m - self.births_m
 
 
-def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale, max_scale_m: float):
+def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale: ToScale, max_scale_m: float,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """H1 pairs as arrays: births and deaths (scale units), birth edges, death triangles (-1 when none).
 
     Filtration values are gathered raw and converted to scale units in one vectorised call: converting each
@@ -73,7 +78,7 @@ def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale, max_scale_m: float):
     )
 
 
-def _edges(st: gudhi.SimplexTree, to_scale) -> tuple[np.ndarray, np.ndarray]:
+def _edges(st: gudhi.SimplexTree, to_scale: ToScale) -> tuple[np.ndarray, np.ndarray]:
     sk = [(s, f) for s, f in st.get_skeleton(1) if len(s) == 2]
     if not sk:
         return np.zeros((0, 2), np.int64), np.zeros(0)

@@ -51,7 +51,7 @@ class BoltTdaServicer(bolt_tda_pb2_grpc.BoltTdaServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def FindMissingBolts(self, request: pb.FindMissingBoltsRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def FindMissingBolts(self, request: pb.FindMissingBoltsRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_find_missing_bolts(request, v)
         v.raise_if_any()

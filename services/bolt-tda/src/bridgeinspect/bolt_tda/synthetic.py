@@ -72,7 +72,8 @@ class SyntheticConnection:
         return self.hole_centres[~self.missing]
 
 
-def _stratified_rect(rng: np.random.Generator, x0: float, x1: float, y0: float, y1: float, spacing: float):
+def _stratified_rect(rng: np.random.Generator, x0: float, x1: float, y0: float, y1: float, spacing: float,
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Jittered-grid sample of a rectangle: one point per cell of side ``spacing``."""
     nx = max(1, int(np.ceil((x1 - x0) / spacing)))
     ny = max(1, int(np.ceil((y1 - y0) / spacing)))
@@ -83,7 +84,8 @@ def _stratified_rect(rng: np.random.Generator, x0: float, x1: float, y0: float, 
     return x[keep], y[keep]
 
 
-def _stratified_strip(rng: np.random.Generator, length: float, depth: float, spacing: float):
+def _stratified_strip(rng: np.random.Generator, length: float, depth: float, spacing: float,
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Jittered-grid sample of a (length x depth) strip, returned as (s along, d across)."""
     return _stratified_rect(rng, 0.0, length, 0.0, depth, spacing)
 

@@ -16,13 +16,14 @@ import argparse
 import json
 import os
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
-from google.protobuf import json_format, message_factory, symbol_database
+from google.protobuf import any_pb2, json_format, message_factory, symbol_database
 from google.protobuf.descriptor import MethodDescriptor
+from google.protobuf.message import Message
 
 from bridgeinspect.common.v1 import operations_pb2, operations_pb2_grpc
 from bridgeinspect.core.errors import from_rpc_error, from_status
@@ -42,11 +43,11 @@ def _methods(definition: ServiceDefinition) -> dict[str, tuple[str, MethodDescri
     return found
 
 
-def _to_json(msg: Any) -> str:
+def _to_json(msg: Message) -> str:
     return json_format.MessageToJson(msg, preserving_proto_field_name=False, indent=2)
 
 
-def _unpack_any(packed: Any) -> Any:
+def _unpack_any(packed: any_pb2.Any) -> Message:
     cls = symbol_database.Default().GetSymbol(packed.TypeName())
     msg = cls()
     packed.Unpack(msg)
@@ -155,28 +156,35 @@ def _operations(channel: grpc.Channel, ns: argparse.Namespace) -> int:
     return 0
 
 
+# What a client interceptor calls to go on with the (amended) call; it returns the call, also a future.
+_Continuation = Callable[[grpc.ClientCallDetails, Message], grpc.Call]
+
+
 class _ApiKey(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor):
     """Adds the x-api-key metadata entry to every call."""
 
     def __init__(self, key: str) -> None:
         self.key = key
 
-    def _details(self, details: Any) -> Any:
+    def _details(self, details: grpc.ClientCallDetails) -> grpc.ClientCallDetails:
         metadata = list(details.metadata or []) + [("x-api-key", self.key)]
         return details._replace(metadata=metadata) if hasattr(details, "_replace") else _Details(
             details.method, details.timeout, metadata, details.credentials, details.wait_for_ready,
             details.compression)
 
-    def intercept_unary_unary(self, continuation: Any, details: Any, request: Any) -> Any:
+    def intercept_unary_unary(self, continuation: _Continuation, details: grpc.ClientCallDetails,
+                              request: Message) -> grpc.Call:
         return continuation(self._details(details), request)
 
-    def intercept_unary_stream(self, continuation: Any, details: Any, request: Any) -> Any:
+    def intercept_unary_stream(self, continuation: _Continuation, details: grpc.ClientCallDetails,
+                               request: Message) -> grpc.Call:
         return continuation(self._details(details), request)
 
 
 class _Details(grpc.ClientCallDetails):
-    def __init__(self, method: str, timeout: Any, metadata: Any, credentials: Any, wait_for_ready: Any,
-                 compression: Any) -> None:
+    def __init__(self, method: str, timeout: float | None, metadata: Sequence[tuple[str, str | bytes]] | None,
+                 credentials: grpc.CallCredentials | None, wait_for_ready: bool | None,
+                 compression: grpc.Compression | None) -> None:
         self.method, self.timeout, self.metadata = method, timeout, metadata
         self.credentials, self.wait_for_ready, self.compression = credentials, wait_for_ready, compression
 
@@ -204,7 +212,7 @@ def main(definition: ServiceDefinition, argv: list[str] | None = None) -> int:
                 **{f"tls_{k}": os.environ.get(f"BRIDGEINSPECT_OUTBOUND_TLS_{k.upper()}_FILE", "")
                    for k in ("ca", "cert", "key")}}
 
-    def common(p: argparse.ArgumentParser, default: Any) -> None:
+    def common(p: argparse.ArgumentParser, default: Callable[[str], object]) -> None:
         # The same options before or after the sub-command; SUPPRESS keeps a sub-command from resetting them.
         p.add_argument("--target", default=default("target"), help="host:port of the service")
         p.add_argument("--timeout", type=float, default=default("timeout"), help="deadline in seconds")

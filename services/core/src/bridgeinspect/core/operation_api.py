@@ -50,25 +50,25 @@ class OperationsServicer(operations_grpc_pb2.OperationsServicer):
         self.manager = manager
         self.scoped = _Scoped(manager, scope)
 
-    def ListOperations(self, request: lro.ListOperationsRequest, context: grpc.ServicerContext) -> lro.ListOperationsResponse:  # noqa: N802
+    def ListOperations(self, request: lro.ListOperationsRequest, context: grpc.ServicerContext) -> lro.ListOperationsResponse:
         ops, token = self.manager.list(filter_=request.filter, page_size=request.page_size,
                                        page_token=request.page_token, scope=self.scoped.prefix(context))
         return lro.ListOperationsResponse(operations=ops, next_page_token=token)
 
-    def GetOperation(self, request: lro.GetOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def GetOperation(self, request: lro.GetOperationRequest, context: grpc.ServicerContext) -> lro.Operation:
         return self.scoped.owned(request.name, context)
 
-    def DeleteOperation(self, request: lro.DeleteOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+    def DeleteOperation(self, request: lro.DeleteOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:
         self.scoped.owned(request.name, context)
         self.manager.delete(request.name)
         return empty_pb2.Empty()
 
-    def CancelOperation(self, request: lro.CancelOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:  # noqa: N802
+    def CancelOperation(self, request: lro.CancelOperationRequest, context: grpc.ServicerContext) -> empty_pb2.Empty:
         self.scoped.owned(request.name, context)
         self.manager.cancel(request.name)
         return empty_pb2.Empty()
 
-    def WaitOperation(self, request: lro.WaitOperationRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def WaitOperation(self, request: lro.WaitOperationRequest, context: grpc.ServicerContext) -> lro.Operation:
         self.scoped.owned(request.name, context)
         timeout = request.timeout.ToTimedelta().total_seconds() if request.HasField("timeout") else 60.0
         remaining = context.time_remaining()
@@ -84,7 +84,7 @@ class OperationWatchServicer(operations_pb2_grpc.OperationWatchServiceServicer):
         self.manager = manager
         self.scoped = _Scoped(manager, scope)
 
-    def WatchOperation(  # noqa: N802
+    def WatchOperation(
         self, request: operations_pb2.WatchOperationRequest, context: grpc.ServicerContext
     ) -> Iterator[operations_pb2.WatchOperationResponse]:
         stop = threading.Event()

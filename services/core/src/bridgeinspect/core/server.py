@@ -101,7 +101,8 @@ class _ServerInterceptor(grpc.ServerInterceptor):
         self.metrics = metrics
         self.authenticator = authenticator
 
-    def intercept_service(self, continuation: Callable[[Any], Any], details: Any) -> Any:
+    def intercept_service(self, continuation: Callable[[grpc.HandlerCallDetails], grpc.RpcMethodHandler | None],
+                          details: grpc.HandlerCallDetails) -> grpc.RpcMethodHandler | None:
         handler = continuation(details)
         if handler is None:
             return None
@@ -145,8 +146,9 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                                {"error_id": error_id})
             context.abort_with_status(err.to_grpc_status())
 
-        def wrap_unary(fn: Callable[..., Any]) -> Callable[..., Any]:
-            def inner(request: Any, context: grpc.ServicerContext) -> Any:
+        # `request` is a message, or an iterator of them for a client stream: the wrappers only pass it on.
+        def wrap_unary(fn: Callable[..., object]) -> Callable[..., object]:
+            def inner(request: object, context: grpc.ServicerContext) -> object:
                 started = time.perf_counter()
                 gauge = self.metrics.rpc_in_flight.labels(self.service, method)
                 gauge.inc()
@@ -167,8 +169,8 @@ class _ServerInterceptor(grpc.ServerInterceptor):
 
             return inner
 
-        def wrap_stream(fn: Callable[..., Iterator[Any]]) -> Callable[..., Iterator[Any]]:
-            def inner(request: Any, context: grpc.ServicerContext) -> Iterator[Any]:
+        def wrap_stream(fn: Callable[..., Iterator[object]]) -> Callable[..., Iterator[object]]:
+            def inner(request: object, context: grpc.ServicerContext) -> Iterator[object]:
                 started = time.perf_counter()
                 exc: BaseException | None = None
                 try:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NoReturn
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
@@ -29,7 +29,7 @@ class Pending:
 
 
 def _pending_method(service: str, method: str, pending: Pending) -> Callable[..., Any]:
-    def handler(self: Any, request: pb_message.Message, context: grpc.ServicerContext) -> Any:
+    def handler(self: object, request: pb_message.Message, context: grpc.ServicerContext) -> NoReturn:
         validate(request, service=service)
         raise unimplemented(f"{method}: {pending.capability}", pending.issue, service=service)
 

@@ -12,6 +12,8 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 Record = Mapping[str, Any]
+# A literal in a filter: a quoted string, true/false or a number.
+Scalar = str | bool | int | float
 Predicate = Callable[[Record], bool]
 _TOKEN = re.compile(r'\s*(?:(\()|(\))|("(?:[^"\\]|\\.)*")|(<=|>=|!=|=|<|>|:)|(-(?=[A-Za-z(]))|([^\s()<>=!:"]+))')
 
@@ -32,7 +34,7 @@ def _tokens(text: str) -> list[str]:
     return out
 
 
-def _value(tok: str) -> Any:
+def _value(tok: str) -> Scalar:
     if tok.startswith('"'):
         return tok[1:-1].replace('\\"', '"')
     if tok in ("true", "false"):
@@ -43,7 +45,7 @@ def _value(tok: str) -> Any:
         return tok
 
 
-def _compare(actual: Any, op: str, want: Any) -> bool:
+def _compare(actual: object, op: str, want: Scalar) -> bool:
     if isinstance(actual, bool) or isinstance(want, bool):
         actual = str(actual).lower() if isinstance(actual, bool) else str(actual)
         want = str(want).lower()

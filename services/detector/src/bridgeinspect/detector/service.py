@@ -64,7 +64,7 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
     def __init__(self, runtime: Runtime, catalog: Catalog) -> None:
         self.runtime, self.catalog = runtime, catalog
 
-    def Detect(self, request: pb.DetectRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def Detect(self, request: pb.DetectRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_detect(request, v)
         v.raise_if_any()
@@ -80,7 +80,7 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
         self.catalog.models_for(tenant, request)  # unknown models answer NOT_FOUND before any work starts
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def RegisterModel(self, request: pb.RegisterModelRequest, context: grpc.ServicerContext  # noqa: N802
+    def RegisterModel(self, request: pb.RegisterModelRequest, context: grpc.ServicerContext
                       ) -> pb.RegisterModelResponse:
         v = check_request(request, service=SERVICE)
         requests.check_model(request.model, v)
@@ -109,14 +109,14 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
         except RegistryError as exc:
             raise _raise(exc) from None
 
-    def GetModel(self, request: pb.GetModelRequest, context: grpc.ServicerContext) -> pb.GetModelResponse:  # noqa: N802
+    def GetModel(self, request: pb.GetModelRequest, context: grpc.ServicerContext) -> pb.GetModelResponse:
         check_request(request, service=SERVICE).raise_if_any()
         try:
             return pb.GetModelResponse(model=self.catalog.registry().get(tenant_of(context), request.name))
         except RegistryError as exc:
             raise _raise(exc) from None
 
-    def ListModels(self, request: pb.ListModelsRequest, context: grpc.ServicerContext) -> pb.ListModelsResponse:  # noqa: N802
+    def ListModels(self, request: pb.ListModelsRequest, context: grpc.ServicerContext) -> pb.ListModelsResponse:
         v = check_request(request, service=SERVICE)
         v.check(request.page_size >= 0, "page_size", "must be >= 0")
         v.raise_if_any()
@@ -129,7 +129,7 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
         return pb.ListModelsResponse(models=page.models, next_page_token=page.next_page_token,
                                      total_size=page.total_size)
 
-    def UpdateModel(self, request: pb.UpdateModelRequest, context: grpc.ServicerContext) -> pb.UpdateModelResponse:  # noqa: N802
+    def UpdateModel(self, request: pb.UpdateModelRequest, context: grpc.ServicerContext) -> pb.UpdateModelResponse:
         # Not check_request: a partial update leaves the model's REQUIRED-at-creation fields (weights) unset.
         v = Violations(SERVICE)
         v.check(request.HasField("model") and bool(request.model.name), "model.name", "is required")
@@ -151,7 +151,7 @@ class DetectorServicer(detector_pb2_grpc.DetectorServiceServicer):
         except RegistryError as exc:
             raise _raise(exc) from None
 
-    def DeleteModel(self, request: pb.DeleteModelRequest, context: grpc.ServicerContext) -> pb.DeleteModelResponse:  # noqa: N802
+    def DeleteModel(self, request: pb.DeleteModelRequest, context: grpc.ServicerContext) -> pb.DeleteModelResponse:
         check_request(request, service=SERVICE).raise_if_any()
         try:
             self.catalog.registry().delete(tenant_of(context), request.name, etag=request.etag,

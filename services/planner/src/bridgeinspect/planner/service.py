@@ -33,7 +33,7 @@ class PlannerServicer(planner_pb2_grpc.PlannerServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def PlanFlight(self, request: pb.PlanFlightRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def PlanFlight(self, request: pb.PlanFlightRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         if request.HasField("geometry"):
             try:

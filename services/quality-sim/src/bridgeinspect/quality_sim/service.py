@@ -27,31 +27,31 @@ class QualitySimServicer(quality_sim_pb2_grpc.QualitySimServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def EvaluatePlan(self, request: pb.EvaluatePlanRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def EvaluatePlan(self, request: pb.EvaluatePlanRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_evaluate_plan(v, request)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def SimulateCapture(self, request: pb.SimulateCaptureRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def SimulateCapture(self, request: pb.SimulateCaptureRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_simulate_capture(v, request)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def GenerateTwin(self, request: pb.GenerateTwinRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def GenerateTwin(self, request: pb.GenerateTwinRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_generate_twin(v, request)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def GenerateDataset(self, request: pb.GenerateDatasetRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def GenerateDataset(self, request: pb.GenerateDatasetRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_generate_dataset(v, request)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def SamplePointCloud(self, request: pb.SamplePointCloudRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def SamplePointCloud(self, request: pb.SamplePointCloudRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_sample_point_cloud(v, request)
         v.raise_if_any()

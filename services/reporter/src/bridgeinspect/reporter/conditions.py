@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
 from .elements import DEFECT_KINDS, Element, Inventory
@@ -113,8 +114,8 @@ def _interval(f: Finding, e: Element, connection_extent: dict[str, tuple[float, 
     return a, b
 
 
-def _footprint(f: Finding, e: Element):  # -> shapely geometry in the member's face (u, v) metres
-    """Area of an area element that a finding affects, in the element's face coordinates."""
+def _footprint(f: Finding, e: Element) -> BaseGeometry:
+    """Area of an area element that a finding affects, in the element's face (u, v) coordinates (metres)."""
     i, j = (int(k) for k in e.order[:2])
     pts = f.outline if len(f.outline) else f.position[None, :]
     local = e.local(pts)

@@ -6,6 +6,7 @@ Quantities are kept in SI in the states and converted to the report's units (`Re
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
@@ -167,7 +168,7 @@ def to_record(r: Report) -> dict[str, object]:
     return out
 
 
-def read_record(doc: dict, to_enu=None) -> tuple[list[PriorFinding], dict[str, tuple[int, tuple[float, ...], int]], dict]:
+def read_record(doc: dict, to_enu: Callable[[np.ndarray], np.ndarray] | None = None) -> tuple[list[PriorFinding], dict[str, tuple[int, tuple[float, ...], int]], dict]:
     """Findings, per-member (number, SI quantities per state, soundness) and bridge of a report record.
 
     to_enu: maps (N,3) latitude, longitude, height to the current frame's ENU; None keeps the record's ENU."""

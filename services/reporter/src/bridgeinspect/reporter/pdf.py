@@ -75,7 +75,7 @@ def _numbered(footer: str, counts: list[int]) -> type:
             super().__init__(*args, **kwargs)  # type: ignore[arg-type]
             self._saved: list[dict] = []
 
-        def showPage(self) -> None:  # noqa: N802
+        def showPage(self) -> None:
             self._saved.append(dict(self.__dict__))
             self._startPage()
 

@@ -13,7 +13,6 @@ import shutil
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import PurePosixPath
-from typing import Any
 
 import grpc
 import numpy as np
@@ -54,7 +53,7 @@ class ReporterServicer(reporter_pb2_grpc.ReporterServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def BuildReport(self, request: pb.BuildReportRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def BuildReport(self, request: pb.BuildReportRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_build_report(request, v)
         v.raise_if_any()
@@ -70,7 +69,7 @@ def latest_record(store: ArtifactStore, inspection: str) -> str | None:
 
 
 # -- inputs ---------------------------------------------------------------------------------------------------
-def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> Any:
+def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> object:
     try:
         return json.loads(ctx.store.get_bytes(ref.key))
     except ArtifactNotFound:
@@ -259,6 +258,8 @@ def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.Build
     ctx.progress("inputs", 2, "reading result files and cameras")
     files = _result_files(ctx, req)
     cams = _json(ctx, req.cameras.cameras_json, "cameras.cameras_json") if req.cameras.cameras_json.key else None
+    if cams is not None and not isinstance(cams, dict):
+        raise bad_field("cameras.cameras_json", "must hold a JSON object", service=SERVICE)
     findings = [requests.defect_finding(d) for d in req.defects]
     findings += [requests.missing_bolt_finding(b) for b in req.missing_bolts]
     ids = {f.source_id for f in findings}

@@ -13,6 +13,7 @@ from openpyxl import Workbook
 from openpyxl.drawing.image import Image as XlImage
 from openpyxl.styles import Alignment, Font, PatternFill
 from openpyxl.utils import get_column_letter
+from openpyxl.worksheet.worksheet import Worksheet
 from PIL import Image
 
 from .comparison import growth_text
@@ -24,7 +25,8 @@ HEAD_FILL = PatternFill("solid", fgColor="DDE3EA")
 PHOTO_PX = 260
 
 
-def _sheet(wb: Workbook, title: str, head: list[str], rows: Sequence[Sequence[object]], widths: list[int]):  # noqa: ANN202
+def _sheet(wb: Workbook, title: str, head: list[str], rows: Sequence[Sequence[object]], widths: list[int],
+           ) -> Worksheet:
     ws = wb.create_sheet(title)
     ws.append(head)
     for cell in ws[1]:
