@@ -18,6 +18,7 @@ test: setup
 
 lint:
 	$(PY) -m ruff check .
+	$(PY) -m mypy
 	buf lint
 
 ## Regenerate Python code from proto/ (never edit proto/python/src by hand).

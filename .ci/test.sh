@@ -19,8 +19,8 @@ fi
 echo "== ruff"
 "${PY[@]}" -m ruff check --quiet .
 
-echo "== mypy (shared runtime and gateway)"
-"${PY[@]}" -m mypy services/core/src/bridgeinspect/core gateway/src/bridgeinspect/gateway
+echo "== mypy (core, the gateway and the services listed in pyproject's [tool.mypy] files)"
+"${PY[@]}" -m mypy
 
 echo "== pytest"
 set +e

@@ -21,7 +21,7 @@ def cycles_to_ply(holes: Iterable[Hole]) -> bytes:
         colour = (255, 0, 0) if h.kind == "missing_bolt" else (255, 160, 0)
         base = len(verts)
         k = len(h.polygon_enu)
-        verts += [(*map(float, p), *colour) for p in h.polygon_enu]
+        verts += [(float(p[0]), float(p[1]), float(p[2]), *colour) for p in h.polygon_enu]
         edges += [(base + i, base + (i + 1) % k) for i in range(k)]
     head = (
         "ply\nformat ascii 1.0\ncomment bolt-tda representative cycles (ENU metres)\n"

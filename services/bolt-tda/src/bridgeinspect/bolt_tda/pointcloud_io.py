@@ -22,7 +22,8 @@ def _read_ply(data: bytes) -> np.ndarray:
         raise ValueError("not a PLY file")
     header = data[:end].decode("ascii", "replace").splitlines()
     body = data[data.index(b"\n", end) + 1:]
-    fmt, n, props, in_vertex, first = None, 0, [], False, True
+    props: list[tuple[str, str]] = []  # vertex property names and numpy dtypes
+    fmt, n, in_vertex, first = None, 0, False, True
     for line in header:
         t = line.split()
         if not t:

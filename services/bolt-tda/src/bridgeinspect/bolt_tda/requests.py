@@ -11,6 +11,7 @@ import math
 import re
 from dataclasses import dataclass, replace
 from pathlib import PurePosixPath
+from typing import Any
 
 import numpy as np
 from google.protobuf import json_format
@@ -135,7 +136,7 @@ def analysis_options(req: pb.FindMissingBoltsRequest) -> AnalysisOptions:
         entropy_threshold=ident.entropy_threshold * math.log(2) if ident.entropy_threshold > 0 else None,
         min_persistence_m=ident.min_persistence_mm * MM,
     )
-    changes: dict[str, object] = {"min_present_bolts": ident.min_present_bolts or DECLARED_EVIDENCE[0],
+    changes: dict[str, Any] = {"min_present_bolts": ident.min_present_bolts or DECLARED_EVIDENCE[0],
                                   "min_site_occupancy": ident.min_site_occupancy or DECLARED_EVIDENCE[1]}
     if ident.grid_tolerance_mm > 0:
         changes["grid_tol_m"] = ident.grid_tolerance_mm * MM
@@ -166,7 +167,7 @@ def connection_options(base: AnalysisOptions, req: pb.FindMissingBoltsRequest,
     if region is None:  # a plate of the automatic split: nothing declares it a connection
         return replace(base, min_present_bolts=ident.min_present_bolts or AUTO_SPLIT_EVIDENCE[0],
                        min_site_occupancy=ident.min_site_occupancy or AUTO_SPLIT_EVIDENCE[1])
-    changes: dict[str, object] = {}
+    changes: dict[str, Any] = {}
     n = region.plate_normal
     if region.HasField("plate_normal") and math.isfinite(n.x + n.y + n.z) and (n.x, n.y, n.z) != (0.0, 0.0, 0.0):
         changes["plate_normal_hint"] = (n.x, n.y, n.z)

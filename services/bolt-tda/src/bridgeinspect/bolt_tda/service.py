@@ -149,7 +149,7 @@ def find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) -
 
 def _find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) -> pb.FindMissingBoltsResponse:
     t0 = time.perf_counter()
-    meta: pb.FindMissingBoltsMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.FindMissingBoltsMetadata = ctx.metadata
     ctx.progress("loading", 1, f"reading {req.point_cloud.key}")
     points = _load_cloud(ctx, req.point_cloud, "point_cloud")
     connections, bolts = _located_objects(ctx, req)

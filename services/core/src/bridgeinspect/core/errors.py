@@ -160,8 +160,8 @@ def from_status(status: status_pb2.Status) -> ServiceError:
 
 def from_rpc_error(err: grpc.RpcError) -> ServiceError:
     """Decode the rich status a peer service sent (falls back to code and message only)."""
-    status = rpc_status.from_call(err)  # type: ignore[arg-type]
+    status = rpc_status.from_call(err)
     if status is not None:
         return from_status(status)
-    code = err.code()  # type: ignore[attr-defined]
-    return ServiceError(code, code.name, err.details() or code.name, "core")  # type: ignore[attr-defined]
+    code = err.code()
+    return ServiceError(code, code.name, err.details() or code.name, "core")

@@ -81,7 +81,7 @@ class LiveOperation:
 
     @property
     def info(self) -> common_pb2.OperationInfo:
-        return self.metadata.info  # type: ignore[attr-defined, no-any-return]
+        return self.metadata.info
 
 
 class OperationContext:

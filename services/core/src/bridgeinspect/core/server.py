@@ -19,7 +19,7 @@ import uuid
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 import grpc
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
@@ -125,19 +125,19 @@ class _ServerInterceptor(grpc.ServerInterceptor):
         def code_of(context: grpc.ServicerContext, exc: BaseException | None) -> grpc.StatusCode:
             if isinstance(exc, ServiceError):
                 return exc.code
-            code = context.code()  # type: ignore[attr-defined]
+            code = context.code()
             if isinstance(code, grpc.StatusCode):
                 return code
             return grpc.StatusCode.UNKNOWN if exc is not None else grpc.StatusCode.OK
 
-        def abort(context: grpc.ServicerContext, exc: Exception) -> None:
+        def abort(context: grpc.ServicerContext, exc: Exception) -> NoReturn:
             if isinstance(exc, ServiceError):
                 context.abort_with_status(exc.with_service(self.service).to_grpc_status())
             raise exc
 
-        def last_resort(context: grpc.ServicerContext, exc: Exception) -> None:
+        def last_resort(context: grpc.ServicerContext, exc: Exception) -> NoReturn:
             """An unexpected error: logged with its stack trace under an id, answered INTERNAL with that id."""
-            if context.code() is not None:  # type: ignore[attr-defined]
+            if context.code() is not None:
                 raise exc  # the handler aborted the call itself
             error_id = uuid.uuid4().hex
             log.error("unhandled error in %s", method, exc_info=exc, extra={"fields": {"error_id": error_id}})
@@ -145,6 +145,7 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                                f"internal error (error id {error_id}); the request may be retried", self.service,
                                {"error_id": error_id})
             context.abort_with_status(err.to_grpc_status())
+            raise AssertionError("abort_with_status raises")
 
         # `request` is a message, or an iterator of them for a client stream: the wrappers only pass it on.
         def wrap_unary(fn: Callable[..., object]) -> Callable[..., object]:

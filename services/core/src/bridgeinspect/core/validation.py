@@ -80,14 +80,14 @@ def check_request(request: pb_message.Message, *, service: str) -> Violations:
     v.items.extend(_walk(request, "", 0))
     fields = request.DESCRIPTOR.fields_by_name
     if "inspection" in fields and fields["inspection"].type == descriptor.FieldDescriptor.TYPE_STRING:
-        inspection = request.inspection  # type: ignore[attr-defined]
+        inspection = request.inspection
         if inspection:
             try:
                 InspectionName.parse(inspection)
             except ValueError as exc:
                 v.add("inspection", str(exc))
     if "request_id" in fields:
-        request_id = request.request_id  # type: ignore[attr-defined]
+        request_id = request.request_id
         if request_id:
             try:
                 uuid.UUID(request_id)

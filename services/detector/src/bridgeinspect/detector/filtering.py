@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, TypeVar
 
 Record = Mapping[str, Any]
 # A literal in a filter: a quoted string, true/false or a number.
 Scalar = str | bool | int | float
+# Both sides of an ordering: two strings or two numbers.
+_Ordered = TypeVar("_Ordered", str, float)
 Predicate = Callable[[Record], bool]
 _TOKEN = re.compile(r'\s*(?:(\()|(\))|("(?:[^"\\]|\\.)*")|(<=|>=|!=|=|<|>|:)|(-(?=[A-Za-z(]))|([^\s()<>=!:"]+))')
 
@@ -47,20 +49,18 @@ def _value(tok: str) -> Scalar:
 
 def _compare(actual: object, op: str, want: Scalar) -> bool:
     if isinstance(actual, bool) or isinstance(want, bool):
-        actual = str(actual).lower() if isinstance(actual, bool) else str(actual)
-        want = str(want).lower()
-    elif isinstance(actual, (int, float)) and isinstance(want, (int, float)):
-        pass
-    else:
-        actual, want = str(actual), str(want)
+        return _ordered(str(actual).lower() if isinstance(actual, bool) else str(actual), op, str(want).lower())
+    if isinstance(actual, (int, float)) and isinstance(want, (int, float)):
+        return _ordered(actual, op, want)
+    return _ordered(str(actual), op, str(want))
+
+
+def _ordered(actual: _Ordered, op: str, want: _Ordered) -> bool:
     if op == "=":
         return actual == want
     if op == "!=":
         return actual != want
-    try:
-        return {"<": actual < want, "<=": actual <= want, ">": actual > want, ">=": actual >= want}[op]
-    except TypeError:
-        return False
+    return {"<": actual < want, "<=": actual <= want, ">": actual > want, ">=": actual >= want}[op]
 
 
 def parse_filter(text: str, fields: set[str]) -> Predicate:
@@ -86,7 +86,10 @@ def parse_filter(text: str, fields: set[str]) -> Predicate:
         while peek() == "OR":
             take()
             ors.append(conj())
-        return ors[0] if len(ors) == 1 else (lambda r, ps=tuple(ors): any(p(r) for p in ps))
+        if len(ors) == 1:
+            return ors[0]
+        alternatives = tuple(ors)
+        return lambda r: any(p(r) for p in alternatives)
 
     def conj() -> Predicate:
         ands = [term()]
@@ -94,7 +97,10 @@ def parse_filter(text: str, fields: set[str]) -> Predicate:
             if peek() == "AND":
                 take()
             ands.append(term())
-        return ands[0] if len(ands) == 1 else (lambda r, ps=tuple(ands): all(p(r) for p in ps))
+        if len(ands) == 1:
+            return ands[0]
+        clauses = tuple(ands)
+        return lambda r: all(p(r) for p in clauses)
 
     def term() -> Predicate:
         tok = take()

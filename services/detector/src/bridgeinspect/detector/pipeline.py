@@ -110,7 +110,8 @@ def _detect_group(group: list[tuple[str, np.ndarray | str]], runs: list[ModelRun
     return out
 
 
-def _assemble(image_id: str, w: int, h: int, parts: list[list[tuple[np.ndarray, ...]]], runs: list[ModelRun],
+def _assemble(image_id: str, w: int, h: int, parts: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]],
+              runs: list[ModelRun],
               settings: DetectSettings) -> ImageResult:
     all_b, all_s, all_c, all_g = [], [], [], []
     for mi, (run, found) in enumerate(zip(runs, parts, strict=True)):

@@ -16,7 +16,7 @@ import hashlib
 import json
 import re
 import uuid
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -213,7 +213,7 @@ class Registry:
                                  f"{PREFIX}/tenants/{tenant}/requests/{request_id}.json", media_type="application/json")
         return m
 
-    def update(self, tenant: str, model: pb.Model, paths: list[str], *, now: timestamp_pb2.Timestamp) -> pb.Model:
+    def update(self, tenant: str, model: pb.Model, paths: Sequence[str], *, now: timestamp_pb2.Timestamp) -> pb.Model:
         self._writable(tenant, model.name)
         current = self._load(tenant, model_id_of(model.name))
         if current is None:

@@ -185,7 +185,7 @@ def _read_images(ctx: OperationContext, req: pb.DetectRequest, max_pixels: int) 
 
 
 def run_detect(ctx: OperationContext, req: pb.DetectRequest, catalog: Catalog) -> pb.DetectResponse:
-    meta: pb.DetectMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.DetectMetadata = ctx.metadata
     tenant = InspectionName.parse(req.inspection).tenant
     meta.images_total = len(req.images)
     ctx.progress("loading", 1, "loading models")

@@ -114,7 +114,7 @@ def _row_span(region: Region, v: float) -> tuple[float, float] | None:
 def _grid_rows(region: Region, *, row_step: float, along_step: float, inset_u: float = 0.0) -> list[FloatArray]:
     """Serpentine rows parallel to the bridge axis over the region; each row is an (n, 2) array of (u, v)."""
     _, v0, _, v1 = region.polygon.bounds
-    rows = []
+    rows: list[FloatArray] = []
     for v in np.linspace(v0, v1, stations(v1 - v0, row_step)):
         span = _row_span(region, v)
         if span is None or span[1] - span[0] <= 2 * inset_u:

@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from .flightpaths import SURFACE_NAMES  # noqa: E402
 from .plan import Plan  # noqa: E402
@@ -16,7 +17,7 @@ from .plan import Plan  # noqa: E402
 COLOURS = {1: "tab:blue", 2: "tab:red", 3: "tab:green", 4: "tab:orange"}
 
 
-def _png(fig: plt.Figure) -> bytes:
+def _png(fig: Figure) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)

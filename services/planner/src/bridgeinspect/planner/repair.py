@@ -129,13 +129,13 @@ def viewpoints_for(plan: Plan, centroid_b: FloatArray, normal_b: FloatArray, cou
     else:
         base = np.r_[centroid_b[:2] + n[:2] * p.side_offset_m * scale, p.deck_top_m + p.top_offset_m * scale]
     axis = centroid_b - base
-    axis /= max(np.linalg.norm(axis), 1e-12)
+    axis /= max(float(np.linalg.norm(axis)), 1e-12)
     t1 = np.cross(axis, [0.0, 0.0, 1.0])
     t1 = t1 / np.linalg.norm(t1) if np.linalg.norm(t1) > 1e-6 else np.array([1.0, 0.0, 0.0])
     t2 = np.cross(t1, axis)
     step = 0.5 * p.camera.footprint(float(np.linalg.norm(centroid_b - base)))[1] * (1 - p.front_overlap)
     offsets = [(0, 0)] + [(a, b) for k in range(1, 6) for a, b in ((k, 0), (-k, 0), (0, k), (0, -k))]
-    out = []
+    out: list[Waypoint] = []
     for a, b in offsets:
         if len(out) >= count:
             break

@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from datetime import datetime, timedelta
 from pathlib import Path
+from typing import Literal, overload
 
 import numpy as np
 
@@ -66,6 +67,14 @@ def splice_plate_poses(bridge: Bridge, *, count: int = 168, distance: float = 1.
     return poses
 
 
+@overload
+def girder_span_poses(bridge: Bridge, *, span: int = ..., front_overlap: float = ..., offset: float = ...,
+                      sensor_along_mm: float = ..., focal_mm: float = ..., spacing: float | None = ...,
+                      with_groups: Literal[False] = ...) -> list[Pose]: ...
+@overload
+def girder_span_poses(bridge: Bridge, *, span: int = ..., front_overlap: float = ..., offset: float = ...,
+                      sensor_along_mm: float = ..., focal_mm: float = ..., spacing: float | None = ...,
+                      with_groups: Literal[True]) -> tuple[list[Pose], list[int]]: ...
 def girder_span_poses(bridge: Bridge, *, span: int = 0, front_overlap: float = 0.75, offset: float = 3.0,
                       sensor_along_mm: float = 8.8, focal_mm: float = 8.8, spacing: float | None = None,
                       with_groups: bool = False) -> list[Pose] | tuple[list[Pose], list[int]]:  # fmt: skip
@@ -163,6 +172,12 @@ def _sight_lines(bridge: Bridge) -> Callable[[np.ndarray, np.ndarray], np.ndarra
     return first_hit
 
 
+@overload
+def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int, *, weights: dict[str, float] | None = ...,
+                   with_aims: Literal[False] = ...) -> list[Pose]: ...
+@overload
+def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int, *, weights: dict[str, float] | None = ...,
+                   with_aims: Literal[True]) -> tuple[list[Pose], list[tuple[str, int]]]: ...
 def detector_poses(bridge: Bridge, rng: np.random.Generator, count: int, *, weights: dict[str, float] | None = None,
                    with_aims: bool = False) -> list[Pose] | tuple[list[Pose], list[tuple[str, int]]]:  # fmt: skip
     """Random inspection views aimed at bolts and defects, class-balanced (`weights`, default
@@ -329,8 +344,8 @@ def generate(
 ) -> Path:
     """Write the named dataset into `out` (the first `limit` shots when given); renders in `workers` processes."""
     out = Path(out)
-    for sub in ("images", "labels", "labels_yolo", *(["depth"] if depth else [])):
-        (out / sub).mkdir(parents=True, exist_ok=True)
+    for folder in ("images", "labels", "labels_yolo", *(["depth"] if depth else [])):
+        (out / folder).mkdir(parents=True, exist_ok=True)
     shots = plan(name, seed=seed, small=small, width=width, height=height)
     shots = lock_exposure(shots[:limit] if limit else shots)
     for s in sorted({(sh.params, sh.bridge_seed) for sh in shots}, key=lambda x: x[1]):
@@ -350,7 +365,8 @@ def generate(
 
 
 def _write_coco(out: Path, records: list[dict]) -> None:
-    images, anns = [], []
+    images: list[dict] = []
+    anns: list[dict] = []
     for r in records:
         images.append({"id": r["index"], "file_name": r["image"], "width": r["camera"]["width"], "height": r["camera"]["height"]})
         lab = json.loads((out / "labels" / (Path(r["image"]).stem + ".json")).read_text())

@@ -60,9 +60,10 @@ class ElementModel:
         """Area-weighted centroid, mean unit normal and area per element."""
         c, n, a = self.face_geometry()
         e = len(self.element_ids)
-        area = np.bincount(self.face_element, a, e)
-        cent = np.stack([np.bincount(self.face_element, a * c[:, k], e) for k in range(3)], 1) / np.maximum(area, 1e-12)[:, None]
-        nrm = np.stack([np.bincount(self.face_element, a * n[:, k], e) for k in range(3)], 1)
+        # Weighted bincounts are float64 (numpy's stubs say int).
+        area = np.bincount(self.face_element, a, e).astype(float)
+        cent = np.stack([np.bincount(self.face_element, a * c[:, k], e) for k in range(3)], 1).astype(float) / np.maximum(area, 1e-12)[:, None]
+        nrm = np.stack([np.bincount(self.face_element, a * n[:, k], e) for k in range(3)], 1).astype(float)
         nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
         return cent, nrm, area
 

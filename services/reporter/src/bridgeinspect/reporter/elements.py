@@ -130,7 +130,7 @@ class Element:
     @property
     def order(self) -> FloatArray:
         """Axis indices by decreasing half extent."""
-        return np.argsort(-self.half, kind="stable").astype(np.int64)  # type: ignore[return-value]
+        return np.argsort(-self.half, kind="stable").astype(np.int64)
 
     @property
     def axis(self) -> FloatArray:

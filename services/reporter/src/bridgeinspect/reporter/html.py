@@ -46,7 +46,7 @@ def render_html(r: Report) -> bytes:
              ("Jurisdiction", b.get("jurisdiction")), ("Bridge code", b.get("bridge_code")),
              ("FHWA state code", b.get("state_code")), ("Spans", b.get("span_count")), ("Year built", b.get("year_built")),
              ("Inspection", r.inspection), ("Inspection type", i.get("type_name")), ("Inspection date", i.get("time_text")),
-             ("Inspectors", ", ".join(i.get("inspectors") or [])), ("Conditions", i.get("conditions")),  # type: ignore[arg-type]
+             ("Inspectors", ", ".join(i.get("inspectors") or [])), ("Conditions", i.get("conditions")),
              ("Remarks", i.get("remarks")), ("Units", "US customary" if r.us else "metric")]  # fmt: skip
     comparison = None
     if r.comparison is not None:

@@ -72,7 +72,7 @@ def _numbered(footer: str, counts: list[int]) -> type:
         """Writes "page n of N" once all pages are known (reportlab's two-pass page numbering)."""
 
         def __init__(self, *args: object, **kwargs: object) -> None:
-            super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+            super().__init__(*args, **kwargs)
             self._saved: list[dict] = []
 
         def showPage(self) -> None:
@@ -102,7 +102,7 @@ def _cover(r: Report) -> list:
     rows = [["Bridge", f"{b.get('name') or '-'} ({b.get('bridge_id')})"],
             ["Road carried", b.get("road_name") or "-"], ["Jurisdiction", b.get("jurisdiction") or "-"],
             ["Inspection", f"{i.get('type_name')}, {i.get('time_text')}"],
-            ["Inspectors", ", ".join(i.get("inspectors") or []) or "-"],  # type: ignore[arg-type]
+            ["Inspectors", ", ".join(i.get("inspectors") or []) or "-"],
             ["Findings", ", ".join(f"{n} {CLASS_NAMES.get(c, c).lower()}" for c, n in sorted(counts.items())) or "none"],
             ["Worst condition state", f"CS{worst_cs}" if r.findings else "CS1"],
             ["Worst MLIT soundness", SOUNDNESS_NAMES[worst]], ["Report generated", r.generated.strftime("%Y-%m-%d %H:%M UTC")],
@@ -128,7 +128,7 @@ def _identification(r: Report) -> list:
 
     def point(key: str) -> str:
         p = b.get(key)
-        return f"{p[0]:.6f}, {p[1]:.6f}" if p else "-"  # type: ignore[index]
+        return f"{p[0]:.6f}, {p[1]:.6f}" if p else "-"
 
     rows = [["Start point (lat, lon)", point("start_point"), "End point (lat, lon)", point("end_point")],
             ["Bridge ID", b.get("bridge_id") or "-", "Bridge code", b.get("bridge_code") or "-"],
@@ -136,7 +136,7 @@ def _identification(r: Report) -> list:
             ["Jurisdiction", b.get("jurisdiction") or "-", "FHWA state code", b.get("state_code") or "-"],
             ["Spans", b.get("span_count") or "-", "Year built", b.get("year_built") or "-"],
             ["Inspection type", i.get("type_name"), "Inspection date", i.get("time_text")],
-            ["Inspectors", ", ".join(i.get("inspectors") or []) or "-", "Conditions", i.get("conditions") or "-"],  # type: ignore[arg-type]
+            ["Inspectors", ", ".join(i.get("inspectors") or []) or "-", "Conditions", i.get("conditions") or "-"],
             ["Remarks", i.get("remarks") or "-", "Units", "US customary" if r.us else "metric"]]
     w = BODY_W / 4
     t = Table([[_p(c) for c in row] for row in rows], colWidths=[w * 0.8, w * 1.2, w * 0.8, w * 1.2])
@@ -152,9 +152,9 @@ def _conditions(r: Report) -> list:
     for row in r.quantity_rows():
         indent = "    " if row["level"] else ""
         number = row["number"] or "-"
-        cs = [_q(q) if q else "-" for q in row["cs"]]  # type: ignore[union-attr]
+        cs = [_q(q) if q else "-" for q in row["cs"]]
         rows.append([f"{indent}{number}", _p(("  " if row["level"] else "") + str(row["name"])), row["span"] or "-",
-                     row["unit"], _q(row["total"]), *cs, row["soundness"]])  # type: ignore[arg-type]
+                     row["unit"], _q(row["total"]), *cs, row["soundness"]])
         if row["level"]:
             extra.append(("TEXTCOLOR", (0, len(rows) - 1), (-1, len(rows) - 1), colors.HexColor("#555555")))
             extra.append(("BACKGROUND", (0, len(rows) - 1), (-1, len(rows) - 1), colors.HexColor("#f7f7f7")))

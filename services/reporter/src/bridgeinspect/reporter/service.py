@@ -13,6 +13,7 @@ import shutil
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import PurePosixPath
+from typing import Any
 
 import grpc
 import numpy as np
@@ -94,7 +95,7 @@ def _result_files(ctx: OperationContext, req: pb.BuildReportRequest) -> ResultFi
     out = ResultFiles()
     for i, ref in enumerate(req.result_files):
         name = f"result_files[{i}]"
-        doc = _json(ctx, ref, name)
+        doc: Any = _json(ctx, ref, name)  # any JSON; a document of the wrong shape fails below, naming it
         try:
             if ref.role == "defects_3d":
                 out.defects += [(name, d) for d in requests.defects_from_json(doc)]
@@ -180,7 +181,7 @@ def _line_of_sight(ctx: OperationContext, req: pb.BuildReportRequest) -> LineOfS
 
 def _photos(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, views: list[View],
             refs: dict[str, common_pb2.ArtifactRef], count: int, margin: float) -> dict[str, list[common_pb2.ArtifactRef]]:
-    meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.BuildReportMetadata = ctx.metadata
     ctx.progress("photos", 15, "choosing the best views of every finding")
     sight = _line_of_sight(ctx, req)
     plans = plan_photos(report, [v for v in views if v.image_id in refs], count,
@@ -201,7 +202,7 @@ def _photos(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, v
         ctx.progress("photos", 20 + 30 * done / total, f"{p.finding_id}: photo {p.rank + 1} from {p.choice.image_id}",
                      done=done, total=total)
 
-    return cut_photos(report, plans, fetch=fetch, put=put, margin=margin, progress=progress)  # type: ignore[return-value]
+    return cut_photos(report, plans, fetch=fetch, put=put, margin=margin, progress=progress)
 
 
 def _page_images(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, inventory: Inventory,
@@ -253,7 +254,7 @@ def build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.BuildR
 
 
 def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.BuildReportResponse:
-    meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.BuildReportMetadata = ctx.metadata
     opts = requests.options(req)
     ctx.progress("inputs", 2, "reading result files and cameras")
     files = _result_files(ctx, req)

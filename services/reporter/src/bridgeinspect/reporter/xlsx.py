@@ -49,10 +49,10 @@ def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> b
     ident: list[list[Any]] = [["Bridge ID", b.get("bridge_id")], ["Bridge name", b.get("name")], ["Road name", b.get("road_name")],
              ["Jurisdiction", b.get("jurisdiction")], ["Bridge code", b.get("bridge_code")],
              ["FHWA state code", b.get("state_code")], ["Spans", b.get("span_count")], ["Year built", b.get("year_built")],
-             ["Start point (lat, lon)", ", ".join(f"{x:.6f}" for x in b["start_point"][:2]) if b.get("start_point") else ""],  # type: ignore[index]
-             ["End point (lat, lon)", ", ".join(f"{x:.6f}" for x in b["end_point"][:2]) if b.get("end_point") else ""],  # type: ignore[index]
+             ["Start point (lat, lon)", ", ".join(f"{x:.6f}" for x in b["start_point"][:2]) if b.get("start_point") else ""],
+             ["End point (lat, lon)", ", ".join(f"{x:.6f}" for x in b["end_point"][:2]) if b.get("end_point") else ""],
              ["Inspection", r.inspection], ["Inspection type", i.get("type_name")], ["Inspection date", i.get("time_text")],
-             ["Inspectors", ", ".join(i.get("inspectors") or [])], ["Conditions", i.get("conditions")],  # type: ignore[arg-type]
+             ["Inspectors", ", ".join(i.get("inspectors") or [])], ["Conditions", i.get("conditions")],
              ["Remarks", i.get("remarks")], ["Units", "US customary" if r.us else "metric"],
              ["Generated", r.generated.isoformat()]]  # fmt: skip
     _sheet(wb, "Identification", ["Field", "Value"], [[k, "" if v is None else v] for k, v in ident], [24, 70])
@@ -60,8 +60,8 @@ def render_xlsx(r: Report, photo_links: dict[str, list[str]] | None = None) -> b
     rows = []
     for row in r.quantity_rows():
         rows.append([row["element_id"], row["number"] or "", ("    " if row["level"] else "") + str(row["name"]),
-                     row["span"] or "", row["unit"], round(float(row["total"]), 3),  # type: ignore[arg-type]
-                     *[round(float(q), 3) for q in row["cs"]], row["soundness"]])  # type: ignore[union-attr]
+                     row["span"] or "", row["unit"], round(float(row["total"]), 3),
+                     *[round(float(q), 3) for q in row["cs"]], row["soundness"]])
     _sheet(wb, "Element conditions", ["Element id", "Element #", "Member / defect", "Span", "Unit", "Total",
                                       "CS1", "CS2", "CS3", "CS4", "MLIT"], rows, [11, 10, 40, 6, 6, 10, 10, 10, 10, 10, 6])
     fh = []

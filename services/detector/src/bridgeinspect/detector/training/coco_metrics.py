@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pycocotools.coco import COCO
@@ -19,6 +20,12 @@ class ImageBoxes:
     classes: np.ndarray
     scores: np.ndarray | None = None
     ignore: np.ndarray | None = None  # ground truth matched without counting (too small to score), (K,) bool
+
+    def scored(self) -> np.ndarray:
+        """The scores of detections (ground truth has none)."""
+        if self.scores is None:
+            raise ValueError("detections without scores")
+        return self.scores
 
 
 @dataclass
@@ -50,7 +57,8 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
     """Evaluates detections against ground truth image by image (same order) with COCOeval ("bbox"); other
     IoU thresholds than COCO's 0.5:0.95 make ap50 the AP at the first of them."""
     images = [{"id": i + 1, "width": 1, "height": 1} for i in range(len(gt))]
-    anns, instances = [], np.zeros(nc, np.int64)
+    anns: list[dict[str, Any]] = []
+    instances = np.zeros(nc, np.int64)
     for i, g in enumerate(gt):
         ign = g.ignore if g.ignore is not None else np.zeros(len(g.classes), bool)
         for b, c, z in zip(g.boxes, g.classes, ign, strict=True):
@@ -61,7 +69,7 @@ def coco_evaluate(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, max_d
     cats = [{"id": k + 1, "name": str(k)} for k in range(nc)]
     results = [{"image_id": i + 1, "category_id": int(c) + 1, "score": float(s),
                 "bbox": [float(b[0]), float(b[1]), float(b[2] - b[0]), float(b[3] - b[1])]}
-               for i, d in enumerate(det) for b, c, s in zip(d.boxes, d.classes, d.scores, strict=True)]
+               for i, d in enumerate(det) for b, c, s in zip(d.boxes, d.classes, d.scored(), strict=True)]
     with contextlib.redirect_stdout(io.StringIO()):
         coco_gt = COCO()
         coco_gt.dataset = {"images": images, "annotations": anns, "categories": cats}

@@ -93,6 +93,8 @@ class CropSampler:
         x0 = float(np.clip(cx - src / 2, min(0.0, im.width - src), max(0.0, im.width - src)))
         y0 = float(np.clip(cy - src / 2, min(0.0, im.height - src), max(0.0, im.height - src)))
         bgr = cv2.imdecode(np.frombuffer(im.jpeg, np.uint8), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise ValueError("a training image does not decode as JPEG")
         m = np.array([[scale, 0, -x0 * scale], [0, scale, -y0 * scale]], np.float32)
         crop = cv2.warpAffine(bgr, m, (p.size, p.size), flags=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR,
                               borderMode=cv2.BORDER_CONSTANT, borderValue=(114, 114, 114))

@@ -73,7 +73,7 @@ def hoiem_curves(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int) -> dict[s
             other = (iou >= 0.1) & (d.classes[:, None] != g.classes[None, :])
             same = (iou >= 0.1) & (d.classes[:, None] == g.classes[None, :])
             keep = ~(other.any(1) & ~same.any(1))
-        oth_det.append(ImageBoxes(d.boxes[keep], d.classes[keep], d.scores[keep]))
+        oth_det.append(ImageBoxes(d.boxes[keep], d.classes[keep], d.scored()[keep]))
     oth = _ap_at(gt, oth_det, nc, 0.1)
     bg = np.zeros(nc)
     for k in range(nc):

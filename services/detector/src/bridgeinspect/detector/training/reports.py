@@ -31,8 +31,8 @@ def error_breakdown(gt: list[ImageBoxes], det: list[ImageBoxes], nc: int, *, sco
         missed = {f"{lo}-{hi if hi < 1e9 else 'inf'}px": [0, 0] for lo, hi in SIZE_BINS}  # missed, total
         for g, d in zip(gt, det, strict=True):
             gk = g.boxes[g.classes == k]
-            sel = (d.classes == k) & (d.scores >= score)
-            dk, sk = d.boxes[sel], d.scores[sel]
+            sel = (d.classes == k) & (d.scored() >= score)
+            dk, sk = d.boxes[sel], d.scored()[sel]
             order = np.argsort(-sk)
             dk = dk[order]
             matched = np.zeros(len(gk), bool)

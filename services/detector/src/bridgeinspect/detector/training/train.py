@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     spec = NetworkSpec(nc=len(CLASSES), width=a.width, depth=a.depth)
     model = YoloV8(spec)
     ema = ModelEMA(model)
-    decay, no_decay = [], []
+    decay: list[torch.nn.Parameter] = []
+    no_decay: list[torch.nn.Parameter] = []
     for name, p in model.named_parameters():
         (decay if p.ndim > 1 and "bn" not in name else no_decay).append(p)
     opt = torch.optim.AdamW([{"params": decay, "weight_decay": 5e-4}, {"params": no_decay, "weight_decay": 0.0}],

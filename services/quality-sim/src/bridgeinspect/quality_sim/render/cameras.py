@@ -74,7 +74,7 @@ class Camera:
         """(N,3) camera-frame points -> (N,2) distorted pixel coordinates."""
         p = np.asarray(points_cam, float).reshape(-1, 1, 3)
         uv, _ = cv2.projectPoints(p, np.zeros(3), np.zeros(3), self.K, self.dist)
-        return uv.reshape(-1, 2)
+        return np.asarray(uv, float).reshape(-1, 2)
 
     def pixel_rays(self, uv: FloatArray) -> FloatArray:
         """(N,2) distorted pixel coordinates -> (N,3) unit ray directions in the camera frame."""

@@ -303,7 +303,7 @@ class Renderer:
             )  # fmt: skip
         return self._views[key]
 
-    def cast(self, origins: FloatArray, dirs: FloatArray) -> _Hits:
+    def cast(self, origins: NDArray[np.floating], dirs: NDArray[np.floating]) -> _Hits:
         """Closest hits of rays (N,3 origins, N,3 unit directions)."""
         rays = np.empty((dirs.shape[0], 6), np.float32)
         rays[:, :3] = origins

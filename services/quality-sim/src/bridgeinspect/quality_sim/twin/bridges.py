@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from bridgeinspect.core.geodesy import LocalFrame
 
@@ -147,9 +148,9 @@ class _Builder:
         return eid
 
     # --- concrete boxes whose faces are meshed after spalls are cut ------------------------------
-    def concrete_box(self, eid: int, lo: FloatArray, hi: FloatArray, *, roles: dict[str, str], top: Material = Material.CONCRETE) -> None:
-        x0, y0, z0 = lo
-        x1, y1, z1 = hi
+    def concrete_box(self, eid: int, lo: ArrayLike, hi: ArrayLike, *, roles: dict[str, str], top: Material = Material.CONCRETE) -> None:
+        x0, y0, z0 = np.asarray(lo, float)
+        x1, y1, z1 = np.asarray(hi, float)
         dx, dy, dz = np.subtract(hi, lo)
         faces = {
             "-z": ((x0, y1, z0), X, -Y, dx, dy),
@@ -187,7 +188,7 @@ class _Builder:
                         self.mesh.add(tv, tf, element=s.element_id, material=Material.REBAR, defect=d.id)
             s.meshed = True
 
-    def steel_box(self, eid: int, lo: FloatArray, hi: FloatArray, material: Material = Material.STEEL_PAINT) -> None:
+    def steel_box(self, eid: int, lo: ArrayLike, hi: ArrayLike, material: Material = Material.STEEL_PAINT) -> None:
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         v, f = box((lo + hi) / 2, hi - lo)
         self.mesh.add(v, f, element=eid, material=material)
@@ -206,7 +207,7 @@ class _Builder:
 
 def _girder_y(p: BridgeParams) -> FloatArray:
     spacing = (p.deck_width - 2 * 1.0) / max(p.girder_count - 1, 1)
-    return (np.arange(p.girder_count) - (p.girder_count - 1) / 2) * spacing
+    return np.asarray((np.arange(p.girder_count) - (p.girder_count - 1) / 2) * spacing, float)
 
 
 def build_bridge(params: BridgeParams | None = None, seed: int = 0) -> Bridge:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .meshing import FloatArray, Hole, Material, MeshBuilder, perforated_plate, prism
 
@@ -133,7 +134,7 @@ def emit_bolt(builder: MeshBuilder, bolt: Bolt, size: BoltSize, *, element: int)
 def emit_plate(
     builder: MeshBuilder,
     *,
-    origin: FloatArray,
+    origin: ArrayLike,
     u: FloatArray,
     v: FloatArray,
     width: float,

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import gaussian_filter
 
 from .meshing import FloatArray, Material
@@ -39,7 +39,7 @@ class Surface:
     def normal(self) -> FloatArray:
         return np.cross(self.u, self.v)
 
-    def to_3d(self, uv: FloatArray) -> FloatArray:
+    def to_3d(self, uv: ArrayLike) -> FloatArray:
         """(N,2) surface coordinates -> (N,3) points."""
         uv = np.atleast_2d(uv)
         return self.origin + uv[:, :1] * self.u + uv[:, 1:2] * self.v
@@ -196,8 +196,9 @@ def place_defects(
                 pts = np.vstack([start, start + np.cumsum(steps, axis=0)])
                 pts = np.clip(pts, [0.02, 0.02], [s.width - 0.02, s.height - 0.02])
                 width = float(np.clip(rng.lognormal(np.log(0.0008), 0.9), 0.0001, 0.005))
-                box = (*pts.min(0), *pts.max(0))
-                out.append(Defect(new_id(), "crack", s.element_id, si, pts, width=width, bbox_uv=tuple(map(float, box))))
+                (u0, v0), (u1, v1) = pts.min(0), pts.max(0)
+                out.append(Defect(new_id(), "crack", s.element_id, si, pts, width=width,
+                                  bbox_uv=(float(u0), float(v0), float(u1), float(v1))))
             elif cls == "efflorescence" and concrete:
                 d = try_blob(cls, concrete, (0.15, 0.8), 0.5)
                 if d is not None:

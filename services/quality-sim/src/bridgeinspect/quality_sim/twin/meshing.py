@@ -12,7 +12,7 @@ from enum import IntEnum
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int32]
@@ -132,7 +132,7 @@ def quad(origin: FloatArray, u: FloatArray, v: FloatArray) -> tuple[FloatArray, 
     return verts, np.array([[0, 1, 2], [0, 2, 3]], np.int32)
 
 
-def box(center: FloatArray, size: FloatArray, rotation: FloatArray | None = None) -> tuple[FloatArray, IntArray]:
+def box(center: ArrayLike, size: ArrayLike, rotation: ArrayLike | None = None) -> tuple[FloatArray, IntArray]:
     """An oriented box; `rotation` columns are the box axes in the parent frame."""
     r = np.eye(3) if rotation is None else np.asarray(rotation, float)
     s = np.asarray(size, float) / 2
@@ -153,7 +153,7 @@ def box(center: FloatArray, size: FloatArray, rotation: FloatArray | None = None
 
 
 def prism(
-    base_center: FloatArray, axis: FloatArray, radius: float, height: float, sides: int, phase: float = 0.0
+    base_center: ArrayLike, axis: ArrayLike, radius: float, height: float, sides: int, phase: float = 0.0
 ) -> tuple[FloatArray, IntArray]:
     """A capped prism with `sides` sides (a cylinder for many sides; a hex head for 6) along `axis`."""
     a = np.asarray(axis, float) / np.linalg.norm(axis)
@@ -188,7 +188,7 @@ class Hole:
 
 
 def perforated_plate(
-    origin: FloatArray,
+    origin: ArrayLike,
     u_axis: FloatArray,
     v_axis: FloatArray,
     *,
