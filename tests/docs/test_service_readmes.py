@@ -52,6 +52,14 @@ def section(text: str, heading: str) -> str:
     return text[start:start + nxt.start()] if nxt else text[start:]
 
 
+def first_table(text: str) -> str:
+    """The section's first Markdown table (later ones list options, not RPCs)."""
+    lines = text.splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith("|")), len(lines))
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    return "\n".join(lines[start:end])
+
+
 def methods(full_names: tuple[str, ...] | list[str]) -> set[str]:
     pool = descriptor_pool.Default()
     return {m.name for full in full_names for m in pool.FindServiceByName(full).methods}
@@ -109,7 +117,7 @@ def test_readme_follows_the_template_and_matches_the_contract(name: str) -> None
     assert all(p > 0 for p in positions), [h for h, p in zip(headings, positions, strict=True) if p < 0]
     assert positions == sorted(positions), "sections out of the template's order"
 
-    rows = re.findall(r"^\|\s*`([A-Za-z]+)`\s*\|", section(text, "## RPCs"), re.M)
+    rows = re.findall(r"^\|\s*`([A-Za-z]+)`\s*\|", first_table(section(text, "## RPCs")), re.M)
     assert len(rows) == len(set(rows)), "an RPC listed twice"
     assert set(rows) == contract_rpcs(name), "the RPC table must list exactly the contract's methods"
 
