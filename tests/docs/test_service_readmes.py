@@ -105,7 +105,9 @@ def published_events(name: str) -> set[str]:
 
 
 def listed_keys(text: str) -> set[str]:
-    return set(re.findall(rf"`({re.escape(EVENT_ROOT)}/[^`]+)`", section(text, "## Events")))
+    """Keys named in the Events section (subscription patterns with `**` are not keys anything publishes on)."""
+    keys = re.findall(rf"`({re.escape(EVENT_ROOT)}/[^`]+)`", section(text, "## Events"))
+    return {k for k in keys if "**" not in k}
 
 
 @pytest.mark.parametrize("name", [*NAMES, "core"])
