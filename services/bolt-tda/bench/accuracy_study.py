@@ -18,7 +18,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from synthetic_connections import random_connection  # noqa: E402
 
-from bridgeinspect.bolt_tda.connections import AnalysisOptions, analyse_many  # noqa: E402
+from bridgeinspect.bolt_tda.connections import AnalysisOptions  # noqa: E402
+from bridgeinspect.bolt_tda.parallel import analyse_many  # noqa: E402
 
 MATCH_M = 0.015
 

@@ -24,8 +24,9 @@ from synthetic_connections import (  # noqa: E402
     random_connection,
 )
 
-from bridgeinspect.bolt_tda.connections import analyse_connection, analyse_many  # noqa: E402
+from bridgeinspect.bolt_tda.connections import analyse_connection  # noqa: E402
 from bridgeinspect.bolt_tda.homology import alpha_h1, rips_h1  # noqa: E402
+from bridgeinspect.bolt_tda.parallel import analyse_many  # noqa: E402
 from bridgeinspect.bolt_tda.preprocessing import prepare_connection  # noqa: E402
 
 CAP_M = 0.021

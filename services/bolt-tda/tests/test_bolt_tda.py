@@ -18,7 +18,6 @@ from bridgeinspect.bolt_tda.bolt_grid import classify_holes, fit_grid
 from bridgeinspect.bolt_tda.connections import (
     AnalysisOptions,
     analyse_connection,
-    analyse_many,
     split_into_plates,
 )
 from bridgeinspect.bolt_tda.cycles import shortest_cycle
@@ -30,6 +29,7 @@ from bridgeinspect.bolt_tda.entropy import (
 )
 from bridgeinspect.bolt_tda.exports import cycles_to_geojson, cycles_to_ply, result_to_dict
 from bridgeinspect.bolt_tda.homology import alpha_h1
+from bridgeinspect.bolt_tda.parallel import analyse_many
 from bridgeinspect.bolt_tda.plots import barcode_png, persistence_diagram_png
 from bridgeinspect.bolt_tda.pointcloud_io import read_point_cloud, write_ply
 from bridgeinspect.bolt_tda.preprocessing import PointCloudError, fit_plane_ransac

@@ -31,8 +31,9 @@ from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.core.validation import check_request
 
 from . import requests, responses
-from .connections import AnalysisOptions, ConnectionResult, analyse_many
+from .connections import AnalysisOptions, ConnectionResult
 from .exports import cycles_to_geojson, cycles_to_ply
+from .parallel import analyse_many
 from .plots import barcode_png, persistence_diagram_png
 from .pointcloud_io import read_point_cloud
 from .preprocessing import PointCloudError
