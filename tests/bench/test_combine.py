@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tests.bench import bench_runtime, combine
+from tests.bench import combine, rpc_load
 
 
 def _write(folder: Path, name: str, status: int, out: str = "", err: str = "") -> None:
@@ -43,19 +43,19 @@ def test_a_failed_runtime_keeps_its_shape(tmp_path: Path) -> None:
 
 def test_percentiles_and_summary() -> None:
     values = [i / 1000 for i in range(1, 101)]  # 1..100 ms
-    assert bench_runtime.percentile(values, 50) == 0.05 and bench_runtime.percentile(values, 99) == 0.099
-    assert bench_runtime.percentile([0.002], 95) == 0.002
-    s = bench_runtime.summarise(values, 2.0)
+    assert rpc_load.percentile(values, 50) == 0.05 and rpc_load.percentile(values, 99) == 0.099
+    assert rpc_load.percentile([0.002], 95) == 0.002
+    s = rpc_load.summarise(values, 2.0)
     assert s["calls"] == 100 and s["p50_ms"] == 50.0 and s["p95_ms"] == 95.0 and s["calls_per_s"] == 50.0
 
 
 def test_malformed_request_targets_the_first_rpc() -> None:
-    method, req = bench_runtime.malformed_request("planner")
+    method, req = rpc_load.malformed_request("planner")
     assert method == "/bridgeinspect.planner.v1.PlannerService/PlanFlight"
     assert req.inspection == "not/a/resource" and req.request_id == "not-a-uuid"
 
 
 def test_gateway_malformed_request_stays_in_the_tenant() -> None:
-    method, req = bench_runtime.malformed_request("gateway", tenant="bench")
+    method, req = rpc_load.malformed_request("gateway", tenant="bench")
     assert method == "/bridgeinspect.gateway.v1.BridgeService/CreateBridge"
     assert req.parent == "tenants/bench" and req.request_id == "not-a-uuid"
