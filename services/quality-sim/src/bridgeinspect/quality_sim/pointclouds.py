@@ -21,7 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .render.cameras import Camera, Pose
-from .render.raycaster import _SRGB_LUT, Renderer
+from .render.develop import _SRGB_LUT
+from .render.raycaster import Renderer
 from .render.textures import albedo, surface_uv
 from .twin.bridges import Bridge
 from .twin.meshing import Material
