@@ -4,44 +4,20 @@ and the work of a replica killed mid-operation is finished on the other when the
 from __future__ import annotations
 
 import time
-import uuid
 from collections import Counter
 from pathlib import Path
 
 import grpc
-import numpy as np
 from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 from google.rpc import code_pb2, error_details_pb2
 
-from bridgeinspect.bolt_tda.pointcloud_io import write_ply
-from bridgeinspect.bolt_tda.synthetic import benchmark_connection
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
-from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.channels import channel_options
-from tests.contract import harness
-from tests.contract.bolt_tda_helpers import plate_box
+from tests.contract.bolt_tda_helpers import start_find, upload_copies
 
-SERVICE = "bridgeinspect.bolt_tda.v1.BoltTdaService"
 FAST_TAKEOVER = {"BRIDGEINSPECT_TAKEOVER_INTERVAL_S": "0.5", "BRIDGEINSPECT_OPERATION_WORKERS": "1"}
-
-
-def _cloud(store, tmp_path: Path, copies: int, name: str) -> tuple[common_pb2.ArtifactRef, list]:
-    conn = benchmark_connection()
-    clouds, regions = [], []
-    for i in range(copies):
-        offset = np.array([2.0 * i, 0.0, 0.0])
-        clouds.append(conn.points + offset)
-        regions.append(domain_pb2.ConnectionRegion(connection_id=f"c-{i:02d}", region=plate_box(conn, offset)))
-    path = tmp_path / f"{name}.ply"
-    write_ply(path, np.concatenate(clouds))
-    return store.put_file(path, f"inputs/{name}.ply", media_type="application/vnd.ply", role="point_cloud"), regions
-
-
-def _start(channel: grpc.Channel, ref: common_pb2.ArtifactRef, regions: list) -> lro.Operation:
-    return harness.call(channel, SERVICE, "FindMissingBolts", pb.FindMissingBoltsRequest(
-        inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), point_cloud=ref, connections=regions,
-        options=pb.FindMissingBoltsOptions(workers=1)))
 
 
 def _info(op: lro.Operation) -> common_pb2.OperationInfo:
@@ -69,15 +45,15 @@ def test_two_replicas_share_the_operations_and_the_survivor_finishes_a_killed_on
     grpc.channel_ready_future(channel).result(timeout=30)
     ops = operations_grpc_pb2.OperationsStub(channel)
 
-    small, one = _cloud(store, tmp_path, 1, "one-connection")
-    started = [_start(channel, small, one) for _ in range(20)]
+    small, one = upload_copies(store, tmp_path, 1, "one-connection")
+    started = [start_find(channel, small, one) for _ in range(20)]
     done = [_wait(ops, op.name, 120) for op in started]
     assert all(op.done and not op.HasField("error") for op in done), [op.error for op in done]
     spread = Counter(_info(op).instance_id for op in done)
     assert len(spread) == 2 and min(spread.values()) >= 7, spread  # round robin: 10 / 10
 
-    big, many = _cloud(store, tmp_path, 12, "twelve-connections")  # enough work that the kill lands mid-run
-    op = _start(channel, big, many)
+    big, many = upload_copies(store, tmp_path, 12, "twelve-connections")  # enough work that the kill lands mid-run
+    op = start_find(channel, big, many)
     deadline = time.monotonic() + 60
     running = op
     while time.monotonic() < deadline:
@@ -99,7 +75,7 @@ def test_two_replicas_share_the_operations_and_the_survivor_finishes_a_killed_on
     assert reason.reason == "OPERATION_INTERRUPTED" and reason.metadata["retryable"] == "true"
     assert reason.metadata["previous_instance"] == owner
     # ... and the client's retry on the same balanced target lands on the survivor, which finishes it.
-    retried = _wait(ops, _start(channel, big, many).name, 300)
+    retried = _wait(ops, start_find(channel, big, many).name, 300)
     assert retried.done and not retried.HasField("error"), retried.error
     assert _info(retried).instance_id == survivor
     result = pb.FindMissingBoltsResponse()

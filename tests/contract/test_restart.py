@@ -3,46 +3,28 @@
 from __future__ import annotations
 
 import time
-import uuid
 from pathlib import Path
 
-import numpy as np
 from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 from google.rpc import code_pb2, error_details_pb2
 
-from bridgeinspect.bolt_tda.pointcloud_io import write_ply
-from bridgeinspect.bolt_tda.synthetic import benchmark_connection
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
-from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.gateway.v1 import gateway_pb2  # noqa: F401  (registers types for unpacking)
 from tests.contract import harness
-from tests.contract.bolt_tda_helpers import plate_box
-
-SERVICE = "bridgeinspect.bolt_tda.v1.BoltTdaService"
+from tests.contract.bolt_tda_helpers import start_find, upload_copies
 
 
 def test_killed_service_reports_interrupted_operation_after_restart(start_service, channel_to, store,
                                                                     tmp_path: Path) -> None:
-    conn = benchmark_connection()
-    copies = 40  # enough work that the kill lands mid-operation
-    clouds, regions = [], []
-    for i in range(copies):
-        offset = np.array([2.0 * i, 0.0, 0.0])
-        clouds.append(conn.points + offset)
-        box = plate_box(conn, offset)
-        regions.append(domain_pb2.ConnectionRegion(connection_id=f"c-{i:02d}", region=box))
-    path = tmp_path / "bridge.ply"
-    write_ply(path, np.concatenate(clouds))
-    ref = store.put_file(path, "inputs/bridge.ply", media_type="application/vnd.ply", role="point_cloud")
+    ref, regions = upload_copies(store, tmp_path, 40, "bridge")  # enough work that the kill lands mid-operation
 
     # A short takeover interval: the killed instance's heartbeat stays fresh for three intervals, and only
     # then (its Zenoh token already gone) does the new instance fail its operation (core.takeover).
     first = start_service("bolt-tda", "bolt_tda", BRIDGEINSPECT_OPERATION_WORKERS="1",
                           BRIDGEINSPECT_TAKEOVER_INTERVAL_S="0.5")
-    op = harness.call(channel_to(first), SERVICE, "FindMissingBolts", pb.FindMissingBoltsRequest(
-        inspection=harness.GOOD_INSPECTION, request_id=str(uuid.uuid4()), point_cloud=ref, connections=regions,
-        options=pb.FindMissingBoltsOptions(workers=1)))
+    op = start_find(channel_to(first), ref, regions)
     ops = operations_grpc_pb2.OperationsStub(channel_to(first))
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
