@@ -24,14 +24,15 @@ from synthetic_connections import (  # noqa: E402
     random_connection,
 )
 
-from bridgeinspect.bolt_tda.connections import analyse_connection, analyse_many  # noqa: E402
+from bridgeinspect.bolt_tda.connections import analyse_connection  # noqa: E402
 from bridgeinspect.bolt_tda.homology import alpha_h1, rips_h1  # noqa: E402
+from bridgeinspect.bolt_tda.parallel import analyse_many  # noqa: E402
 from bridgeinspect.bolt_tda.preprocessing import prepare_connection  # noqa: E402
 
 CAP_M = 0.021
 
 
-def _measure(kind: str, n_points: int, q) -> None:
+def _measure(kind: str, n_points: int, q: mp.Queue) -> None:
     c = benchmark_connection(n_points=n_points)
     p = prepare_connection(c.points)
     pts = {"alpha3d": p.points[p.front_mask], "alpha2d": p.uv[p.front_mask], "rips": p.uv[p.front_mask]}[kind]

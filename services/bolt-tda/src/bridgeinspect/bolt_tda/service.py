@@ -31,8 +31,9 @@ from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.core.validation import check_request
 
 from . import requests, responses
-from .connections import AnalysisOptions, ConnectionResult, analyse_many
+from .connections import AnalysisOptions, ConnectionResult
 from .exports import cycles_to_geojson, cycles_to_ply
+from .parallel import analyse_many
 from .plots import barcode_png, persistence_diagram_png
 from .pointcloud_io import read_point_cloud
 from .preprocessing import PointCloudError
@@ -51,7 +52,7 @@ class BoltTdaServicer(bolt_tda_pb2_grpc.BoltTdaServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def FindMissingBolts(self, request: pb.FindMissingBoltsRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def FindMissingBolts(self, request: pb.FindMissingBoltsRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_find_missing_bolts(request, v)
         v.raise_if_any()
@@ -149,7 +150,7 @@ def find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) -
 
 def _find_missing_bolts(ctx: OperationContext, req: pb.FindMissingBoltsRequest) -> pb.FindMissingBoltsResponse:
     t0 = time.perf_counter()
-    meta: pb.FindMissingBoltsMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.FindMissingBoltsMetadata = ctx.metadata
     ctx.progress("loading", 1, f"reading {req.point_cloud.key}")
     points = _load_cloud(ctx, req.point_cloud, "point_cloud")
     connections, bolts = _located_objects(ctx, req)

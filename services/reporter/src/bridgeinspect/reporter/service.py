@@ -54,7 +54,7 @@ class ReporterServicer(reporter_pb2_grpc.ReporterServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def BuildReport(self, request: pb.BuildReportRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def BuildReport(self, request: pb.BuildReportRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_build_report(request, v)
         v.raise_if_any()
@@ -70,7 +70,7 @@ def latest_record(store: ArtifactStore, inspection: str) -> str | None:
 
 
 # -- inputs ---------------------------------------------------------------------------------------------------
-def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> Any:
+def _json(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> object:
     try:
         return json.loads(ctx.store.get_bytes(ref.key))
     except ArtifactNotFound:
@@ -95,7 +95,7 @@ def _result_files(ctx: OperationContext, req: pb.BuildReportRequest) -> ResultFi
     out = ResultFiles()
     for i, ref in enumerate(req.result_files):
         name = f"result_files[{i}]"
-        doc = _json(ctx, ref, name)
+        doc: Any = _json(ctx, ref, name)  # any JSON; a document of the wrong shape fails below, naming it
         try:
             if ref.role == "defects_3d":
                 out.defects += [(name, d) for d in requests.defects_from_json(doc)]
@@ -181,7 +181,7 @@ def _line_of_sight(ctx: OperationContext, req: pb.BuildReportRequest) -> LineOfS
 
 def _photos(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, views: list[View],
             refs: dict[str, common_pb2.ArtifactRef], count: int, margin: float) -> dict[str, list[common_pb2.ArtifactRef]]:
-    meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.BuildReportMetadata = ctx.metadata
     ctx.progress("photos", 15, "choosing the best views of every finding")
     sight = _line_of_sight(ctx, req)
     plans = plan_photos(report, [v for v in views if v.image_id in refs], count,
@@ -202,7 +202,7 @@ def _photos(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, v
         ctx.progress("photos", 20 + 30 * done / total, f"{p.finding_id}: photo {p.rank + 1} from {p.choice.image_id}",
                      done=done, total=total)
 
-    return cut_photos(report, plans, fetch=fetch, put=put, margin=margin, progress=progress)  # type: ignore[return-value]
+    return cut_photos(report, plans, fetch=fetch, put=put, margin=margin, progress=progress)
 
 
 def _page_images(ctx: OperationContext, req: pb.BuildReportRequest, report: Report, inventory: Inventory,
@@ -254,11 +254,13 @@ def build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.BuildR
 
 
 def _build_report(ctx: OperationContext, req: pb.BuildReportRequest) -> pb.BuildReportResponse:
-    meta: pb.BuildReportMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.BuildReportMetadata = ctx.metadata
     opts = requests.options(req)
     ctx.progress("inputs", 2, "reading result files and cameras")
     files = _result_files(ctx, req)
     cams = _json(ctx, req.cameras.cameras_json, "cameras.cameras_json") if req.cameras.cameras_json.key else None
+    if cams is not None and not isinstance(cams, dict):
+        raise bad_field("cameras.cameras_json", "must hold a JSON object", service=SERVICE)
     findings = [requests.defect_finding(d) for d in req.defects]
     findings += [requests.missing_bolt_finding(b) for b in req.missing_bolts]
     ids = {f.source_id for f in findings}

@@ -20,10 +20,6 @@ arrays (a BLAS call on an (N, 3) array is slow and spins threads): rotations are
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
-
-import cv2
 import numpy as np
 import open3d as o3d
 import open3d.core as o3c
@@ -32,163 +28,19 @@ from numpy.typing import NDArray
 from ..twin.bridges import Bridge
 from ..twin.defects import Defect
 from ..twin.meshing import FloatArray, Material
+from .ambient import AmbientMixin
 from .cameras import Camera, Pose
+from .develop import develop as _develop
+from .overlays import DefectOverlayMixin
+from .rays import F32, I64, _dot3, _Geo, _Grid, _Hits, _rays6, _rotate, _View
+from .settings import GRID, SKY_HORIZON, SKY_RADIANCE, SKY_TOP, Frame, Lighting, RenderSettings
 from .textures import MEAN_ALBEDO, albedo3, put, take, texture_bank
 
-F32 = NDArray[np.float32]
-I64 = NDArray[np.intp]
-SKY_TOP = np.array([0.55, 0.70, 1.00], np.float32)  # colours of the visible sky (zenith, horizon) ...
-SKY_HORIZON = np.array([0.85, 0.90, 1.00], np.float32)
-# ... times this radiance: a clear sky near the horizon about 0.7 times as bright as sunlit grey
-# concrete, its mean about that of the sky light in `Lighting.sky` (a sky at 1.0 would be twice as
-# bright as sunlit concrete and burn out wherever the exposure is set for the shade under a deck)
-SKY_RADIANCE = 0.37
-AMBIENT_RAYS = 4  # per quarter-resolution sample; a 3x3 filter makes it 36 directions in effect
-GRID = 4  # ambient / tone grid step in pixels
+__all__ = ["Frame", "Lighting", "RenderSettings", "Renderer"]  # the settings and frame types live in settings.py
 _MISS = 4294967295
-_SRGB_LUT = np.clip(
-    np.round(255 * np.where((x := np.linspace(0, 1, 16384)) <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)), 0, 255
-).astype(np.uint8)
-_NOISE_STD = float(np.sqrt(2 * (256**2 - 1) / 12))  # std of the sum of two uniform random bytes
-# Frames: linear [0, _DEV_MAX) to sRGB through a camera-like highlight shoulder above _KNEE (C1,
-# approaching 1 at about 2.2): highlights roll off instead of clipping hard, as in a camera JPEG.
-_KNEE = 0.75
-_DEV_MAX = 4.0
-_DEV_LUT = np.take(
-    _SRGB_LUT,
-    np.round(16383 * np.where((y := np.linspace(0, _DEV_MAX, 65536)) < _KNEE, y, _KNEE + (1 - _KNEE) * (1 - np.exp(-(y - _KNEE) / (1 - _KNEE))))).astype(np.intp),
-)
 
 
-@dataclass(frozen=True)
-class Lighting:
-    """Sun direction (azimuth clockwise from north, elevation, degrees) and relative intensities."""
-
-    sun_azimuth_deg: float = 140.0
-    sun_elevation_deg: float = 48.0
-    sun: tuple[float, float, float] = (1.0, 0.96, 0.88)
-    sky: tuple[float, float, float] = (0.30, 0.36, 0.46)  # irradiance on an open, upward face
-    bounce: tuple[float, float, float] = (0.16, 0.15, 0.11)  # analytic ambient only (with ray-traced ambient the bounce is traced)
-
-    @property
-    def sun_direction(self) -> FloatArray:
-        """Unit ENU vector towards the sun."""
-        az, el = np.radians(self.sun_azimuth_deg), np.radians(self.sun_elevation_deg)
-        return np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
-
-
-@dataclass(frozen=True)
-class RenderSettings:
-    """What the renderer does per frame."""
-
-    shadows: bool = True
-    sky_visibility: bool = True  # ray-traced ambient (sky, ground bounce); False: analytic ambient
-    antialias: bool = True
-    exposure_ev: float | None = None  # None: auto exposure (median luminance to mid grey); set one per capture
-    noise: float = 0.01  # read noise std, fraction of full scale; shot noise scales with it
-    motion_blur_m: tuple[float, float, float] | None = None  # camera displacement during exposure (ENU m)
-    motion_samples: int = 4
-    depth: bool = True
-    seed: int = 0  # noise seed
-
-
-@dataclass
-class Frame:
-    """One rendered image with per-pixel ground truth (pixel centres at integer OpenCV coordinates)."""
-
-    image: NDArray[np.uint8]  # (H, W, 3) sRGB
-    depth: NDArray[np.float32]  # (H, W) z-depth along the optical axis, metres; inf where nothing was hit
-    element_id: NDArray[np.int32]  # (H, W), -1 for sky
-    bolt_id: NDArray[np.int32]  # (H, W), -1 where no bolt
-    defect_id: NDArray[np.int32]  # (H, W), -1 where no defect; a defect under another shows the top one
-    exposure_ev: float = 0.0
-    rays_cast: int = 0
-
-
-@dataclass
-class _Hits:
-    t: NDArray[np.float32]
-    prim: NDArray[np.int64]
-    normal: NDArray[np.float32]
-    rgb: NDArray[np.float32] = field(default_factory=lambda: np.zeros((0, 3), np.float32))
-    defect: NDArray[np.int32] = field(default_factory=lambda: np.zeros(0, np.int32))
-
-
-@dataclass
-class _Geo:
-    """Surface attributes of the rays that hit something (all arrays over hits; vectors (3, M))."""
-
-    idx: I64  # index of the ray in its batch
-    px: F32  # pixel coordinates (for the ambient grid)
-    py: F32
-    t: F32
-    p: F32  # (3, M) ENU hit point
-    n: F32  # (3, M) ENU unit normal facing the camera
-    u: F32  # texture coordinates (metres)
-    v: F32
-    ax: NDArray[np.int8]
-    key: NDArray[np.int64]  # element, bolt and facing-axis code (edge-aware filters, anti-aliasing)
-    fp: F32  # footprint, metres per pixel
-    prim: I64
-
-    def take(self, sel: I64) -> _Geo:
-        return _Geo(**{k: take(getattr(self, k), sel) for k in self.__dataclass_fields__})
-
-
-@dataclass
-class _Grid:
-    """Quarter-resolution ambient light and tone texture with their keys."""
-
-    vals: F32  # (5, gh, gw): ambient RGB, tone (2 channels)
-    key: NDArray[np.int64]  # (gh, gw), -1 where the sample saw the sky
-    uni: NDArray[np.int64]  # (gh - 1, gw - 1): the key shared by a cell's four samples, -3 where they differ
-
-
-@dataclass
-class _View:
-    """Per-camera constants (cached)."""
-
-    dirs: F32  # (N, 3) unit ray directions in the camera frame
-    du: F32  # (N, 3) direction change per pixel along x
-    dv: F32  # (N, 3) ... along y
-    soa: F32  # (3, N) the directions channel-first
-    px: F32  # (N,) pixel x
-    py: F32  # (N,) pixel y
-    every: I64  # (N,) 0 .. N-1
-    gidx: I64  # (gh * gw,) pixel index of each grid sample
-    cell: I64  # (N,) grid cell (of (gh - 1) x (gw - 1)) of each pixel
-    warp: F32  # (5, H, W) scratch for the upsampled grid
-    margin: float  # largest shift (pixels) between a pinhole projection and the distorted one in the image
-
-
-def _rays6(o: F32, d: F32, n: int) -> F32:
-    """(n, 6) float32 rays for open3d from origins and directions, each (3,) or (3, n) channel-first."""
-    chans = []
-    for a in (o, d):
-        for k in range(3):
-            chans.append(np.full(n, a[k], np.float32) if a.ndim == 1 else np.ascontiguousarray(a[k], np.float32))
-    return np.asarray(cv2.merge(chans), np.float32).reshape(n, 6)
-
-
-def _dot3(a: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
-    """Dot products of channel-first vectors (3, N) with a 3-vector."""
-    out = a[0] * v[0]
-    out += a[1] * v[1]
-    out += a[2] * v[2]
-    return out
-
-
-def _rotate(a: F32, m: F32) -> F32:
-    """(3, N) channel-first vectors times a 3x3 matrix: out[i] = sum_j m[i, j] a[j]."""
-    out = np.empty_like(a)
-    for i in range(3):
-        np.multiply(a[0], m[i, 0], out=out[i])
-        out[i] += a[1] * m[i, 1]
-        out[i] += a[2] * m[i, 2]
-    return out
-
-
-class Renderer:
+class Renderer(AmbientMixin, DefectOverlayMixin):
     """Renders a Bridge; build one per process (the scene is not picklable)."""
 
     def __init__(self, bridge: Bridge, *, lighting: Lighting | None = None, texture_seed: int = 0) -> None:
@@ -303,7 +155,7 @@ class Renderer:
             )  # fmt: skip
         return self._views[key]
 
-    def cast(self, origins: FloatArray, dirs: FloatArray) -> _Hits:
+    def cast(self, origins: NDArray[np.floating], dirs: NDArray[np.floating]) -> _Hits:
         """Closest hits of rays (N,3 origins, N,3 unit directions)."""
         rays = np.empty((dirs.shape[0], 6), np.float32)
         rays[:, :3] = origins
@@ -378,155 +230,6 @@ class Renderer:
         return _Geo(idx, gx, gy, tt, p, np.ascontiguousarray(n), u, v, take(self._ax_x, pr), key, fp, pr)
 
     # --- ambient ----------------------------------------------------------------------------------
-    def _ambient(self, p: F32, n: F32, prim: I64, rot: F32) -> F32:
-        """Ambient irradiance (3, M) at points (3, M) with normals (3, M): mean radiance over cosine-weighted rays."""
-        k = AMBIENT_RAYS
-        m = p.shape[1]
-        if m == 0:
-            return np.zeros((3, 0), np.float32)
-        t1 = take(self._t1_x, prim)
-        t2 = take(self._t2_x, prim)
-        j = np.arange(k, dtype=np.float32)[:, None]
-        r = np.sqrt((j + 0.5) / k)
-        phi = (j + rot[None, :]) * np.float32(2 * np.pi / k) + np.float32(2.39996) * j  # (k, m)
-        a = r * np.cos(phi)
-        b = r * np.sin(phi)
-        cz = np.sqrt(1 - r * r)
-        d3 = np.empty((3, k, m), np.float32)
-        for c in range(3):
-            np.multiply(a, t1[c], out=d3[c])
-            d3[c] += b * t2[c]
-            d3[c] += cz * n[c]
-        dirs = d3.reshape(3, k * m)
-        o = n * np.float32(2e-3)
-        o += p
-        o = np.broadcast_to(o[:, None, :], (3, k, m)).reshape(3, k * m)
-        th, ph = self._cast(o, dirs, k * m)
-        # what the rays hit, through the dummy entry for misses (zero normal)
-        nh = take(self._fn_x, ph)
-        flip = _dot3(nh, dirs) > 0
-        sgn = flip.astype(np.float32)
-        sgn *= np.float32(-2)
-        sgn += np.float32(1)
-        nh *= sgn
-        ndl = _dot3(nh, self._sun)
-        lit = np.flatnonzero(ndl > 0)
-        if lit.size:
-            q = take(dirs, lit)
-            q *= take(th, lit)
-            q += take(o, lit)
-            q += take(nh, lit) * np.float32(2e-3)
-            ndl[lit[self._blocked(q, self._sun, lit.size)]] = 0
-        np.maximum(ndl, 0, out=ndl)
-        sky_w = nh[2] * np.float32(0.35)
-        sky_w += np.float32(0.35)
-        alb = take(self._mean_albedo, take(self._mat_x, ph))
-        rad = self._sun_rgb[:, None] * ndl
-        rad += self._sky_rgb[:, None] * sky_w
-        rad *= alb
-        miss = np.flatnonzero(ph < 0)
-        if miss.size:
-            dz = take(dirs[2], miss)
-            far_ground = MEAN_ALBEDO[Material.GROUND] * (self._sun_rgb * max(float(self._sun[2]), 0.0) + self._sky_rgb)
-            up = dz >= 0
-            sky = self._sky_rgb[:, None] * (np.float32(0.55) + np.float32(0.675) * np.maximum(dz, 0))
-            put(rad, miss, np.where(up, sky, far_ground[:, None].astype(np.float32)))
-        return rad.reshape(3, k, m).mean(1)
-
-    def _analytic_ambient(self, n: F32) -> F32:
-        li = self.lighting
-        up = np.float32(0.5) + np.float32(0.5) * n[2]
-        return np.asarray(li.sky, np.float32)[:, None] * up + np.asarray(li.bounce, np.float32)[:, None] * (1 - up)
-
-    def _grid(self, view: _View, geo: _Geo, n_rays: int, st: RenderSettings, camera: Camera) -> _Grid:
-        w, h = camera.width, camera.height
-        gw, gh = len(range(GRID // 2, w, GRID)), len(range(GRID // 2, h, GRID))
-        gidx = view.gidx
-        if geo.idx.size == n_rays:
-            gp = gidx
-        else:
-            pos = np.full(n_rays, -1, np.intp)
-            pos[geo.idx] = np.arange(geo.idx.size)
-            gp = pos[gidx]
-        ok = np.flatnonzero(gp >= 0)
-        g = geo.take(gp[ok])
-        vals = np.zeros((5, gidx.size), np.float32)
-        key = np.full(gidx.size, -1, np.int64)
-        key[ok] = g.key
-        put(vals[3:], ok, self.bank.tone.sample2(g.u, g.v, g.fp * GRID))
-        if st.sky_visibility:
-            ii, jj = np.divmod(ok, gw)
-            rot = ((ii % 3) * 3 + (jj % 3)).astype(np.float32) / 9.0  # 3x3 interleaved rotations
-            put(vals[:3], ok, self._ambient(g.p, g.n, g.prim, rot))
-            amb, key2 = vals[:3].reshape(3, gh, gw), key.reshape(gh, gw)
-            # 3x3 edge-aware box filter (same key only)
-            acc = np.zeros_like(amb)
-            cnt = np.zeros((gh, gw), np.float32)
-            kp = np.pad(key2, 1, constant_values=-2)
-            ap = np.pad(amb, ((0, 0), (1, 1), (1, 1)))
-            for dy in range(3):
-                for dx in range(3):
-                    same = kp[dy : dy + gh, dx : dx + gw] == key2
-                    acc += ap[:, dy : dy + gh, dx : dx + gw] * same
-                    cnt += same
-            acc /= np.maximum(cnt, 1)
-            vals[:3] = acc.reshape(3, -1)
-        else:
-            put(vals[:3], ok, self._analytic_ambient(g.n))
-        k = key.reshape(gh, gw)
-        uni = np.where((k[:-1, :-1] == k[1:, :-1]) & (k[:-1, :-1] == k[:-1, 1:]) & (k[:-1, :-1] == k[1:, 1:]), k[:-1, :-1], -3)
-        return _Grid(vals.reshape(5, gh, gw), k, uni)
-
-    def _lookup_fast(self, grid: _Grid, geo: _Geo, view: _View, camera: Camera) -> tuple[F32, F32, NDArray[np.bool_]]:
-        """Upsampling for primary hits (integer pixel centres): plain bilinear resampling of the whole grid
-        (OpenCV) where the four grid samples around a pixel share its key, the edge-aware lookup elsewhere."""
-        w, h = camera.width, camera.height
-        m = np.array([[1 / GRID, 0, -(GRID // 2) / GRID], [0, 1 / GRID, -(GRID // 2) / GRID]], np.float64)
-        flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-        for c in range(5):
-            cv2.warpAffine(grid.vals[c], m, (w, h), dst=view.warp[c], flags=flags, borderMode=cv2.BORDER_REPLICATE)
-        vals = view.warp.reshape(5, -1)
-        full = geo.idx.size == w * h
-        if full:
-            cells = view.cell
-        else:
-            vals = take(vals, geo.idx)
-            cells = take(view.cell, geo.idx)
-        ok = take(grid.uni.ravel(), cells) == geo.key
-        a, t = vals[:3], vals[3:]
-        bad = np.flatnonzero(~ok)
-        found = np.ones(geo.idx.size, bool)
-        if bad.size:
-            ab, tb, fb = self._lookup(grid, take(geo.px, bad), take(geo.py, bad), take(geo.key, bad))
-            put(a, bad, ab)
-            put(t, bad, tb)
-            found[bad] = fb
-        return a, t, found
-
-    def _lookup(self, grid: _Grid, px: F32, py: F32, key: NDArray[np.int64]) -> tuple[F32, F32, NDArray[np.bool_]]:
-        """Edge-aware bilinear upsampling of the grid to points: ambient (3,N), tone (2,N), found (N,)."""
-        gh, gw = grid.key.shape
-        fx = (px - GRID // 2) / np.float32(GRID)
-        fy = (py - GRID // 2) / np.float32(GRID)
-        x0 = np.clip(np.floor(fx), 0, gw - 2).astype(np.intp)
-        y0 = np.clip(np.floor(fy), 0, gh - 2).astype(np.intp)
-        ax_ = np.clip(fx - x0, 0, 1)
-        ay_ = np.clip(fy - y0, 0, 1)
-        keys = grid.key.ravel()
-        vals = grid.vals.reshape(5, -1)
-        base = y0 * gw + x0
-        acc = np.zeros((5, px.size), np.float32)
-        wsum = np.zeros(px.size, np.float32)
-        for off, wgt in ((0, (1 - ax_) * (1 - ay_)), (1, ax_ * (1 - ay_)), (gw, (1 - ax_) * ay_), (gw + 1, ax_ * ay_)):
-            j = base + off
-            wk = (wgt + np.float32(1e-4)) * (take(keys, j) == key)
-            acc += take(vals, j) * wk
-            wsum += wk
-        found = wsum > 0
-        acc *= 1 / np.maximum(wsum, np.float32(1e-12))
-        return acc[:3], acc[3:], found
-
-    # --- shading ----------------------------------------------------------------------------------
     def _shade(self, geo: _Geo, grid: _Grid, st: RenderSettings, view: _View | None = None, camera: Camera | None = None) -> tuple[F32, NDArray[np.int32]]:
         """Linear RGB (3, M) and texture-defect ids of hits."""
         sun_term = _dot3(geo.n, self._sun)
@@ -566,96 +269,6 @@ class Renderer:
         light += amb
         alb *= light
         return alb, dtex
-
-    def _overlay_defects(self, alb: F32, dtex: NDArray[np.int32], geo: _Geo) -> None:
-        """Cracks, efflorescence and corrosion stains drawn into the albedo (3, M) of their surface.
-
-        Candidates per defect: the hits inside the defect's screen rectangle (rows are sorted) on its element.
-        """
-        rows = (geo.py + np.float32(0.5)).astype(np.int32)
-        cols = geo.px
-        prim = geo.prim
-        for did, rect in self._rects.items():
-            d = self.bridge.defects[did]
-            if rect is None:
-                cand = np.arange(rows.size)
-            else:
-                x0, y0, x1, y1 = rect
-                lo, hi = np.searchsorted(rows, y0, "left"), np.searchsorted(rows, y1, "right")
-                if hi <= lo:
-                    continue
-                cand = np.arange(lo, hi)
-                cand = cand[(cols[cand] >= x0) & (cols[cand] <= x1)]
-            cand = cand[self._elem[prim[cand]] == d.element_id]
-            if cand.size == 0:
-                continue
-            sf = self.bridge.surfaces[d.surface]
-            pe = take(geo.p, cand)
-            ne = take(geo.n, cand)
-            rel = pe - sf.origin.astype(np.float32)[:, None]
-            on = (np.abs(_dot3(rel, sf.normal)) < 0.08) & (_dot3(ne, sf.normal) > 0.7)
-            if not on.any():
-                continue
-            idx = cand[on]
-            rel = rel[:, on]
-            uv = np.stack([_dot3(rel, sf.u), _dot3(rel, sf.v)], 1).astype(np.float64)
-            u0, v0, u1, v1 = d.bbox_uv
-            pad = 0.02
-            inb = (uv[:, 0] > u0 - pad) & (uv[:, 0] < u1 + pad) & (uv[:, 1] > v0 - pad) & (uv[:, 1] < v1 + pad)
-            if not inb.any():
-                continue
-            idx, uv = idx[inb], uv[inb]
-            fp = geo.fp[idx]
-            if d.cls == "crack":
-                dist = _polyline_distance(uv, d.outline_uv)
-                half = d.width / 2
-                cover = np.clip((half + 0.5 * fp - dist) / fp, 0, 1) * np.minimum(d.width / fp, 1.0)
-                alb[:, idx] *= (1 - 0.85 * cover).astype(np.float32)
-                lab = dist < np.maximum(half, 0.75 * fp)
-                dtex[idx[lab]] = d.id
-            else:
-                inside = d.inside(uv)
-                if not inside.any():
-                    continue
-                ii = idx[inside]
-                uvi = (uv[inside] * 1.3 + d.id).astype(np.float32)
-                g = self.bank.detail.sample2(uvi[:, 0], uvi[:, 1], fp[inside])[1]
-                if d.cls == "efflorescence":
-                    a = np.clip(0.55 + 0.35 * g, 0, 1)
-                    alb[:, ii] = alb[:, ii] * (1 - a) + np.array([0.86, 0.85, 0.80], np.float32)[:, None] * a
-                else:
-                    a = np.clip(0.7 + 0.3 * g, 0, 1)
-                    rust = np.array([0.40, 0.18, 0.06], np.float32)[:, None] * (0.8 + 0.4 * np.clip(0.5 + g, 0, 1))
-                    alb[:, ii] = alb[:, ii] * (1 - a) + rust * a
-                dtex[ii] = d.id
-
-    def _defect_rects(self, camera: Camera, pose: Pose, margin: float) -> dict[int, tuple[float, float, float, float] | None]:
-        """Screen rectangle (with a margin) of each overlay defect in this view. A box that crosses the
-        near plane is clipped to it and projected without distortion, widened by the camera's largest
-        distortion shift (`margin`)."""
-        out: dict[int, tuple[float, float, float, float] | None] = {}
-        near = 0.05
-        for did, corners in self._defect_corners.items():
-            pc = pose.to_camera(corners.astype(np.float64))
-            front = pc[:, 2] >= near
-            if not front.any():
-                continue
-            if front.all():
-                uv = camera.project(pc)
-                pad = 3.0
-            else:  # clip: the corners in front and where the segments to those behind cross the near plane
-                a, b = pc[front], pc[~front]
-                s = (near - a[:, None, 2]) / (b[None, :, 2] - a[:, None, 2])
-                cut = (a[:, None] + s[..., None] * (b[None] - a[:, None])).reshape(-1, 3)
-                q = np.concatenate([a, cut])
-                uv = q[:, :2] / q[:, 2:3] * [camera.fx, camera.fy] + [camera.cx, camera.cy]
-                pad = 3.0 + margin
-            x0, y0 = uv.min(0) - pad
-            x1, y1 = uv.max(0) + pad
-            if x1 < 0 or y1 < 0 or x0 > camera.width or y0 > camera.height:
-                continue
-            out[did] = (float(x0), float(y0), float(x1), float(y1))
-        return out
 
     def _trace(self, origin: F32, dirs: F32, px: F32, py: F32, pixel_angle: float, grid: _Grid | None,
                camera: Camera, st: RenderSettings, view: _View) -> tuple[F32, I64, F32, NDArray[np.int32], _Geo, _Grid]:  # fmt: skip
@@ -796,38 +409,3 @@ class Renderer:
         col *= np.float32(0.5)
         col += np.float32(0.25) * sub.sum(2)
         put(rgb, idx, col)
-
-
-def _develop(rgb: F32, ev: float, st: RenderSettings, h: int, w: int) -> NDArray[np.uint8]:
-    """Exposure, sensor noise (shot and read; deterministic per seed), highlight shoulder and sRGB of a
-    (3, H*W) linear image (overwritten)."""
-    k = 65535 / _DEV_MAX  # LUT entries per unit of exposed linear value
-    img = rgb
-    img *= np.float32(2.0**ev * k)
-    if st.noise > 0:
-        n = img.shape[1]
-        # a cheap, deterministic near-Gaussian: the sum of two uniform random bytes (triangular, std 104.5)
-        rb = np.frombuffer(np.random.default_rng(st.seed).bytes(6 * n), np.int8).reshape(2, 3, n)
-        tri = np.add(rb[0], rb[1], dtype=np.int16)
-        c = k / _NOISE_STD
-        sigma = np.clip(img, 0, np.float32(k))  # variance: shot noise (0.5 noise x value) + read noise (noise^2)
-        sigma *= np.float32(0.5 * st.noise * c * c / k)
-        sigma += np.float32((st.noise * c) ** 2)
-        np.sqrt(sigma, out=sigma)
-        sigma *= tri
-        img += sigma
-    np.clip(img, 0, np.float32(65535), out=img)
-    img += np.float32(0.5)
-    q = take(_DEV_LUT, img.astype(np.intp))
-    return cv2.merge([q[0].reshape(h, w), q[1].reshape(h, w), q[2].reshape(h, w)])
-
-
-def _polyline_distance(pts: FloatArray, line: FloatArray) -> FloatArray:
-    """Distance (N,) from points (N,2) to a polyline (K,2)."""
-    a = line[:-1][None]
-    b = line[1:][None]
-    p = pts[:, None]
-    ab = b - a
-    tt = np.clip(np.einsum("ijk,ijk->ij", p - a, ab) / np.maximum(np.einsum("ijk,ijk->ij", ab, ab), 1e-12), 0, 1)
-    q = a + tt[..., None] * ab
-    return np.sqrt(((p - q) ** 2).sum(-1)).min(1)
