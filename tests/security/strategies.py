@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from google.protobuf.descriptor import Descriptor, FieldDescriptor
+from google.protobuf.message import Message
 from hypothesis import strategies as st
 
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -78,7 +79,7 @@ def message(draw: st.DrawFn, desc: Descriptor, names: list[str], depth: int = 0)
     return out
 
 
-def fill(msg: Any, values: dict[str, Any]) -> Any:
+def fill(msg: Message, values: dict[str, Any]) -> Message:
     """Set the drawn values on a message instance (recursively); returns it."""
     for name, value in values.items():
         fd = msg.DESCRIPTOR.fields_by_name[name]

@@ -9,10 +9,12 @@ OpenAPI document types as free objects, so they are drawn from the gateway's mes
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 from urllib.parse import quote
 
 import grpc
+from google.protobuf.descriptor import MethodDescriptor
 from google.protobuf.message_factory import GetMessageClass
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -49,7 +51,7 @@ def test_fuzz_every_http_route(start_gateway, blackhole) -> None:
     statuses: Counter[int] = Counter()
     failures: list[str] = []
 
-    def fuzzer(method: str, template: str, op: dict) -> Any:
+    def fuzzer(method: str, template: str, op: dict) -> Callable[[], None]:
         params = [p for p in op.get("parameters", []) if p["in"] in ("path", "query")]
 
         @FUZZ
@@ -97,7 +99,7 @@ def test_fuzz_every_grpc_method(start_gateway, blackhole) -> None:
     codes: Counter[str] = Counter()
     failures: list[str] = []
     methods = sorted(_served(g.channel), key=lambda m: m.name.startswith(("Delete", "Cancel")))
-    def fuzzer(md: Any) -> Any:
+    def fuzzer(md: MethodDescriptor) -> Callable[[], None]:
         path = f"/{md.containing_service.full_name}/{md.name}"
         cls = GetMessageClass(md.input_type)
         waits = md.server_streaming or md.name == "WaitOperation"

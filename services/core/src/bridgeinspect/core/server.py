@@ -152,7 +152,7 @@ class _ServerInterceptor(grpc.ServerInterceptor):
         deserialize = handler.request_deserializer
         lazy = deserialize is not None and not handler.request_streaming
 
-        def decoded(request: Any) -> Any:
+        def decoded(request: object) -> object:
             if not lazy:
                 return request
             try:
@@ -163,8 +163,9 @@ class _ServerInterceptor(grpc.ServerInterceptor):
                                    violations=(FieldViolation("request", "is not a valid protobuf message"),)
                                    ) from None
 
-        def wrap_unary(fn: Callable[..., Any]) -> Callable[..., Any]:
-            def inner(request: Any, context: grpc.ServicerContext) -> Any:
+        # `request` is a message, or an iterator of them for a client stream: the wrappers only pass it on.
+        def wrap_unary(fn: Callable[..., object]) -> Callable[..., object]:
+            def inner(request: object, context: grpc.ServicerContext) -> object:
                 started = time.perf_counter()
                 gauge = self.metrics.rpc_in_flight.labels(self.service, method)
                 gauge.inc()
