@@ -143,8 +143,13 @@ def camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
     return out
 
 
-def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False):  # noqa: ANN001, ANN201
-    """The ReconstructRequest as the gateway builds it from a SimulateCapture."""
+def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False,  # noqa: ANN001, ANN201
+                    gps_sigma: tuple[float, float] | None = None):
+    """The ReconstructRequest as the gateway builds it from a SimulateCapture.
+
+    `gps_sigma` (horizontal, vertical metres) replaces the capture's recorded positions by the twin's true camera
+    centres plus seeded Gaussian noise of that sigma, and states that accuracy in the request (consumer GPS:
+    1-2 m; RTK: 0.03 m)."""
     from bridgeinspect.quality_sim.requests import twin_from
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
@@ -154,6 +159,14 @@ def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense:
         dense=pb.DENSE_MODE_AUTO if dense else pb.DENSE_MODE_OFF))
     req.cameras.append(sim.camera)
     g = twin_from(qs.TwinSource(spec=qs.TwinSpec(seed=seed))).params.georef
+    if gps_sigma is not None:
+        rng = np.random.default_rng(seed + 1009)
+        sig = np.array([gps_sigma[0], gps_sigma[0], gps_sigma[1]])
+        for v in req.images:
+            c = v.pose.centre_enu
+            lat, lon, alt = g.enu_to_geodetic((np.array([c.x, c.y, c.z]) + rng.normal(0, 1, 3) * sig)[None])[0]
+            v.recorded_position.CopyFrom(common_pb2.GeoPoint(latitude_deg=lat, longitude_deg=lon, altitude_m=alt))
+        req.options.gps_prior_horizontal_sigma_m, req.options.gps_prior_vertical_sigma_m = gps_sigma
     req.georeference.origin.CopyFrom(common_pb2.GeoPoint(latitude_deg=g.latitude_deg, longitude_deg=g.longitude_deg,
                                                          altitude_m=g.height_m))
     return req
@@ -167,13 +180,15 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=0, help="first N images only (0: all)")
     ap.add_argument("--dense", action="store_true")
     ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
+    ap.add_argument("--gps-sigma", default="", help="H,V metres: recorded positions = truth + noise of this sigma")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
     from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     store, sim = simulated_capture(a.width, a.height, a.seed)
-    req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense)
+    sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
+    req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense, gps_sigma=sigma)  # type: ignore[arg-type]
     work = Path(tempfile.mkdtemp(prefix="sfm-e2e-"))
     if a.corrupt:
         for k in range(a.corrupt):

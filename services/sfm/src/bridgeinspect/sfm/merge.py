@@ -13,7 +13,8 @@ adjusted, so that tracks cross the seam. Models that cannot be merged stay separ
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,28 @@ class Alignment:
     transform: Similarity  # piece frame -> base frame
     method: str  # "points" or "shared_image"
     support: int  # agreeing 3D-3D correspondences, or depth pairs
+    rmse: float = 0.0  # residual of the agreeing correspondences, model units (0 where not a point fit)
+
+
+@dataclass(frozen=True)
+class PieceJoin:
+    """How one of the mapper's pieces came into the model that holds it."""
+
+    piece: int  # index among the mapper's models (largest first, failed seeds dropped)
+    image_count: int  # images the piece registered
+    method: str  # "base", "shared_points", "shared_image_pose", "shared_camera_centres", "cross_piece_matches", "gps_only"
+    support: int  # agreeing 3D-3D correspondences, depth pairs, camera centres, or GPS positions
+    expected_error: float  # expected RMS camera-position error of the join against the base piece, model units
+    # (metres once the model is georegistered; join.py converts)
+
+
+def fit_error(rmse: float, n: int) -> float:
+    """Expected RMS position error of a 7-parameter similarity fitted to n 3D correspondences whose residual RMS
+    is `rmse`: the mean leverage of a point is 7 / (3 n), so the fitted positions carry rmse x sqrt(7 / (3 n))."""
+    return float(rmse * np.sqrt(7.0 / max(3 * n - 7, 1))) if n > 0 else float("inf")
+
+
+Accept = Callable[[pycolmap.Reconstruction, pycolmap.Reconstruction, "Alignment"], bool]
 
 
 def read_matches(database: Path, min_matches: int = MIN_MATCHES) -> dict[tuple[int, int], np.ndarray]:
@@ -100,7 +123,7 @@ def _align_points(src: np.ndarray, dst: np.ndarray, min_points: int, min_share: 
     fit = robust_similarity(src, dst, max_error_m=0.03 * spread, min_inliers=min_points, iterations=1000)
     if fit is None or fit.inlier_count < max(min_points, min_share * len(src)):
         return None
-    return Alignment(fit.transform, "points", fit.inlier_count)
+    return Alignment(fit.transform, "points", fit.inlier_count, fit.rmse_m)
 
 
 def _camera_points(rec: pycolmap.Reconstruction, iid: int) -> tuple[np.ndarray, np.ndarray]:
@@ -151,17 +174,18 @@ def _align_shared_image(piece: pycolmap.Reconstruction, base: pycolmap.Reconstru
     return best
 
 
-def align(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction, partners: Partners) -> Alignment | None:
+def align(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction, partners: Partners,
+          min_unshared: int = MIN_POINTS_UNSHARED) -> Alignment | None:
     """The similarity taking `piece` into `base`'s frame, or None when they cannot be tied together.
 
     Pieces that share no registered image need MIN_POINTS_UNSHARED agreeing points: the mapper has already
     declined to join them over the same matches, and a repeated structure (the next bay of identical girders)
-    gives a few dozen false matches that agree with one false similarity."""
+    gives a few dozen false matches that agree with one false similarity (join.py loosens this between pieces
+    only with a GPS check on the result)."""
     shared = sorted(_registered(piece) & _registered(base))
     src, dst = point_correspondences(piece, base, partners)
     if not shared:
-        found = _align_points(src, dst, MIN_POINTS_UNSHARED, 0.5)
-        return found
+        return _align_points(src, dst, min_unshared, 0.5)
     found = _align_points(src, dst, MIN_POINTS, MIN_INLIER_SHARE)
     if found is None:
         found = _align_shared_image(piece, base)
@@ -265,16 +289,35 @@ def register_once(models: list, min_size: int) -> list[str]:
     return warnings
 
 
-def merge_models(recs: list[pycolmap.Reconstruction], database: Path | None = None) -> tuple[list, list[str]]:
+def _join_method(found: Alignment, n_shared: int) -> str:
+    if found.method == "points":
+        return "shared_points" if n_shared else "cross_piece_matches"
+    return {"shared_image": "shared_image_pose", "camera_centres": "shared_camera_centres"}[found.method]
+
+
+def _join_error(found: Alignment, base: pycolmap.Reconstruction) -> float:
+    """Expected error of one join in the base's units; a pose or centre join is rated at 1 % of the base's spread."""
+    if found.method == "points":
+        return fit_error(found.rmse, found.support)
+    cb = np.array([im.projection_center() for im in base.images.values() if im.has_pose]).reshape(-1, 3)
+    return 0.01 * float(np.linalg.norm(cb - cb.mean(0), axis=1).mean()) if len(cb) else 0.0
+
+
+def merge_models(recs: list[pycolmap.Reconstruction], database: Path | None = None, *,
+                 joins: list[list[PieceJoin]] | None = None, min_unshared: int = MIN_POINTS_UNSHARED,
+                 min_matches: int = MIN_MATCHES, accept: Accept | None = None) -> tuple[list, list[str]]:
     """Models (largest first) after merging pieces that can be tied together, and human-readable findings.
 
     A piece is merged into the first (largest) model it aligns with; passes repeat until nothing changes, so a
-    piece that only ties to another piece joins once that one has joined."""
+    piece that only ties to another piece joins once that one has joined. `joins` carries the join records of
+    models merged before (default: each model is its own base piece); `accept` may refuse an alignment (join.py's
+    GPS check when the thresholds are loosened)."""
     from .sparse import SparseModel
 
-    partners = by_image(read_matches(database)) if database is not None and len(recs) > 1 else {}
-    models = [SparseModel(pycolmap.Reconstruction(r), merged_from=[]) for r in recs]
-    sources = [[k] for k in range(len(recs))]
+    partners = by_image(read_matches(database, min_matches)) if database is not None and len(recs) > 1 else {}
+    if joins is None:
+        joins = [[PieceJoin(k, r.num_reg_images(), "base", 0, 0.0)] for k, r in enumerate(recs)]
+    models = [SparseModel(pycolmap.Reconstruction(r), joins=list(j)) for r, j in zip(recs, joins, strict=True)]
     warnings: list[str] = []
     changed = True
     while changed and len(models) > 1:
@@ -282,24 +325,29 @@ def merge_models(recs: list[pycolmap.Reconstruction], database: Path | None = No
         for k in range(1, len(models)):
             piece = models[k].reconstruction
             for b in range(k):
-                found = align(piece, models[b].reconstruction, partners)
-                if found is None:
+                found = align(piece, models[b].reconstruction, partners, min_unshared)
+                if found is None or (accept is not None and not accept(piece, models[b].reconstruction, found)):
                     continue
                 n_shared = len(_registered(piece) & _registered(models[b].reconstruction))
+                method, err = _join_method(found, n_shared), _join_error(found, models[b].reconstruction)
+                err_base = found.transform.scale * err  # the piece's earlier joins are in its own units
+                models[b].joins.extend(
+                    replace(j, method=method, support=found.support, expected_error=err) if j.method == "base" else
+                    replace(j, expected_error=float(np.hypot(found.transform.scale * j.expected_error, err_base)))
+                    for j in models[k].joins)
                 added = merge_into(models[b].reconstruction, piece, found.transform)
-                warnings.append(f"model {'+'.join(map(str, sources[k]))} ({piece.num_reg_images()} images) merged into "
-                                f"model {'+'.join(map(str, sources[b]))}: {found.support} {found.method.replace('_', ' ')} "
+                pieces_k = "+".join(str(j.piece) for j in models[k].joins)
+                warnings.append(f"model {pieces_k} ({piece.num_reg_images()} images) merged into "
+                                f"model {models[b].joins[0].piece}: {found.support} {found.method.replace('_', ' ')} "
                                 f"correspondences, {n_shared} shared images, {added} images added")
-                sources[b].extend(sources[k])
-                del models[k], sources[k]
+                del models[k]
                 changed = True
                 break
             if changed:
                 break
-    for m, src in zip(models, sources, strict=True):
-        m.merged_from = sorted(src) if len(src) > 1 else []
-    order = sorted(range(len(models)), key=lambda i: -models[i].reconstruction.num_reg_images())
-    models = [models[i] for i in order]
+    for m in models:
+        m.merged_from = sorted(j.piece for j in m.joins) if len(m.joins) > 1 else []
+    models.sort(key=lambda m: -m.reconstruction.num_reg_images())
     if len(recs) > 1:
         warnings.insert(0, f"images split into {len(recs)} models; {len(models)} returned after merging")
     return models, warnings

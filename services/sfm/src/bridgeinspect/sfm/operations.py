@@ -9,6 +9,7 @@ a cancelled or failed operation's artifacts are deleted by the runtime.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import time
 from pathlib import Path
@@ -144,7 +145,8 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         rec = m.reconstruction
         base = f"models/{k:02d}"
         summary = pb.ModelSummary(model_index=k, registered_image_count=rec.num_reg_images(),
-                                  sparse_point_count=rec.num_points3D(), merged_from=m.merged_from)
+                                  sparse_point_count=rec.num_points3D(), merged_from=m.merged_from,
+                                  pieces=[responses.piece_join(j) for j in m.joins])
         if m.georegistration is not None and got.frame is not None:
             summary.georegistration.CopyFrom(responses.georegistration(got.frame, m.georegistration))
         tar = export.sparse_model_tar(rec, work / "out" / f"model_{k}", work / "out" / f"sparse_{k}.tar")
@@ -220,6 +222,7 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
     doc["gps_clusters"] = int(len(set(result.cluster_labels.tolist())))
     doc["gps_prior_used"] = result.gps_prior_used
     doc["models"] = [dict(quality.model_stats(m.reconstruction), merged_from=m.merged_from,
+                          pieces=[dataclasses.asdict(j) for j in m.joins],
                           georegistration=None if m.georegistration is None else {
                               "rmse_m": m.georegistration.rmse_m, "horizontal_rmse_m": m.georegistration.horizontal_rmse_m,
                               "vertical_rmse_m": m.georegistration.vertical_rmse_m,

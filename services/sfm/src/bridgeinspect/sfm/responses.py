@@ -9,6 +9,7 @@ from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from . import export
 from .georegistration import EnuFrame
+from .merge import PieceJoin
 from .requests import CAMERA_MODEL
 
 CAMERA_MODEL_BACK = {v: k for k, v in CAMERA_MODEL.items() if k != common_pb2.CAMERA_MODEL_UNSPECIFIED}
@@ -77,3 +78,14 @@ def registered_view(entry: dict, view: common_pb2.ImageView, info) -> common_pb2
                                                            longitude_deg=info.longitude_deg,
                                                            altitude_m=info.altitude_m or 0.0))
     return out
+
+
+JOIN_METHOD = {"base": pb.JOIN_METHOD_BASE, "shared_points": pb.JOIN_METHOD_SHARED_POINTS,
+               "shared_image_pose": pb.JOIN_METHOD_SHARED_IMAGE_POSE,
+               "shared_camera_centres": pb.JOIN_METHOD_SHARED_CAMERA_CENTRES,
+               "cross_piece_matches": pb.JOIN_METHOD_CROSS_PIECE_MATCHES, "gps_only": pb.JOIN_METHOD_GPS_ONLY}
+
+
+def piece_join(j: PieceJoin) -> pb.PieceJoin:
+    return pb.PieceJoin(piece_index=j.piece, image_count=j.image_count, method=JOIN_METHOD[j.method], support=j.support,
+                        expected_join_error_m=j.expected_error)

@@ -16,17 +16,18 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pycolmap
 
+from . import join
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
 from .intrinsics import Calibration, refine_intrinsics
 from .matching import PairingOptions, Strategy, plan_pairs, resolve
-from .merge import drop_failed_seeds, merge_models, register_once, weld
+from .merge import PieceJoin, drop_failed_seeds
 from .splitmerge import Submodel, split
 from .timing import Timings
 
@@ -128,6 +129,9 @@ class SparseOptions:
     # those. The mapper's database cache then holds one sub-model's features and matches, not the capture's.
     max_images_per_submodel: int = 1500
     submodel_overlap_images: int = 30
+    # Pieces left apart by merging: matched across (spatial neighbours, looser thresholds, GPS-checked) and, where
+    # they still share nothing, tied by GPS into one model under pose priors (join.py). False: every piece returned.
+    join_pieces: bool = True
 
 
 @dataclass
@@ -135,6 +139,7 @@ class SparseModel:
     reconstruction: pycolmap.Reconstruction
     merged_from: list[int] = field(default_factory=list)
     georegistration: GeoFit | None = None
+    joins: list[PieceJoin] = field(default_factory=list)  # how each of the mapper's pieces came into this model
 
     @property
     def registered_names(self) -> set[str]:
@@ -253,13 +258,38 @@ def _write_priors(db: pycolmap.Database, images: list[InputImage], options: Spar
         db.write_pose_prior(prior)
 
 
-def _match(database: Path, work: Path, images: list[InputImage], strategy: Strategy, options: SparseOptions,
-           progress: Progress, positions: np.ndarray) -> tuple[int, np.ndarray]:
+def _matching_options(options: SparseOptions, min_inliers: int = 0) -> tuple[pycolmap.FeatureMatchingOptions,
+                                                                              pycolmap.TwoViewGeometryOptions]:
     mo = pycolmap.FeatureMatchingOptions()
     mo.num_threads = options.threads
     mo.use_gpu = pycolmap.has_cuda
     vo = pycolmap.TwoViewGeometryOptions()
     vo.ransac.random_seed = options.seed
+    if min_inliers:
+        vo.min_num_inliers = min_inliers
+    return mo, vo
+
+
+def match_named_pairs(database: Path, work: Path, pairs: list[tuple[str, str]], options: SparseOptions,
+                      progress: Progress, min_inliers: int = 0, stage: str = "matching") -> None:
+    """Match and verify image pairs given by file name, in calls of at most MATCH_MAX_PAIRS pairs; pairs the
+    database already holds are skipped by COLMAP."""
+    mo, vo = _matching_options(options, min_inliers)
+    total = len(pairs)
+    step = max(1, min(-(-total // MATCH_CHUNKS), MATCH_MAX_PAIRS))
+    for k in range(0, total, step):
+        path = work / f"pairs_{k:07d}.txt"
+        path.write_text("".join(f"{a} {b}\n" for a, b in pairs[k : k + step]))
+        po = pycolmap.ImportedPairingOptions()
+        po.match_list_path = path
+        pycolmap.match_image_pairs(database, matching_options=mo, pairing_options=po, verification_options=vo)
+        path.unlink()
+        progress(stage, min(k + step, total), total, f"matched {min(k + step, total)} of {total} pairs")
+
+
+def _match(database: Path, work: Path, images: list[InputImage], strategy: Strategy, options: SparseOptions,
+           progress: Progress, positions: np.ndarray) -> tuple[int, np.ndarray]:
+    mo, vo = _matching_options(options)
     if strategy is Strategy.VOCAB_TREE:
         po = pycolmap.VocabTreePairingOptions()
         po.vocab_tree_path = options.vocab_tree_path
@@ -271,16 +301,7 @@ def _match(database: Path, work: Path, images: list[InputImage], strategy: Strat
     names = [im.file_name for im in images]
     total = len(pairs)
     progress("matching", 0, total, f"{total} pairs ({strategy.value}), {len(set(labels.tolist()))} GPS clusters")
-    step = max(1, min(-(-total // MATCH_CHUNKS), MATCH_MAX_PAIRS))
-    for k in range(0, total, step):
-        chunk = pairs[k : k + step]
-        path = work / f"pairs_{k:07d}.txt"
-        path.write_text("".join(f"{names[i]} {names[j]}\n" for i, j in chunk))
-        po = pycolmap.ImportedPairingOptions()
-        po.match_list_path = path
-        pycolmap.match_image_pairs(database, matching_options=mo, pairing_options=po, verification_options=vo)
-        path.unlink()
-        progress("matching", min(k + step, total), total, f"matched {min(k + step, total)} of {total} pairs")
+    match_named_pairs(database, work, [(names[i], names[j]) for i, j in pairs], options, progress)
     return total, labels
 
 
@@ -475,33 +496,28 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     if not recs:
         raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "
                           f"({pair_count} pairs matched); the images may not overlap")
+    gps_by_name = {im.file_name: im.position_enu for im in images if im.position_enu is not None}
     with timings.step("merge"):
-        if options.merge or len(parts) > 1:  # sub-models are this pipeline's own cut: always merged back
-            progress("merge", 0, len(recs), f"merging {len(recs)} models")
-            models, merge_warnings = merge_models(recs, database)
-            warnings.extend(merge_warnings)
-            o = incremental_options(options, refine, use_prior)
-            for k, m in enumerate(models):
-                if m.merged_from:
-                    m.reconstruction = weld(m.reconstruction, database, image_dir, work / "weld" / str(k), o)
-            warnings.extend(register_once(models, options.min_model_size))
-            if len(models) > 1:
-                sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
-                warnings.append(f"{len(models)} models ({sizes} images) share no image and too few verified matches "
-                                "to be merged; all are returned, each georegistered on its own, so they agree "
-                                "with each other only to GPS accuracy")
-        else:
-            models = [SparseModel(r) for r in recs]
-            warnings.extend(register_once(models, options.min_model_size))
-            if len(recs) > 1:
-                warnings.append(f"images split into {len(recs)} models; all returned (no merging requested)")
+        models, merge_warnings = join.merge_step(
+            recs, len(parts) > 1, database, image_dir, work, gps_by_name, options,
+            incremental_options(options, refine, use_prior), progress,
+            lambda pairs, n: match_named_pairs(database, work, pairs, options, progress, min_inliers=n, stage="merge"))
+        warnings.extend(merge_warnings)
     calibrations: list[Calibration] = []
     with timings.step("intrinsics"):
         for k, m in enumerate(models):
             progress("bundle_adjustment", k, len(models), "intrinsics under their priors")
             got = refine_intrinsics(m.reconstruction, priors, colmap_cam, options.refine_intrinsics)
             calibrations = calibrations or got
-    gps_by_name = {im.file_name: im.position_enu for im in images if im.position_enu is not None}
+    if len(models) > 1 and options.georegister and options.merge and options.join_pieces and gps_by_name:
+        with timings.step("gps_tie"):
+            progress("georegistration", 0, len(models), f"tying {len(models)} pieces by GPS")
+            models, tie_warnings = join.tie_by_gps(models, gps_by_name, options, georegister)
+            warnings.extend(tie_warnings)
+    if len(models) > 1:
+        sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
+        warnings.append(f"{len(models)} models ({sizes} images) share no image, too few verified matches and no "
+                        "GPS tie; all are returned, each georegistered on its own where it can be")
     if options.georegister:
         with timings.step("georegistration"):
             progress("georegistration", 0, len(models), "robust similarity to local ENU")
@@ -509,5 +525,8 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
                 w = georegister(m, gps_by_name, options)
                 if w:
                     warnings.append(f"model {k}: {w}")
+                else:  # join errors were in the model's units
+                    m.joins = [replace(j, expected_error=j.expected_error * m.georegistration.transform.scale)
+                               for j in m.joins]
     return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings, calibrations)
 

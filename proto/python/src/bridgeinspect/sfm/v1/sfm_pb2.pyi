@@ -52,6 +52,16 @@ class MeshMethod(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     MESH_METHOD_UNSPECIFIED: _ClassVar[MeshMethod]
     MESH_METHOD_POISSON: _ClassVar[MeshMethod]
     MESH_METHOD_BALL_PIVOTING: _ClassVar[MeshMethod]
+
+class JoinMethod(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    JOIN_METHOD_UNSPECIFIED: _ClassVar[JoinMethod]
+    JOIN_METHOD_BASE: _ClassVar[JoinMethod]
+    JOIN_METHOD_SHARED_POINTS: _ClassVar[JoinMethod]
+    JOIN_METHOD_SHARED_IMAGE_POSE: _ClassVar[JoinMethod]
+    JOIN_METHOD_SHARED_CAMERA_CENTRES: _ClassVar[JoinMethod]
+    JOIN_METHOD_CROSS_PIECE_MATCHES: _ClassVar[JoinMethod]
+    JOIN_METHOD_GPS_ONLY: _ClassVar[JoinMethod]
 MATCHING_STRATEGY_UNSPECIFIED: MatchingStrategy
 MATCHING_STRATEGY_AUTO: MatchingStrategy
 MATCHING_STRATEGY_SEQUENTIAL: MatchingStrategy
@@ -75,6 +85,13 @@ DENSE_MODE_CUDA_PATCH_MATCH: DenseMode
 MESH_METHOD_UNSPECIFIED: MeshMethod
 MESH_METHOD_POISSON: MeshMethod
 MESH_METHOD_BALL_PIVOTING: MeshMethod
+JOIN_METHOD_UNSPECIFIED: JoinMethod
+JOIN_METHOD_BASE: JoinMethod
+JOIN_METHOD_SHARED_POINTS: JoinMethod
+JOIN_METHOD_SHARED_IMAGE_POSE: JoinMethod
+JOIN_METHOD_SHARED_CAMERA_CENTRES: JoinMethod
+JOIN_METHOD_CROSS_PIECE_MATCHES: JoinMethod
+JOIN_METHOD_GPS_ONLY: JoinMethod
 
 class ReconstructOptions(_message.Message):
     __slots__ = ("matching", "sequential_window", "gps_cluster_count", "spatial_neighbors", "spatial_max_distance_m", "vocab_tree", "max_feature_image_size_px", "max_features", "camera_model", "camera_per_image", "mapper", "disable_gps_prior", "gps_prior_horizontal_sigma_m", "gps_prior_vertical_sigma_m", "multi_model_policy", "disable_georegistration", "georegistration_max_error_m", "dense", "dense_image_size_px", "dense_neighbor_views", "dense_min_triangulation_angle_deg", "fusion_min_views", "fusion_max_reprojection_error_px", "outlier_neighbors", "outlier_std_ratio", "outlier_radius_m", "outlier_min_neighbors", "voxel_size_m", "mesh", "mesh_method", "poisson_depth", "poisson_trim_quantile", "max_images_per_submodel", "submodel_overlap_images", "threads", "keep_depth_maps", "dense_full_resolution", "dense_target_gsd_m")
@@ -205,7 +222,7 @@ class Georegistration(_message.Message):
     def __init__(self, georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ..., scale: _Optional[float] = ..., rotation: _Optional[_Union[_common_pb2.Quaternion, _Mapping]] = ..., translation: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., inlier_count: _Optional[int] = ..., horizontal_rmse_m: _Optional[float] = ..., vertical_rmse_m: _Optional[float] = ..., rmse_m: _Optional[float] = ...) -> None: ...
 
 class ModelSummary(_message.Message):
-    __slots__ = ("model_index", "registered_image_count", "sparse_point_count", "merged_from", "georegistration", "sparse_model", "cameras_json", "sparse_ply", "dense_ply", "mesh_ply", "dense_point_count", "mesh_triangle_count")
+    __slots__ = ("model_index", "registered_image_count", "sparse_point_count", "merged_from", "georegistration", "sparse_model", "cameras_json", "sparse_ply", "dense_ply", "mesh_ply", "dense_point_count", "mesh_triangle_count", "pieces")
     MODEL_INDEX_FIELD_NUMBER: _ClassVar[int]
     REGISTERED_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     SPARSE_POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
@@ -218,6 +235,7 @@ class ModelSummary(_message.Message):
     MESH_PLY_FIELD_NUMBER: _ClassVar[int]
     DENSE_POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
     MESH_TRIANGLE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    PIECES_FIELD_NUMBER: _ClassVar[int]
     model_index: int
     registered_image_count: int
     sparse_point_count: int
@@ -230,7 +248,22 @@ class ModelSummary(_message.Message):
     mesh_ply: _common_pb2.ArtifactRef
     dense_point_count: int
     mesh_triangle_count: int
-    def __init__(self, model_index: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., sparse_point_count: _Optional[int] = ..., merged_from: _Optional[_Iterable[int]] = ..., georegistration: _Optional[_Union[Georegistration, _Mapping]] = ..., sparse_model: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., cameras_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., sparse_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., dense_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., mesh_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., dense_point_count: _Optional[int] = ..., mesh_triangle_count: _Optional[int] = ...) -> None: ...
+    pieces: _containers.RepeatedCompositeFieldContainer[PieceJoin]
+    def __init__(self, model_index: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., sparse_point_count: _Optional[int] = ..., merged_from: _Optional[_Iterable[int]] = ..., georegistration: _Optional[_Union[Georegistration, _Mapping]] = ..., sparse_model: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., cameras_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., sparse_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., dense_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., mesh_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., dense_point_count: _Optional[int] = ..., mesh_triangle_count: _Optional[int] = ..., pieces: _Optional[_Iterable[_Union[PieceJoin, _Mapping]]] = ...) -> None: ...
+
+class PieceJoin(_message.Message):
+    __slots__ = ("piece_index", "image_count", "method", "support", "expected_join_error_m")
+    PIECE_INDEX_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    METHOD_FIELD_NUMBER: _ClassVar[int]
+    SUPPORT_FIELD_NUMBER: _ClassVar[int]
+    EXPECTED_JOIN_ERROR_M_FIELD_NUMBER: _ClassVar[int]
+    piece_index: int
+    image_count: int
+    method: JoinMethod
+    support: int
+    expected_join_error_m: float
+    def __init__(self, piece_index: _Optional[int] = ..., image_count: _Optional[int] = ..., method: _Optional[_Union[JoinMethod, str]] = ..., support: _Optional[int] = ..., expected_join_error_m: _Optional[float] = ...) -> None: ...
 
 class StepTiming(_message.Message):
     __slots__ = ("step", "duration", "peak_memory_bytes")
