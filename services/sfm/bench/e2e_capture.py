@@ -181,11 +181,19 @@ def main() -> None:
     ap.add_argument("--dense", action="store_true")
     ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
     ap.add_argument("--gps-sigma", default="", help="H,V metres: recorded positions = truth + noise of this sigma")
+    ap.add_argument("--no-join", action="store_true", help="issue #15's joining off: pieces returned as before")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
     from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
+    if a.no_join:  # the request has no switch for it: the pipeline's options, patched for the comparison
+        import dataclasses
+
+        from bridgeinspect.sfm import requests as sfm_requests
+
+        plain = sfm_requests.sparse_options
+        sfm_requests.sparse_options = lambda *x, **k: dataclasses.replace(plain(*x, **k), join_pieces=False)
     store, sim = simulated_capture(a.width, a.height, a.seed)
     sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
     req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense, gps_sigma=sigma)  # type: ignore[arg-type]

@@ -107,3 +107,46 @@ def test_reconstruct_splice_plate_end_to_end(start_service, channel_to, store, t
     assert store.get_bytes(resp.quality_report_png.key)[:4] == b"\x89PNG"
     report = json.loads(store.get_bytes(resp.quality_report_json.key))
     assert report["registered_image_count"] == q.registered_image_count and report["matching_strategy"] == "exhaustive"
+
+
+def test_split_capture_comes_back_joined_with_its_join_report(start_service, channel_to, store) -> None:
+    """Two neighbouring flight lines under the default twin's soffit (2.7 m apart: the mapper returns one piece
+    per line, issue #15) with RTK-grade positions (sigma 3 cm stated in the request): one model, each piece's
+    join reported, centimetre-level cameras in ENU."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "services" / "sfm" / "bench"))
+    from e2e_capture import gateway_request, simulated_capture
+
+    local, sim = simulated_capture(640, 480, 7)  # rendered once and cached, as the gateway bench does
+    request = gateway_request(local, sim, 7, gps_sigma=(0.03, 0.03))
+    keep = [v for k, v in enumerate(request.images) if k < 20 or 39 <= k < 59]  # the first 20 shots of lines 1, 2
+    del request.images[:]
+    for v in keep:
+        v.image.CopyFrom(store.put_bytes(local.get_bytes(v.image.key), f"inputs/{v.image_id}.jpg",
+                                         media_type="image/jpeg", role="image"))
+        v.ClearField("pose")  # the truth stays with the test
+    request.images.extend(keep)
+    request.inspection, request.request_id = INSPECTION, str(uuid.uuid4())
+    request.options.threads = 2
+    truth = {im.view.image_id: im.view.pose.centre_enu for im in sim.images}
+    proc = start_service("sfm", "sfm")
+    channel = channel_to(proc)
+    op = _follow(channel, harness.call(channel, SERVICE_NAME, "Reconstruct", request), timeout_s=600)
+    assert op.HasField("response"), op.error
+    resp = pb.ReconstructResponse()
+    op.response.Unpack(resp)
+    q = resp.quality
+    assert q.model_count == 1 and q.registered_image_count >= 38, list(q.warnings)
+    (m,) = resp.models
+    pieces = list(m.pieces)
+    assert pieces[0].method == pb.JOIN_METHOD_BASE and pieces[0].expected_join_error_m == 0
+    assert sum(p.image_count for p in pieces) >= m.registered_image_count
+    joined = pieces[1:]
+    assert joined, "the two lines came back as one piece: the capture no longer reproduces the split"
+    assert {p.method for p in joined} <= {pb.JOIN_METHOD_CROSS_PIECE_MATCHES, pb.JOIN_METHOD_GPS_ONLY,
+                                         pb.JOIN_METHOD_SHARED_POINTS, pb.JOIN_METHOD_SHARED_IMAGE_POSE}
+    assert all(0 < p.expected_join_error_m <= 0.05 and p.support >= 3 for p in joined)
+    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
+    gt = np.array([[truth[v.image_id].x, truth[v.image_id].y, truth[v.image_id].z] for v in resp.registered_images])
+    assert np.sqrt(((est - gt) ** 2).sum(1).mean()) < 0.05
+    report = json.loads(store.get_bytes(resp.quality_report_json.key))
+    assert [p["method"] for p in report["models"][0]["pieces"]][0] == "base"

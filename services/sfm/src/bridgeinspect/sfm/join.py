@@ -10,9 +10,10 @@ against. Second, the GPS tie: pieces that still share nothing are each placed in
 GPS (``sparse.georegister``), joined into one model and bundle adjusted together with pose priors weighted by
 the stated GPS accuracy; each piece is reported as GPS-tied with the expected error of its join.
 
-Expected errors: a similarity (7 parameters) fitted to n 3D positions with residual sigma s places those
-positions with an RMS error of s sqrt(7 / (3 n - 7)) (merge.fit_error); a GPS tie's s is the larger of the stated
-accuracy (sqrt(2 sh^2 + sv^2)) and the fit's own residual, and the join of two pieces adds both in quadrature.
+Expected errors: a similarity (7 parameters) fitted to n 3D positions with errors of RMS length s places those
+positions with an RMS error of s sqrt(7 / (3 n)) (merge.fit_error); a GPS tie's s is the larger of the stated
+accuracy (sqrt(2 sh^2 + sv^2)) and what the fit's own residual implies, and the join of two pieces adds both
+pieces' errors in quadrature.
 """
 
 from __future__ import annotations
@@ -198,7 +199,7 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options, georeg
     def tie_error(m) -> float:  # noqa: ANN001
         fit = m.georegistration
         n = int(fit.inliers.sum())
-        return fit_error(max(sigma, fit.rmse_m), n)
+        return max(fit_error(sigma, n), fit_error(fit.rmse_m, n, observed=True))
 
     base = tied[0]
     e_base = tie_error(base)

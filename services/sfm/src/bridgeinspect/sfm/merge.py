@@ -52,10 +52,14 @@ class PieceJoin:
     # (metres once the model is georegistered; join.py converts)
 
 
-def fit_error(rmse: float, n: int) -> float:
-    """Expected RMS position error of a 7-parameter similarity fitted to n 3D correspondences whose residual RMS
-    is `rmse`: the mean leverage of a point is 7 / (3 n), so the fitted positions carry rmse x sqrt(7 / (3 n))."""
-    return float(rmse * np.sqrt(7.0 / max(3 * n - 7, 1))) if n > 0 else float("inf")
+def fit_error(sigma: float, n: int, *, observed: bool = False) -> float:
+    """Expected RMS position error of a 7-parameter similarity fitted to n 3D correspondences whose errors have
+    RMS 3D length `sigma`: the mean leverage of a point is 7 / (3 n), so the fitted positions carry
+    sigma sqrt(7 / (3 n)). `observed`: sigma is the fit's own residual RMS, which is smaller than the errors'
+    by sqrt((3 n - 7) / 3 n)."""
+    if 3 * n <= 7:
+        return float("inf")
+    return float(sigma * np.sqrt(7.0 / (3 * n - 7 if observed else 3 * n)))
 
 
 Accept = Callable[[pycolmap.Reconstruction, pycolmap.Reconstruction, "Alignment"], bool]
@@ -298,7 +302,7 @@ def _join_method(found: Alignment, n_shared: int) -> str:
 def _join_error(found: Alignment, base: pycolmap.Reconstruction) -> float:
     """Expected error of one join in the base's units; a pose or centre join is rated at 1 % of the base's spread."""
     if found.method == "points":
-        return fit_error(found.rmse, found.support)
+        return fit_error(found.rmse, found.support, observed=True)
     cb = np.array([im.projection_center() for im in base.images.values() if im.has_pose]).reshape(-1, 3)
     return 0.01 * float(np.linalg.norm(cb - cb.mean(0), axis=1).mean()) if len(cb) else 0.0
 
