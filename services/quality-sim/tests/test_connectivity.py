@@ -35,7 +35,7 @@ def test_overlapping_lines_looking_alike_are_linked() -> None:
     # The same frames, group b looking 60 degrees away: nothing matches.
     axes[5:] = _tilted(60)
     assert cn.link(seen, axes, area, np.arange(5), np.arange(5, 10))[0] == 0
-    axes[5:] = _tilted(20)  # within the 30 degrees
+    axes[5:] = _tilted(40)  # within the 45 degrees
     assert cn.link(seen, axes, area, np.arange(5), np.arange(5, 10))[0] == pytest.approx(7.5)
 
 

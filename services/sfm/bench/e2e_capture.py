@@ -182,6 +182,7 @@ def main() -> None:
     ap.add_argument("--corrupt", type=int, default=0, help="replace this many images with broken files")
     ap.add_argument("--gps-sigma", default="", help="H,V metres: recorded positions = truth + noise of this sigma")
     ap.add_argument("--no-join", action="store_true", help="issue #15's joining off: pieces returned as before")
+    ap.add_argument("--no-tie-ba", action="store_true", help="GPS tie without its pose-prior bundle adjustment")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
     a = ap.parse_args()
     from bridgeinspect.sfm import operations as service
@@ -194,6 +195,10 @@ def main() -> None:
 
         plain = sfm_requests.sparse_options
         sfm_requests.sparse_options = lambda *x, **k: dataclasses.replace(plain(*x, **k), join_pieces=False)
+    if a.no_tie_ba:
+        from bridgeinspect.sfm import join
+
+        join.pose_prior_adjust = lambda rec, *x: (rec, None)
     store, sim = simulated_capture(a.width, a.height, a.seed)
     sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
     req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense, gps_sigma=sigma)  # type: ignore[arg-type]

@@ -5,11 +5,12 @@ into one model.
 Seed 002 plans for it (the 45-degree top row of each side mission, gradual heading transitions between
 missions "for accurate 3D reconstruction") but gives no measure. Here two groups of frames are linked by the
 frame pairs, one frame of each, that overlap (their common visible surface is at least `min_pair_overlap` of the
-smaller frame's) and look within `max_angle_deg` of each other (SIFT matches hardly survive more); the link's
+smaller frame's) and look within `max_angle_deg` of each other; the link's
 share is the surface that such pairs see in common over the surface the smaller group sees. A flight line whose
 links are all near zero comes back from sfm as its own piece, tied to the rest by GPS only.
 
-Pure numpy/scipy: visibility comes in as a sparse frames x faces matrix (evaluation.evaluate's face_hits).
+Pure numpy/scipy: visibility comes in as a sparse frames x surface-elements matrix (evaluation.evaluate's
+cells_seen: 1 m voxels of the ray hits, so the measure does not depend on the mesh's tessellation).
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
 
-MAX_ANGLE_DEG = 30.0  # between two frames' optical axes
+# Between two frames' optical axes: seed 002 turns the top row of each side mission to 45 degrees so that it
+# ties the side to the deck; SIFT on textured planes matches to about that obliquity.
+MAX_ANGLE_DEG = 45.0
 MIN_PAIR_OVERLAP = 0.2  # common visible area over the smaller frame's visible area
 MIN_SHARE = 0.1  # a link below this is reported as weak
 
@@ -71,7 +74,7 @@ def link(seen: sparse.csr_matrix, axes: NDArray[np.float64], face_area: NDArray[
     own_b = np.asarray(sb @ face_area).ravel()
     small = np.minimum(own_a[:, None], own_b[None, :])
     cos = axes[a] @ axes[b].T
-    pairs = (common >= min_pair_overlap * np.maximum(small, 1e-12)) & (common > 0) & (cos >= np.cos(np.radians(max_angle_deg)))
+    pairs = (common >= min_pair_overlap * np.maximum(small, 1e-12)) & (common > 0) & (cos >= np.cos(np.radians(max_angle_deg)) - 1e-9)
     if not pairs.any():
         return 0.0, smaller, 0
     # Faces seen by both frames of some linking pair: a face of frame i in a, also seen by a frame j in b that i
@@ -89,3 +92,12 @@ def connectivity(seen: sparse.csr_matrix, axes: NDArray[np.float64], face_area: 
         shared, smaller, n = link(seen, axes, face_area, a, b, **kw)
         out.append(Link(kind, la, lb, shared, smaller, shared / smaller if smaller > 0 else 0.0, n))
     return out
+
+
+def plan_connectivity(cells_seen: sparse.csr_matrix, rotations: NDArray[np.float64], cell_m: float,
+                      missions: list[str], rows: list[int]) -> list[Link]:
+    """Links of a plan from the evaluation's surface cells seen per frame (frames, cells; voxels of edge cell_m
+    metres, each counted as cell_m^2 of surface) and the frames' world-to-camera rotations (frames, 3, 3)."""
+    axes = np.asarray(rotations, float)[:, 2, :]  # the optical axis in world coordinates
+    area = np.full(cells_seen.shape[1], cell_m**2)
+    return connectivity(cells_seen.tocsr(), axes, area, missions, rows)

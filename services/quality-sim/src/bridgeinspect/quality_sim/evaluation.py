@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
+from scipy import sparse
 
 from .render.cameras import Camera
 
@@ -65,6 +66,9 @@ class ElementModel:
         nrm = np.stack([np.bincount(self.face_element, a * n[:, k], e) for k in range(3)], 1)
         nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
         return cent, nrm, area
+
+
+HIT_CELL_M = 1.0  # edge of the surface cells (voxels of ray hits) the connectivity measure counts
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,7 @@ class Evaluation:
     frame_count: int
     rays_cast: int
     duration_s: float
+    cells_seen: sparse.csr_matrix | None = None  # (frames, surface cells of HIT_CELL_M) hit by a ray (connectivity.py)
 
 
 # -- models ---------------------------------------------------------------------------------------------------
@@ -300,6 +305,7 @@ def evaluate(model: ElementModel, frames: list[Frame], cam: Camera, *, threshold
     per = max(1, rays_per_batch // K)
     fe = model.face_element
     rays_cast = 0
+    hits: list[NDArray[np.int64]] = []
     for start in range(0, F, per):
         chunk = frames[start:start + per]
         R = np.stack([f.R for f in chunk])  # (B,3,3)
@@ -322,6 +328,9 @@ def evaluate(model: ElementModel, frames: list[Frame], cam: Camera, *, threshold
         count[start:start + len(chunk)] = np.bincount(key, minlength=n).reshape(-1, E)
         depth[start:start + len(chunk)] = np.bincount(key, z, n).reshape(-1, E)
         angle[start:start + len(chunk)] = np.bincount(key, ang, n).reshape(-1, E)
+        # Surface cells hit per frame (connectivity.py): 1 m voxels of the hit points, whatever the mesh's tessellation.
+        cell = np.floor((org.reshape(-1, 3)[idx] + t[idx, None] * d_world.reshape(-1, 3)[idx]) / HIT_CELL_M)
+        hits.append(np.unique(np.column_stack([b + start, cell.astype(np.int64)]), axis=0))
         if progress:
             progress(min(start + per, F), F)
     pixels = count * px_per_ray
@@ -357,7 +366,11 @@ def evaluate(model: ElementModel, frames: list[Frame], cam: Camera, *, threshold
             int(round(pixels[:, e].sum())), best_r, frames[fr].frame_id if obs else "",
             float(mean_depth[fr, e]) if obs else 0.0, best_o, frames[fo].frame_id if obs else "", vis, rc, oc,
         ))  # fmt: skip
-    return Evaluation(out, summary(out, F), F, rays_cast, time.perf_counter() - t0)
+    all_hits = np.concatenate(hits) if hits else np.zeros((0, 4), np.int64)
+    _, col = np.unique(all_hits[:, 1:], axis=0, return_inverse=True)
+    seen = sparse.csr_matrix((np.ones(len(all_hits), bool), (all_hits[:, 0], col.ravel())),
+                             shape=(F, int(col.max()) + 1 if len(col) else 0))
+    return Evaluation(out, summary(out, F), F, rays_cast, time.perf_counter() - t0, seen)
 
 
 # -- outputs --------------------------------------------------------------------------------------------------

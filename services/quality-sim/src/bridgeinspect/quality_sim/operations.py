@@ -24,8 +24,8 @@ from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
+from . import connectivity, requests, responses, viewpoints
 from . import evaluation as ev
-from . import requests, responses, viewpoints
 from .datasets import CLASSES, generate, girder_span_poses
 from .meshfiles import mesh_model, write_gltf
 from .pointclouds import sample_point_cloud, write_ply
@@ -262,6 +262,17 @@ def _evaluation_inputs(ctx: OperationContext, req: pb.EvaluatePlanRequest) -> vi
     return viewpoints.plan_evaluation_inputs(plan)
 
 
+def _plan_groups(ctx: OperationContext, req: pb.EvaluatePlanRequest) -> tuple[list[str], list[int]] | None:
+    """Mission id and row of every photo waypoint, in frame order; None for a viewpoint list."""
+    which = req.WhichOneof("viewpoints")
+    if which == "viewpoint_list":
+        return None
+    plan = req.flight_plan if which == "flight_plan" else viewpoints.flight_plan_from_json(
+        ctx.store.get_bytes(req.flight_plan_artifact.key))
+    wps = viewpoints.photo_waypoints(plan)
+    return [w.mission_id for w in wps], [w.row for w in wps]
+
+
 def _prior_model(ctx: OperationContext, req: pb.EvaluatePlanRequest, frame: LocalFrame | None,
                  geometry: domain_pb2.BridgeGeometry | None) -> tuple[ev.ElementModel, LocalFrame | None]:
     """(model, the model's ENU frame or None) of the request's prior model."""
@@ -336,6 +347,11 @@ def evaluate_plan(ctx: OperationContext, req: pb.EvaluatePlanRequest) -> pb.Eval
     resp = pb.EvaluatePlanResponse(elements=[responses.element_message(e) for e in result.elements],
                                    summary=responses.summary_message(result.summary), rays_cast=result.rays_cast)  # fmt: skip
     resp.evaluation_duration.FromTimedelta(timedelta(seconds=result.duration_s))
+    groups = _plan_groups(ctx, req)
+    if groups is not None and result.cells_seen is not None and len(frames) == len(groups[0]):
+        links = connectivity.plan_connectivity(result.cells_seen, np.array([f.R for f in frames]), ev.HIT_CELL_M,
+                                               *groups)
+        resp.connectivity.extend(responses.link_message(x) for x in links)
     ctx.progress("write", 82, "per-element table and summary")
     doc = responses.evaluation_doc(result, cam, opts.thresholds)
     resp.evaluation_json.CopyFrom(ctx.put_json(doc, "evaluation.json", role="quality_evaluation"))

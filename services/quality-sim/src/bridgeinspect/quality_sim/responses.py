@@ -19,6 +19,7 @@ from bridgeinspect.core.geodesy import FloatArray, LocalFrame
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
 from . import evaluation as ev
+from .connectivity import Link
 from .datasets import CLASSES
 from .pointclouds import PointCloud
 from .render.cameras import Camera, Pose
@@ -243,3 +244,13 @@ def evaluation_doc(result: ev.Evaluation, cam: Camera, thresholds: ev.Thresholds
                           "centroid": e.centroid.round(4).tolist(), "normal": e.normal.round(5).tolist(),
                           **{f"{m}_class_name": ev.CLASS_NAMES[getattr(e, f"{m}_class")] for m in ev.METRICS}}
                          for e in result.elements]}  # fmt: skip
+
+
+LINK_KIND = {"consecutive_missions": pb.LINK_KIND_CONSECUTIVE_MISSIONS,
+             "neighbouring_lines": pb.LINK_KIND_NEIGHBOURING_LINES}
+
+
+def link_message(x: Link) -> pb.ConnectivityLink:
+    return pb.ConnectivityLink(kind=LINK_KIND[x.kind], group_a=x.a, group_b=x.b, shared_area_m2=x.shared_area_m2,
+                               smaller_area_m2=x.smaller_area_m2, shared_percent=100 * x.share,
+                               frame_pairs=x.frame_pairs)

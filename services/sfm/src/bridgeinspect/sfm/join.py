@@ -245,6 +245,10 @@ def pose_prior_adjust(rec: pycolmap.Reconstruction, gps_by_name: dict[str, np.nd
         config.set_constant_cam_intrinsics(cam_id)
     ba = pycolmap.BundleAdjustmentOptions()
     ba.refine_focal_length = ba.refine_extra_params = ba.refine_principal_point = False
+    # Rotations held: pieces that share no point are each free to roll about their own flight line (position
+    # priors on collinear cameras do not fix it), and a free adjustment of the 159-photo capture with RTK priors
+    # drifted there (orientation errors median 5.0 deg, max 18.9 deg against 0.64 / 2.9 deg for the pieces as mapped).
+    ba.constant_rig_from_world_rotation = True
     ba.ceres.solver_options.num_threads = 1  # reproducible sums (see sparse.MAPPER_THREADS)
     try:
         adjuster = pycolmap.create_pose_prior_bundle_adjuster(ba, pycolmap.PosePriorBundleAdjustmentOptions(), config,

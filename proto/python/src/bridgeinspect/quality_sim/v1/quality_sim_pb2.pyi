@@ -67,6 +67,12 @@ class QualityClass(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     QUALITY_CLASS_SATISFACTORY: _ClassVar[QualityClass]
     QUALITY_CLASS_NOT_EVALUATED: _ClassVar[QualityClass]
 
+class LinkKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    LINK_KIND_UNSPECIFIED: _ClassVar[LinkKind]
+    LINK_KIND_CONSECUTIVE_MISSIONS: _ClassVar[LinkKind]
+    LINK_KIND_NEIGHBOURING_LINES: _ClassVar[LinkKind]
+
 class DatasetName(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
     DATASET_NAME_UNSPECIFIED: _ClassVar[DatasetName]
@@ -110,6 +116,9 @@ QUALITY_CLASS_NOT_MET: QualityClass
 QUALITY_CLASS_ACCEPTABLE: QualityClass
 QUALITY_CLASS_SATISFACTORY: QualityClass
 QUALITY_CLASS_NOT_EVALUATED: QualityClass
+LINK_KIND_UNSPECIFIED: LinkKind
+LINK_KIND_CONSECUTIVE_MISSIONS: LinkKind
+LINK_KIND_NEIGHBOURING_LINES: LinkKind
 DATASET_NAME_UNSPECIFIED: DatasetName
 DATASET_NAME_SPLICE_PLATE: DatasetName
 DATASET_NAME_GIRDER_SPAN: DatasetName
@@ -600,7 +609,7 @@ class MetricRenders(_message.Message):
     def __init__(self, metric: _Optional[_Union[QualityMetric, str]] = ..., mesh_ply: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., mesh_gltf: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., render_png: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
 
 class EvaluatePlanResponse(_message.Message):
-    __slots__ = ("elements", "summary", "renders", "evaluation_json", "elements_csv", "elements_mesh", "rays_cast", "evaluation_duration")
+    __slots__ = ("elements", "summary", "renders", "evaluation_json", "elements_csv", "elements_mesh", "rays_cast", "evaluation_duration", "connectivity")
     ELEMENTS_FIELD_NUMBER: _ClassVar[int]
     SUMMARY_FIELD_NUMBER: _ClassVar[int]
     RENDERS_FIELD_NUMBER: _ClassVar[int]
@@ -609,6 +618,7 @@ class EvaluatePlanResponse(_message.Message):
     ELEMENTS_MESH_FIELD_NUMBER: _ClassVar[int]
     RAYS_CAST_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_DURATION_FIELD_NUMBER: _ClassVar[int]
+    CONNECTIVITY_FIELD_NUMBER: _ClassVar[int]
     elements: _containers.RepeatedCompositeFieldContainer[ElementEvaluation]
     summary: EvaluationSummary
     renders: _containers.RepeatedCompositeFieldContainer[MetricRenders]
@@ -617,7 +627,26 @@ class EvaluatePlanResponse(_message.Message):
     elements_mesh: _common_pb2.ArtifactRef
     rays_cast: int
     evaluation_duration: _duration_pb2.Duration
-    def __init__(self, elements: _Optional[_Iterable[_Union[ElementEvaluation, _Mapping]]] = ..., summary: _Optional[_Union[EvaluationSummary, _Mapping]] = ..., renders: _Optional[_Iterable[_Union[MetricRenders, _Mapping]]] = ..., evaluation_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., elements_csv: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., elements_mesh: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., rays_cast: _Optional[int] = ..., evaluation_duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ...) -> None: ...
+    connectivity: _containers.RepeatedCompositeFieldContainer[ConnectivityLink]
+    def __init__(self, elements: _Optional[_Iterable[_Union[ElementEvaluation, _Mapping]]] = ..., summary: _Optional[_Union[EvaluationSummary, _Mapping]] = ..., renders: _Optional[_Iterable[_Union[MetricRenders, _Mapping]]] = ..., evaluation_json: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., elements_csv: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., elements_mesh: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., rays_cast: _Optional[int] = ..., evaluation_duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., connectivity: _Optional[_Iterable[_Union[ConnectivityLink, _Mapping]]] = ...) -> None: ...
+
+class ConnectivityLink(_message.Message):
+    __slots__ = ("kind", "group_a", "group_b", "shared_area_m2", "smaller_area_m2", "shared_percent", "frame_pairs")
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    GROUP_A_FIELD_NUMBER: _ClassVar[int]
+    GROUP_B_FIELD_NUMBER: _ClassVar[int]
+    SHARED_AREA_M2_FIELD_NUMBER: _ClassVar[int]
+    SMALLER_AREA_M2_FIELD_NUMBER: _ClassVar[int]
+    SHARED_PERCENT_FIELD_NUMBER: _ClassVar[int]
+    FRAME_PAIRS_FIELD_NUMBER: _ClassVar[int]
+    kind: LinkKind
+    group_a: str
+    group_b: str
+    shared_area_m2: float
+    smaller_area_m2: float
+    shared_percent: float
+    frame_pairs: int
+    def __init__(self, kind: _Optional[_Union[LinkKind, str]] = ..., group_a: _Optional[str] = ..., group_b: _Optional[str] = ..., shared_area_m2: _Optional[float] = ..., smaller_area_m2: _Optional[float] = ..., shared_percent: _Optional[float] = ..., frame_pairs: _Optional[int] = ...) -> None: ...
 
 class EvaluatePlanMetadata(_message.Message):
     __slots__ = ("info", "frames_done", "frames_total", "element_count")
