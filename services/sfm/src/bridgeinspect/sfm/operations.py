@@ -23,7 +23,7 @@ from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
-from . import export, quality, requests, responses
+from . import control_points, export, quality, requests, responses
 from .georegistration import EnuFrame
 from .images import ImageError
 from .pipeline import ImageSource, intake
@@ -113,6 +113,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "MODEL_SPLIT",
                            f"the images split into {len(models)} models of {sizes} images", service=requests.SERVICE)
     meta.images_registered = len(set().union(*(m.registered_names for m in models)))
+    control = _control_points(req, got, models, options, result.warnings)
     ctx.progress("georegistration", 77, f"{meta.images_registered} of {n} images registered in {len(models)} models")
 
     by_file = {im.file_name: im for im in got.images}
@@ -146,7 +147,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
         summary = pb.ModelSummary(model_index=k, registered_image_count=rec.num_reg_images(),
                                   sparse_point_count=rec.num_points3D(), merged_from=m.merged_from)
         if m.georegistration is not None and got.frame is not None:
-            summary.georegistration.CopyFrom(responses.georegistration(got.frame, m.georegistration))
+            summary.georegistration.CopyFrom(responses.georegistration(got.frame, m.georegistration, control[k]))
         tar = export.sparse_model_tar(rec, work / "out" / f"model_{k}", work / "out" / f"sparse_{k}.tar")
         summary.sparse_model.CopyFrom(ctx.put_file(tar, f"{base}/sparse_model.tar", role="sparse_model",
                                                    media_type="application/x-tar"))
@@ -172,15 +173,42 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
                 response.cameras.append(responses.camera_message(cam))
     why_not = quality.not_georeferenced(sum(im.position_enu is not None for im in got.images),
                                         req.options.disable_georegistration)
+    if control[0] is not None:
+        responses.control_report(response.quality, control[0])
     _quality_report(ctx, response, result, registered, n, backend, warnings, timings, time.perf_counter() - t0, why_not)
     q = response.quality
     title = (f"{q.registered_image_count}/{n} registered, {len(models)} model(s), reprojection "
              f"{q.mean_reprojection_error_px:.2f} px, ")
-    title += f"GPS RMSE {q.gps_rmse_m:.2f} m" if q.georeferenced else why_not
+    if control[0] is not None:
+        title += f"GCP RMSE {control[0].rmse(False):.3f} m" + (f", check points {q.check_point_rmse_m:.3f} m"
+                                                              if q.check_point_rmse_m else "")
+    else:
+        title += f"GPS RMSE {q.gps_rmse_m:.2f} m" if q.georeferenced else why_not
     png = quality.report_png(centres_plot, gps_plot, title, georeferenced=q.georeferenced)
     response.quality_report_png.CopyFrom(ctx.put_bytes(png, "quality_report.png", role="sfm_quality_report_png",
                                                        media_type="image/png"))
     return response
+
+
+def _control_points(req: pb.ReconstructRequest, got, models: list, options, warnings: list[str]  # noqa: ANN001
+                    ) -> list[control_points.ControlFit | None]:
+    """Georeference every model from the request's ground control points (and its GPS); per model the fit or None."""
+    fits: list[control_points.ControlFit | None] = [None] * len(models)
+    if not req.ground_control_points:
+        return fits
+    if req.options.disable_georegistration:
+        warnings.append("ground control points ignored: georegistration is disabled")
+        return fits
+    if got.frame is None:
+        got.frame = requests.control_frame(req)
+    file_names = {image_id: name for name, image_id in got.image_ids.items()}
+    points = requests.control_points(req, got.frame, file_names)
+    gps_by_name = {im.file_name: im.position_enu for im in got.images if im.position_enu is not None}
+    sigma = float(np.hypot(options.gps_sigma_h_m, options.gps_sigma_v_m) / np.sqrt(2))
+    for k, m in enumerate(models):
+        fits[k], notes = control_points.georeference(m, points, gps_by_name, sigma)
+        warnings.extend(f"model {k}: {w}" for w in notes)
+    return fits
 
 
 def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result, registered: set[str],  # noqa: ANN001
@@ -201,7 +229,8 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
     if not q.georeferenced:
         warnings.append(f"{why_not_georeferenced}: poses, clouds and mesh are in the reconstruction's "
                         "arbitrary frame and scale (model units, not metres); GPS positions (EXIF or "
-                        "ImageView.recorded_position) on at least 3 registered images would georeference it")
+                        "ImageView.recorded_position) on at least 3 registered images, or 3 ground control points "
+                        "seen in 2 images each, would georeference it")
     for c in result.calibrations:
         q.camera_calibrations.add(
             camera_id=c.camera_id, prior_source=c.source, treatment=c.treatment, prior_focal_px=c.prior_focal_px,

@@ -3,14 +3,19 @@ option default applied here once."""
 
 from __future__ import annotations
 
+import math
+
 import grpc
+import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
+from .control_points import ControlPoint
 from .dense import DenseOptions
+from .georegistration import EnuFrame
 from .matching import PairingOptions, Strategy
 from .pipeline import CameraHint
 from .sparse import SparseOptions
@@ -55,6 +60,7 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
         for name in ("fx_px", "fy_px", "cx_px", "cy_px", "width_px", "height_px"):
             v.check(getattr(intr, name) >= 0, f"cameras[{i}].intrinsics.{name}", "must not be negative")
     o = request.options
+    _check_control_points(request, seen, v)
     v.check(o.camera_model in CAMERA_MODEL, "options.camera_model", "must be a camera model COLMAP refines here")
     for name in ("sequential_window", "gps_cluster_count", "spatial_neighbors", "max_feature_image_size_px",
                  "max_features", "dense_image_size_px", "dense_neighbor_views", "fusion_min_views",
@@ -81,6 +87,59 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CUDA_UNAVAILABLE",
                            "options.dense: DENSE_MODE_CUDA_PATCH_MATCH needs CUDA, which this replica lacks",
                            service=SERVICE)
+
+
+def _check_control_points(request: pb.ReconstructRequest, image_ids: set[str], v) -> None:  # noqa: ANN001
+    ids: set[str] = set()
+    for i, g in enumerate(request.ground_control_points):
+        f = f"ground_control_points[{i}]"
+        v.check(bool(g.gcp_id), f"{f}.gcp_id", "is required")
+        if g.gcp_id in ids:
+            v.add(f"{f}.gcp_id", f"duplicates gcp_id {g.gcp_id!r}")
+        ids.add(g.gcp_id)
+        kind = g.WhichOneof("position")
+        v.check(kind is not None, f"{f}.position", "wgs84 or local_enu_m is required")
+        if kind == "wgs84":
+            v.check(-90 <= g.wgs84.latitude_deg <= 90, f"{f}.wgs84.latitude_deg", "must be in [-90, 90]")
+            v.check(-180 <= g.wgs84.longitude_deg <= 180, f"{f}.wgs84.longitude_deg", "must be in [-180, 180]")
+        if kind == "local_enu_m":
+            v.check(request.HasField("georeference"), f"{f}.local_enu_m", "needs the request's georeference (its frame)")
+        v.check(g.horizontal_sigma_m >= 0, f"{f}.horizontal_sigma_m", "must not be negative")
+        v.check(g.vertical_sigma_m >= 0, f"{f}.vertical_sigma_m", "must not be negative")
+        seen: set[str] = set()
+        for j, ob in enumerate(g.observations):
+            fo = f"{f}.observations[{j}]"
+            v.check(ob.image_id in image_ids, f"{fo}.image_id", f"{ob.image_id!r} is not one of the request's images")
+            v.check(ob.image_id not in seen, f"{fo}.image_id", f"observes {g.gcp_id!r} in {ob.image_id!r} twice")
+            seen.add(ob.image_id)
+            v.check(math.isfinite(ob.x_px) and ob.x_px >= 0, f"{fo}.x_px", "must be finite and not negative")
+            v.check(math.isfinite(ob.y_px) and ob.y_px >= 0, f"{fo}.y_px", "must be finite and not negative")
+
+
+def control_frame(req: pb.ReconstructRequest) -> EnuFrame | None:
+    """The ENU frame the control points give when nothing else does: origin at the mean latitude and longitude of
+    the WGS84 ones, on the lowest of their heights (as the GPS frame is on the ground)."""
+    geo = [g.wgs84 for g in req.ground_control_points if g.WhichOneof("position") == "wgs84"]
+    if not geo:
+        return None
+    return EnuFrame(float(np.mean([p.latitude_deg for p in geo])), float(np.mean([p.longitude_deg for p in geo])),
+                    float(min(p.altitude_m for p in geo)))
+
+
+def control_points(req: pb.ReconstructRequest, frame: EnuFrame, file_names: dict[str, str]) -> list[ControlPoint]:
+    """The request's ground control points in `frame` (ENU metres), observations by COLMAP file name (images that
+    were not taken in are dropped), sigmas defaulted (0.02 m horizontal, 0.03 m vertical)."""
+    out = []
+    for g in req.ground_control_points:
+        if g.WhichOneof("position") == "wgs84":
+            p = g.wgs84
+            enu = frame.wgs84_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
+        else:
+            enu = np.array([g.local_enu_m.x, g.local_enu_m.y, g.local_enu_m.z], float)
+        obs = tuple((file_names[o.image_id], o.x_px, o.y_px) for o in g.observations if o.image_id in file_names)
+        out.append(ControlPoint(g.gcp_id, enu, obs, g.check_point, g.horizontal_sigma_m or 0.02,
+                                g.vertical_sigma_m or 0.03))
+    return out
 
 
 def sparse_options(req: pb.ReconstructRequest, vocab_path: str) -> SparseOptions:

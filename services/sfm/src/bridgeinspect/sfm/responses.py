@@ -8,6 +8,7 @@ from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from . import export
+from .control_points import ControlFit
 from .georegistration import EnuFrame
 from .requests import CAMERA_MODEL
 
@@ -21,8 +22,9 @@ def duration(seconds: float) -> duration_pb2.Duration:
     return d
 
 
-def georegistration(frame: EnuFrame, fit) -> pb.Georegistration:  # noqa: ANN001
-    """A model's similarity onto the local ENU frame, with its residuals (metres)."""
+def georegistration(frame: EnuFrame, fit, control: ControlFit | None = None) -> pb.Georegistration:  # noqa: ANN001
+    """A model's similarity onto the local ENU frame, with its residuals (metres); `control` when ground control
+    points were in the fit."""
     q = export.rotation_to_quaternion(fit.transform.rotation)
     t = fit.transform.translation
     return pb.Georegistration(
@@ -31,7 +33,20 @@ def georegistration(frame: EnuFrame, fit) -> pb.Georegistration:  # noqa: ANN001
         scale=fit.transform.scale, rotation=common_pb2.Quaternion(**q),
         translation=common_pb2.Vector3(x=t[0], y=t[1], z=t[2]), inlier_count=fit.inlier_count,
         horizontal_rmse_m=fit.horizontal_rmse_m, vertical_rmse_m=fit.vertical_rmse_m, rmse_m=fit.rmse_m,
+        source=control.source if control is not None else "gps",
+        control_point_count=control.control_count if control is not None else 0,
+        control_point_rmse_m=control.rmse(False) if control is not None else 0.0,
     )
+
+
+def control_report(q: pb.QualityReport, fit: ControlFit) -> None:
+    """Every triangulated ground control point's residual (ENU metres) and the check points' RMSE."""
+    for r in fit.residuals:
+        e = r.residual_enu_m
+        q.ground_control_points.add(gcp_id=r.gcp_id, check_point=r.check,
+                                    residual_enu_m=common_pb2.Vector3(x=e[0], y=e[1], z=e[2]), error_m=r.error_m,
+                                    observation_count=r.observations, reprojection_error_px=r.reprojection_px)
+    q.check_point_rmse_m = fit.rmse(True)
 
 
 

@@ -157,7 +157,7 @@ class ReconstructOptions(_message.Message):
     def __init__(self, matching: _Optional[_Union[MatchingStrategy, str]] = ..., sequential_window: _Optional[int] = ..., gps_cluster_count: _Optional[int] = ..., spatial_neighbors: _Optional[int] = ..., spatial_max_distance_m: _Optional[float] = ..., vocab_tree: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., max_feature_image_size_px: _Optional[int] = ..., max_features: _Optional[int] = ..., camera_model: _Optional[_Union[_common_pb2.CameraModel, str]] = ..., camera_per_image: _Optional[bool] = ..., mapper: _Optional[_Union[MapperKind, str]] = ..., disable_gps_prior: _Optional[bool] = ..., gps_prior_horizontal_sigma_m: _Optional[float] = ..., gps_prior_vertical_sigma_m: _Optional[float] = ..., multi_model_policy: _Optional[_Union[MultiModelPolicy, str]] = ..., disable_georegistration: _Optional[bool] = ..., georegistration_max_error_m: _Optional[float] = ..., dense: _Optional[_Union[DenseMode, str]] = ..., dense_image_size_px: _Optional[int] = ..., dense_neighbor_views: _Optional[int] = ..., dense_min_triangulation_angle_deg: _Optional[float] = ..., fusion_min_views: _Optional[int] = ..., fusion_max_reprojection_error_px: _Optional[float] = ..., outlier_neighbors: _Optional[int] = ..., outlier_std_ratio: _Optional[float] = ..., outlier_radius_m: _Optional[float] = ..., outlier_min_neighbors: _Optional[int] = ..., voxel_size_m: _Optional[float] = ..., mesh: _Optional[bool] = ..., mesh_method: _Optional[_Union[MeshMethod, str]] = ..., poisson_depth: _Optional[int] = ..., poisson_trim_quantile: _Optional[float] = ..., max_images_per_submodel: _Optional[int] = ..., submodel_overlap_images: _Optional[int] = ..., threads: _Optional[int] = ..., keep_depth_maps: _Optional[bool] = ..., dense_full_resolution: _Optional[bool] = ..., dense_target_gsd_m: _Optional[float] = ...) -> None: ...
 
 class ReconstructRequest(_message.Message):
-    __slots__ = ("inspection", "request_id", "images", "cameras", "georeference", "flight_plan", "options")
+    __slots__ = ("inspection", "request_id", "images", "cameras", "georeference", "flight_plan", "options", "ground_control_points")
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
     REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
     IMAGES_FIELD_NUMBER: _ClassVar[int]
@@ -165,6 +165,7 @@ class ReconstructRequest(_message.Message):
     GEOREFERENCE_FIELD_NUMBER: _ClassVar[int]
     FLIGHT_PLAN_FIELD_NUMBER: _ClassVar[int]
     OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    GROUND_CONTROL_POINTS_FIELD_NUMBER: _ClassVar[int]
     inspection: str
     request_id: str
     images: _containers.RepeatedCompositeFieldContainer[_common_pb2.ImageView]
@@ -172,7 +173,52 @@ class ReconstructRequest(_message.Message):
     georeference: _common_pb2.GeoReference
     flight_plan: _domain_pb2.FlightPlan
     options: ReconstructOptions
-    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., images: _Optional[_Iterable[_Union[_common_pb2.ImageView, _Mapping]]] = ..., cameras: _Optional[_Iterable[_Union[_common_pb2.Camera, _Mapping]]] = ..., georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ..., flight_plan: _Optional[_Union[_domain_pb2.FlightPlan, _Mapping]] = ..., options: _Optional[_Union[ReconstructOptions, _Mapping]] = ...) -> None: ...
+    ground_control_points: _containers.RepeatedCompositeFieldContainer[GroundControlPoint]
+    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., images: _Optional[_Iterable[_Union[_common_pb2.ImageView, _Mapping]]] = ..., cameras: _Optional[_Iterable[_Union[_common_pb2.Camera, _Mapping]]] = ..., georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ..., flight_plan: _Optional[_Union[_domain_pb2.FlightPlan, _Mapping]] = ..., options: _Optional[_Union[ReconstructOptions, _Mapping]] = ..., ground_control_points: _Optional[_Iterable[_Union[GroundControlPoint, _Mapping]]] = ...) -> None: ...
+
+class GroundControlPoint(_message.Message):
+    __slots__ = ("gcp_id", "wgs84", "local_enu_m", "observations", "check_point", "horizontal_sigma_m", "vertical_sigma_m")
+    GCP_ID_FIELD_NUMBER: _ClassVar[int]
+    WGS84_FIELD_NUMBER: _ClassVar[int]
+    LOCAL_ENU_M_FIELD_NUMBER: _ClassVar[int]
+    OBSERVATIONS_FIELD_NUMBER: _ClassVar[int]
+    CHECK_POINT_FIELD_NUMBER: _ClassVar[int]
+    HORIZONTAL_SIGMA_M_FIELD_NUMBER: _ClassVar[int]
+    VERTICAL_SIGMA_M_FIELD_NUMBER: _ClassVar[int]
+    gcp_id: str
+    wgs84: _common_pb2.GeoPoint
+    local_enu_m: _common_pb2.Vector3
+    observations: _containers.RepeatedCompositeFieldContainer[GcpObservation]
+    check_point: bool
+    horizontal_sigma_m: float
+    vertical_sigma_m: float
+    def __init__(self, gcp_id: _Optional[str] = ..., wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., local_enu_m: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., observations: _Optional[_Iterable[_Union[GcpObservation, _Mapping]]] = ..., check_point: _Optional[bool] = ..., horizontal_sigma_m: _Optional[float] = ..., vertical_sigma_m: _Optional[float] = ...) -> None: ...
+
+class GcpObservation(_message.Message):
+    __slots__ = ("image_id", "x_px", "y_px")
+    IMAGE_ID_FIELD_NUMBER: _ClassVar[int]
+    X_PX_FIELD_NUMBER: _ClassVar[int]
+    Y_PX_FIELD_NUMBER: _ClassVar[int]
+    image_id: str
+    x_px: float
+    y_px: float
+    def __init__(self, image_id: _Optional[str] = ..., x_px: _Optional[float] = ..., y_px: _Optional[float] = ...) -> None: ...
+
+class GcpResidual(_message.Message):
+    __slots__ = ("gcp_id", "check_point", "residual_enu_m", "error_m", "observation_count", "reprojection_error_px")
+    GCP_ID_FIELD_NUMBER: _ClassVar[int]
+    CHECK_POINT_FIELD_NUMBER: _ClassVar[int]
+    RESIDUAL_ENU_M_FIELD_NUMBER: _ClassVar[int]
+    ERROR_M_FIELD_NUMBER: _ClassVar[int]
+    OBSERVATION_COUNT_FIELD_NUMBER: _ClassVar[int]
+    REPROJECTION_ERROR_PX_FIELD_NUMBER: _ClassVar[int]
+    gcp_id: str
+    check_point: bool
+    residual_enu_m: _common_pb2.Vector3
+    error_m: float
+    observation_count: int
+    reprojection_error_px: float
+    def __init__(self, gcp_id: _Optional[str] = ..., check_point: _Optional[bool] = ..., residual_enu_m: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., error_m: _Optional[float] = ..., observation_count: _Optional[int] = ..., reprojection_error_px: _Optional[float] = ...) -> None: ...
 
 class SkippedImage(_message.Message):
     __slots__ = ("image_id", "reason", "message")
@@ -185,7 +231,7 @@ class SkippedImage(_message.Message):
     def __init__(self, image_id: _Optional[str] = ..., reason: _Optional[str] = ..., message: _Optional[str] = ...) -> None: ...
 
 class Georegistration(_message.Message):
-    __slots__ = ("georeference", "scale", "rotation", "translation", "inlier_count", "horizontal_rmse_m", "vertical_rmse_m", "rmse_m")
+    __slots__ = ("georeference", "scale", "rotation", "translation", "inlier_count", "horizontal_rmse_m", "vertical_rmse_m", "rmse_m", "source", "control_point_count", "control_point_rmse_m")
     GEOREFERENCE_FIELD_NUMBER: _ClassVar[int]
     SCALE_FIELD_NUMBER: _ClassVar[int]
     ROTATION_FIELD_NUMBER: _ClassVar[int]
@@ -194,6 +240,9 @@ class Georegistration(_message.Message):
     HORIZONTAL_RMSE_M_FIELD_NUMBER: _ClassVar[int]
     VERTICAL_RMSE_M_FIELD_NUMBER: _ClassVar[int]
     RMSE_M_FIELD_NUMBER: _ClassVar[int]
+    SOURCE_FIELD_NUMBER: _ClassVar[int]
+    CONTROL_POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
+    CONTROL_POINT_RMSE_M_FIELD_NUMBER: _ClassVar[int]
     georeference: _common_pb2.GeoReference
     scale: float
     rotation: _common_pb2.Quaternion
@@ -202,7 +251,10 @@ class Georegistration(_message.Message):
     horizontal_rmse_m: float
     vertical_rmse_m: float
     rmse_m: float
-    def __init__(self, georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ..., scale: _Optional[float] = ..., rotation: _Optional[_Union[_common_pb2.Quaternion, _Mapping]] = ..., translation: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., inlier_count: _Optional[int] = ..., horizontal_rmse_m: _Optional[float] = ..., vertical_rmse_m: _Optional[float] = ..., rmse_m: _Optional[float] = ...) -> None: ...
+    source: str
+    control_point_count: int
+    control_point_rmse_m: float
+    def __init__(self, georeference: _Optional[_Union[_common_pb2.GeoReference, _Mapping]] = ..., scale: _Optional[float] = ..., rotation: _Optional[_Union[_common_pb2.Quaternion, _Mapping]] = ..., translation: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., inlier_count: _Optional[int] = ..., horizontal_rmse_m: _Optional[float] = ..., vertical_rmse_m: _Optional[float] = ..., rmse_m: _Optional[float] = ..., source: _Optional[str] = ..., control_point_count: _Optional[int] = ..., control_point_rmse_m: _Optional[float] = ...) -> None: ...
 
 class ModelSummary(_message.Message):
     __slots__ = ("model_index", "registered_image_count", "sparse_point_count", "merged_from", "georegistration", "sparse_model", "cameras_json", "sparse_ply", "dense_ply", "mesh_ply", "dense_point_count", "mesh_triangle_count")
@@ -285,7 +337,7 @@ class DenseViewTiming(_message.Message):
     def __init__(self, model_index: _Optional[int] = ..., image_id: _Optional[str] = ..., duration: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., source_view_count: _Optional[int] = ..., point_count: _Optional[int] = ..., image_size_px: _Optional[int] = ...) -> None: ...
 
 class QualityReport(_message.Message):
-    __slots__ = ("total_image_count", "registered_image_count", "model_count", "mean_reprojection_error_px", "mean_track_length", "mean_points_per_image", "gps_rmse_m", "warnings", "timings", "dense_backend", "camera_calibrations", "dense_views", "georeferenced")
+    __slots__ = ("total_image_count", "registered_image_count", "model_count", "mean_reprojection_error_px", "mean_track_length", "mean_points_per_image", "gps_rmse_m", "warnings", "timings", "dense_backend", "camera_calibrations", "dense_views", "georeferenced", "ground_control_points", "check_point_rmse_m")
     TOTAL_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     REGISTERED_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
     MODEL_COUNT_FIELD_NUMBER: _ClassVar[int]
@@ -299,6 +351,8 @@ class QualityReport(_message.Message):
     CAMERA_CALIBRATIONS_FIELD_NUMBER: _ClassVar[int]
     DENSE_VIEWS_FIELD_NUMBER: _ClassVar[int]
     GEOREFERENCED_FIELD_NUMBER: _ClassVar[int]
+    GROUND_CONTROL_POINTS_FIELD_NUMBER: _ClassVar[int]
+    CHECK_POINT_RMSE_M_FIELD_NUMBER: _ClassVar[int]
     total_image_count: int
     registered_image_count: int
     model_count: int
@@ -312,7 +366,9 @@ class QualityReport(_message.Message):
     camera_calibrations: _containers.RepeatedCompositeFieldContainer[CameraCalibration]
     dense_views: _containers.RepeatedCompositeFieldContainer[DenseViewTiming]
     georeferenced: bool
-    def __init__(self, total_image_count: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., model_count: _Optional[int] = ..., mean_reprojection_error_px: _Optional[float] = ..., mean_track_length: _Optional[float] = ..., mean_points_per_image: _Optional[float] = ..., gps_rmse_m: _Optional[float] = ..., warnings: _Optional[_Iterable[str]] = ..., timings: _Optional[_Iterable[_Union[StepTiming, _Mapping]]] = ..., dense_backend: _Optional[_Union[DenseMode, str]] = ..., camera_calibrations: _Optional[_Iterable[_Union[CameraCalibration, _Mapping]]] = ..., dense_views: _Optional[_Iterable[_Union[DenseViewTiming, _Mapping]]] = ..., georeferenced: _Optional[bool] = ...) -> None: ...
+    ground_control_points: _containers.RepeatedCompositeFieldContainer[GcpResidual]
+    check_point_rmse_m: float
+    def __init__(self, total_image_count: _Optional[int] = ..., registered_image_count: _Optional[int] = ..., model_count: _Optional[int] = ..., mean_reprojection_error_px: _Optional[float] = ..., mean_track_length: _Optional[float] = ..., mean_points_per_image: _Optional[float] = ..., gps_rmse_m: _Optional[float] = ..., warnings: _Optional[_Iterable[str]] = ..., timings: _Optional[_Iterable[_Union[StepTiming, _Mapping]]] = ..., dense_backend: _Optional[_Union[DenseMode, str]] = ..., camera_calibrations: _Optional[_Iterable[_Union[CameraCalibration, _Mapping]]] = ..., dense_views: _Optional[_Iterable[_Union[DenseViewTiming, _Mapping]]] = ..., georeferenced: _Optional[bool] = ..., ground_control_points: _Optional[_Iterable[_Union[GcpResidual, _Mapping]]] = ..., check_point_rmse_m: _Optional[float] = ...) -> None: ...
 
 class ReconstructResponse(_message.Message):
     __slots__ = ("models", "registered_images", "cameras", "skipped_images", "quality", "quality_report_json", "quality_report_png")
