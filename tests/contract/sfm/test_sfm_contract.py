@@ -107,3 +107,84 @@ def test_reconstruct_splice_plate_end_to_end(start_service, channel_to, store, t
     assert store.get_bytes(resp.quality_report_png.key)[:4] == b"\x89PNG"
     report = json.loads(store.get_bytes(resp.quality_report_json.key))
     assert report["registered_image_count"] == q.registered_image_count and report["matching_strategy"] == "exhaustive"
+
+
+def _gcps(cap, names: list[str], points: np.ndarray) -> list[pb.GroundControlPoint]:
+    """Ground control points at `points` (ENU metres), observed where the twin's true cameras project them."""
+    import cv2
+
+    c = cap.camera
+    k = np.array([[c["fx"], 0, c["cx"]], [0, c["fy"], c["cy"]], [0, 0, 1.0]])
+    dist = np.array([c["k1"], c["k2"], c["p1"], c["p2"], c["k3"]])
+    frame = None
+    from bridgeinspect.sfm.georegistration import EnuFrame
+
+    frame = EnuFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m)
+    out = []
+    for g, x in enumerate(points):
+        lat, lon, h = frame.enu_to_wgs84(x[None])[0]
+        gcp = pb.GroundControlPoint(gcp_id=f"GCP-{g}", wgs84=common_pb2.GeoPoint(latitude_deg=lat, longitude_deg=lon,
+                                                                                 altitude_m=h), check_point=g == 4)
+        for name in names:
+            i = cap.names.index(name)
+            r, t = cap.rotations[i], cap.translations[i]
+            if (r @ x + t)[2] <= 0:
+                continue
+            uv = cv2.projectPoints(x[None], cv2.Rodrigues(r)[0], t, k, dist)[0].reshape(2)
+            if 0 <= uv[0] < c["width"] and 0 <= uv[1] < c["height"]:
+                gcp.observations.add(image_id=name, x_px=float(uv[0]), y_px=float(uv[1]))
+        out.append(gcp)
+    return out
+
+
+def test_reconstruct_without_gps_georeferenced_by_ground_control_points(start_service, channel_to, store,
+                                                                         tmp_path: Path) -> None:
+    import piexif
+
+    cap = capture("splice-plate", count=33)
+    names = cap.names[::2]
+    views = []
+    for name in names:  # the twin's photos with their EXIF GPS removed (pixels untouched)
+        path = tmp_path / name
+        path.write_bytes((cap.images / name).read_bytes())
+        exif = piexif.load(str(path))
+        exif["GPS"] = {}
+        piexif.insert(piexif.dump(exif), str(path))
+        views.append(common_pb2.ImageView(image_id=name, image=store.put_file(path, f"inputs/nogps/{name}",
+                                                                              media_type="image/jpeg", role="image")))
+    # Four control points and a check point around where the cameras look (least-squares meeting point of their
+    # optical axes), spread over half a metre in every direction.
+    axes = cap.rotations[:, 2, :]
+    a = sum(np.eye(3) - np.outer(d, d) for d in axes)
+    b = sum((np.eye(3) - np.outer(d, d)) @ c for d, c in zip(axes, cap.centres, strict=True))
+    centre = np.linalg.solve(a, b)
+    offsets = np.array([[0.3, 0.2, 0.0], [-0.3, 0.2, 0.1], [0.2, -0.3, -0.1], [-0.2, -0.2, 0.2], [0.05, 0.05, 0.05]])
+    request = pb.ReconstructRequest(inspection=INSPECTION, request_id=str(uuid.uuid4()), images=views,
+                                    ground_control_points=_gcps(cap, names, centre + offsets),
+                                    options=pb.ReconstructOptions(dense=pb.DENSE_MODE_OFF, threads=2))
+    assert all(len(g.observations) >= 4 for g in request.ground_control_points)
+    proc = start_service("sfm", "sfm")
+    channel = channel_to(proc)
+    op = _follow(channel, harness.call(channel, SERVICE_NAME, "Reconstruct", request))
+    assert op.HasField("response"), op.error
+    resp = pb.ReconstructResponse()
+    op.response.Unpack(resp)
+    q = resp.quality
+    assert q.georeferenced and q.registered_image_count >= 15
+    g = resp.models[0].georegistration
+    assert g.source == "gcp" and g.control_point_count == 4 and g.inlier_count == 0 and g.control_point_rmse_m < 0.02
+    assert [p.gcp_id for p in q.ground_control_points] == [f"GCP-{k}" for k in range(5)]
+    check = q.ground_control_points[4]
+    assert check.check_point and check.error_m == q.check_point_rmse_m and check.error_m < 0.02
+    # The origin is the control points' mean position, on the lowest of them: the ENU frame is the twin's shifted.
+    o = g.georeference.origin
+    from bridgeinspect.sfm.georegistration import EnuFrame
+
+    shift = EnuFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m).wgs84_to_enu(
+        np.array([[o.latitude_deg, o.longitude_deg, o.altitude_m]]))[0]
+    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
+    gt = cap.centres[[cap.names.index(v.image_id) for v in resp.registered_images]] - shift
+    err = np.linalg.norm(est - gt, axis=1)
+    print(f"GCP georegistration: camera centre error RMSE {np.sqrt((err**2).mean()):.4f} m, max {err.max():.4f} m; "
+          f"control RMSE {g.control_point_rmse_m:.4f} m, check point {check.error_m:.4f} m")
+    assert np.sqrt((err**2).mean()) < 0.05  # GPS alone: within 2 m (the test above)
