@@ -135,3 +135,30 @@ def test_hole_check_sees_a_gap_and_a_solid_plate() -> None:
     assert not solid["gap"] and 0.8 < solid["hole_over_control"] < 1.25
     gap = hole_check(pts[~cut], truth)[0]
     assert gap["gap"] and gap["points_in_hole"] == 0 and min(gap["control_discs"]) > 50
+
+
+def test_nan_median_is_numpys() -> None:
+    import warnings
+
+    from bridgeinspect.sfm.dense import _nan_median
+
+    rng = np.random.default_rng(0)
+    for k in (1, 2, 3, 4, 6):
+        x = rng.normal(size=(k, 50, 40)).astype(np.float32)
+        x[rng.random(x.shape) < 0.4] = np.nan
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            want = np.nanmedian(x, axis=0)
+        got = _nan_median(x)
+        assert got.dtype == np.float32 and np.array_equal(np.isnan(got), np.isnan(want))
+        assert np.allclose(got[~np.isnan(got)], want[~np.isnan(want)], rtol=0, atol=1e-6)
+
+
+def test_search_window_holds_most_sparse_disparities() -> None:
+    from bridgeinspect.sfm.dense import MAX_DISPARITIES, _search
+
+    sparse = np.r_[np.linspace(-700, -300, 900), np.linspace(-300, -70, 100)]  # most points near, a far tail
+    dmin, ndisp = _search(4000, -900, 100, sparse)
+    assert ndisp == MAX_DISPARITIES and dmin <= -700 and dmin + ndisp >= -300
+    assert _search(4000, -100, 50, sparse) == (-100, 160)
+    assert _search(100, 200, 300, sparse) is None  # the canvas is narrower than the disparities

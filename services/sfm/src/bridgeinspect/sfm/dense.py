@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -65,6 +64,10 @@ class DenseOptions:
     # 10 % (not a gap) and covered 87.6 %; (3, 2) left 3 % but covered 81 %.
     edge_erosion_px: int = 1
     gap_min_px: int = 3
+    # OpenCV's semi-global matcher: "sgbm" (5 paths) or "3way" (faster). On the Sceaux pairs 3way took 0.42 x the
+    # CPU time for the same valid share; it stripes rows over OpenCV's threads, which densify keeps at one per
+    # worker, so its result does not depend on the thread count.
+    sgbm_mode: str = "3way"
 
 
 @dataclass
@@ -156,15 +159,37 @@ def select_neighbors(rec: pycolmap.Reconstruction, views: dict[int, _View], opti
     return out
 
 
+SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}
+MAX_DISPARITIES = 512
+
+
 def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
     b = o.sgbm_block
     m = cv2.StereoSGBM_create(minDisparity=dmin, numDisparities=ndisp, blockSize=b, P1=o.sgbm_p1 * b * b,
                               P2=o.sgbm_p2 * b * b, disp12MaxDiff=-1, uniquenessRatio=o.uniqueness,
                               speckleWindowSize=o.speckle_window, speckleRange=o.speckle_range,
-                              mode=cv2.STEREO_SGBM_MODE_SGBM)
+                              mode=SGBM_MODES[o.sgbm_mode])
     d = m.compute(left, right).astype(np.float32) / 16.0
     d[d < dmin] = np.nan
     return d
+
+
+def _search(width: int, lo: float, hi: float, sparse: np.ndarray) -> tuple[int, int] | None:
+    """(minDisparity, numDisparities) covering [lo, hi], numDisparities a multiple of 16 inside a canvas `width`
+    wide (less half a block); None when no search fits. A range wider than SGBM's MAX_DISPARITIES (a deep scene: the
+    Sceaux pairs span 640 px and more) is cut to the window holding most of the sparse points' disparities
+    `sparse`, not to its near end."""
+    dmin = int(np.floor(lo))
+    ndisp = int(max(int(np.ceil((hi - dmin) / 16.0)) * 16, 16))
+    if ndisp > MAX_DISPARITIES:
+        starts = np.arange(dmin, dmin + ndisp - MAX_DISPARITIES + 1, 8)
+        d = np.sort(sparse)
+        held = np.searchsorted(d, starts + MAX_DISPARITIES) - np.searchsorted(d, starts)
+        dmin, ndisp = int(starts[int(np.argmax(held))]), MAX_DISPARITIES
+    room = width - 8 - dmin
+    if room < 16:
+        return None
+    return dmin, min(ndisp, room // 16 * 16)
 
 
 @dataclass
@@ -286,16 +311,13 @@ def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
         return None
     dl, dh = rect.disparity(np.percentile(zr, 99)), rect.disparity(np.percentile(zr, 1))
     span = dh - dl
-    dmin = int(np.floor(dl - 0.25 * span - 8))
-    ndisp = int(min(max(int(np.ceil((dh + 0.25 * span + 8 - dmin) / 16.0)) * 16, 16), 512))
     # SGBM needs minDisparity + numDisparities inside the canvas (less half a block): a canvas narrower than
     # the scene's disparity range (a pair at a wide angle to a deep scene) is searched only as far as it goes.
-    room = L.shape[1] - 8 - dmin
-    if room < 16:
+    search = _search(L.shape[1], dl - 0.25 * span - 8, dh + 0.25 * span + 8, rect.disparity(zr))
+    if search is None:
         return None
-    ndisp = min(ndisp, room // 16 * 16)
-    disp = _sgbm(L, Rr, dmin, ndisp, o)
-    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), dmin, ndisp, o)[:, ::-1]
+    disp = _sgbm(L, Rr, *search, o)
+    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), *search, o)[:, ::-1]
     h, w = disp.shape
     X, Y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
     back = cv2.remap(disp_r, X - np.nan_to_num(disp, nan=1e6), Y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
@@ -333,6 +355,18 @@ def _backproject(ref: _View, depth: np.ndarray, img: np.ndarray) -> Cloud:
     return Cloud(world, colors.astype(np.uint8), n @ ref.R)
 
 
+def _nan_median(stack: np.ndarray) -> np.ndarray:
+    """np.nanmedian over axis 0 (NaN where every value is), by one sort: NaNs sort last. nanmedian takes a slow path
+    and warns once per all-NaN pixel, most of a photo's sky; on a 2,000 px view it cost 32 s of the view's 417."""
+    if len(stack) == 1:
+        return stack[0]
+    s = np.sort(stack, axis=0)
+    n = np.isfinite(s).sum(0)
+    lo = np.take_along_axis(s, np.maximum((n - 1) // 2, 0)[None], 0)[0]
+    hi = np.take_along_axis(s, (n // 2)[None], 0)[0]
+    return np.where(n > 0, (lo + hi) / 2, np.nan).astype(stack.dtype)
+
+
 def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.ndarray], scene: np.ndarray,
                     options: DenseOptions) -> np.ndarray | None:
     """Fused depth map of one reference view from its sources (NaN where fewer than min_views - 1 agree)."""
@@ -346,9 +380,7 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     if len(maps) < need:
         return None
     stack = np.stack(maps)
-    with warnings.catch_warnings():  # pixels no source saw are all-NaN columns
-        warnings.simplefilter("ignore", RuntimeWarning)
-        med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
+    med = _nan_median(stack)
     close = np.abs(stack - med) <= options.depth_tolerance * med
     agree = close.sum(0)
     wts = np.asarray(weights, np.float32)[:, None, None] * close
