@@ -158,6 +158,7 @@ def main() -> None:
     ap.add_argument("--no-cli", action="store_true")
     ap.add_argument("--dense", default="", help="comma-separated longest sides; 0 = full resolution")
     ap.add_argument("--work", type=Path)
+    ap.add_argument("--save-model", type=Path, help="write the largest sparse model (COLMAP binary) here")
     a = ap.parse_args()
     photos = sorted(p for p in a.photos.iterdir() if p.suffix.lower() in SUFFIXES)
     work = a.work or Path(tempfile.mkdtemp(prefix="real-photos-"))
@@ -169,6 +170,9 @@ def main() -> None:
     for c in out["ours"]["cameras"]:
         print(f"  camera {c['camera_id']}: {c['source']} prior {c['prior_focal_px']:.1f} px -> {c['treatment']} "
               f"{c['refined_focal_px']:.1f} px (data alone {c['data_focal_px']:.1f} px)", flush=True)
+    if a.save_model:
+        a.save_model.mkdir(parents=True, exist_ok=True)
+        result.models[0].reconstruction.write(str(a.save_model))
     if not a.no_cli:
         out["colmap_cli"] = colmap_cli(image_dir, work / "cli", a.threads)
         cli = out["colmap_cli"]
