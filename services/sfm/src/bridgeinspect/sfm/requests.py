@@ -169,9 +169,9 @@ def dense_options(req: pb.ReconstructRequest, *, cuda: bool, georeferenced: bool
     side = full_side if o.dense_full_resolution else (o.dense_image_size_px or 2000)
     return DenseOptions(
         image_size_px=side, target_gsd=o.dense_target_gsd_m if georeferenced and not o.dense_full_resolution else 0.0,
-        neighbor_views=o.dense_neighbor_views or 6, min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0,
+        neighbor_views=o.dense_neighbor_views or 4, min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0,
         min_views=o.fusion_min_views or 3, max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0,
-        threads=o.threads or 0, cuda=cuda,
+        threads=o.threads or 0, cuda=cuda, sgbm_mode="3way" if o.dense_fast_stereo else "sgbm",
     )
 
 
