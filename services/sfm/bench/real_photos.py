@@ -115,7 +115,8 @@ def _coverage(a: np.ndarray, b: np.ndarray, spacing: float) -> dict[str, float]:
     return {f"within_{k}_spacings": float((d <= k * spacing).mean()) for k in (2, 5, 10)}
 
 
-def dense_study(result, image_dir: Path, work: Path, sizes: list[int], threads: int) -> list[dict]:  # noqa: ANN001
+def dense_study(result, image_dir: Path, work: Path, sizes: list[int], threads: int,  # noqa: ANN001
+                sgbm_mode: str = "sgbm") -> list[dict]:
     """Dense at each size; completeness and accuracy against the first size's cloud (model units)."""
     import open3d as o3d
 
@@ -123,7 +124,7 @@ def dense_study(result, image_dir: Path, work: Path, sizes: list[int], threads: 
     runs, clouds = [], []
     for size in sizes:
         side = size or max(max(c.width, c.height) for c in rec.cameras.values())
-        opts = dense.DenseOptions(image_size_px=side, threads=threads)
+        opts = dense.DenseOptions(image_size_px=side, threads=threads, sgbm_mode=sgbm_mode)
         stats: list[dict] = []
         t0, c0 = time.perf_counter(), time.process_time()
         cloud = dense.densify(rec, image_dir, work / f"dense_{size}", opts, stats=stats)
@@ -158,6 +159,7 @@ def main() -> None:
     ap.add_argument("--no-cli", action="store_true")
     ap.add_argument("--dense", default="", help="comma-separated longest sides; 0 = full resolution")
     ap.add_argument("--work", type=Path)
+    ap.add_argument("--fast-stereo", action="store_true", help="SGBM 3-way (ReconstructOptions.dense_fast_stereo)")
     ap.add_argument("--save-model", type=Path, help="write the largest sparse model (COLMAP binary) here")
     a = ap.parse_args()
     photos = sorted(p for p in a.photos.iterdir() if p.suffix.lower() in SUFFIXES)
@@ -191,7 +193,8 @@ def main() -> None:
             out["focal_error_percent"]["colmap_cli"] = 100 * (out["colmap_cli"]["focal_px"] / f_pub - 1)
         print(f"published focal {f_pub:.1f} px; error (%): {out.get('focal_error_percent')}")
     if a.dense:
-        out["dense"] = dense_study(result, image_dir, work / "dense", [int(s) for s in a.dense.split(",")], a.threads)
+        out["dense"] = dense_study(result, image_dir, work / "dense", [int(s) for s in a.dense.split(",")], a.threads,
+                                   "3way" if a.fast_stereo else "sgbm")
     out["wall_s"] = time.perf_counter() - t0
     out["load_after"] = os.getloadavg()[0]
     if not a.work:
