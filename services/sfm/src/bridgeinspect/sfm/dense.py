@@ -40,7 +40,7 @@ MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs ar
 class DenseOptions:
     image_size_px: int = 2000  # longest side of the working resolution (COLMAP's dense default); never enlarged
     target_gsd: float = 0.0  # model units per pixel at a view's median scene depth; 0: image_size_px alone
-    neighbor_views: int = 4  # Sceaux view 1: 4 sources kept 99 % of 6's points for 0.64 x the CPU (3-way)
+    neighbor_views: int = 4  # Sceaux view 1: 4 sources kept 99 % of 6's points for 0.75 x the CPU (SGBM)
     min_triangulation_angle_deg: float = 3.0
     max_triangulation_angle_deg: float = 45.0
     min_views: int = 3
