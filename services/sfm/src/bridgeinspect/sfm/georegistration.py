@@ -64,17 +64,21 @@ class GeoFit:
 def umeyama(src: np.ndarray, dst: np.ndarray, *, with_scale: bool = True, weights: np.ndarray | None = None) -> Similarity:
     """Least-squares similarity taking src (N, 3) onto dst (N, 3) (Umeyama 1991); with `weights` (N,), the
     weighted least squares (each point's squared residual times its weight, e.g. 1 / sigma^2)."""
-    w = np.ones(len(src)) if weights is None else np.asarray(weights, float)
-    w = w / w.sum()
-    mu_s, mu_d = w @ src, w @ dst
-    a, b = src - mu_s, dst - mu_d
-    cov = (b * w[:, None]).T @ a
+    if weights is None:  # the unweighted arithmetic exactly as before weights existed: the same bits
+        mu_s, mu_d = src.mean(0), dst.mean(0)
+        a, b = src - mu_s, dst - mu_d
+        cov = b.T @ a / len(src)
+    else:
+        w = np.asarray(weights, float) / np.sum(weights)
+        mu_s, mu_d = w @ src, w @ dst
+        a, b = src - mu_s, dst - mu_d
+        cov = (b * w[:, None]).T @ a
     u, d, vt = np.linalg.svd(cov)
     s = np.eye(3)
     if np.linalg.det(u) * np.linalg.det(vt) < 0:
         s[2, 2] = -1
     r = u @ s @ vt
-    var = float(w @ (a**2).sum(1))
+    var = (a**2).sum() / len(src) if weights is None else float(w @ (a**2).sum(1))
     scale = float(np.trace(np.diag(d) @ s) / var) if with_scale and var > 0 else 1.0
     return Similarity(scale, r, mu_d - scale * r @ mu_s)
 
