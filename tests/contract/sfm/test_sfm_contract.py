@@ -42,6 +42,16 @@ def test_reconstruct_validation(start_service, channel_to) -> None:
     info, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, harness.call, channel, SERVICE_NAME,
                                            "Reconstruct", one)
     assert {"images", "options.poisson_trim_quantile", "options.sequential_window"} <= set(fields), fields
+    gcps = pb.ReconstructRequest(inspection=INSPECTION, images=[common_pb2.ImageView(
+        image_id=n, image=common_pb2.ArtifactRef(key=f"{n}.jpg")) for n in ("a", "b")], ground_control_points=[
+        pb.GroundControlPoint(gcp_id="g", local_enu_m=common_pb2.Vector3(), observations=[
+            pb.GcpObservation(image_id="c", x_px=1, y_px=-2)]),
+        pb.GroundControlPoint(gcp_id="g", horizontal_sigma_m=-1)])
+    info, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, harness.call, channel, SERVICE_NAME,
+                                           "Reconstruct", gcps)
+    assert {"ground_control_points[0].local_enu_m", "ground_control_points[0].observations[0].image_id",
+            "ground_control_points[0].observations[0].y_px", "ground_control_points[1].gcp_id",
+            "ground_control_points[1].position", "ground_control_points[1].horizontal_sigma_m"} <= set(fields), fields
     sweep = pb.ReconstructRequest(inspection=INSPECTION, images=[common_pb2.ImageView(
         image_id=n, image=common_pb2.ArtifactRef(key=f"{n}.jpg")) for n in ("a", "b")],
         options=pb.ReconstructOptions(dense=pb.DENSE_MODE_CPU_PLANE_SWEEP))
