@@ -140,7 +140,7 @@ def test_hole_check_sees_a_gap_and_a_solid_plate() -> None:
 def test_nan_median_is_numpys() -> None:
     import warnings
 
-    from bridgeinspect.sfm.dense import _nan_median
+    from bridgeinspect.sfm.disparity import nan_median as _nan_median
 
     rng = np.random.default_rng(0)
     for k in (1, 2, 3, 4, 6):
@@ -155,7 +155,8 @@ def test_nan_median_is_numpys() -> None:
 
 
 def test_search_window_holds_most_sparse_disparities() -> None:
-    from bridgeinspect.sfm.dense import MAX_DISPARITIES, _search
+    from bridgeinspect.sfm.disparity import MAX_DISPARITIES
+    from bridgeinspect.sfm.disparity import search_window as _search
 
     sparse = np.r_[np.linspace(-700, -300, 900), np.linspace(-300, -70, 100)]  # most points near, a far tail
     dmin, ndisp = _search(4000, -900, 100, sparse)

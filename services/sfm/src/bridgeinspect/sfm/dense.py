@@ -32,6 +32,7 @@ import numpy as np
 import pycolmap
 
 from .dense_views import ImageCache, ViewTiming, median_depth, working_scale
+from .disparity import nan_median, search_window, unreliable
 
 MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs are cropped to the scene)
 
@@ -161,7 +162,6 @@ def select_neighbors(rec: pycolmap.Reconstruction, views: dict[int, _View], opti
 
 
 SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}
-MAX_DISPARITIES = 512
 
 
 def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
@@ -173,24 +173,6 @@ def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOp
     d = m.compute(left, right).astype(np.float32) / 16.0
     d[d < dmin] = np.nan
     return d
-
-
-def _search(width: int, lo: float, hi: float, sparse: np.ndarray) -> tuple[int, int] | None:
-    """(minDisparity, numDisparities) covering [lo, hi], numDisparities a multiple of 16 inside a canvas `width`
-    wide (less half a block); None when no search fits. A range wider than SGBM's MAX_DISPARITIES (a deep scene: the
-    Sceaux pairs span 640 px and more) is cut to the window holding most of the sparse points' disparities
-    `sparse`, not to its near end."""
-    dmin = int(np.floor(lo))
-    ndisp = int(max(int(np.ceil((hi - dmin) / 16.0)) * 16, 16))
-    if ndisp > MAX_DISPARITIES:
-        starts = np.arange(dmin, dmin + ndisp - MAX_DISPARITIES + 1, 8)
-        d = np.sort(sparse)
-        held = np.searchsorted(d, starts + MAX_DISPARITIES) - np.searchsorted(d, starts)
-        dmin, ndisp = int(starts[int(np.argmax(held))]), MAX_DISPARITIES
-    room = width - 8 - dmin
-    if room < 16:
-        return None
-    return dmin, min(ndisp, room // 16 * 16)
 
 
 @dataclass
@@ -280,21 +262,6 @@ def _maps(v: _View, R: np.ndarray, rect: _Rectified, c: tuple[float, float]) -> 
     return cv2.initUndistortRectifyMap(v.K, v.dist, R, P, rect.size, cv2.CV_32FC1)
 
 
-def _edges(disp: np.ndarray, jump: float, erosion: int, min_gap: int = 5) -> np.ndarray:
-    """Pixels to drop: within a pixel of an invalid pixel or of a disparity step above `jump` inside a 3 x 3
-    window (mixed pixels at bolt heads and plate edges), and within erosion + 1 pixels of an invalid area at
-    least min_gap pixels across (an occlusion or an opening such as an empty bolt hole, into which block
-    matching fattens the plate; single left-right failures in texture are not worth that margin)."""
-    valid = np.isfinite(disp)
-    k3 = np.ones((3, 3), np.uint8)
-    hi = cv2.dilate(np.where(valid, disp, -1e6).astype(np.float32), k3)
-    lo = cv2.erode(np.where(valid, disp, 1e6).astype(np.float32), k3)
-    near = cv2.dilate((~valid | (hi - lo > jump)).astype(np.uint8), k3)
-    gaps = cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN, np.ones((min_gap, min_gap), np.uint8))
-    r = erosion + 1
-    return (near | cv2.dilate(gaps, np.ones((2 * r + 1, 2 * r + 1), np.uint8))) > 0
-
-
 def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
                o: DenseOptions) -> tuple[np.ndarray, float] | None:
     """Depth map (H, W) of the reference's pixels from one source (NaN where unknown), and the baseline."""
@@ -314,7 +281,7 @@ def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
     span = dh - dl
     # SGBM needs minDisparity + numDisparities inside the canvas (less half a block): a canvas narrower than
     # the scene's disparity range (a pair at a wide angle to a deep scene) is searched only as far as it goes.
-    search = _search(L.shape[1], dl - 0.25 * span - 8, dh + 0.25 * span + 8, rect.disparity(zr))
+    search = search_window(L.shape[1], dl - 0.25 * span - 8, dh + 0.25 * span + 8, rect.disparity(zr))
     if search is None:
         return None
     disp = _sgbm(L, Rr, *search, o)
@@ -325,7 +292,7 @@ def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
                      borderValue=np.nan)
     ok = inside & (np.abs(back - disp) <= o.lr_max_diff_px)
     disp[~ok] = np.nan
-    disp[_edges(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
+    disp[unreliable(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
     # Sample at each reference pixel: its ray in the rectified frame gives canvas coordinates and depth.
     r = ref.rays @ rect.R1.T
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -356,18 +323,6 @@ def _backproject(ref: _View, depth: np.ndarray, img: np.ndarray) -> Cloud:
     return Cloud(world, colors.astype(np.uint8), n @ ref.R)
 
 
-def _nan_median(stack: np.ndarray) -> np.ndarray:
-    """np.nanmedian over axis 0 (NaN where every value is), by one sort: NaNs sort last. nanmedian takes a slow path
-    and warns once per all-NaN pixel, most of a photo's sky; on a 2,000 px view it cost 32 s of the view's 417."""
-    if len(stack) == 1:
-        return stack[0]
-    s = np.sort(stack, axis=0)
-    n = np.isfinite(s).sum(0)
-    lo = np.take_along_axis(s, np.maximum((n - 1) // 2, 0)[None], 0)[0]
-    hi = np.take_along_axis(s, (n // 2)[None], 0)[0]
-    return np.where(n > 0, (lo + hi) / 2, np.nan).astype(stack.dtype)
-
-
 def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.ndarray], scene: np.ndarray,
                     options: DenseOptions) -> np.ndarray | None:
     """Fused depth map of one reference view from its sources (NaN where fewer than min_views - 1 agree)."""
@@ -381,7 +336,7 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     if len(maps) < need:
         return None
     stack = np.stack(maps)
-    med = _nan_median(stack)
+    med = nan_median(stack)
     close = np.abs(stack - med) <= options.depth_tolerance * med
     agree = close.sum(0)
     wts = np.asarray(weights, np.float32)[:, None, None] * close
