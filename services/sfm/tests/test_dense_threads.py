@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 
-def test_dense_cloud_is_the_same_on_1_2_and_3_threads(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
+def test_dense_cloud_is_the_same_at_any_thread_count(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
     from bridgeinspect.sfm import dense
 
     rec = splice_run.res.models[0].reconstruction
@@ -19,3 +19,6 @@ def test_dense_cloud_is_the_same_on_1_2_and_3_threads(splice_run, tmp_path: Path
     for c in clouds[1:]:
         assert np.array_equal(c.points, clouds[0].points) and np.array_equal(c.colors, clouds[0].colors)
         assert np.array_equal(c.normals, clouds[0].normals)
+    fast = [dense.densify(rec, splice_run.image_dir, tmp_path / f"fast{t}",
+                          dense.DenseOptions(threads=t, max_reference_views=3, sgbm_mode="3way")) for t in (1, 2)]
+    assert len(fast[0].points) > 5000 and np.array_equal(fast[0].points, fast[1].points)
