@@ -65,8 +65,8 @@ class DenseOptions:
     # 10 % (not a gap) and covered 87.6 %; (3, 2) left 3 % but covered 81 %.
     edge_erosion_px: int = 1
     gap_min_px: int = 3
-    # OpenCV's semi-global matcher: "sgbm" (5 paths, the default) or "3way": 0.58 x the CPU time per Sceaux view
-    # at 2,000 px (49.8 against 85.4 s), but on the splice-plate twin (8 views, 640 px) completeness at 5 mm fell
+    # OpenCV's semi-global matcher: "sgbm" (5 paths, the default) or "3way": 0.52-0.60 x its CPU time per Sceaux
+    # view at 2,000 px (31.8 against 61.6 s with 4 sources), but on the splice-plate twin (8 views, 640 px) completeness at 5 mm fell
     # from 79.4 to 74.0 % (10 mm: 92.8 to 88.7 %), so it is not the default. 3way stripes rows over OpenCV's
     # threads; densify keeps one per worker, so its cloud does not depend on the thread count either.
     sgbm_mode: str = "sgbm"
