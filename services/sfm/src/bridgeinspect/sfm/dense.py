@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ import numpy as np
 import pycolmap
 
 from .dense_views import ImageCache, ViewTiming, median_depth, working_scale
+from .disparity import nan_median, search_window, unreliable
 
 MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs are cropped to the scene)
 
@@ -41,7 +41,7 @@ MAX_CANVAS = 2.0  # rectified canvas side / image side at most (oblique pairs ar
 class DenseOptions:
     image_size_px: int = 2000  # longest side of the working resolution (COLMAP's dense default); never enlarged
     target_gsd: float = 0.0  # model units per pixel at a view's median scene depth; 0: image_size_px alone
-    neighbor_views: int = 6
+    neighbor_views: int = 4  # Sceaux view 1: 4 sources kept 99 % of 6's points for 0.75 x the CPU (SGBM)
     min_triangulation_angle_deg: float = 3.0
     max_triangulation_angle_deg: float = 45.0
     min_views: int = 3
@@ -65,6 +65,11 @@ class DenseOptions:
     # 10 % (not a gap) and covered 87.6 %; (3, 2) left 3 % but covered 81 %.
     edge_erosion_px: int = 1
     gap_min_px: int = 3
+    # OpenCV's semi-global matcher: "sgbm" (5 paths, the default) or "3way": 0.52-0.60 x its CPU time per Sceaux
+    # view at 2,000 px (31.8 against 61.6 s with 4 sources), but on the splice-plate twin (8 views, 640 px) completeness at 5 mm fell
+    # from 79.4 to 74.0 % (10 mm: 92.8 to 88.7 %), so it is not the default. 3way stripes rows over OpenCV's
+    # threads; densify keeps one per worker, so its cloud does not depend on the thread count either.
+    sgbm_mode: str = "sgbm"
 
 
 @dataclass
@@ -156,12 +161,15 @@ def select_neighbors(rec: pycolmap.Reconstruction, views: dict[int, _View], opti
     return out
 
 
+SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}
+
+
 def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
     b = o.sgbm_block
     m = cv2.StereoSGBM_create(minDisparity=dmin, numDisparities=ndisp, blockSize=b, P1=o.sgbm_p1 * b * b,
                               P2=o.sgbm_p2 * b * b, disp12MaxDiff=-1, uniquenessRatio=o.uniqueness,
                               speckleWindowSize=o.speckle_window, speckleRange=o.speckle_range,
-                              mode=cv2.STEREO_SGBM_MODE_SGBM)
+                              mode=SGBM_MODES[o.sgbm_mode])
     d = m.compute(left, right).astype(np.float32) / 16.0
     d[d < dmin] = np.nan
     return d
@@ -254,21 +262,6 @@ def _maps(v: _View, R: np.ndarray, rect: _Rectified, c: tuple[float, float]) -> 
     return cv2.initUndistortRectifyMap(v.K, v.dist, R, P, rect.size, cv2.CV_32FC1)
 
 
-def _edges(disp: np.ndarray, jump: float, erosion: int, min_gap: int = 5) -> np.ndarray:
-    """Pixels to drop: within a pixel of an invalid pixel or of a disparity step above `jump` inside a 3 x 3
-    window (mixed pixels at bolt heads and plate edges), and within erosion + 1 pixels of an invalid area at
-    least min_gap pixels across (an occlusion or an opening such as an empty bolt hole, into which block
-    matching fattens the plate; single left-right failures in texture are not worth that margin)."""
-    valid = np.isfinite(disp)
-    k3 = np.ones((3, 3), np.uint8)
-    hi = cv2.dilate(np.where(valid, disp, -1e6).astype(np.float32), k3)
-    lo = cv2.erode(np.where(valid, disp, 1e6).astype(np.float32), k3)
-    near = cv2.dilate((~valid | (hi - lo > jump)).astype(np.uint8), k3)
-    gaps = cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN, np.ones((min_gap, min_gap), np.uint8))
-    r = erosion + 1
-    return (near | cv2.dilate(gaps, np.ones((2 * r + 1, 2 * r + 1), np.uint8))) > 0
-
-
 def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
                o: DenseOptions) -> tuple[np.ndarray, float] | None:
     """Depth map (H, W) of the reference's pixels from one source (NaN where unknown), and the baseline."""
@@ -286,23 +279,20 @@ def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
         return None
     dl, dh = rect.disparity(np.percentile(zr, 99)), rect.disparity(np.percentile(zr, 1))
     span = dh - dl
-    dmin = int(np.floor(dl - 0.25 * span - 8))
-    ndisp = int(min(max(int(np.ceil((dh + 0.25 * span + 8 - dmin) / 16.0)) * 16, 16), 512))
     # SGBM needs minDisparity + numDisparities inside the canvas (less half a block): a canvas narrower than
     # the scene's disparity range (a pair at a wide angle to a deep scene) is searched only as far as it goes.
-    room = L.shape[1] - 8 - dmin
-    if room < 16:
+    search = search_window(L.shape[1], dl - 0.25 * span - 8, dh + 0.25 * span + 8, rect.disparity(zr))
+    if search is None:
         return None
-    ndisp = min(ndisp, room // 16 * 16)
-    disp = _sgbm(L, Rr, dmin, ndisp, o)
-    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), dmin, ndisp, o)[:, ::-1]
+    disp = _sgbm(L, Rr, *search, o)
+    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), *search, o)[:, ::-1]
     h, w = disp.shape
     X, Y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
     back = cv2.remap(disp_r, X - np.nan_to_num(disp, nan=1e6), Y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
                      borderValue=np.nan)
     ok = inside & (np.abs(back - disp) <= o.lr_max_diff_px)
     disp[~ok] = np.nan
-    disp[_edges(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
+    disp[unreliable(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
     # Sample at each reference pixel: its ray in the rectified frame gives canvas coordinates and depth.
     r = ref.rays @ rect.R1.T
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -346,9 +336,7 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     if len(maps) < need:
         return None
     stack = np.stack(maps)
-    with warnings.catch_warnings():  # pixels no source saw are all-NaN columns
-        warnings.simplefilter("ignore", RuntimeWarning)
-        med = np.nanmedian(stack, axis=0) if len(maps) > 1 else stack[0]
+    med = nan_median(stack)
     close = np.abs(stack - med) <= options.depth_tolerance * med
     agree = close.sum(0)
     wts = np.asarray(weights, np.float32)[:, None, None] * close
