@@ -61,7 +61,10 @@ def _env(d: Deployable) -> list[Obj]:
         env += [{"name": "BRIDGEINSPECT_HTTP_HOST", "value": "0.0.0.0"},
                 {"name": "BRIDGEINSPECT_HTTP_PORT", "value": str(e.http_port)},
                 {"name": "BRIDGEINSPECT_ADMIN_KEY", "valueFrom": {"secretKeyRef": {
-                    "name": GATEWAY_SECRET, "key": "admin-key", "optional": True}}}]
+                    "name": GATEWAY_SECRET, "key": "admin-key", "optional": True}}},
+                # The HMAC secret of stored API keys; absent, the gateway keeps a random one in the bucket.
+                {"name": "BRIDGEINSPECT_API_KEY_SECRET", "valueFrom": {"secretKeyRef": {
+                    "name": GATEWAY_SECRET, "key": "api-key-secret", "optional": True}}}]
     env += [{"name": registry.entry(c).target_env, "value": target(c)} for c in d.calls if c != d.name]
     return env
 

@@ -119,6 +119,12 @@ spec:
               name: bridgeinspect-gateway
               key: admin-key
               optional: true
+        - name: BRIDGEINSPECT_API_KEY_SECRET
+          valueFrom:
+            secretKeyRef:
+              name: bridgeinspect-gateway
+              key: api-key-secret
+              optional: true
         - name: BRIDGEINSPECT_PLANNER_TARGET
           value: dns:///planner.$(POD_NAMESPACE).svc.cluster.local:50061
         - name: BRIDGEINSPECT_QUALITY_SIM_TARGET

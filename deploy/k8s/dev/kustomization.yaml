@@ -23,3 +23,4 @@ secretGenerator:
 - name: bridgeinspect-gateway
   literals:
   - admin-key=dev-admin-key
+  - api-key-secret=dev-api-key-secret
