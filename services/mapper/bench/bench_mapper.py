@@ -20,6 +20,7 @@ import json
 import os
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -49,7 +50,7 @@ def _scene(n: int) -> tuple:
     return views, Surface(v, f), bolt_det, det
 
 
-def _time(fn) -> tuple[float, object]:  # noqa: ANN001
+def _time(fn: Callable[[], object]) -> tuple[float, object]:
     t0 = time.perf_counter()
     out = fn()
     return time.perf_counter() - t0, out

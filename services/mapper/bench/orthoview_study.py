@@ -23,6 +23,7 @@ import json
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -33,9 +34,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import twin_capture as tc  # noqa: E402
 
 from bridgeinspect.mapper import requests as rq  # noqa: E402
-from bridgeinspect.mapper.orthoframes import ViewRequest, bridge_axes, ray_start, view_frame  # noqa: E402
-from bridgeinspect.mapper.orthoview import depth_model, seam_share, texture  # noqa: E402
-from bridgeinspect.mapper.surface import load_surface  # noqa: E402
+from bridgeinspect.mapper.cameras import Views  # noqa: E402
+from bridgeinspect.mapper.orthoframes import (  # noqa: E402
+    BridgeAxes,
+    ViewFrame,
+    ViewRequest,
+    bridge_axes,
+    ray_start,
+    view_frame,
+)
+from bridgeinspect.mapper.orthoview import DepthModel, TextureStats, depth_model, seam_share, texture  # noqa: E402
+from bridgeinspect.mapper.surface import Surface, load_surface  # noqa: E402
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb  # noqa: E402
 
 OUT = Path(os.environ.get("ORTHOVIEW_STUDY_OUT", "/tmp/orthoview-study"))
@@ -45,7 +54,7 @@ def _log(*a: object) -> None:
     print(*a, file=sys.stderr, flush=True)
 
 
-def _setup():  # noqa: ANN202
+def _setup() -> tuple[tc.Capture, Views, Surface, BridgeAxes, Callable[[int], np.ndarray]]:
     cap = tc.capture(640, 480)
     views = rq.views_from_inline(pb.CameraSet(images=[si.view for si in cap.images],
                                               cameras=[cap.response.camera])).views
@@ -60,7 +69,8 @@ def _setup():  # noqa: ANN202
     return cap, views, surface, ax, image
 
 
-def _render(views, surface, ax, image, req: ViewRequest, *, blend: bool = True):  # noqa: ANN001, ANN202
+def _render(views: Views, surface: Surface, ax: BridgeAxes, image: Callable[[int], np.ndarray], req: ViewRequest, *,
+            blend: bool = True) -> tuple[ViewFrame, DepthModel, np.ndarray, np.ndarray, TextureStats, float]:
     fr = view_frame(req, ax)
     start = ray_start(fr, ax, req.kind, views.centres[views.axes[:, 2] > 0.5, 2])
     t0 = time.perf_counter()
@@ -104,7 +114,8 @@ def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray]:
     return float(scale), np.linalg.norm(res, axis=1)
 
 
-def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: ANN001
+def bolt_scale(cap: tc.Capture, views: Views, surface: Surface, ax: BridgeAxes, image: Callable[[int], np.ndarray],
+               gsd_m: float) -> dict:
     gt = cap.ground_truth()
     conns = {c["id"] for c in gt["connections"] if c["kind"] == "flange_splice" and c["centre"][0] < 30}
     rows = [b for b in gt["bolts"] if b["connection_id"] in conns and b["present"]]
@@ -144,7 +155,7 @@ def bolt_scale(cap, views, surface, ax, image, gsd_m: float) -> dict:  # noqa: A
             "pitch_true_mm": 80.0, "per_grid": per_grid, "images_used": len(stats.images_used), "seconds": round(secs, 1)}
 
 
-def _defect_offsets(gt: dict, fr, rgb: np.ndarray, hit: np.ndarray, max_shift: int = 8) -> list[dict]:  # noqa: ANN001
+def _defect_offsets(gt: dict, fr: ViewFrame, rgb: np.ndarray, hit: np.ndarray, max_shift: int = 8) -> list[dict]:
     """Per areal twin defect on the deck underside inside the view: the shift (pixels = GSD) that best lays its
     drawn outline on its texture (pixels whose CIELAB colour departs from the ring around it), searched over
     +-max_shift pixels; 0 means drawn exactly where the photos show it. Cracks are left out: 1-2 mm wide, they

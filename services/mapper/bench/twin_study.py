@@ -39,11 +39,12 @@ from simulated_detector import DetectorErrors, simulate  # noqa: E402
 from bridgeinspect.common.v1 import common_pb2  # noqa: E402
 from bridgeinspect.mapper import requests as rq  # noqa: E402
 from bridgeinspect.mapper.boxes import SOURCE_ADDED, Detections, iou  # noqa: E402
+from bridgeinspect.mapper.cameras import Views  # noqa: E402
 from bridgeinspect.mapper.connections import build_connections  # noqa: E402
 from bridgeinspect.mapper.evaluation import average_precision  # noqa: E402
 from bridgeinspect.mapper.locate import locate_objects  # noqa: E402
 from bridgeinspect.mapper.mapping import MappingOptions, map_set  # noqa: E402
-from bridgeinspect.mapper.surface import load_surface  # noqa: E402
+from bridgeinspect.mapper.surface import Surface, load_surface  # noqa: E402
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb  # noqa: E402
 
 BOLT = common_pb2.OBJECT_CLASS_BOLT
@@ -55,7 +56,7 @@ def _log(*a: object) -> None:
     print(*a, file=sys.stderr, flush=True)
 
 
-def _locate(views, det: Detections, surface) -> tuple:  # noqa: ANN001
+def _locate(views: Views, det: Detections, surface: Surface) -> tuple:
     opts = rq.locate_options(pb.LocateObjectsRequest())
     t0 = time.perf_counter()
     res = locate_objects(views, det, opts, surface=surface)

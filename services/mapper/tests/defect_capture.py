@@ -8,12 +8,16 @@ import json
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from twin_capture import CACHE
 
 from bridgeinspect.mapper.boxes import Detections
 from bridgeinspect.mapper.cameras import Intrinsics, Views
+
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge, BridgeParams
 
 SEED = 11
 RICH_DEFECTS = (("crack", 40), ("spall", 20), ("exposed_rebar", 10), ("efflorescence", 20), ("corrosion", 25))
@@ -59,7 +63,7 @@ class DefectCapture:
         return path.read_bytes()
 
 
-def _bridge():  # noqa: ANN202
+def _bridge() -> tuple[BridgeParams, Bridge]:
     from bridgeinspect.quality_sim.twin.bridges import build_bridge, preset
 
     params = replace(preset("default"), defect_counts=RICH_DEFECTS)

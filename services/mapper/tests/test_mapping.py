@@ -8,7 +8,7 @@ from simulated_detector import DetectorErrors, simulate
 from synthetic_scenes import camera_line
 
 from bridgeinspect.mapper.boxes import SOURCE_ADDED, Detections
-from bridgeinspect.mapper.cameras import Intrinsics
+from bridgeinspect.mapper.cameras import Intrinsics, Views
 from bridgeinspect.mapper.evaluation import average_precision
 from bridgeinspect.mapper.mapping import MappingOptions, map_set
 from bridgeinspect.mapper.surface import Surface
@@ -23,7 +23,7 @@ def _wall(y: float = 0.0, x0: float = -10.0, x1: float = 10.0) -> tuple[np.ndarr
     return v, np.array([[0, 1, 2], [0, 2, 3]], np.int32)
 
 
-def _scene(extra: tuple[np.ndarray, np.ndarray] | None = None, *, count: int = 10, step: float = 0.6):  # noqa: ANN202
+def _scene(extra: tuple[np.ndarray, np.ndarray] | None = None, *, count: int = 10, step: float = 0.6) -> tuple[Views, Surface]:
     views = camera_line(count, start=np.array([-0.5 * step * (count - 1), -3.0, 1.5]), step=np.array([step, 0.0, 0.0]),
                         target_offset=np.array([0.0, 3.0, 0.0]), lens=LENS)
     v, f = _wall()
@@ -34,7 +34,7 @@ def _scene(extra: tuple[np.ndarray, np.ndarray] | None = None, *, count: int = 1
     return views, Surface(v, f.astype(np.int32))
 
 
-def _truth_boxes(views, squares: list[tuple[float, float, float]], surface: Surface | None = None  # noqa: ANN001
+def _truth_boxes(views, squares: list[tuple[float, float, float]], surface: Surface | None = None
                  ) -> Detections:
     """Ground-truth boxes of square defects (centre x, centre z, half size) on the wall in every view that sees
     their centre."""

@@ -13,8 +13,8 @@ from PIL import Image
 from bridgeinspect.mapper import georaster
 from bridgeinspect.mapper.cameras import Views
 from bridgeinspect.mapper.orthoannotations import Annotation3D, place
-from bridgeinspect.mapper.orthoframes import FrameError, ViewRequest, bridge_axes, view_frame
-from bridgeinspect.mapper.orthoview import depth_model, seam_share, texture
+from bridgeinspect.mapper.orthoframes import FrameError, ViewFrame, ViewRequest, bridge_axes, view_frame
+from bridgeinspect.mapper.orthoview import DepthModel, depth_model, seam_share, texture
 from bridgeinspect.mapper.surface import Surface
 from bridgeinspect.mapper.synthetic import checker_albedo, photographed_wall
 
@@ -32,7 +32,7 @@ def _scene() -> tuple[Views, Surface, list[np.ndarray]]:
     return views, surface, photos
 
 
-def _elevation(views: Views, surface: Surface, gsd: float):  # noqa: ANN202
+def _elevation(views: Views, surface: Surface, gsd: float) -> tuple[ViewFrame, DepthModel]:
     ax = bridge_axes(surface.vertices, axis_hint=views.centres)
     fr = view_frame(ViewRequest("custom", gsd, 16384, centre=np.array([0.0, 0.0, 1.25]), width_m=2.0, height_m=1.0,
                                 direction=np.array([0.0, 1.0, 0.0])), ax)

@@ -25,7 +25,7 @@ def _rotate(p: np.ndarray, deg: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=2)
-def _bridge(yaw_deg: float = 0.0):  # noqa: ANN202
+def _bridge(yaw_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     p, n, c, cl, e = box_cloud(spacing_m=0.05, seed=3)
     return _rotate(p, yaw_deg), _rotate(n, yaw_deg), c, cl, e
 

@@ -14,17 +14,22 @@ import time
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bridgeinspect.common.v1 import domain_pb2
+
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
 
 ROOT = Path(__file__).resolve().parents[3]
 CACHE = Path(os.environ.get("BRIDGEINSPECT_MAPPER_CACHE", "/tmp/bridgeinspect-mapper-cache"))
 SEED = 7
 
 
-def _e2e():  # noqa: ANN202
+def _e2e() -> ModuleType:
     """sfm's bench helper module (SimulateCapture and Reconstruct as the gateway runs them, in-process)."""
     path = str(ROOT / "services" / "sfm" / "bench")
     if path not in sys.path:
@@ -121,7 +126,7 @@ def label_detections(images: list, *, classes: set[int] | None = None) -> list[d
     return out
 
 
-def bolt_reference_points(bridge) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001
+def bolt_reference_points(bridge: Bridge) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per present bolt, the centres of its two visible ends (head with washer, nut with washer and thread),
     the twin's nominal centre (on the head-side plate face) and ids: (n, 2, 3), (n, 3), (n,)."""
     from bridgeinspect.quality_sim.twin.connections import BOLT_SIZES

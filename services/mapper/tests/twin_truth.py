@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -16,7 +17,14 @@ from bridgeinspect.mapper.boxes import Detections
 from bridgeinspect.mapper.cameras import Views
 from bridgeinspect.mapper.defects3d import build_defects
 from bridgeinspect.mapper.mapping import MappingOptions, map_set
-from bridgeinspect.mapper.surface import load_surface
+from bridgeinspect.mapper.surface import Surface, load_surface
+
+if TYPE_CHECKING:
+    from defect_capture import DefectCapture
+
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
+    from bridgeinspect.quality_sim.twin.connections import Connection
+    from bridgeinspect.quality_sim.twin.defects import Defect
 
 LINE_TOL_M = 0.02
 
@@ -41,7 +49,7 @@ def gt_detections(images: list, views: Views, classes: set[int]) -> Detections:
     return det
 
 
-def _side_keys(bridge, gt: Detections, views: Views) -> np.ndarray:  # noqa: ANN001
+def _side_keys(bridge: Bridge, gt: Detections, views: Views) -> np.ndarray:
     """Per bolt label, "bolt-<id>/head" or "bolt-<id>/nut": the end its camera faces (as the twin labels it)."""
     keys = []
     centres = views.centres
@@ -55,7 +63,7 @@ def _side_keys(bridge, gt: Detections, views: Views) -> np.ndarray:  # noqa: ANN
     return np.array(keys)
 
 
-def bolt_scores(bridge, located: list, gt: Detections, views: Views, *, min_views: int = 3) -> dict:  # noqa: ANN001
+def bolt_scores(bridge: Bridge, located: list, gt: Detections, views: Views, *, min_views: int = 3) -> dict:
     """Located bolts against the twin. A bolt's two ends are two objects (a head, and the nut behind the plates);
     each located object is scored against the end its own boxes show most (the object's owner), by the distance
     from its centre to the centre of that end's body. 'Seen' ends are those labelled in >= min_views images."""
@@ -111,7 +119,7 @@ def _line_count(values: np.ndarray) -> int:
     return int(1 + (np.diff(v) > LINE_TOL_M).sum()) if len(v) else 0
 
 
-def true_shape(bridge, conn) -> tuple[int, int]:  # noqa: ANN001
+def true_shape(bridge: Bridge, conn: Connection) -> tuple[int, int]:
     """(rows, columns) of a twin connection's design pattern: distinct bolt lines in the plate frame (present
     or missing bolts alike), sorted so that it compares regardless of orientation."""
     pts = np.array([bridge.bolts[i].centre for i in conn.bolt_ids])
@@ -122,7 +130,7 @@ def true_shape(bridge, conn) -> tuple[int, int]:  # noqa: ANN001
     return tuple(sorted((_line_count((pts - c) @ a), _line_count((pts - c) @ b))))  # type: ignore[return-value]
 
 
-def connection_scores(bridge, located: list, connections: list, gt: Detections, *,  # noqa: ANN001
+def connection_scores(bridge: Bridge, located: list, connections: list, gt: Detections, *,
                       kinds: tuple[str, ...] = ("web_splice", "flange_splice"), min_seen: float = 0.9) -> dict:
     """Per spliced twin connection whose present bolts are >= min_seen labelled in >= 3 views: does one located
     connection hold its bolts, with the design's grid shape (rows x columns, either orientation)?"""
@@ -159,7 +167,7 @@ def nearest(points: np.ndarray, refs: np.ndarray) -> np.ndarray:
     return cKDTree(refs).query(points)[0]
 
 
-def defect_scores(cap, *, seed: int = 5, errors: DetectorErrors | None = None) -> dict:  # noqa: ANN001
+def defect_scores(cap: DefectCapture, *, seed: int = 5, errors: DetectorErrors | None = None) -> dict:
     """3D measures of the defects MapDetections maps from a simulated detector's boxes, against the twin's: the
     largest 3D defect each true defect owns (by the labels its boxes came from), errors over the defects whose
     outline some view sees whole."""
@@ -224,7 +232,7 @@ def defect_scores(cap, *, seed: int = 5, errors: DetectorErrors | None = None) -
     return out
 
 
-def _seen_share(views, surface, bridge, td) -> float:  # noqa: ANN001
+def _seen_share(views: Views, surface: Surface, bridge: Bridge, td: Defect) -> float:
     """Share of a true defect's outline (and centre) that at least one view sees unoccluded."""
     s = bridge.surfaces[td.surface]
     pts = s.to_3d(td.outline_uv)

@@ -96,7 +96,7 @@ def _bolt_scene() -> tuple[Views, np.ndarray, Detections]:
     return views, bolts, det
 
 
-def _start(channel: grpc.Channel, method: str, request) -> lro.Operation:  # noqa: ANN001
+def _start(channel: grpc.Channel, method: str, request) -> lro.Operation:
     return harness.call(channel, SERVICE_NAME, method, request)
 
 
@@ -108,7 +108,7 @@ def _op_fields(op: lro.Operation) -> list[str]:
     return [v.field for v in bad.field_violations]
 
 
-def _written(store, op: lro.Operation) -> list[str]:  # noqa: ANN001
+def _written(store, op: lro.Operation) -> list[str]:
     return list(store.list(f"{INSPECTION}/mapper/{op.name.split('/', 1)[1]}/"))
 
 

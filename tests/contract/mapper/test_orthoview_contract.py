@@ -16,6 +16,8 @@ from google.rpc import code_pb2
 from PIL import Image
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.storage import ArtifactStore
+from bridgeinspect.mapper.cameras import Views
 from bridgeinspect.mapper.synthetic import mesh_ply, render_wall, wall_mesh
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from tests.contract import harness
@@ -33,7 +35,8 @@ ELEVATION = pb.OrthoviewSpec(view_id="wall", kind=pb.ORTHOVIEW_KIND_CUSTOM, dire
                              gsd_mm_per_px=5.0)
 
 
-def _inputs(store):  # noqa: ANN001, ANN202
+def _inputs(store: ArtifactStore
+            ) -> tuple[Views, tuple[float, float, float], pb.CameraSet, common_pb2.ArtifactRef]:
     views, surface, square = _wall_scene()
     rng = np.random.default_rng(2)
     images = {}

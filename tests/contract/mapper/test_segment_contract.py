@@ -10,12 +10,14 @@ import sys
 import uuid
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import grpc
 import numpy as np
 from google.rpc import code_pb2
 
-from bridgeinspect.common.v1 import domain_pb2
+from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.mapper.surface import read_ply
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from tests.contract import harness
@@ -24,19 +26,22 @@ from tests.contract.mapper.test_mapper_contract import INSPECTION, _op_fields, _
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "services" / "mapper" / "tests"))
 from twin_cloud import cloud_ply, legend, twin_cloud  # noqa: E402
 
+if TYPE_CHECKING:
+    from bridgeinspect.quality_sim.twin.bridges import Bridge
+
 RG = pb.SEGMENTATION_METHOD_REGION_GROWING
 COARSE = pb.SupervoxelOptions(voxel_size_m=0.04, seed_resolution_m=0.2)
 
 
 @lru_cache(maxsize=1)
-def _cloud():  # noqa: ANN202
+def _cloud() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Bridge]:
     from bridgeinspect.quality_sim.twin.bridges import preset
 
     pts, nrm, col, eid, bridge = twin_cloud(preset("benchmark-35"), 0, spacing_m=0.07)
     return pts, nrm, col, eid, bridge
 
 
-def _inputs(store):  # noqa: ANN001, ANN202
+def _inputs(store: ArtifactStore) -> tuple[common_pb2.ArtifactRef, common_pb2.ArtifactRef, common_pb2.ArtifactRef]:
     pts, nrm, col, eid, bridge = _cloud()
     cloud = store.put_bytes(cloud_ply(pts, nrm, col), "inputs/cloud.ply", media_type="application/vnd.ply", role="x")
     gt = store.put_bytes(cloud_ply(pts, nrm, col, eid), "inputs/gt.ply", media_type="application/vnd.ply", role="x")

@@ -55,7 +55,7 @@ class Detections:
 
     @staticmethod
     def empty() -> Detections:
-        return Detections(np.zeros(0), np.zeros(0), np.zeros((0, 4)), np.zeros(0), [])
+        return Detections(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0), [])
 
     @staticmethod
     def concat(parts: list[Detections]) -> Detections:

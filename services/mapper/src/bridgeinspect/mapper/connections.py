@@ -185,12 +185,12 @@ def plane(points: FloatArray, towards: FloatArray) -> tuple[FloatArray, FloatArr
     """Least-squares plane: centroid and unit normal, the normal on the side of `towards` (a direction)."""
     c = points.mean(axis=0)
     if len(points) < 3:
-        n = towards / max(np.linalg.norm(towards), 1e-12)
+        n = towards / max(float(np.linalg.norm(towards)), 1e-12)
         return c, n
     _, s, vt = np.linalg.svd(points - c, full_matrices=False)
-    n = vt[-1] if s[1] > 1e-6 else towards / max(np.linalg.norm(towards), 1e-12)
+    n = vt[-1] if s[1] > 1e-6 else towards / max(float(np.linalg.norm(towards)), 1e-12)
     if len(points) < 4 and s[-1] > 0.3 * s[1]:
-        n = towards / max(np.linalg.norm(towards), 1e-12)
+        n = towards / max(float(np.linalg.norm(towards)), 1e-12)
     if np.dot(n, towards) < 0:
         n = -n
     return c, n / np.linalg.norm(n)

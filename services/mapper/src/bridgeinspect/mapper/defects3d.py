@@ -135,8 +135,7 @@ def _polyline_length(p: FloatArray) -> float:
 
 def _areal_measures(mask: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], FloatArray]:
     k = np.ones((3, 3), np.uint8)
-    m = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, k)
-    m = seg._fill_holes(m.astype(bool)).astype(np.uint8)
+    m = seg._fill_holes(cv2.morphologyEx(mask, cv2.MORPH_CLOSE, k).astype(bool)).astype(np.uint8)
     contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return m, np.zeros((0, 2))
@@ -215,12 +214,12 @@ def measure_group(views: Views, final: Detections, members: IntArray, footprints
     close = np.ones((3, 3), np.uint8)
     if cls == CRACK:
         if full:  # the median over the views that hold the whole crack
-            rasters = [cv2.morphologyEx(raster_of(h), cv2.MORPH_CLOSE, close) for h in full]
+            rasters = [np.asarray(cv2.morphologyEx(raster_of(h), cv2.MORPH_CLOSE, close), np.uint8) for h in full]
         else:  # no view holds it whole: the union of the views
             r = np.zeros(shape, np.uint8)
             for h in source:
                 r |= raster_of(h)
-            rasters = [cv2.morphologyEx(r, cv2.MORPH_CLOSE, close)]
+            rasters = [np.asarray(cv2.morphologyEx(r, cv2.MORPH_CLOSE, close), np.uint8)]
         per = [(_polyline_length(path) * cell, path) for path in (_longest_path(r) for r in rasters)]
         lengths = [p[0] for p in per]
         k = int(np.argsort(lengths)[len(lengths) // 2])
@@ -312,10 +311,10 @@ def _view_hits(views: Views, final: Detections, members: IntArray, c: FloatArray
             poly = final.polylines[m]
             dark = seg.darkness(cr)
             if poly is not None and len(poly) >= 2:
-                mask = np.zeros(cr.rgb.shape[:2], np.uint8)
+                drawn = np.zeros(cr.rgb.shape[:2], np.uint8)
                 q = np.round(poly - [cr.x0 + 0.5, cr.y0 + 0.5]).astype(np.int32).reshape(-1, 1, 2)
-                cv2.polylines(mask, [q], False, 1, 1)
-                mask = mask.astype(bool)
+                cv2.polylines(drawn, [q], False, 1, 1)
+                mask = drawn.astype(bool)
             else:
                 mask, dark = seg.crack_mask(cr)
             widths = _crack_widths(mask, dark)
@@ -330,7 +329,7 @@ def _view_hits(views: Views, final: Detections, members: IntArray, c: FloatArray
             continue
         o, dirs = views.rays(np.full(len(uv), v), uv)
         p, _, _ = surface.hit_points(o, dirs)
-        ok = np.isfinite(p).all(axis=1)
+        ok = np.all(np.isfinite(p), axis=1)
         ok[ok] &= np.abs((p[ok] - c) @ n) <= PLANE_TOLERANCE_M
         ys, xs = np.nonzero(mask)
         valid = np.zeros(mask.shape, bool)

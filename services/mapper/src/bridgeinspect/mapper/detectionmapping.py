@@ -15,13 +15,13 @@ from . import requests, responses
 from .defects3d import build_defects
 from .evaluation import average_precision
 from .inputs import _cameras, _detections, _Images, _issues, _progress, _scratch, _surface
-from .mapping import map_set
+from .mapping import SetResult, map_set
 from .overlays import overlay_png
 
 
 def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.MapDetectionsResponse:
     t0 = time.perf_counter()
-    meta: pb.MapDetectionsMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.MapDetectionsMetadata = ctx.metadata
     ctx.progress("loading", 1, "reading cameras, detections and the surface")
     cams = _cameras(ctx, req.cameras, "cameras")
     given = [(n, getattr(req, n)) for n in ("detections", "ground_truth") if req.HasField(n)]
@@ -110,7 +110,7 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
     return resp
 
 
-def _footprints(rd) -> list[np.ndarray]:  # noqa: ANN001
+def _footprints(rd: SetResult) -> list[np.ndarray]:
     """Per final box, the surface points of its ray-cast footprint (an added box: its sources')."""
     out = []
     for f in range(len(rd.final)):
@@ -120,4 +120,4 @@ def _footprints(rd) -> list[np.ndarray]:  # noqa: ANN001
     return out
 
 
-map_detections = _scratch(_map_detections)  # type: ignore[arg-type]
+map_detections = _scratch(_map_detections)

@@ -30,7 +30,7 @@ def box_corners(centre: FloatArray, axes: FloatArray, half: FloatArray) -> Float
 def line_set_ply(polylines: Iterable[tuple[FloatArray, bool, int]], points: Iterable[tuple[FloatArray, int]] = ()
                  ) -> bytes:
     """ASCII PLY of polylines ((K, 3) vertices, closed, class) as edges and of single points, coloured by class."""
-    verts: list[tuple[float, float, float, int, int, int]] = []
+    verts: list[tuple[float, ...]] = []  # x, y, z, red, green, blue
     edges: list[tuple[int, int]] = []
     for p, cls in points:
         verts.append((*map(float, p), *CLASS_COLOURS.get(cls, (255, 255, 255))))

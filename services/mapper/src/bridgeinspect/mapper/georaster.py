@@ -7,6 +7,7 @@ frame.
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,7 +55,7 @@ def utm_epsg(latitude_deg: float, longitude_deg: float) -> int:
     return (32600 if latitude_deg >= 0 else 32700) + zone
 
 
-def projected(frame: ViewFrame, enu_to_geodetic) -> Affine:  # noqa: ANN001
+def projected(frame: ViewFrame, enu_to_geodetic: Callable[[FloatArray], FloatArray]) -> Affine:
     """The affine from pixels to the UTM zone of the view's centre, fitted on the view's corners (the local ENU
     plane differs from the UTM grid by the grid convergence and scale factor: a rotation and a scale the affine
     holds, with sub-millimetre curvature residuals over a bridge)."""

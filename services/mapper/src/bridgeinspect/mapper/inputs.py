@@ -19,6 +19,7 @@ from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import requests, responses
+from .cameras import Views
 from .surface import Surface, SurfaceError, load_surface
 
 SERVICE = "mapper"
@@ -121,7 +122,7 @@ def _scratch(run: Callable[[OperationContext, object], object]) -> Callable[[Ope
 class _Images:
     """Decoded images by view, fetched on demand from the store; an unreadable one is recorded once."""
 
-    def __init__(self, ctx: OperationContext, views, refs: dict[str, common_pb2.ArtifactRef]) -> None:  # noqa: ANN001
+    def __init__(self, ctx: OperationContext, views: Views, refs: dict[str, common_pb2.ArtifactRef]) -> None:
         self.ctx, self.views, self.refs = ctx, views, refs
         self.cache: OrderedDict[int, np.ndarray | None] = OrderedDict()
         self.issues: dict[str, pb.ImageIssue] = {}

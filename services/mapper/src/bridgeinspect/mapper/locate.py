@@ -31,7 +31,7 @@ from scipy.spatial import cKDTree
 
 from .boxes import Detections
 from .cameras import Views
-from .intersection import adjust_point, fit_box, midpoint, ray_pairs
+from .intersection import PointFit, adjust_point, fit_box, midpoint, ray_pairs
 from .surface import Surface
 
 FloatArray = NDArray[np.float64]
@@ -181,7 +181,7 @@ class _Scene:
     neighbours_of: list[IntArray]
     by_view_cls: dict[tuple[int, int], IntArray]
 
-    def adjust(self, chosen: IntArray, start: FloatArray):  # noqa: ANN201
+    def adjust(self, chosen: IntArray, start: FloatArray) -> PointFit:
         return adjust_point(self.views, self.det.view[chosen], self.det.centres[chosen], start,
                             loss=self.opts.robust_loss, scale_px=self.opts.robust_scale_px, xy=self.xy[chosen])
 
@@ -325,6 +325,7 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
         # Views from both sides of a plate cannot see one object: a head and the nut behind it, fused.
         keep = chosen[rays @ facing >= cos_limit]
         return _refit(sc, keep, fit.point) if len(keep) < len(chosen) else None
+    point: FloatArray | None
     point, cov, snapped = fit.point, fit.covariance, False
     if fit.max_angle_deg < opts.min_triangulation_angle_deg:
         if sc.surface is None:

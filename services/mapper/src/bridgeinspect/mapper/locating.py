@@ -17,7 +17,7 @@ from .locate import locate_objects as locate
 
 
 def _locate_objects(ctx: OperationContext, req: pb.LocateObjectsRequest) -> pb.LocateObjectsResponse:
-    meta: pb.LocateObjectsMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.LocateObjectsMetadata = ctx.metadata
     ctx.progress("loading", 1, "reading cameras and detections")
     cams = _cameras(ctx, req.cameras, "cameras")
     dets = _detections(ctx, req.detections, "detections", cams)
@@ -62,4 +62,4 @@ def _locate_objects(ctx: OperationContext, req: pb.LocateObjectsRequest) -> pb.L
     return resp
 
 
-locate_objects = _scratch(_locate_objects)  # type: ignore[arg-type]
+locate_objects = _scratch(_locate_objects)

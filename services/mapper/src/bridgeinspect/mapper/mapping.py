@@ -115,15 +115,15 @@ def box_patches(views: Views, det: Detections, surface: Surface) -> Patches:
     v = b[:, None, 1] + fy[None] * (b[:, None, 3] - b[:, None, 1])
     uv = np.stack([u, v], axis=-1).reshape(-1, 2)
     vi = np.repeat(det.view, k)
-    pts = np.full((n * k, 3), np.nan)
-    nrm = np.full((n * k, 3), np.nan)
-    prim = np.full(n * k, -1, np.int64)
+    pts: FloatArray = np.full((n * k, 3), np.nan)
+    nrm: FloatArray = np.full((n * k, 3), np.nan)
+    prim: IntArray = np.full(n * k, -1, np.int64)
     for s in range(0, len(uv), RAY_BLOCK):
         o, d = views.rays(vi[s:s + RAY_BLOCK], uv[s:s + RAY_BLOCK])
         p, pr, nr = surface.hit_points(o, d)
         pts[s:s + RAY_BLOCK], prim[s:s + RAY_BLOCK], nrm[s:s + RAY_BLOCK] = p, pr, nr
     pts, nrm, prim = pts.reshape(n, k, 3), nrm.reshape(n, k, 3), prim.reshape(n, k)
-    valid = np.isfinite(pts).all(axis=2)
+    valid = np.all(np.isfinite(pts), axis=2)
     centre_idx = k // 2
     eye = views.centres[det.view]
     dist = np.linalg.norm(pts - eye[:, None], axis=2)
@@ -174,7 +174,7 @@ def back_project(views: Views, det: Detections, patches: Patches, surface: Surfa
     pts = patches.points[s].reshape(-1, 3)
     valid = patches.valid[s].reshape(-1)
     tv = np.repeat(t, k)
-    vis = np.zeros(len(pts), bool)
+    vis: NDArray[np.bool_] = np.zeros(len(pts), bool)
     idx = np.flatnonzero(valid)
     for a in range(0, len(idx), RAY_BLOCK):
         sel = idx[a:a + RAY_BLOCK]
@@ -200,7 +200,7 @@ def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Pr
     pb = proj.box[proj_idx]
     psrc_view = det.view[proj.source[proj_idx]]
     kept: list[tuple[int, int]] = []
-    free = np.ones(len(proj_idx), bool)
+    free: NDArray[np.bool_] = np.ones(len(proj_idx), bool)
     if len(orig):
         ov = iou(det.box[orig], pb) if len(pb) else np.zeros((len(orig), 0))
         over = ov > opts.iou_threshold
@@ -209,7 +209,7 @@ def _resolve_image(orig: IntArray, det: Detections, proj_idx: IntArray, proj: Pr
             # partly hidden or cut by the frame: one box lying mostly inside the other supports it too.
             cover = np.maximum(coverage(det.box[orig], pb), coverage(pb, det.box[orig]).T)
             over |= cover >= opts.coverage_support
-        free = ~over.any(axis=0) if len(pb) else free
+        free = ~np.any(over, axis=0) if len(pb) else free
         for a, i in enumerate(orig):
             # The cluster's count holds the original box and the other views' boxes on it (Algorithm 1, l. 8).
             support = len(np.unique(psrc_view[over[a]]))

@@ -7,6 +7,7 @@ metric frame.
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,7 +73,7 @@ def place(items: list[Annotation3D], frame: ViewFrame, depth: NDArray[np.float32
     return out
 
 
-def _font(size: int) -> ImageFont.ImageFont:
+def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
     try:
         return ImageFont.load_default(size=size)
     except TypeError:  # Pillow without scalable default font
@@ -115,7 +116,7 @@ def draw(rgba: NDArray[np.uint8], placed: list[Placed], *, callouts: bool = True
     return buf.getvalue()
 
 
-def vector_outlines(placed: list[Placed], to_crs) -> dict:  # noqa: ANN001
+def vector_outlines(placed: list[Placed], to_crs: Callable[[FloatArray], FloatArray]) -> dict:
     """A GeoJSON FeatureCollection of the placed annotations; `to_crs` maps pixel coordinates (N, 2) to the
     output frame (the view's metric frame, or a projected CRS for a georeferenced plan)."""
     feats = []

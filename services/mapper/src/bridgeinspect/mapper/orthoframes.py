@@ -10,12 +10,15 @@ georeferencing vectors carry.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+# Surface.cast: rays (origins, directions) to (hit points, triangle ids, distances).
+RayCast = Callable[[FloatArray, FloatArray], tuple[FloatArray, NDArray[np.int64], FloatArray]]
 
 UP = np.array([0.0, 0.0, 1.0])
 EXTENT_PERCENTILE = 0.05  # robust extent: per axis, vertices outside these percentiles are outliers
@@ -66,7 +69,7 @@ def _horizontal_axis(points: FloatArray) -> FloatArray:
 
 
 def bridge_axes(vertices: FloatArray, *, axis_hint: FloatArray | None = None,
-                heading_hint: FloatArray | None = None, cast=None) -> BridgeAxes:  # noqa: ANN001
+                heading_hint: FloatArray | None = None, cast: RayCast | None = None) -> BridgeAxes:
     """Axes, extent and spans of a structure from its surface vertices (V, 3), local ENU metres.
 
     The axis is the principal horizontal direction of `axis_hint` points (the camera centres, which fly along
@@ -100,7 +103,7 @@ def bridge_axes(vertices: FloatArray, *, axis_hint: FloatArray | None = None,
     return BridgeAxes(origin, a, c, lo, hi, spans)
 
 
-def _widen_to_top(cast, a: FloatArray, c: FloatArray, lo: FloatArray, hi: FloatArray,  # noqa: ANN001
+def _widen_to_top(cast: RayCast, a: FloatArray, c: FloatArray, lo: FloatArray, hi: FloatArray,
                   step_m: float = 0.25) -> tuple[FloatArray, FloatArray]:
     """The extent widened to the surface seen from above over the footprint (grown by 20 % across): its
     highest point, and the across extent of what lies in the top fifth of the structure's height."""

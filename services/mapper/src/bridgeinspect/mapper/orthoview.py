@@ -243,7 +243,7 @@ def _sample(img: NDArray[np.uint8], uv: NDArray[np.float32], level: int) -> NDAr
 
 def _pyramid(img: NDArray[np.uint8], level: int) -> NDArray[np.uint8]:
     for _ in range(level):
-        img = cv2.pyrDown(img)
+        img = np.asarray(cv2.pyrDown(img), np.uint8)
     return img
 
 
@@ -326,8 +326,8 @@ def texture(model: DepthModel, surface: Surface, views: Views, image: Callable[[
         stats.images_considered += 1
         pg = np.zeros((nbr, nbc), np.uint8)
         pg.flat[np.unique(patch[sparse[near]])] = 1
-        pg = cv2.dilate(pg, np.ones((3, 3), np.uint8)).ravel()
-        sel = np.concatenate([order[bounds[p]:bounds[p + 1]] for p in np.flatnonzero(pg)])
+        grown = cv2.dilate(pg, np.ones((3, 3), np.uint8)).ravel()
+        sel = np.concatenate([order[bounds[p]:bounds[p + 1]] for p in np.flatnonzero(grown)])
         c = _candidate(depth_maps, views, v, flat_pts, flat_nrm, sel)
         if c is not None:
             cands.append(c)
@@ -382,7 +382,7 @@ def _multiband(base: NDArray[np.float32], label: IntArray, cands: list[_Candidat
     b = max(PATCH_MIN_PX, int(round(PATCH_M / frame.gsd_m)))
     bands = int(np.clip(np.log2(b), 1, 6))
     pad = 2 ** bands
-    blender = cv2.detail_MultiBandBlender(0, bands)
+    blender = cv2.detail.MultiBandBlender(0, bands)
     blender.prepare((0, 0, w, h))
     kernel = np.ones((3, 3), np.uint8)
     for n_done, k in enumerate(used, start=1):
@@ -401,7 +401,8 @@ def _multiband(base: NDArray[np.float32], label: IntArray, cands: list[_Candidat
         blender.feed(img.astype(np.int16), m, (int(x0), int(y0)))
         if progress:
             progress(0.8 + 0.2 * n_done / len(used), "blending", n_done)
-    res, _ = blender.blend(None, None)
+    # None lets OpenCV allocate the outputs; its stubs declare only array arguments
+    res, _ = blender.blend(None, None)  # type: ignore[call-overload]
     return np.clip(res, 0, 255).astype(np.uint8)
 
 

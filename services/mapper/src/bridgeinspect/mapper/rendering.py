@@ -5,20 +5,23 @@ texture, the annotation layer and the files."""
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 
 import grpc
 import numpy as np
+from numpy.typing import NDArray
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import FieldViolation, ServiceError, bad_field
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import georaster, orthorequests, responses
-from .orthoannotations import Annotation3D, draw, place, vector_outlines
-from .orthoframes import FrameError, bridge_axes, ray_start, view_frame
-from .orthoview import depth_model, shaded, texture, vertex_coloured
-from .surface import SurfaceError, load_surface, read_ply
+from .orthoannotations import Annotation3D, Placed, draw, place, vector_outlines
+from .orthoframes import FrameError, ViewFrame, bridge_axes, ray_start, view_frame
+from .orthoview import DepthModel, depth_model, shaded, texture, vertex_coloured
+from .surface import Surface, SurfaceError, load_surface, read_ply
 
 SERVICE = "mapper"
 
@@ -28,7 +31,7 @@ def _precondition(field: str, rule: str) -> ServiceError:
                         {"field": field}, (FieldViolation(field, rule),))
 
 
-def _vertex_colours(data: bytes, surface, field: str) -> np.ndarray:  # noqa: ANN001
+def _vertex_colours(data: bytes, surface: Surface, field: str) -> np.ndarray:
     props = read_ply(data).vertex_props
     if not all(k in props for k in ("red", "green", "blue")):
         raise bad_field(field, "TEXTURE_SOURCE_VERTEX_COLORS needs a surface with vertex red, green, blue",
@@ -58,7 +61,7 @@ def _annotations(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> list[
 def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> pb.RenderOrthoviewResponse:
     from .inputs import _cameras, _Images, _progress, _read
 
-    meta: pb.RenderOrthoviewMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.RenderOrthoviewMetadata = ctx.metadata
     meta.views_total = len(req.views)
     ctx.progress("loading", 1, "reading the surface, cameras and annotations")
     source = orthorequests.SOURCES[req.texture_source]
@@ -85,14 +88,14 @@ def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> p
             frames.append(view_frame(orthorequests.view_request(s), axes))
         except FrameError as exc:
             raise bad_field(f"views[{i}].{exc.field}", exc.rule, service=SERVICE) from None
-    images = _Images(ctx, views, dict(cams.images)) if cams is not None else None
+    images = _Images(ctx, cams.views, dict(cams.images)) if cams is not None else None
     issues = []
     if cams is not None:
         issues += [responses.image_issue(k, grpc.StatusCode.INVALID_ARGUMENT, "CAMERA_UNUSABLE", r, service=SERVICE)
                    for k, r in cams.refused.items()]
         issues += [responses.image_issue(k, grpc.StatusCode.NOT_FOUND, "IMAGE_FILE_MISSING",
                                          "the cameras name this image but no image file was given for it",
-                                         service=SERVICE) for k in views.image_ids if k not in cams.images]
+                                         service=SERVICE) for k in cams.views.image_ids if k not in cams.images]
     resp = pb.RenderOrthoviewResponse()
     n = len(frames)
     for i, (s, fr) in enumerate(zip(req.views, frames, strict=True)):
@@ -101,16 +104,22 @@ def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> p
         ctx.check_cancelled()
         heights = views.centres[views.axes[:, 2] > 0.5, 2] if views is not None else None
         start = -np.inf if (s.near_m or s.far_m) else ray_start(fr, axes, orthorequests.KINDS[s.kind], heights)
-        model = depth_model(surface, fr, start_m=start, progress=lambda f, _r=report, _v=s.view_id: _r("depth", 0.3 * f, _v))
+        def depth_progress(f: float, _r: Callable[[str, float, str], None] = report, _v: str = s.view_id) -> None:
+            _r("depth", 0.3 * f, _v)
+
+        model = depth_model(surface, fr, start_m=start, progress=depth_progress)
         if not model.hit.any():
             raise bad_field(f"views[{i}]", f"the surface has nothing inside view {s.view_id!r} (centre, extent or "
                             "depth range miss it)", service=SERVICE)
         if source == "images":
-            def on(frac: float, stage: str, done: int, _r=report, _v=s.view_id) -> None:  # noqa: ANN001
+            assert cams is not None and images is not None  # read above for this source
+
+            def on(frac: float, stage: str, done: int, _r: Callable[[str, float, str], None] = report,
+                   _v: str = s.view_id) -> None:
                 meta.images_blended = done
                 _r(stage, 0.3 + 0.6 * frac, _v)
 
-            rgb, label, stats = texture(model, surface, views, lambda v: images(v), blend=not req.disable_blending,
+            rgb, label, stats = texture(model, surface, cams.views, images, blend=not req.disable_blending,
                                         progress=on)
             covered = label >= 0
             if not covered.any():
@@ -131,8 +140,9 @@ def render_orthoview(ctx: OperationContext, req: pb.RenderOrthoviewRequest) -> p
     return resp
 
 
-def _write(ctx: OperationContext, spec: pb.OrthoviewSpec, fr, model, rgba, placed, used, covered,  # noqa: ANN001
-           frame_geo, no_callouts: bool) -> pb.RenderedOrthoview:
+def _write(ctx: OperationContext, spec: pb.OrthoviewSpec, fr: ViewFrame, model: DepthModel,
+           rgba: NDArray[np.uint8], placed: list[Placed], used: list[str], covered: NDArray[np.bool_],
+           frame_geo: LocalFrame | None, no_callouts: bool) -> pb.RenderedOrthoview:
     vid = spec.view_id
     resolved = pb.OrthoviewSpec()
     resolved.CopyFrom(spec)
@@ -146,7 +156,8 @@ def _write(ctx: OperationContext, spec: pb.OrthoviewSpec, fr, model, rgba, place
                                pixel_y_enu=responses.vec3(fr.down * fr.gsd_m), coverage=float(covered.mean()),
                                source_image_ids=used)
     plan = spec.kind == pb.ORTHOVIEW_KIND_PLAN_TOP and frame_geo is not None
-    affine = georaster.projected(fr, frame_geo.enu_to_geodetic) if plan else georaster.view_metric(fr)
+    affine = (georaster.projected(fr, frame_geo.enu_to_geodetic) if plan and frame_geo is not None
+              else georaster.view_metric(fr))
     out.crs = affine.crs
     d = f"orthoviews/{vid}/"
     out.orthophoto.CopyFrom(ctx.put_bytes(georaster.png(rgba), d + "orthophoto.png", role="orthoview",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import PurePosixPath
 
@@ -116,7 +117,7 @@ def _inline_ids(cams: pb.CameraSet) -> set[str] | None:
     return None if cams.HasField("cameras_json") else {im.image_id for im in cams.images}
 
 
-def _check_classes(v: Violations, classes, path: str, allowed: tuple[int, ...]) -> None:  # noqa: ANN001
+def _check_classes(v: Violations, classes: Iterable[int], path: str, allowed: tuple[int, ...]) -> None:
     for i, c in enumerate(classes):
         if c not in allowed:
             v.add(f"{path}[{i}]", f"unknown or unsupported ObjectClass {c}")

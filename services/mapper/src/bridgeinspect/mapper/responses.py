@@ -138,7 +138,7 @@ def locate_ply(objects: list[Located]) -> bytes:
 
 
 def message_dict(msg: object) -> dict:
-    return json_format.MessageToDict(msg, preserving_proto_field_name=True)  # type: ignore[arg-type]
+    return json_format.MessageToDict(msg, preserving_proto_field_name=True)
 
 
 # -- MapDetections ----------------------------------------------------------------------------------------------
@@ -160,8 +160,9 @@ def image_detections(views: Views, det: Detections, refs: dict[str, common_pb2.A
                                    source=int(det.source[r]),
                                    box=common_pb2.BoundingBox2D(x_min_px=b[0], y_min_px=b[1], x_max_px=b[2],
                                                                 y_max_px=b[3]))
-            if det.polylines[r] is not None:
-                d.polyline_px.extend(det.polylines[r].ravel().tolist())
+            poly = det.polylines[r]
+            if poly is not None:
+                d.polyline_px.extend(poly.ravel().tolist())
         out.append(msg)
     return out
 

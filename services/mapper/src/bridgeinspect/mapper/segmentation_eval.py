@@ -102,8 +102,8 @@ def evaluate(pred_class: IntArray, instances: list[Instance], truth: Truth, poin
     cand = []
     for k in preds:
         ins = instances[k]
-        e, n = np.unique(gi[ins.points], return_counts=True)
-        for ee, nn in zip(e.tolist(), n.tolist(), strict=True):
+        seen, n = np.unique(gi[ins.points], return_counts=True)
+        for ee, nn in zip(seen.tolist(), n.tolist(), strict=True):
             if ee in gt and gt_cls[ee] == ins.cls:
                 cand.append((nn / (ins.points.size + gt[ee] - nn), k, ee))
     matched: dict[int, int] = {}

@@ -110,7 +110,7 @@ def _document(rec: Recognition, ids: list[str], ev: Evaluation | None, n_points:
 
 def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest) -> pb.SegmentComponentsResponse:
     t0 = time.perf_counter()
-    meta: pb.SegmentComponentsMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.SegmentComponentsMetadata = ctx.metadata
     ctx.progress("loading", 1, "reading the point cloud")
     cloud = segrequests.read_cloud(_read(ctx, req.point_cloud, "point_cloud"), "point_cloud", need_normals=True)
     n_in = cloud.points.shape[0]
@@ -120,6 +120,7 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
         truth = segrequests.read_truth(_read(ctx, req.ground_truth, "ground_truth"),
                                        _read(ctx, req.ground_truth_labels, "ground_truth_labels"), cloud.points)
     params = segrequests.recognition_params(req)
+    assert cloud.normals is not None  # read_cloud(need_normals=True) refuses a cloud without them
     rec = recognise(cloud.points, cloud.normals, cloud.colors, params=params, progress=_progress(ctx, 5, 85))
     meta.points_done, meta.supervoxels = cloud.points.shape[0], len(rec.supervoxels)
     ids = [f"{_type_name(ins.cls)}-{k + 1:03d}" for k, ins in enumerate(rec.instances)]
@@ -153,4 +154,4 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
     return resp
 
 
-segment_components = _scratch(_segment_components)  # type: ignore[arg-type]
+segment_components = _scratch(_segment_components)

@@ -25,7 +25,7 @@ from .inputs import SERVICE, _scratch
 from .locating import locate_objects
 from .segmenting import segment_components
 
-render_orthoview = _scratch(rendering.render_orthoview)  # type: ignore[arg-type]
+render_orthoview = _scratch(rendering.render_orthoview)
 
 
 class MapperServicer(mapper_pb2_grpc.MapperServiceServicer):
@@ -34,25 +34,25 @@ class MapperServicer(mapper_pb2_grpc.MapperServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def LocateObjects(self, request: pb.LocateObjectsRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def LocateObjects(self, request: pb.LocateObjectsRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_locate_objects(request, v)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def MapDetections(self, request: pb.MapDetectionsRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def MapDetections(self, request: pb.MapDetectionsRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         requests.check_map_detections(request, v)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def RenderOrthoview(self, request: pb.RenderOrthoviewRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def RenderOrthoview(self, request: pb.RenderOrthoviewRequest, context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         orthorequests.check_render_orthoview(request, v)
         v.raise_if_any()
         return start_operation(self.runtime, request, service=SERVICE)
 
-    def SegmentComponents(self, request: pb.SegmentComponentsRequest,  # noqa: N802
+    def SegmentComponents(self, request: pb.SegmentComponentsRequest,
                           context: grpc.ServicerContext) -> lro.Operation:
         v = check_request(request, service=SERVICE)
         segrequests.check_segment_components(request, v)

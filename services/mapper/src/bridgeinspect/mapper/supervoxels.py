@@ -198,7 +198,7 @@ def _seed_features(vc: VoxelCloud, members: IntArray, label: IntArray, n: int) -
     pn = vc.pca_normals
     sgn = np.where(np.sum(pn[members] * pn[first[label]], axis=1) < 0, -1.0, 1.0)
     nrm = np.stack([np.bincount(label, weights=w * sgn * pn[members, j], minlength=n) for j in range(3)], 1)
-    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
+    nrm = nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
     f = {"centres": mean(vc.centres), "normals": nrm, "curvature": mean(vc.curvature), "density": mean(vc.density),
          "colors": mean(vc.colors)}
     if vc.response is not None:

@@ -49,7 +49,8 @@ def _header(data: bytes) -> tuple[str, list[tuple[str, int, list[tuple[str, ...]
         raise SurfaceError("PLY header has no end_header")
     nl = data.find(b"\n", end)
     body = nl + 1 if nl >= 0 else len(data)
-    fmt, elements = "", []
+    fmt = ""
+    elements: list[tuple[str, int, list[tuple[str, ...]]]] = []
     for line in data[:end].decode("latin-1").splitlines()[1:]:
         parts = line.split()
         if not parts or parts[0] in ("comment", "obj_info"):
@@ -88,7 +89,7 @@ def _binary_element(data: bytes, offset: int, count: int, props: list[tuple[str,
         if count and not (arr[f"{name}__n"] == n).all():
             raise SurfaceError(f"PLY list property {name!r} has rows of different lengths (only triangles, or "
                                "all polygons of one size, are read)")
-    return {name: arr[name] for name in dt.names if not name.endswith("__n")}, offset + dt.itemsize * count
+    return {name: arr[name] for name in dt.names or () if not name.endswith("__n")}, offset + dt.itemsize * count
 
 
 def read_ply(data: bytes) -> PlyData:
@@ -147,8 +148,8 @@ def read_ply(data: bytes) -> PlyData:
         if len(faces) and (faces.min() < 0 or faces.max() >= len(v)):
             raise SurfaceError("PLY faces index vertices that do not exist")
         faces = faces.astype(np.int32)
-    props = {k: np.asarray(a) for k, a in vert.items() if k not in ("x", "y", "z", "nx", "ny", "nz")}
-    return PlyData(v, normals, faces, props, face_props)
+    vertex_props = {k: np.asarray(a) for k, a in vert.items() if k not in ("x", "y", "z", "nx", "ny", "nz")}
+    return PlyData(v, normals, faces, vertex_props, face_props)
 
 
 class Surface:

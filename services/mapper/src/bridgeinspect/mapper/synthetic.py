@@ -3,10 +3,16 @@ ground truth of the algorithm and contract tests (no twin, no renderer)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from bridgeinspect.mapper.boxes import Detections
 from bridgeinspect.mapper.cameras import Intrinsics, Views
+
+if TYPE_CHECKING:
+    from bridgeinspect.mapper.surface import Surface
 
 BOLT = 6
 
@@ -56,7 +62,7 @@ def boxes_of(views: Views, points: np.ndarray, size_m: float, *, rng: np.random.
     box = np.column_stack([uv[:, 0] - half, uv[:, 1] - half, uv[:, 0] + half, uv[:, 1] + half])
     ids = [f"{views.image_ids[v]}/{p}" for v, p in zip(vi, pi, strict=True)]
     det = Detections(vi, np.full(len(vi), cls), box, rng.uniform(0.6, 0.95, len(vi)), ids)
-    det.truth = pi  # type: ignore[attr-defined]
+    det.truth = pi
     return det
 
 
@@ -78,7 +84,7 @@ def mesh_ply(vertices: np.ndarray, faces: np.ndarray, element_id: int) -> bytes:
     return head.encode() + vertices.astype("<f4").tobytes() + fa.tobytes()
 
 
-def render_wall(views: Views, view: int, surface, square: tuple[float, float, float], *,  # noqa: ANN001
+def render_wall(views: Views, view: int, surface: Surface, square: tuple[float, float, float], *,
                 rng: np.random.Generator) -> np.ndarray:
     """An RGB image of a grey wall (y = 0) with a rust-coloured square (centre x, centre z, half size) on it."""
     w, h = (int(s) for s in views.sizes[view])
@@ -152,7 +158,7 @@ def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: 
     hi = uv[v_idx, :, s_idx].max(axis=1)
     det = Detections(v_idx, np.full(len(v_idx), cls), np.column_stack([lo, hi]), np.ones(len(v_idx)),
                      [f"{views.image_ids[v]}/sq-{k}" for v, k in zip(v_idx, s_idx, strict=True)])
-    det.truth = s_idx  # type: ignore[attr-defined]
+    det.truth = s_idx
     return det
 
 
@@ -168,7 +174,7 @@ def checker_albedo(p: np.ndarray, *, square_m: float = 0.07, offset_m: float = 0
     return col
 
 
-def photograph(views: Views, surface, albedo, gains: np.ndarray, *, seed: int = 3) -> list[np.ndarray]:  # noqa: ANN001
+def photograph(views: Views, surface: Surface, albedo: Callable[[np.ndarray], np.ndarray], gains: np.ndarray, *, seed: int = 3) -> list[np.ndarray]:
     """RGB images of a surface painted by `albedo(points)`, each scaled by its exposure gain, with noise."""
     rng = np.random.default_rng(seed)
     out = []
