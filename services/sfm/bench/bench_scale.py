@@ -38,11 +38,18 @@ import threading
 import time
 from datetime import datetime, timedelta
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from e2e_capture import CACHE, Context, LocalStore, camera_errors, gateway_request  # noqa: E402
+
+if TYPE_CHECKING:
+    import pycolmap
+
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs_pb
 
 SPAN_M = 30.0
 
@@ -51,7 +58,7 @@ def capture_root(spans: int, seed: int, width: int, height: int) -> Path:
     return CACHE / f"scale-capture-s{seed}-{spans}x{SPAN_M:g}m-{width}x{height}"
 
 
-def twin_spec(spans: int, seed: int):  # noqa: ANN201
+def twin_spec(spans: int, seed: int) -> qs_pb.TwinSpec:
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     return qs.TwinSpec(seed=seed, parameters=qs.BridgeParameters(span_lengths_m=[SPAN_M] * spans))
@@ -99,7 +106,8 @@ def _render_span(args: tuple[int, int, int, int, int, int]) -> tuple[int, int, f
     return k, len(resp.images), time.perf_counter() - t0
 
 
-def scale_capture(spans: int, seed: int, width: int, height: int, workers: int, count: int = 0):  # noqa: ANN201
+def scale_capture(spans: int, seed: int, width: int, height: int, workers: int, count: int = 0
+                  ) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
     """The long capture, rendered once per span and cached; returns (store, merged SimulateCaptureResponse).
     With `count`, only the spans holding the first `count` images are rendered and returned."""
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
@@ -162,11 +170,11 @@ class Sampler:
         self._thread.start()
         return self
 
-    def wrap(self, module, name: str, phase: str) -> None:  # noqa: ANN001
+    def wrap(self, module: ModuleType, name: str, phase: str) -> None:
         """Tag the calls of module.name as `phase` (sub-steps of the operation's steps; behaviour unchanged)."""
         fn = getattr(module, name)
 
-        def tagged(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        def tagged(*args: object, **kwargs: object) -> object:
             outer = self.phase
             self.set_phase(phase)
             try:
@@ -201,7 +209,7 @@ class Sampler:
 class PhaseContext(Context):
     """e2e_capture's operation context, also telling the sampler which step the operation is in."""
 
-    def __init__(self, *args, sampler: Sampler, **kwargs) -> None:  # noqa: ANN002, ANN003
+    def __init__(self, *args: object, sampler: Sampler, **kwargs: object) -> None:
         super().__init__(*args, **kwargs)
         self.sampler = sampler
 
@@ -245,7 +253,7 @@ def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 
     if max_num_models:
         base = sparse.incremental_options
 
-        def options(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        def options(*args: object, **kwargs: object) -> pycolmap.IncrementalPipelineOptions:
             o = base(*args, **kwargs)
             o.max_num_models = max_num_models
             return o

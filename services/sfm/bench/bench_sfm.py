@@ -27,18 +27,22 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from synthetic_captures import capture  # noqa: E402
+from synthetic_captures import Capture, capture  # noqa: E402
 
 from bridgeinspect.sfm import dense, surface  # noqa: E402
 from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse, umeyama  # noqa: E402
-from bridgeinspect.sfm.pipeline import ImageSource, intake  # noqa: E402
+from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats  # noqa: E402
 from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse, to_sim3d  # noqa: E402
 from bridgeinspect.sfm.timing import Timings  # noqa: E402
+
+if TYPE_CHECKING:
+    import pycolmap
 
 ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 
@@ -46,7 +50,7 @@ ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 DENSE = dense.DenseOptions(neighbor_views=4, threads=2)
 
 
-def _dense_metrics(rec, cap, got, image_dir: Path) -> dict:  # noqa: ANN001
+def _dense_metrics(rec: pycolmap.Reconstruction, cap: Capture, got: Intake, image_dir: Path) -> dict:
     """Dense cloud of a sparse model in the twin's frame (aligned by its camera centres) against the truth."""
     import pycolmap
     from dense_truth import accuracy_curve, dense_metrics, refit_to_truth
@@ -126,13 +130,13 @@ def run(name: str, kw: dict) -> dict:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def _pairs(rec, cap, got):  # noqa: ANN001, ANN202
+def _pairs(rec: pycolmap.Reconstruction, cap: Capture, got: Intake) -> tuple[np.ndarray, np.ndarray]:
     cen = camera_centres(rec)
     idx = [cap.names.index(got.image_ids[n]) for n in cen]
     return np.array(list(cen.values())), cap.centres[idx]
 
 
-def _colmap_cli(cap, work: Path) -> dict:  # noqa: ANN001
+def _colmap_cli(cap: Capture, work: Path) -> dict:
     exe = shutil.which("colmap")
     if not exe:
         return {"skipped": "Debian's colmap is not on PATH (apt-get install -y colmap)"}

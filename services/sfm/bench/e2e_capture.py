@@ -21,10 +21,18 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
+
+if TYPE_CHECKING:
+    from google.protobuf.message import Message
+    from scipy.spatial.transform import Rotation
+
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs_pb
+    from bridgeinspect.sfm.v1 import sfm_pb2
 
 CACHE = Path(os.environ.get("BRIDGEINSPECT_SFM_CACHE", "/tmp/bridgeinspect-sfm-cache"))
 
@@ -66,7 +74,7 @@ class LocalStore:
 class Context:
     """A plain operation context: progress printed every 10 %, never cancelled."""
 
-    def __init__(self, store: LocalStore, work: Path, metadata, prefix: str) -> None:  # noqa: ANN001
+    def __init__(self, store: LocalStore, work: Path, metadata: Message, prefix: str) -> None:
         self.store, self._work, self.metadata, self.prefix = store, work, metadata, prefix
         self.stages: dict[str, float] = {}
         self._t0 = time.perf_counter()
@@ -95,7 +103,7 @@ class Context:
         return self.store.put_file(path, self.prefix + name, role=role, media_type=media_type)
 
 
-def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
+def simulated_capture(width: int, height: int, seed: int) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
     """SimulateCapture of the default twin (its built-in girder-span path), cached; returns (store, response)."""
     from bridgeinspect.quality_sim import operations as qs_operations
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
@@ -116,7 +124,7 @@ def simulated_capture(width: int, height: int, seed: int):  # noqa: ANN201
     return store, resp
 
 
-def camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
+def camera_errors(resp: sfm_pb2.ReconstructResponse, sim: qs_pb.SimulateCaptureResponse, store: LocalStore) -> dict:
     """Camera centres against the twin's truth: all registered images (one similarity), and each model aligned on
     its own (the SfM itself, without the GPS tie between models)."""
     from bridgeinspect.sfm.georegistration import alignment_rmse
@@ -143,8 +151,8 @@ def camera_errors(resp, sim, store) -> dict:  # noqa: ANN001
     return out
 
 
-def gateway_request(store: LocalStore, sim, seed: int, *, count: int = 0, dense: bool = False,  # noqa: ANN001, ANN201
-                    gps_sigma: tuple[float, float] | None = None):
+def gateway_request(store: LocalStore, sim: qs_pb.SimulateCaptureResponse, seed: int, *, count: int = 0,
+                    dense: bool = False, gps_sigma: tuple[float, float] | None = None) -> sfm_pb2.ReconstructRequest:
     """The ReconstructRequest as the gateway builds it from a SimulateCapture.
 
     `gps_sigma` (horizontal, vertical metres) replaces the capture's recorded positions by the twin's true camera
@@ -237,7 +245,7 @@ def main() -> None:
 
         quat = {im.view.image_id: im.view.pose.rotation for im in sim.images}
 
-        def rot(q):  # noqa: ANN001, ANN202
+        def rot(q: common_pb2.Quaternion) -> Rotation:
             return Rotation.from_quat([q.x, q.y, q.z, q.w])
 
         ang = np.degrees([(rot(v.pose.rotation) * rot(quat[v.image_id]).inv()).magnitude()

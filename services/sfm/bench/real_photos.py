@@ -23,6 +23,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -34,13 +35,13 @@ from bench_sfm import _run_measured  # noqa: E402
 from bridgeinspect.sfm import dense  # noqa: E402
 from bridgeinspect.sfm.pipeline import ImageSource, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats  # noqa: E402
-from bridgeinspect.sfm.sparse import SparseOptions, run_sparse  # noqa: E402
+from bridgeinspect.sfm.sparse import SparseOptions, SparseResult, run_sparse  # noqa: E402
 from bridgeinspect.sfm.timing import Timings  # noqa: E402
 
 SUFFIXES = {".jpg", ".jpeg", ".png", ".tif", ".tiff"}
 
 
-def _copier(src: Path):  # noqa: ANN202
+def _copier(src: Path) -> Callable[[Path], object]:
     return lambda dst: shutil.copyfile(src, dst)
 
 
@@ -115,7 +116,7 @@ def _coverage(a: np.ndarray, b: np.ndarray, spacing: float) -> dict[str, float]:
     return {f"within_{k}_spacings": float((d <= k * spacing).mean()) for k in (2, 5, 10)}
 
 
-def dense_study(result, image_dir: Path, work: Path, sizes: list[int], threads: int,  # noqa: ANN001
+def dense_study(result: SparseResult, image_dir: Path, work: Path, sizes: list[int], threads: int,
                 sgbm_mode: str = "sgbm") -> list[dict]:
     """Dense at each size; completeness and accuracy against the first size's cloud (model units)."""
     import open3d as o3d

@@ -28,17 +28,21 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from synthetic_captures import capture  # noqa: E402
+from synthetic_captures import Capture, capture  # noqa: E402
 
 from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse  # noqa: E402
 from bridgeinspect.sfm.matching import PairingOptions, Strategy  # noqa: E402
-from bridgeinspect.sfm.pipeline import ImageSource, intake  # noqa: E402
+from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats, digest  # noqa: E402
 from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse  # noqa: E402
+
+if TYPE_CHECKING:
+    import pycolmap
 
 ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 # name: (capture, count, every k-th image, sparse options beyond threads) as the tests run them
@@ -50,7 +54,7 @@ DATASETS = {
 }
 
 
-def dense_figures(rec, cap, got, image_dir: Path, views: int) -> dict:  # noqa: ANN001
+def dense_figures(rec: pycolmap.Reconstruction, cap: Capture, got: Intake, image_dir: Path, views: int) -> dict:
     """The sparse tests' dense check (test_sparse.py: 8 reference views; 0: every view, test_dense_twin.py):
     the model moved onto the twin by its camera centres, SGBM with 4 sources on 2 threads, cleaned, measured."""
     import pycolmap

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pycolmap
 from synthetic_captures import Capture, capture
 
 from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse
@@ -34,7 +35,7 @@ class Run:
 
 
 def run_capture(name: str, tmp: Path, capture_kw: dict | None = None, every: int = 1, threads: int = 2,
-                **options) -> Run:
+                **options: object) -> Run:
     """Intake and the sparse pipeline on every `every`-th image of a capture."""
     cap = capture(name, **(capture_kw or {}))
     srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names[::every]]
@@ -45,7 +46,7 @@ def run_capture(name: str, tmp: Path, capture_kw: dict | None = None, every: int
     return Run(cap, got, res, stages, tmp)
 
 
-def errors(cap: Capture, got: Intake, rec) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001
+def errors(cap: Capture, got: Intake, rec: pycolmap.Reconstruction) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """Camera-centre RMSE and errors after similarity alignment to the truth, and the centres compared."""
     cen = camera_centres(rec)
     idx = [cap.names.index(got.image_ids[n]) for n in cen]

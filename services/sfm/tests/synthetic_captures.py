@@ -11,8 +11,12 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import open3d as o3d
 
 CACHE = Path(os.environ.get("BRIDGEINSPECT_SFM_CACHE", "/tmp/bridgeinspect-sfm-cache"))
 
@@ -105,7 +109,7 @@ def capture(name: str, *, width: int = 640, height: int = 480, count: int | None
     )
 
 
-def true_mesh(name: str):
+def true_mesh(name: str) -> o3d.geometry.TriangleMesh:
     """The twin's ground-truth surface for a dataset as an open3d triangle mesh (local ENU metres)."""
     import tempfile
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 
-def test_dense_cloud_is_the_same_at_any_thread_count(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
+def test_dense_cloud_is_the_same_at_any_thread_count(splice_run, tmp_path: Path) -> None:
     from bridgeinspect.sfm import dense
 
     rec = splice_run.res.models[0].reconstruction

@@ -8,12 +8,13 @@ import numpy as np
 import pycolmap
 import pytest
 
+from bridgeinspect.sfm.dense import Cloud
 from bridgeinspect.sfm.georegistration import umeyama
 from bridgeinspect.sfm.sparse import camera_centres, to_sim3d
 
 
 @pytest.fixture(scope="module")
-def splice_dense(splice_run, tmp_path_factory):  # noqa: ANN001, ANN201
+def splice_dense(splice_run, tmp_path_factory) -> tuple[pycolmap.Reconstruction, Cloud, list[tuple[int, int]]]:
     from bridgeinspect.sfm import dense, surface
 
     cap, got = splice_run.cap, splice_run.got
@@ -31,7 +32,7 @@ def splice_dense(splice_run, tmp_path_factory):  # noqa: ANN001, ANN201
 # pytest's 600 s guard is for hangs: this is the longest item (SGBM on every view, both ways), and with its own
 # sparse run it passed 600 s at a load of 11-13 on 2 cores. The guard must not turn a busy machine into a failure.
 @pytest.mark.timeout(1800)
-def test_dense_accuracy_completeness_and_hole_at_640(splice_dense) -> None:  # noqa: ANN001
+def test_dense_accuracy_completeness_and_hole_at_640(splice_dense) -> None:
     from dense_truth import dense_metrics
 
     rec, cloud, done = splice_dense

@@ -15,7 +15,8 @@ from bridgeinspect.sfm.georegistration import Similarity, umeyama
 from bridgeinspect.sfm.sparse import SparseModel, SparseOptions, georegister
 
 
-def _line(prefix: str, n: int, y: float, look: tuple[float, float, float] = (0, 0, 1)):
+def _line(prefix: str, n: int, y: float, look: tuple[float, float, float] = (0, 0, 1)
+          ) -> tuple[list[str], np.ndarray, np.ndarray]:
     names = [f"{prefix}{k:02d}" for k in range(n)]
     centres = np.array([[0.7 * k, y, 0.0] for k in range(n)])
     return names, centres, np.tile(np.asarray(look, float), (n, 1))
@@ -46,7 +47,8 @@ def test_fit_error_predicts_a_similarity_fit_to_noisy_positions() -> None:
     assert measured == pytest.approx(merge.fit_error(np.sqrt(3) * s, n), rel=0.15)
 
 
-def _split(tmp_path: Path):
+def _split(tmp_path: Path) -> tuple[pycolmap.Reconstruction, Path, pycolmap.Reconstruction, pycolmap.Reconstruction,
+                                  dict[str, np.ndarray]]:
     """The synthetic scene cut into two pieces that share no image, each in its own arbitrary frame, with the
     scene's frame taken as metres of ENU."""
     rec, db = _synthetic(tmp_path, frames=16)

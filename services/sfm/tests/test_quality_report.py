@@ -13,7 +13,7 @@ def test_reasons_for_no_georeference() -> None:
     assert not_georeferenced(11, disabled=True) == "not georeferenced (georegistration disabled)"
 
 
-def test_png_of_an_ungeoreferenced_model(tmp_path) -> None:  # noqa: ANN001
+def test_png_of_an_ungeoreferenced_model(tmp_path) -> None:
     rng = np.random.default_rng(0)
     centres = [rng.normal(size=(11, 3))]
     png = report_png(centres, [None], "11/11 registered, " + not_georeferenced(0), georeferenced=False)

@@ -13,7 +13,7 @@ from bridgeinspect.sfm.quality import combined_stats, digest, report_png
 from bridgeinspect.sfm.sparse import SparseOptions, camera_centres
 
 
-def test_splice_plate_registers_and_is_accurate(splice_run) -> None:  # noqa: ANN001
+def test_splice_plate_registers_and_is_accurate(splice_run) -> None:
     cap, got, res, stages = splice_run.cap, splice_run.got, splice_run.res, splice_run.stages
     assert res.strategy is Strategy.EXHAUSTIVE  # auto below 60 images
     assert len(res.models) == 1
@@ -35,7 +35,7 @@ def test_splice_plate_registers_and_is_accurate(splice_run) -> None:  # noqa: AN
     assert {"feature_extraction", "matching", "mapping", "georegistration"} <= set(stages)
 
 
-def test_database_ids_follow_the_capture_order(splice_run) -> None:  # noqa: ANN001
+def test_database_ids_follow_the_capture_order(splice_run) -> None:
     """The mapper breaks ties by image id: ids must not depend on which extraction thread finished first."""
     import pycolmap
 
@@ -47,7 +47,7 @@ def test_database_ids_follow_the_capture_order(splice_run) -> None:  # noqa: ANN
     assert by_id == [im.file_name for im in splice_run.got.images]
 
 
-def test_same_images_same_model_at_any_thread_count(ring17_runs) -> None:  # noqa: ANN001
+def test_same_images_same_model_at_any_thread_count(ring17_runs) -> None:
     """Bit-identical models from 1 and 4 threads (extraction and matching use them; mapping runs on one)."""
     one, four = ring17_runs[1].res, ring17_runs[4].res
     assert [len(one.models), len(four.models)] == [1, 1]
@@ -56,7 +56,7 @@ def test_same_images_same_model_at_any_thread_count(ring17_runs) -> None:  # noq
     assert digest([one.models[0].reconstruction]) == digest([four.models[0].reconstruction])
 
 
-def test_ring_of_17_is_one_model_whatever_the_seed(ring17_runs, tmp_path: Path) -> None:  # noqa: ANN001
+def test_ring_of_17_is_one_model_whatever_the_seed(ring17_runs, tmp_path: Path) -> None:
     """The 17-view ring's database mapped with six RANSAC seeds: one model every time, every image once.
 
     Before issue #12 (ids in capture order, COLMAP's models as they came) 18 of 20 seeds gave a second, 2-image
@@ -78,7 +78,7 @@ def test_ring_of_17_is_one_model_whatever_the_seed(ring17_runs, tmp_path: Path) 
         assert len(recs) == 1 and sizes[0] >= 16, (seed, sizes)
 
 
-def test_cameras_document_and_report(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
+def test_cameras_document_and_report(splice_run, tmp_path: Path) -> None:
     cap, got, res = splice_run.cap, splice_run.got, splice_run.res
     m = res.models[0]
     doc = export.cameras_document(m.reconstruction, image_ids=got.image_ids, camera_ids={1: "cam"},
@@ -118,7 +118,7 @@ def test_girder_span_gps_clustered(tmp_path: Path) -> None:
     assert rmse < 0.5, f"largest model: {rmse:.2f} m RMSE after alignment"
 
 
-def test_cpu_dense_splice_plate_against_the_twin(splice_run, tmp_path: Path) -> None:  # noqa: ANN001
+def test_cpu_dense_splice_plate_against_the_twin(splice_run, tmp_path: Path) -> None:
     """CPU SGBM dense cloud of 8 reference views, in the twin's frame, against its true surface."""
     import open3d as o3d
     import pycolmap

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import grpc
 import numpy as np
+from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
@@ -29,7 +30,7 @@ def test_sfm_contract(start_service, channel_to) -> None:
     harness.run_contract(proc, channel_to(proc), pb, SERVICE_NAME, PENDING)
 
 
-def _follow(channel, op, timeout_s: float = 240):
+def _follow(channel: grpc.Channel, op: lro.Operation, timeout_s: float = 240) -> lro.Operation:
     return harness.follow(channel, op, timeout_s)
 
 

@@ -10,12 +10,16 @@ independent estimate of the georeferencing accuracy.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pycolmap
 from scipy.optimize import least_squares
 
 from .georegistration import GeoFit, Similarity, residual_stats, umeyama
+
+if TYPE_CHECKING:
+    from .sparse import SparseModel
 
 
 @dataclass(frozen=True)
@@ -172,7 +176,7 @@ def compose(after: Similarity, before: Similarity) -> Similarity:
                       after.scale * after.rotation @ before.translation + after.translation)
 
 
-def georeference(model, points: list[ControlPoint], gps_by_name: dict[str, np.ndarray],  # noqa: ANN001
+def georeference(model: SparseModel, points: list[ControlPoint], gps_by_name: dict[str, np.ndarray],
                  gps_sigma_m: float) -> tuple[ControlFit | None, list[str]]:
     """Fit and apply the control-point similarity to a sparse.SparseModel (its reconstruction transformed, its
     georegistration replaced by the composed transform from the SfM frame); the GPS centres in the fit are the

@@ -166,7 +166,7 @@ SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SG
 
 def _sgbm(left: np.ndarray, right: np.ndarray, dmin: int, ndisp: int, o: DenseOptions) -> np.ndarray:
     b = o.sgbm_block
-    m = cv2.StereoSGBM_create(minDisparity=dmin, numDisparities=ndisp, blockSize=b, P1=o.sgbm_p1 * b * b,
+    m = cv2.StereoSGBM.create(minDisparity=dmin, numDisparities=ndisp, blockSize=b, P1=o.sgbm_p1 * b * b,
                               P2=o.sgbm_p2 * b * b, disp12MaxDiff=-1, uniquenessRatio=o.uniqueness,
                               speckleWindowSize=o.speckle_window, speckleRange=o.speckle_range,
                               mode=SGBM_MODES[o.sgbm_mode])

@@ -4,6 +4,7 @@ what each view cost."""
 from __future__ import annotations
 
 import threading
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -59,7 +60,7 @@ class ViewTiming:
 class ImageCache:
     """Decoded images at dense resolution, shared by the worker threads; at most `capacity` kept (oldest out)."""
 
-    def __init__(self, image_dir: Path, views: dict[int, _Sized], capacity: int) -> None:
+    def __init__(self, image_dir: Path, views: Mapping[int, _Sized], capacity: int) -> None:
         self._dir, self._views, self._capacity = image_dir, views, capacity
         self._images: dict[int, np.ndarray] = {}
         self._lock = threading.Lock()

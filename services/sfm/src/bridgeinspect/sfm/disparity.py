@@ -39,7 +39,7 @@ def unreliable(disp: np.ndarray, jump: float, erosion: int, min_gap: int = 5) ->
     near = cv2.dilate((~valid | (hi - lo > jump)).astype(np.uint8), k3)
     gaps = cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN, np.ones((min_gap, min_gap), np.uint8))
     r = erosion + 1
-    return (near | cv2.dilate(gaps, np.ones((2 * r + 1, 2 * r + 1), np.uint8))) > 0
+    return (np.asarray(near) | np.asarray(cv2.dilate(gaps, np.ones((2 * r + 1, 2 * r + 1), np.uint8)))) > 0
 
 
 def nan_median(stack: np.ndarray) -> np.ndarray:

@@ -46,7 +46,7 @@ def cameras_document(rec: pycolmap.Reconstruction, *, image_ids: dict[str, str],
             lat, lon, h = frame.enu_to_wgs84(c[None])[0]
             entry["centre_wgs84"] = {"latitude_deg": float(lat), "longitude_deg": float(lon), "altitude_m": float(h)}
         imgs.append(entry)
-    doc = {"frame": "local ENU metres; x_cam = R x_enu + t (COLMAP/OpenCV camera: x right, y down, z forward)"
+    doc: dict[str, object] = {"frame": "local ENU metres; x_cam = R x_enu + t (COLMAP/OpenCV camera: x right, y down, z forward)"
            if georegistration is not None else "arbitrary SfM frame (not georegistered)",
            "cameras": cams, "images": imgs}
     if frame is not None:

@@ -13,8 +13,12 @@ point at its coordinates (rows with identical geo_x geo_y geo_z are one point), 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pyproj import Transformer
 
 PIXEL_SHIFT = 0.5  # ODM / OpenSfM pixel centres at whole numbers -> COLMAP's at half numbers
 
@@ -34,7 +38,7 @@ class ListedPoint:
     observations: list[tuple[str, float, float]] = field(default_factory=list)  # (image name, x px, y px), COLMAP's
 
 
-def _transformer(crs: str):  # noqa: ANN202
+def _transformer(crs: str) -> Transformer:
     from pyproj import CRS, Transformer
 
     try:
@@ -71,7 +75,7 @@ def parse_gcp_list(text: str) -> list[ListedPoint]:
         if name in positions and positions[name] != (gx, gy, gz):
             raise GcpListError(f"line {no}: point {name!r} has two positions")
         if name not in points:
-            if wgs84:
+            if tf is None:  # WGS84
                 lon, lat, h = gx, gy, gz
             else:
                 lon, lat, h = tf.transform(gx, gy, gz)

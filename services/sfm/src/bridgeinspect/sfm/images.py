@@ -92,7 +92,7 @@ def _ratio(v: object) -> float:
 
 def _dms(v: object) -> float | None:
     try:
-        d, m, s = (_ratio(x) for x in v)  # type: ignore[union-attr]
+        d, m, s = (_ratio(x) for x in v)  # type: ignore[attr-defined]  # not iterable: the TypeError below
     except (TypeError, ValueError):
         return None
     return d + m / 60.0 + s / 3600.0

@@ -106,7 +106,7 @@ def _set_focal(rec: pycolmap.Reconstruction, cid: int, f: float) -> None:
     p = np.asarray(cam.params, float).copy()
     idx = list(cam.focal_length_idxs())
     p[idx] *= f / float(np.mean(p[idx]))  # fx and fy scale together: the profile is over the focal length
-    cam.params = p
+    cam.params = p.tolist()
     rec.cameras[cid] = cam
 
 

@@ -19,14 +19,22 @@ pieces' errors in quadrature.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pycolmap
 
 from .georegistration import Similarity, robust_similarity, umeyama
 from .merge import Alignment, PieceJoin, fit_error, merge_models, register_once, weld
+
+if TYPE_CHECKING:
+    from .sparse import Progress, SparseModel, SparseOptions
+
+# matches and verifies named image pairs into the database, with this minimum of inliers
+MatchPairs = Callable[[list[tuple[str, str]], int], None]
 
 log = logging.getLogger(__name__)
 
@@ -98,7 +106,7 @@ def cross_piece_pairs(layouts: list[tuple[list[str], np.ndarray, np.ndarray] | N
                         continue
                     kept += 1
                     key = tuple(sorted((la[0][i], lb[0][j])))
-                    found[key] = min(found.get(key, np.inf), float(d))  # type: ignore[index]
+                    found[key] = min(found.get(key, np.inf), float(d))
     ordered = sorted(found.items(), key=lambda kv: (kv[1], kv[0]))
     return [p for p, _ in ordered[:max_pairs]]
 
@@ -122,7 +130,8 @@ def gps_consistent(piece: pycolmap.Reconstruction, base: pycolmap.Reconstruction
 
 
 def merge_step(recs: list[pycolmap.Reconstruction], submodels: bool, database: Path, image_dir: Path, work: Path,
-               gps_by_name: dict[str, np.ndarray], options, mapper_options, progress, match_pairs  # noqa: ANN001
+               gps_by_name: dict[str, np.ndarray], options: SparseOptions,
+               mapper_options: pycolmap.IncrementalPipelineOptions, progress: Progress, match_pairs: MatchPairs
                ) -> tuple[list, list[str]]:
     """The mapper's models merged through shared images (merge.py) and, where pieces stay apart, matched across
     and merged again (join_by_matches); each image left to one model. Without `options.merge` every model is
@@ -153,7 +162,8 @@ def merge_step(recs: list[pycolmap.Reconstruction], submodels: bool, database: P
 
 
 def join_by_matches(models: list, database: Path, image_dir: Path, work: Path, gps_by_name: dict[str, np.ndarray],
-                    options, match_pairs, mapper_options) -> tuple[list, list[str]]:  # noqa: ANN001
+                    options: SparseOptions, match_pairs: MatchPairs,
+                    mapper_options: pycolmap.IncrementalPipelineOptions) -> tuple[list, list[str]]:
     """Cross-piece matching and a second, GPS-checked merge; `match_pairs(pairs, min_inliers)` matches and
     verifies named image pairs into the database. Returns the models (largest first) and findings."""
     layouts = [piece_layout(m.reconstruction, gps_by_name) for m in models]
@@ -176,7 +186,9 @@ def join_by_matches(models: list, database: Path, image_dir: Path, work: Path, g
     return merged, warnings
 
 
-def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options, georegister) -> tuple[list, list[str]]:  # noqa: ANN001
+def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: SparseOptions,
+               georegister: Callable[[SparseModel, dict[str, np.ndarray], SparseOptions], str | None]
+               ) -> tuple[list, list[str]]:
     """Place every piece in ENU by its own GPS fit (`georegister(model, gps_by_name, options)` -> warning or
     None), join them into the largest one and bundle adjust it under pose priors of the stated accuracy.
 
@@ -196,8 +208,9 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options, georeg
     if len(tied) < 2:
         return tied + rest, warnings
 
-    def tie_error(m) -> float:  # noqa: ANN001
+    def tie_error(m: SparseModel) -> float:
         fit = m.georegistration
+        assert fit is not None  # every tied piece was georegistered above
         n = int(fit.inliers.sum())
         return max(fit_error(sigma, n), fit_error(fit.rmse_m, n, observed=True))
 

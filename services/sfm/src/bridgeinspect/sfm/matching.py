@@ -111,7 +111,7 @@ def gps_clusters(positions: np.ndarray, count: int = 0, *, gap_m: float | None =
         lab[order] = np.concatenate([[0], np.cumsum(steps > gap)])
     # Renumber along the principal axis.
     means = {c: axis[lab == c].mean() for c in np.unique(lab)}
-    rank = {c: r for r, c in enumerate(sorted(means, key=means.get))}
+    rank = {c: r for r, c in enumerate(sorted(means, key=lambda c: means[c]))}
     labels[ok] = [rank[c] for c in lab]
     last = labels[np.flatnonzero(ok)[0]]
     for i in range(n):

@@ -17,6 +17,7 @@ from pathlib import Path
 import grpc
 import numpy as np
 from google.protobuf import json_format
+from google.protobuf.internal.containers import RepeatedCompositeFieldContainer
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
@@ -27,8 +28,8 @@ from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from . import control_points, export, quality, requests, responses
 from .georegistration import EnuFrame
 from .images import ImageError
-from .pipeline import ImageSource, intake
-from .sparse import SparseError, run_sparse
+from .pipeline import Fetch, ImageSource, Intake, intake
+from .sparse import SparseError, SparseModel, SparseOptions, SparseResult, run_sparse
 from .timing import Timings
 
 
@@ -40,7 +41,7 @@ def reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Reconst
         shutil.rmtree(ctx.work_dir(), ignore_errors=True)
 
 
-def _fetcher(ctx: OperationContext, view: common_pb2.ImageView):  # noqa: ANN202
+def _fetcher(ctx: OperationContext, view: common_pb2.ImageView) -> Fetch:
     def fetch(path: Path) -> None:
         try:
             ctx.store.download(view.image, path)
@@ -54,7 +55,7 @@ def _fetcher(ctx: OperationContext, view: common_pb2.ImageView):  # noqa: ANN202
 
 def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.ReconstructResponse:
     t0 = time.perf_counter()
-    meta: pb.ReconstructMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.ReconstructMetadata = ctx.metadata
     work = ctx.work_dir()
     n = len(req.images)
     meta.images_total = n
@@ -192,7 +193,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
     return response
 
 
-def _control_points(req: pb.ReconstructRequest, got, models: list, options, warnings: list[str]  # noqa: ANN001
+def _control_points(req: pb.ReconstructRequest, got: Intake, models: list, options: SparseOptions, warnings: list[str]
                     ) -> list[control_points.ControlFit | None]:
     """Georeference every model from the request's ground control points (and its GPS); per model the fit or None."""
     fits: list[control_points.ControlFit | None] = [None] * len(models)
@@ -213,7 +214,7 @@ def _control_points(req: pb.ReconstructRequest, got, models: list, options, warn
     return fits
 
 
-def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result, registered: set[str],  # noqa: ANN001
+def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result: SparseResult, registered: set[str],
                     n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float,
                     why_not_georeferenced: str) -> None:
     """The response's quality figures and their JSON report (role sfm_quality_report)."""
@@ -261,12 +262,13 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
     response.quality_report_json.CopyFrom(ctx.put_json(doc, "quality_report.json", role="sfm_quality_report"))
 
 
-def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model, work: Path, base: str, k: int,  # noqa: ANN001
+def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model: SparseModel, work: Path, base: str, k: int,
            summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: int,
-           dense_views, image_ids: dict[str, str]) -> None:  # noqa: ANN001
+           dense_views: RepeatedCompositeFieldContainer[pb.DenseViewTiming], image_ids: dict[str, str]) -> None:
     from . import dense, surface
+    from .dense_views import ViewTiming
 
-    meta: pb.ReconstructMetadata = ctx.metadata  # type: ignore[assignment]
+    meta: pb.ReconstructMetadata = ctx.metadata
     o = req.options
     georeferenced = model.georegistration is not None
     opts = requests.dense_options(req, cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH, georeferenced=georeferenced,
@@ -280,7 +282,7 @@ def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model, work: Path,
         ctx.progress("dense", 78 + 14 * done / max(total, 1), message, done=done, total=total)
 
     with timings.step("dense"):
-        views: list[dense.ViewTiming] = []
+        views: list[ViewTiming] = []
         cloud = dense.densify(model.reconstruction, work / "images", work / f"dense_{k}", opts, progress=progress,
                               stats=views)
     for v in views:

@@ -99,7 +99,7 @@ def intake(sources: Iterable[ImageSource], image_dir: Path, *, hints: dict[str, 
     if rows and all(t is not None for t in times):
         order = sorted(range(len(rows)), key=lambda i: (times[i], rows[i][0]))
         rows = [rows[i] for i in order]
-    gps = []
+    gps: list[tuple[float | None, float | None, float] | None] = []
     for _, src, info, _ in rows:
         if src.position_wgs84 is not None:
             gps.append(src.position_wgs84)

@@ -4,6 +4,7 @@ camera positions and residual vectors."""
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 
 import numpy as np
 import pycolmap
@@ -64,7 +65,7 @@ def not_georeferenced(with_gps: int, disabled: bool = False) -> str:
     return f"not georeferenced ({with_gps} images with GPS: too few agree with the model)"
 
 
-def report_png(centres_enu: list[np.ndarray], gps_enu: list[np.ndarray | None], title: str,
+def report_png(centres_enu: Sequence[np.ndarray], gps_enu: Sequence[np.ndarray | None], title: str,
                residual_scale: float = 1.0, georeferenced: bool = True) -> bytes:
     """Plan view (east, north) of camera centres per model, GPS positions and residual vectors; PNG bytes. A model
     that is not georeferenced is drawn in its own frame (x, y in model units) with what would georeference it."""

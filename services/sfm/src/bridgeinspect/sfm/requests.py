@@ -10,7 +10,7 @@ import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.validation import Violations, check_request
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from .control_points import ControlPoint
@@ -89,7 +89,7 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
                            service=SERVICE)
 
 
-def _check_control_points(request: pb.ReconstructRequest, image_ids: set[str], v) -> None:  # noqa: ANN001
+def _check_control_points(request: pb.ReconstructRequest, image_ids: set[str], v: Violations) -> None:
     ids: set[str] = set()
     for i, g in enumerate(request.ground_control_points):
         f = f"ground_control_points[{i}]"
@@ -126,13 +126,14 @@ def control_frame(req: pb.ReconstructRequest) -> EnuFrame | None:
                     float(min(p.altitude_m for p in geo)))
 
 
-def control_points(req: pb.ReconstructRequest, frame: EnuFrame, file_names: dict[str, str]) -> list[ControlPoint]:
+def control_points(req: pb.ReconstructRequest, frame: EnuFrame | None, file_names: dict[str, str]) -> list[ControlPoint]:
     """The request's ground control points in `frame` (ENU metres), observations by COLMAP file name (images that
     were not taken in are dropped), sigmas defaulted (0.02 m horizontal, 0.03 m vertical)."""
     out = []
     for g in req.ground_control_points:
         if g.WhichOneof("position") == "wgs84":
             p = g.wgs84
+            assert frame is not None  # a WGS84 point gives control_frame its origin when nothing else does
             enu = frame.wgs84_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
         else:
             enu = np.array([g.local_enu_m.x, g.local_enu_m.y, g.local_enu_m.z], float)

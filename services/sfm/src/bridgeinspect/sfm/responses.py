@@ -9,7 +9,8 @@ from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from . import export
 from .control_points import ControlFit
-from .georegistration import EnuFrame
+from .georegistration import EnuFrame, GeoFit
+from .images import ImageInfo
 from .merge import PieceJoin
 from .requests import CAMERA_MODEL
 
@@ -23,7 +24,7 @@ def duration(seconds: float) -> duration_pb2.Duration:
     return d
 
 
-def georegistration(frame: EnuFrame, fit, control: ControlFit | None = None) -> pb.Georegistration:  # noqa: ANN001
+def georegistration(frame: EnuFrame, fit: GeoFit, control: ControlFit | None = None) -> pb.Georegistration:
     """A model's similarity onto the local ENU frame, with its residuals (metres); `control` when ground control
     points were in the fit."""
     q = export.rotation_to_quaternion(fit.transform.rotation)
@@ -74,7 +75,7 @@ def camera_message(cam: dict) -> common_pb2.Camera:
 
 
 
-def registered_view(entry: dict, view: common_pb2.ImageView, info) -> common_pb2.ImageView:  # noqa: ANN001
+def registered_view(entry: dict, view: common_pb2.ImageView, info: ImageInfo) -> common_pb2.ImageView:
     """A registered image of the cameras JSON as an ImageView: its pose (ENU and WGS84), the request's image and
     capture time, and the recorded GPS (the request's, else the EXIF's)."""
     c = entry["centre_enu"]

@@ -26,7 +26,7 @@ class SfmServicer(sfm_pb2_grpc.SfmServiceServicer):
     def __init__(self, runtime: Runtime) -> None:
         self.runtime = runtime
 
-    def Reconstruct(self, request: pb.ReconstructRequest, context: grpc.ServicerContext) -> lro.Operation:  # noqa: N802
+    def Reconstruct(self, request: pb.ReconstructRequest, context: grpc.ServicerContext) -> lro.Operation:
         requests.check_reconstruct(request)
         return start_operation(self.runtime, request, service=SERVICE)
 

@@ -185,7 +185,7 @@ def _write_cameras(db: pycolmap.Database, priors: dict[str, CameraPrior]) -> dic
     ids = {}
     for cid, p in priors.items():
         cam = pycolmap.Camera.create_from_model_name(0, p.model, p.params[0], p.width, p.height)
-        cam.params = np.asarray(p.params, float)
+        cam.params = np.asarray(p.params, float).tolist()
         cam.has_prior_focal_length = p.source in ("hint", "exif_sensor", "camera_db", "exif_35mm")
         ids[cid] = db.write_camera(cam)
     return ids
