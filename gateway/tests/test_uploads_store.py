@@ -87,7 +87,8 @@ def test_http_last_resort_answers_a_problem_with_the_request_id(gctx: GatewayCon
 
 
 class _Broken(health_pb2_grpc.HealthServicer):
-    def Check(self, request, context):  # noqa: N802, ANN001, ANN201
+    def Check(self, request: health_pb2.HealthCheckRequest, context: grpc.ServicerContext
+              ) -> health_pb2.HealthCheckResponse:
         raise KeyError("a bug")
 
 

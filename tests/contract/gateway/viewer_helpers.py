@@ -10,13 +10,18 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import httpx
 import numpy as np
 
 from bridgeinspect.core.localstack import ServiceProcess, free_port, infra_env
 from tests.contract.gateway_helpers import ADMIN, MiB, http_of, new_tenant
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
+
+    from bridgeinspect.core.localstack import MinioServer, ZenohRouter
 
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -43,7 +48,7 @@ class Demo:
         bridge, inspection = self.inspection.split("/")[3], self.inspection.split("/")[5]
         return f"{self.base}/#tenant={self.tenant}&key={key or self.key}&bridge={bridge}&inspection={inspection}"
 
-    def artifact_json(self, role: str) -> Any:
+    def artifact_json(self, role: str) -> dict:
         arts = self.client.get(f"/v1/{self.inspection}/artifacts", params={"page_size": 1000}).json()["artifacts"]
         art = next(a for a in arts if a["role"] == role)
         return httpx.get(self.client.get(f"/v1/{art['name']}").json()["download_url"], timeout=60).json()
@@ -123,7 +128,7 @@ def bridge_like_cloud(n: int, seed: int = 11) -> bytes:
 
 
 @contextmanager
-def browser_page(width: int = 1500, height: int = 950) -> Iterator[Any]:
+def browser_page(width: int = 1500, height: int = 950) -> Iterator[Page]:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -135,12 +140,12 @@ def browser_page(width: int = 1500, height: int = 950) -> Iterator[Any]:
             browser.close()
 
 
-def wait_for(page: Any, expression: str, timeout_s: float = 120) -> Any:
+def wait_for(page: Page, expression: str, timeout_s: float = 120) -> object:
     page.wait_for_function(expression, timeout=timeout_s * 1000, polling=250)
     return page.evaluate(expression)
 
 
-def infra(minio: Any, zenoh: Any, tmp: Path) -> dict[str, str]:
+def infra(minio: MinioServer, zenoh: ZenohRouter, tmp: Path) -> dict[str, str]:
     import os
 
     return {**infra_env(minio, zenoh, f"viewer-{uuid.uuid4().hex[:10]}"), "BRIDGEINSPECT_WORK_DIR": str(tmp / "work"),

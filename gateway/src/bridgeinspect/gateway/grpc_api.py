@@ -40,63 +40,63 @@ class _Tenanted:
 
 
 class BridgeServicer(_Tenanted, gw_grpc.BridgeServiceServicer):
-    def CreateBridge(self, request: gw.CreateBridgeRequest, context: grpc.ServicerContext  # noqa: N802
+    def CreateBridge(self, request: gw.CreateBridgeRequest, context: grpc.ServicerContext
                      ) -> gw.CreateBridgeResponse:
         return resources.create_bridge(self.gctx, self.tenant(context), request)
 
-    def GetBridge(self, request: gw.GetBridgeRequest, context: grpc.ServicerContext  # noqa: N802
+    def GetBridge(self, request: gw.GetBridgeRequest, context: grpc.ServicerContext
                   ) -> gw.GetBridgeResponse:
         return resources.get_bridge(self.gctx, self.tenant(context), request)
 
-    def ListBridges(self, request: gw.ListBridgesRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListBridges(self, request: gw.ListBridgesRequest, context: grpc.ServicerContext
                     ) -> gw.ListBridgesResponse:
         return resources.list_bridges(self.gctx, self.tenant(context), request)
 
-    def UpdateBridge(self, request: gw.UpdateBridgeRequest, context: grpc.ServicerContext  # noqa: N802
+    def UpdateBridge(self, request: gw.UpdateBridgeRequest, context: grpc.ServicerContext
                      ) -> gw.UpdateBridgeResponse:
         return resources.update_bridge(self.gctx, self.tenant(context), request)
 
-    def DeleteBridge(self, request: gw.DeleteBridgeRequest, context: grpc.ServicerContext  # noqa: N802
+    def DeleteBridge(self, request: gw.DeleteBridgeRequest, context: grpc.ServicerContext
                      ) -> gw.DeleteBridgeResponse:
         return resources.delete_bridge(self.gctx, self.tenant(context), request)
 
 
 class InspectionServicer(_Tenanted, gw_grpc.InspectionServiceServicer):
-    def CreateInspection(self, request: gw.CreateInspectionRequest, context: grpc.ServicerContext  # noqa: N802
+    def CreateInspection(self, request: gw.CreateInspectionRequest, context: grpc.ServicerContext
                          ) -> gw.CreateInspectionResponse:
         return resources.create_inspection(self.gctx, self.tenant(context), request)
 
-    def GetInspection(self, request: gw.GetInspectionRequest, context: grpc.ServicerContext  # noqa: N802
+    def GetInspection(self, request: gw.GetInspectionRequest, context: grpc.ServicerContext
                       ) -> gw.GetInspectionResponse:
         return resources.get_inspection(self.gctx, self.tenant(context), request)
 
-    def ListInspections(self, request: gw.ListInspectionsRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListInspections(self, request: gw.ListInspectionsRequest, context: grpc.ServicerContext
                         ) -> gw.ListInspectionsResponse:
         return resources.list_inspections(self.gctx, self.tenant(context), request)
 
-    def UpdateInspection(self, request: gw.UpdateInspectionRequest, context: grpc.ServicerContext  # noqa: N802
+    def UpdateInspection(self, request: gw.UpdateInspectionRequest, context: grpc.ServicerContext
                          ) -> gw.UpdateInspectionResponse:
         return resources.update_inspection(self.gctx, self.tenant(context), request)
 
-    def DeleteInspection(self, request: gw.DeleteInspectionRequest, context: grpc.ServicerContext  # noqa: N802
+    def DeleteInspection(self, request: gw.DeleteInspectionRequest, context: grpc.ServicerContext
                          ) -> gw.DeleteInspectionResponse:
         return resources.delete_inspection(self.gctx, self.tenant(context), request)
 
 
 class UploadServicer(_Tenanted, gw_grpc.UploadServiceServicer):
-    def CreateUpload(self, request: gw.CreateUploadRequest, context: grpc.ServicerContext  # noqa: N802
+    def CreateUpload(self, request: gw.CreateUploadRequest, context: grpc.ServicerContext
                      ) -> gw.CreateUploadResponse:
         return uploads.create_upload(self.gctx, self.tenant(context), request)
 
-    def GetUpload(self, request: gw.GetUploadRequest, context: grpc.ServicerContext  # noqa: N802
+    def GetUpload(self, request: gw.GetUploadRequest, context: grpc.ServicerContext
                   ) -> gw.GetUploadResponse:
         return uploads.get_upload(self.gctx, self.tenant(context), request)
 
-    def CommitUpload(self, request: gw.CommitUploadRequest, context: grpc.ServicerContext  # noqa: N802
+    def CommitUpload(self, request: gw.CommitUploadRequest, context: grpc.ServicerContext
                      ) -> gw.CommitUploadResponse:
         return uploads.commit_upload(self.gctx, self.tenant(context), request)
 
-    def ListUploads(self, request: gw.ListUploadsRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListUploads(self, request: gw.ListUploadsRequest, context: grpc.ServicerContext
                     ) -> gw.ListUploadsResponse:
         return uploads.list_uploads(self.gctx, self.tenant(context), request)
 
@@ -106,22 +106,22 @@ class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
         super().__init__(gctx)
         self.ops = ops
 
-    def CreateRun(self, request: gw.CreateRunRequest, context: grpc.ServicerContext  # noqa: N802
+    def CreateRun(self, request: gw.CreateRunRequest, context: grpc.ServicerContext
                   ) -> lro.Operation:
         return runs.create_run(self.gctx, self.ops, self.tenant(context), request)
 
-    def GetRun(self, request: gw.GetRunRequest, context: grpc.ServicerContext) -> gw.GetRunResponse:  # noqa: N802
+    def GetRun(self, request: gw.GetRunRequest, context: grpc.ServicerContext) -> gw.GetRunResponse:
         return runs.get_run(self.gctx, self.tenant(context), request)
 
-    def ListRuns(self, request: gw.ListRunsRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListRuns(self, request: gw.ListRunsRequest, context: grpc.ServicerContext
                  ) -> gw.ListRunsResponse:
         return runs.list_runs(self.gctx, self.tenant(context), request)
 
-    def CancelRun(self, request: gw.CancelRunRequest, context: grpc.ServicerContext  # noqa: N802
+    def CancelRun(self, request: gw.CancelRunRequest, context: grpc.ServicerContext
                   ) -> gw.CancelRunResponse:
         return runs.cancel_run(self.gctx, self.ops, self.tenant(context), request)
 
-    def WatchInspectionEvents(self, request: gw.WatchInspectionEventsRequest,  # noqa: N802
+    def WatchInspectionEvents(self, request: gw.WatchInspectionEventsRequest,
                               context: grpc.ServicerContext) -> Iterator[gw.WatchInspectionEventsResponse]:
         tenant = self.tenant(context)
         require_in_tenant(tenant, request.inspection, what="inspection", field="inspection")
@@ -151,32 +151,32 @@ class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
 
 
 class ArtifactServicer(_Tenanted, gw_grpc.ArtifactServiceServicer):
-    def ListArtifacts(self, request: gw.ListArtifactsRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListArtifacts(self, request: gw.ListArtifactsRequest, context: grpc.ServicerContext
                       ) -> gw.ListArtifactsResponse:
         return artifacts.list_artifacts(self.gctx, self.tenant(context), request)
 
-    def GetArtifact(self, request: gw.GetArtifactRequest, context: grpc.ServicerContext  # noqa: N802
+    def GetArtifact(self, request: gw.GetArtifactRequest, context: grpc.ServicerContext
                     ) -> gw.GetArtifactResponse:
         return artifacts.get_artifact(self.gctx, self.tenant(context), request)
 
 
 class PinServicer(_Tenanted, gw_grpc.PinServiceServicer):
-    def CreatePin(self, request: gw.CreatePinRequest, context: grpc.ServicerContext  # noqa: N802
+    def CreatePin(self, request: gw.CreatePinRequest, context: grpc.ServicerContext
                   ) -> gw.CreatePinResponse:
         return pins.create_pin(self.gctx, self.tenant(context), request)
 
-    def GetPin(self, request: gw.GetPinRequest, context: grpc.ServicerContext) -> gw.GetPinResponse:  # noqa: N802
+    def GetPin(self, request: gw.GetPinRequest, context: grpc.ServicerContext) -> gw.GetPinResponse:
         return pins.get_pin(self.gctx, self.tenant(context), request)
 
-    def ListPins(self, request: gw.ListPinsRequest, context: grpc.ServicerContext  # noqa: N802
+    def ListPins(self, request: gw.ListPinsRequest, context: grpc.ServicerContext
                  ) -> gw.ListPinsResponse:
         return pins.list_pins(self.gctx, self.tenant(context), request)
 
-    def UpdatePin(self, request: gw.UpdatePinRequest, context: grpc.ServicerContext  # noqa: N802
+    def UpdatePin(self, request: gw.UpdatePinRequest, context: grpc.ServicerContext
                   ) -> gw.UpdatePinResponse:
         return pins.update_pin(self.gctx, self.tenant(context), request)
 
-    def DeletePin(self, request: gw.DeletePinRequest, context: grpc.ServicerContext  # noqa: N802
+    def DeletePin(self, request: gw.DeletePinRequest, context: grpc.ServicerContext
                   ) -> gw.DeletePinResponse:
         return pins.delete_pin(self.gctx, self.tenant(context), request)
 

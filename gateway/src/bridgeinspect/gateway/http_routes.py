@@ -11,7 +11,7 @@ import asyncio
 import json
 import tempfile
 from collections.abc import AsyncIterator
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import grpc
 from fastapi import APIRouter, Body, Depends, FastAPI, Header, Query, Request, Security
@@ -29,6 +29,8 @@ from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
+M = TypeVar("M", bound=pb_message.Message)
+
 SPOOL_BYTES = 1024 * 1024
 MAX_PAGE_SIZE = 1000
 API_KEY = APIKeyHeader(name="x-api-key", auto_error=False, description="The tenant's API key.")
@@ -43,7 +45,7 @@ def to_json(msg: pb_message.Message) -> dict[str, Any]:
     return json_format.MessageToDict(msg, preserving_proto_field_name=True)
 
 
-def parse(body: dict[str, Any] | None, cls: type[pb_message.Message], field: str) -> Any:
+def parse(body: dict[str, Any] | None, cls: type[M], field: str) -> M:
     try:
         return json_format.ParseDict(body or {}, cls())
     except (json_format.ParseError, ValueError, TypeError) as exc:

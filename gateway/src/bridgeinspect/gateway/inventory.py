@@ -12,7 +12,7 @@ import json
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeAlias
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.geodesy import LocalFrame
@@ -20,6 +20,9 @@ from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
 from bridgeinspect.gateway import records
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+
+# A JSON artifact as json.loads returns it (dict, list or scalar); each reader checks the shape it needs.
+Json: TypeAlias = Any
 
 UPLOAD_ROLES = {"images": "image", "clouds": "point_cloud", "meshes": "mesh", "flight-logs": "flight_log"}
 _JSON_CACHE_ITEMS = 64
@@ -67,10 +70,10 @@ def inventory(ctx: GatewayContext, inspection: str) -> Inventory:
 
 class _JsonCache:
     def __init__(self) -> None:
-        self.items: OrderedDict[tuple[str, int], Any] = OrderedDict()
+        self.items: OrderedDict[tuple[str, int], Json] = OrderedDict()
         self.lock = threading.Lock()
 
-    def get(self, store: ArtifactStore, ref: common_pb2.ArtifactRef) -> Any:
+    def get(self, store: ArtifactStore, ref: common_pb2.ArtifactRef) -> Json:
         tag = (ref.key, int(ref.size_bytes))
         with self.lock:
             if tag in self.items:
@@ -87,7 +90,7 @@ class _JsonCache:
 JSON_CACHE = _JsonCache()
 
 
-def read_json(ctx: GatewayContext, ref: common_pb2.ArtifactRef | None) -> Any:
+def read_json(ctx: GatewayContext, ref: common_pb2.ArtifactRef | None) -> Json:
     """A JSON artifact's content; None when there is no artifact or it was deleted."""
     if ref is None:
         return None
@@ -97,7 +100,7 @@ def read_json(ctx: GatewayContext, ref: common_pb2.ArtifactRef | None) -> Any:
         return None
 
 
-def _frame_of(doc: Any) -> LocalFrame | None:
+def _frame_of(doc: object) -> LocalFrame | None:
     geo = doc.get("georeference") if isinstance(doc, dict) else None
     if not isinstance(geo, dict):
         return None

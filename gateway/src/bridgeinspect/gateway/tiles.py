@@ -81,7 +81,8 @@ class TileBuilder:
         started = time.perf_counter()
         ctx.progress("read", 1, f"reading {request.cloud.key.rsplit('/', 1)[-1]}")
         pts, rgb, elements = read_cloud(ctx.store.get_bytes(request.cloud.key))
-        meta: gw.BuildCloudTilesMetadata = ctx.metadata  # type: ignore[assignment]
+        meta = ctx.metadata
+        assert isinstance(meta, gw.BuildCloudTilesMetadata), type(meta)
         meta.points_read = len(pts)
         ctx.progress("octree", 15, f"sorting {len(pts):,} points into the octree")
         tree = octree.build_octree(pts)
