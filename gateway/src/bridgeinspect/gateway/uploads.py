@@ -8,7 +8,6 @@ uploads), and only then writes the final object; on any failure nothing but the 
 
 from __future__ import annotations
 
-import base64
 import hashlib
 import logging
 import math
@@ -16,7 +15,6 @@ import re
 import tempfile
 import threading
 import time
-import unicodedata
 from datetime import timedelta
 from pathlib import Path
 from typing import BinaryIO
@@ -42,91 +40,24 @@ from bridgeinspect.gateway.resources import (
     set_inspection_fields,
 )
 from bridgeinspect.gateway.tenancy import SERVICE
+from bridgeinspect.gateway.upload_layout import (
+    DEFAULT_CHUNK,
+    MAX_CHUNK,
+    MIN_CHUNK,
+    PURPOSES,
+    chunk_key,
+    chunk_sha256,
+    chunk_size,
+    final_key,
+    purpose_of,
+    put_headers,
+)
+from bridgeinspect.gateway.upload_layout import check_chunk_length as check_chunk_length
+from bridgeinspect.gateway.upload_layout import file_name_problem as file_name_problem
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 log = logging.getLogger(__name__)
-MiB = 1024 * 1024
-DEFAULT_CHUNK = 8 * MiB
-MIN_CHUNK = 5 * MiB  # S3 compose needs every part but the last to be at least 5 MiB
-MAX_CHUNK = 64 * MiB
 SHA256 = re.compile(r"^[0-9a-f]{64}$")
-PURPOSES = {
-    gw.UPLOAD_PURPOSE_IMAGE: ("images", "image", {".jpg", ".jpeg", ".png", ".tif", ".tiff"},
-                              {"image/jpeg", "image/png", "image/tiff"}),
-    gw.UPLOAD_PURPOSE_MESH: ("meshes", "mesh", {".ply", ".obj", ".gltf", ".glb"},
-                             {"application/vnd.ply", "model/obj", "model/gltf+json", "model/gltf-binary",
-                              "application/octet-stream"}),
-    gw.UPLOAD_PURPOSE_POINT_CLOUD: ("clouds", "point_cloud", {".ply", ".las", ".laz", ".pcd", ".xyz"},
-                                    {"application/vnd.ply", "application/vnd.las", "application/octet-stream",
-                                     "text/plain"}),
-    gw.UPLOAD_PURPOSE_FLIGHT_LOG: ("flight-logs", "flight_log", {".json", ".csv", ".kml", ".txt"},
-                                   {"application/json", "text/csv", "application/vnd.google-earth.kml+xml",
-                                    "text/plain"}),
-}
-
-
-def file_name_problem(name: str) -> str | None:
-    """Why a file name is refused, or None: a plain base name, no traversal, no control characters."""
-    if not name:
-        return "is required"
-    if len(name.encode()) > 255:
-        return "must be at most 255 bytes"
-    if "/" in name or "\\" in name:
-        return "must be a base name without path separators"
-    if name in (".", "..") or ".." in name:
-        return "must not contain '..'"
-    if name.startswith("."):
-        return "must not start with a dot"
-    if any(unicodedata.category(c).startswith("C") for c in name):
-        return "must not contain control characters"
-    return None
-
-
-def _purpose(upload: gw.Upload) -> int:
-    return upload.purpose or gw.UPLOAD_PURPOSE_IMAGE
-
-
-def final_key(inspection: str, upload: gw.Upload) -> str:
-    folder = PURPOSES[_purpose(upload)][0]
-    return f"{inspection}/{folder}/{upload.file_name}"
-
-
-def chunk_key(upload_name: str, index: int) -> str:
-    return f"{upload_name}/chunks/{index:06d}"
-
-
-def chunk_size(upload: gw.Upload, index: int) -> int:
-    last = upload.chunk_count - 1
-    if index < last:
-        return upload.chunk_size_bytes
-    return upload.size_bytes - upload.chunk_size_bytes * last
-
-
-def chunk_sha256(upload: gw.Upload, index: int) -> str:
-    """The chunk's declared SHA-256 (hex), or "" when the client did not declare it."""
-    if upload.chunk_sha256:
-        return upload.chunk_sha256[index]
-    return upload.sha256 if upload.chunk_count == 1 else ""
-
-
-def put_headers(upload: gw.Upload, index: int) -> dict[str, str]:
-    """Headers signed into a chunk's presigned URL: its exact length and, when known, its checksum."""
-    headers = {"Content-Length": str(chunk_size(upload, index))}
-    sha = chunk_sha256(upload, index)
-    if sha:
-        headers["x-amz-checksum-sha256"] = base64.b64encode(bytes.fromhex(sha)).decode()
-    return headers
-
-
-def check_chunk_length(upload: gw.Upload, index: int, length: int) -> None:
-    """INVALID_ARGUMENT unless `index` is a chunk of the upload and `length` its exact size."""
-    if not 0 <= index < upload.chunk_count:
-        raise bad_field("index", f"must be in [0, {upload.chunk_count - 1}]", service=SERVICE)
-    expected = chunk_size(upload, index)
-    if length != expected:
-        raise bad_field("body", f"chunk {index} must be exactly {expected} bytes, got {length}", service=SERVICE)
-
-
 def _ttl(duration: object, default_s: int) -> timedelta:
     seconds = int(getattr(duration, "seconds", 0) or default_s)
     return timedelta(seconds=min(max(seconds, 10), 3600))
@@ -190,7 +121,7 @@ def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest)
     problem = file_name_problem(spec.file_name)
     if problem:
         v.add("upload.file_name", problem)
-    purpose = _purpose(spec)
+    purpose = purpose_of(spec)
     if purpose not in PURPOSES:
         v.add("upload.purpose", "unknown purpose")
     else:
@@ -283,7 +214,7 @@ def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: Bin
                            f"{name} is {gw.UploadState.Name(upload.state)}", SERVICE)
     check_chunk_length(upload, index, length)
     expected = chunk_size(upload, index)
-    if index == 0 and _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
+    if index == 0 and purpose_of(upload) == gw.UPLOAD_PURPOSE_IMAGE:
         head = body.read(32)
         body.seek(0)
         kind = sniff_image(head)
@@ -361,7 +292,7 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
     if ctx.store.exists(target):
         raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "FILE_EXISTS",
                            f"{upload.file_name!r} is already committed to this inspection", SERVICE)
-    purpose_role = PURPOSES[_purpose(upload)][1]
+    purpose_role = PURPOSES[purpose_of(upload)][1]
     # Compose into a private key first: the final name appears only once the content is verified, and the
     # staging object goes whatever happens (a refused image, an unexpected error, a lost store connection).
     staging = f"{upload.name}/staging/{upload.file_name}"
@@ -374,7 +305,7 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
             raise _fail(ctx, upload, ServiceError(grpc.StatusCode.INVALID_ARGUMENT, "SHA256_MISMATCH", str(exc),
                                                   SERVICE)) from None
         info = None
-        if _purpose(upload) == gw.UPLOAD_PURPOSE_IMAGE:
+        if purpose_of(upload) == gw.UPLOAD_PURPOSE_IMAGE:
             info = _check_image(ctx, upload, ref)
         final = ctx.store.compose([staging], target, media_type=upload.media_type or ref.media_type,
                                   role=purpose_role, expected_sha256=upload.sha256)
