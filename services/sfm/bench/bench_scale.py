@@ -20,7 +20,7 @@ into merge:align (merge.merge_models) and merge:weld (merge.weld). VmHWM is rese
 pipeline in this process only (off by default, so the run is the service's own): ``--max-num-models`` sets
 COLMAP's IncrementalPipelineOptions.max_num_models (the service lifts COLMAP's default of 50, after which
 the mapper stopped and left the rest of the images unregistered; ``--max-num-models 50`` shows that),
-``--match-chunks`` sets sparse.MATCH_CHUNKS (pairs per matching call =
+``--match-chunks`` sets features.MATCH_CHUNKS (pairs per matching call =
 pairs / chunks), ``--mapper-threads`` sets sparse.MAPPER_THREADS (what mapping on one thread costs). The last printed line is one JSON object.
 """
 
@@ -244,7 +244,7 @@ def database_figures(db: Path) -> dict:
 
 def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 0) -> dict:
     """The experiment switches: patch the sparse pipeline in this process (nothing on disk changes)."""
-    from bridgeinspect.sfm import sparse
+    from bridgeinspect.sfm import features, sparse
 
     patched: dict = {}
     if mapper_threads:
@@ -261,7 +261,7 @@ def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 
         sparse.incremental_options = options  # type: ignore[assignment]
         patched["max_num_models"] = max_num_models
     if match_chunks:
-        sparse.MATCH_CHUNKS = match_chunks
+        features.MATCH_CHUNKS = match_chunks
         patched["match_chunks"] = match_chunks
     return patched
 
@@ -277,7 +277,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2, help="pycolmap threads (ReconstructOptions.threads)")
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--max-num-models", type=int, default=0, help="experiment: COLMAP's mapper model cap (0: as the service)")
-    ap.add_argument("--match-chunks", type=int, default=0, help="experiment: sparse.MATCH_CHUNKS (0: as the service)")
+    ap.add_argument("--match-chunks", type=int, default=0, help="experiment: features.MATCH_CHUNKS (0: as the service)")
     ap.add_argument("--mapper-threads", type=int, default=0,
                     help="experiment: sparse.MAPPER_THREADS (0: as the service, 1; more is not reproducible)")
     a = ap.parse_args()

@@ -2,7 +2,8 @@
 incremental (or global) mapping with a radial camera shared per physical camera, GPS pose priors, and
 georegistration of every model to local ENU.
 
-Features and matches live in the COLMAP database on disk (``work/database.db``), never all in RAM. When the
+Features and matches live in the COLMAP database on disk (``work/database.db``, written by ``features.py``),
+never all in RAM. When the
 images split into several models every model is returned, largest first, and the split is reported: pieces
 that share registered images, or many verified matches, are merged (``merge.py``) and re-triangulated; the rest
 (flight lines that see no common surface, say) are returned as they are, each georegistered on its own.
@@ -22,11 +23,12 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from . import join
+from . import features, join
+from .features import match_named_pairs as match_named_pairs
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
 from .intrinsics import Calibration, refine_intrinsics
-from .matching import PairingOptions, Strategy, plan_pairs, resolve
+from .matching import PairingOptions, Strategy, resolve
 from .merge import PieceJoin, drop_failed_seeds
 from .splitmerge import Submodel, split
 from .timing import Timings
@@ -34,12 +36,6 @@ from .timing import Timings
 log = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, int, str], None]  # stage, done, total, message; may raise to cancel
-EXTRACT_CHUNK = 8  # images per extraction call (progress granularity)
-MATCH_CHUNKS = 10
-# Pairs per matching call, at most: COLMAP's matcher caches the features of every image a call touches (up to
-# its block size, 1,225 images), so calls of pairs / MATCH_CHUNKS grow its memory with the capture
-# (bench/bench_scale.py: 1,000 images, 1,345 pairs a call: +129 MiB over extraction; 337 pairs a call: +55 MiB).
-MATCH_MAX_PAIRS = 300
 GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
 # Mapping runs on one thread whatever SparseOptions.threads says (extraction and matching use them all). With
 # more, COLMAP's mapper is not reproducible: its initial-pair search tries candidate first images in parallel and
@@ -179,130 +175,6 @@ def params_for(model: str, fx: float, fy: float, cx: float, cy: float,
     if model not in table:
         raise ValueError(f"unsupported camera model {model!r}")
     return tuple(float(x) for x in table[model])
-
-
-def _write_cameras(db: pycolmap.Database, priors: dict[str, CameraPrior]) -> dict[str, int]:
-    ids = {}
-    for cid, p in priors.items():
-        cam = pycolmap.Camera.create_from_model_name(0, p.model, p.params[0], p.width, p.height)
-        cam.params = np.asarray(p.params, float).tolist()
-        cam.has_prior_focal_length = p.source in ("hint", "exif_sensor", "camera_db", "exif_35mm")
-        ids[cid] = db.write_camera(cam)
-    return ids
-
-
-def _write_images(db: pycolmap.Database, images: list[InputImage], colmap_cam: dict[str, int]) -> None:
-    """Image rows (with a rig per camera and a frame per image) in capture order, before extraction.
-
-    COLMAP's extractor numbers an image when its writer thread gets it, so with several threads the ids of a
-    chunk come out in whatever order the threads finished (three runs of the 33-image splice-plate ring: three
-    different orders). The mapper breaks its ties by image id (initial pair, next image), so the same photos
-    mapped differently from run to run. Images already in the database keep their id; the extractor only adds
-    their keypoints and descriptors."""
-    rigs: dict[int, int] = {}
-    for im in images:
-        cam = colmap_cam[im.camera_id]
-        sensor = pycolmap.sensor_t(pycolmap.SensorType.CAMERA, cam)
-        if cam not in rigs:
-            rig = pycolmap.Rig()
-            rig.add_ref_sensor(sensor)
-            rigs[cam] = db.write_rig(rig)
-        image_id = db.write_image(pycolmap.Image(name=im.file_name, camera_id=cam))
-        frame = pycolmap.Frame()
-        frame.rig_id = rigs[cam]
-        frame.add_data_id(pycolmap.data_t(sensor, image_id))
-        db.write_frame(frame)
-
-
-def _extract(database: Path, image_dir: Path, images: list[InputImage], colmap_cam: dict[str, int],
-             options: SparseOptions, progress: Progress) -> None:
-    eo = pycolmap.FeatureExtractionOptions()
-    eo.num_threads = options.threads
-    eo.max_image_size = options.max_image_size_px
-    eo.sift.max_num_features = options.max_features
-    eo.sift.peak_threshold = options.sift_peak_threshold
-    eo.sift.first_octave = options.sift_first_octave
-    eo.sift.domain_size_pooling = options.sift_domain_size_pooling
-    eo.use_gpu = pycolmap.has_cuda
-    by_cam: dict[str, list[str]] = {}
-    for im in images:
-        by_cam.setdefault(im.camera_id, []).append(im.file_name)
-    done = 0
-    progress("feature_extraction", 0, len(images), f"extracting SIFT features from {len(images)} images")
-    for cid, names in by_cam.items():
-        ro = pycolmap.ImageReaderOptions()
-        ro.existing_camera_id = colmap_cam[cid]
-        for k in range(0, len(names), EXTRACT_CHUNK):
-            chunk = names[k : k + EXTRACT_CHUNK]
-            pycolmap.extract_features(database, image_dir, image_names=chunk, camera_mode=pycolmap.CameraMode.SINGLE,
-                                      reader_options=ro, extraction_options=eo)
-            done += len(chunk)
-            progress("feature_extraction", done, len(images), f"features of {done} of {len(images)} images")
-
-
-def _write_priors(db: pycolmap.Database, images: list[InputImage], options: SparseOptions) -> None:
-    """Replace the WGS84 priors COLMAP reads from EXIF with ENU ones (the caller's GPS may override EXIF)."""
-    db.clear_pose_priors()
-    cov = np.diag([options.gps_sigma_h_m**2, options.gps_sigma_h_m**2, options.gps_sigma_v_m**2])
-    for im in images:
-        if im.position_enu is None:
-            continue
-        row = db.read_image_with_name(im.file_name)
-        if row is None:
-            continue
-        prior = pycolmap.PosePrior()
-        prior.corr_data_id = pycolmap.data_t(pycolmap.sensor_t(pycolmap.SensorType.CAMERA, row.camera_id), row.image_id)
-        prior.position = np.asarray(im.position_enu, float)
-        prior.position_covariance = cov
-        prior.coordinate_system = pycolmap.PosePriorCoordinateSystem.CARTESIAN
-        db.write_pose_prior(prior)
-
-
-def _matching_options(options: SparseOptions, min_inliers: int = 0) -> tuple[pycolmap.FeatureMatchingOptions,
-                                                                              pycolmap.TwoViewGeometryOptions]:
-    mo = pycolmap.FeatureMatchingOptions()
-    mo.num_threads = options.threads
-    mo.use_gpu = pycolmap.has_cuda
-    vo = pycolmap.TwoViewGeometryOptions()
-    vo.ransac.random_seed = options.seed
-    if min_inliers:
-        vo.min_num_inliers = min_inliers
-    return mo, vo
-
-
-def match_named_pairs(database: Path, work: Path, pairs: list[tuple[str, str]], options: SparseOptions,
-                      progress: Progress, min_inliers: int = 0, stage: str = "matching") -> None:
-    """Match and verify image pairs given by file name, in calls of at most MATCH_MAX_PAIRS pairs; pairs the
-    database already holds are skipped by COLMAP."""
-    mo, vo = _matching_options(options, min_inliers)
-    total = len(pairs)
-    step = max(1, min(-(-total // MATCH_CHUNKS), MATCH_MAX_PAIRS))
-    for k in range(0, total, step):
-        path = work / f"pairs_{k:07d}.txt"
-        path.write_text("".join(f"{a} {b}\n" for a, b in pairs[k : k + step]))
-        po = pycolmap.ImportedPairingOptions()
-        po.match_list_path = path
-        pycolmap.match_image_pairs(database, matching_options=mo, pairing_options=po, verification_options=vo)
-        path.unlink()
-        progress(stage, min(k + step, total), total, f"matched {min(k + step, total)} of {total} pairs")
-
-
-def _match(database: Path, work: Path, images: list[InputImage], strategy: Strategy, options: SparseOptions,
-           progress: Progress, positions: np.ndarray) -> tuple[int, np.ndarray]:
-    mo, vo = _matching_options(options)
-    if strategy is Strategy.VOCAB_TREE:
-        po = pycolmap.VocabTreePairingOptions()
-        po.vocab_tree_path = options.vocab_tree_path
-        po.num_threads = options.threads
-        progress("matching", 0, 0, "vocabulary-tree retrieval and matching")
-        pycolmap.match_vocabtree(database, matching_options=mo, pairing_options=po, verification_options=vo)
-        return -1, np.zeros(len(images), dtype=int)
-    pairs, labels = plan_pairs(strategy, positions, options.pairing)
-    names = [im.file_name for im in images]
-    total = len(pairs)
-    progress("matching", 0, total, f"{total} pairs ({strategy.value}), {len(set(labels.tolist()))} GPS clusters")
-    match_named_pairs(database, work, [(names[i], names[j]) for i, j in pairs], options, progress)
-    return total, labels
 
 
 @dataclass(frozen=True)
@@ -465,14 +337,14 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
 
     with timings.step("feature_extraction"):
         db = pycolmap.Database.open(database)
-        colmap_cam = _write_cameras(db, priors)
-        _write_images(db, images, colmap_cam)
+        colmap_cam = features.write_cameras(db, priors)
+        features.write_images(db, images, colmap_cam)
         db.close()
-        _extract(database, image_dir, images, colmap_cam, options, progress)
+        features.extract(database, image_dir, images, colmap_cam, options, progress)
         db = pycolmap.Database.open(database)
         no_features = [im.file_name for im in images
                        if (row := db.read_image_with_name(im.file_name)) is None or db.num_keypoints_for_image(row.image_id) == 0]
-        _write_priors(db, images, options)
+        features.write_priors(db, images, options)
         db.close()
     ok = np.isfinite(positions).all(axis=1)
     extent = float(np.ptp(positions[ok][:, :2], axis=0).max()) if ok.sum() >= 2 else 0.0
@@ -481,7 +353,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
         warnings.append(f"GPS priors not used in mapping: the GPS extent ({extent:.1f} m) is under "
                         f"{GPS_PRIOR_MIN_EXTENT:g} x the horizontal sigma ({options.gps_sigma_h_m:g} m)")
     with timings.step("matching"):
-        pair_count, labels = _match(database, work, images, strategy, options, progress, positions)
+        pair_count, labels = features.match_images(database, work, images, strategy, options, progress, positions)
     with timings.step("mapping"):
         refine = refinement(priors, colmap_cam, options.refine_intrinsics)
         parts = split(positions, options.max_images_per_submodel, options.submodel_overlap_images)
