@@ -20,7 +20,7 @@ into merge:align (merge.merge_models) and merge:weld (merge.weld). VmHWM is rese
 pipeline in this process only (off by default, so the run is the service's own): ``--max-num-models`` sets
 COLMAP's IncrementalPipelineOptions.max_num_models (the service lifts COLMAP's default of 50, after which
 the mapper stopped and left the rest of the images unregistered; ``--max-num-models 50`` shows that),
-``--match-chunks`` sets sparse.MATCH_CHUNKS (pairs per matching call =
+``--match-chunks`` sets features.MATCH_CHUNKS (pairs per matching call =
 pairs / chunks), ``--mapper-threads`` sets sparse.MAPPER_THREADS (what mapping on one thread costs). The last printed line is one JSON object.
 """
 
@@ -38,11 +38,18 @@ import threading
 import time
 from datetime import datetime, timedelta
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from e2e_capture import CACHE, Context, LocalStore, camera_errors, gateway_request  # noqa: E402
+
+if TYPE_CHECKING:
+    import pycolmap
+
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs_pb
 
 SPAN_M = 30.0
 
@@ -51,7 +58,7 @@ def capture_root(spans: int, seed: int, width: int, height: int) -> Path:
     return CACHE / f"scale-capture-s{seed}-{spans}x{SPAN_M:g}m-{width}x{height}"
 
 
-def twin_spec(spans: int, seed: int):  # noqa: ANN201
+def twin_spec(spans: int, seed: int) -> qs_pb.TwinSpec:
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
     return qs.TwinSpec(seed=seed, parameters=qs.BridgeParameters(span_lengths_m=[SPAN_M] * spans))
@@ -99,7 +106,8 @@ def _render_span(args: tuple[int, int, int, int, int, int]) -> tuple[int, int, f
     return k, len(resp.images), time.perf_counter() - t0
 
 
-def scale_capture(spans: int, seed: int, width: int, height: int, workers: int, count: int = 0):  # noqa: ANN201
+def scale_capture(spans: int, seed: int, width: int, height: int, workers: int, count: int = 0
+                  ) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
     """The long capture, rendered once per span and cached; returns (store, merged SimulateCaptureResponse).
     With `count`, only the spans holding the first `count` images are rendered and returned."""
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
@@ -162,11 +170,11 @@ class Sampler:
         self._thread.start()
         return self
 
-    def wrap(self, module, name: str, phase: str) -> None:  # noqa: ANN001
+    def wrap(self, module: ModuleType, name: str, phase: str) -> None:
         """Tag the calls of module.name as `phase` (sub-steps of the operation's steps; behaviour unchanged)."""
         fn = getattr(module, name)
 
-        def tagged(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        def tagged(*args: object, **kwargs: object) -> object:
             outer = self.phase
             self.set_phase(phase)
             try:
@@ -201,7 +209,7 @@ class Sampler:
 class PhaseContext(Context):
     """e2e_capture's operation context, also telling the sampler which step the operation is in."""
 
-    def __init__(self, *args, sampler: Sampler, **kwargs) -> None:  # noqa: ANN002, ANN003
+    def __init__(self, *args: object, sampler: Sampler, **kwargs: object) -> None:
         super().__init__(*args, **kwargs)
         self.sampler = sampler
 
@@ -236,7 +244,7 @@ def database_figures(db: Path) -> dict:
 
 def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 0) -> dict:
     """The experiment switches: patch the sparse pipeline in this process (nothing on disk changes)."""
-    from bridgeinspect.sfm import sparse
+    from bridgeinspect.sfm import features, sparse
 
     patched: dict = {}
     if mapper_threads:
@@ -245,7 +253,7 @@ def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 
     if max_num_models:
         base = sparse.incremental_options
 
-        def options(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        def options(*args: object, **kwargs: object) -> pycolmap.IncrementalPipelineOptions:
             o = base(*args, **kwargs)
             o.max_num_models = max_num_models
             return o
@@ -253,7 +261,7 @@ def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 
         sparse.incremental_options = options  # type: ignore[assignment]
         patched["max_num_models"] = max_num_models
     if match_chunks:
-        sparse.MATCH_CHUNKS = match_chunks
+        features.MATCH_CHUNKS = match_chunks
         patched["match_chunks"] = match_chunks
     return patched
 
@@ -269,7 +277,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2, help="pycolmap threads (ReconstructOptions.threads)")
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--max-num-models", type=int, default=0, help="experiment: COLMAP's mapper model cap (0: as the service)")
-    ap.add_argument("--match-chunks", type=int, default=0, help="experiment: sparse.MATCH_CHUNKS (0: as the service)")
+    ap.add_argument("--match-chunks", type=int, default=0, help="experiment: features.MATCH_CHUNKS (0: as the service)")
     ap.add_argument("--mapper-threads", type=int, default=0,
                     help="experiment: sparse.MAPPER_THREADS (0: as the service, 1; more is not reproducible)")
     a = ap.parse_args()
