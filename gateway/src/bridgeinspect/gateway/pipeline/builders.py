@@ -24,6 +24,7 @@ from bridgeinspect.gateway.pipeline.readers import (
     georeference,
     mapping_frame,
     maps_in_twin_frame,
+    photos_cloud,
     reads_twin_cloud,
     samples_plates_only,
     twin_source,
@@ -172,8 +173,7 @@ def map_detections(inputs: StageInputs) -> Built:
 def segment_components(inputs: StageInputs) -> Built:
     """Components recognised in the whole structure's cloud: sfm's dense cloud of the photos (what a customer
     has), else the twin's sampled cloud when it was sampled whole (then scored on its element ids)."""
-    recon = inputs.outputs.reconstruction()
-    cloud = next((m.dense_ply for m in recon.models if m.HasField("dense_ply")), None) if recon else None
+    cloud = photos_cloud(inputs)
     sampled = inputs.outputs.sampled_cloud()
     if cloud is None and sampled is not None and sampled.HasField("point_cloud"):
         if samples_plates_only(inputs):

@@ -142,12 +142,15 @@ def dense_cloud(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
     sampled = inputs.outputs.sampled_cloud()
     if sampled is not None and sampled.HasField("point_cloud"):
         return sampled.point_cloud
+    return photos_cloud(inputs)
+
+
+def photos_cloud(inputs: StageInputs) -> common_pb2.ArtifactRef | None:
+    """sfm's dense cloud of the photos: its largest model's that has one."""
     recon = inputs.outputs.reconstruction()
-    if recon is not None:
-        for model in recon.models:
-            if model.HasField("dense_ply"):
-                return model.dense_ply
-    return None
+    if recon is None:
+        return None
+    return next((m.dense_ply for m in recon.models if m.HasField("dense_ply")), None)
 
 
 def detection_set(inputs: StageInputs) -> mapper_pb2.DetectionSet | None:
