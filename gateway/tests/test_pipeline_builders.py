@@ -283,6 +283,9 @@ def test_components_are_segmented_in_the_whole_structures_cloud_never_in_the_pla
     recon = sfm_pb2.ReconstructResponse()
     recon.models.add(dense_ply=common_pb2.ArtifactRef(key="sfm/dense.ply"))
     inputs.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    skipped = builders.segment_components(inputs)  # no GPS, no control points: a cloud in arbitrary units
+    assert isinstance(skipped, Skip) and "not georeferenced" in skipped.reason
+    recon.quality.georeferenced = True
     req = builders.segment_components(inputs)  # the photos' dense cloud: no twin truth in sfm's frame
     assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
     assert req.point_cloud.key == "sfm/dense.ply" and not req.HasField("ground_truth")

@@ -174,6 +174,11 @@ def segment_components(inputs: StageInputs) -> Built:
     """Components recognised in the whole structure's cloud: sfm's dense cloud of the photos (what a customer
     has), else the twin's sampled cloud when it was sampled whole (then scored on its element ids)."""
     cloud = photos_cloud(inputs)
+    recon = inputs.outputs.reconstruction()
+    if cloud is not None and recon is not None and not recon.quality.georeferenced:
+        # Without GPS or control points sfm's model is in arbitrary units; the rules and voxels are in metres.
+        return Skip("sfm's model is not georeferenced (no GPS, no ground control points): its cloud is in "
+                    "arbitrary units, and component recognition works in metres")
     sampled = inputs.outputs.sampled_cloud()
     if cloud is None and sampled is not None and sampled.HasField("point_cloud"):
         if samples_plates_only(inputs):
