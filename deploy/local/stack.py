@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import secrets
 import signal
 import sys
 import threading
@@ -53,11 +54,28 @@ class Stack:
     def state_file(self) -> Path:
         return self.data_dir / "stack.json"
 
+    def api_key_secret_env(self) -> dict[str, str]:
+        """The gateway's HMAC secret for API keys, kept beside the bucket (not in it) in a 0600 file made on the
+        stack's first start. A data folder whose bucket predates the file keeps the secret its gateway already
+        stored in the bucket (keys HMAC'd under it would stop working under a new one)."""
+        if os.environ.get("BRIDGEINSPECT_API_KEY_SECRET"):
+            return {}  # inherited by the gateway through the environment
+        path = self.data_dir / "api_key_secret"
+        if not path.exists():
+            if (self.data_dir / "minio").exists() and any((self.data_dir / "minio").iterdir()):
+                return {}
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "w") as f:
+                f.write(secrets.token_hex(32))
+        return {"BRIDGEINSPECT_API_KEY_SECRET": path.read_text().strip()}
+
     def _port(self, fixed: int) -> int:
         return fixed if self.fixed else free_port()
 
     def up(self) -> None:
         started = time.monotonic()
+        secret_env = self.api_key_secret_env()  # before MinIO starts: its folder tells a first start
         self.minio.start()
         self.router.start()
         env = {
@@ -100,7 +118,8 @@ class Stack:
             raise RuntimeError(f"a service failed to start: {errors[0]}")
         for entry, p in zip(SERVICES, procs, strict=True):
             addresses[entry.target_env] = p.address
-        gw_env = {**env, **addresses, **tls["gateway"], "BRIDGEINSPECT_ADMIN_KEY": self.admin_key}
+        gw_env = {**env, **addresses, **tls["gateway"], "BRIDGEINSPECT_ADMIN_KEY": self.admin_key,
+                  **secret_env}
         self.gateway = ServiceProcess(
             GATEWAY.name, GATEWAY.module, self.logs, gw_env, self._port(GATEWAY.grpc_port),
             self._port(GATEWAY.metrics_port), self._port(GATEWAY.http_port),

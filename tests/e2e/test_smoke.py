@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -31,6 +32,8 @@ def test_stack_demo_end_to_end(tmp_path: Path) -> None:
         endpoints = stack.endpoints()
         assert set(endpoints) >= {"minio", "zenoh-router", "gateway", "planner", "quality-sim", "sfm",
                                   "detector", "mapper", "bolt-tda", "reporter"}
+        if not os.environ.get("BRIDGEINSPECT_API_KEY_SECRET"):  # the stack made the gateway's HMAC secret
+            assert (tmp_path / "data" / "api_key_secret").stat().st_mode & 0o777 == 0o600
         from bridgeinspect.core.localstack import grpc_serving
 
         for proc in [*stack.services, stack.gateway]:
