@@ -48,6 +48,8 @@ def main() -> None:
     ap.add_argument("--max-image-size", type=int, default=3200, help="longest side for feature extraction, px")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--work", type=Path, default=None)
+    ap.add_argument("--model", type=Path, default=None,
+                    help="a COLMAP model folder from an earlier run of this study (its work/sfm/sparse/0): skips sparse")
     args = ap.parse_args()
 
     photos = sorted(p for p in args.photos.iterdir() if p.suffix.lower() in SUFFIXES)
@@ -62,18 +64,28 @@ def main() -> None:
     work = args.work or Path(tempfile.mkdtemp(prefix="gcp-study-"))
     timings = Timings()
     t0 = time.perf_counter()
-    sources = [ImageSource(p.name, _copier(p), p.suffix.lower()) for p in photos]
-    with timings.step("intake"):
-        got = intake(sources, work / "images")
-    file_of = {image_id: name for name, image_id in got.image_ids.items()}  # intake renames the files it keeps
+    if args.model is not None:
+        import pycolmap
+
+        rec = pycolmap.Reconstruction(str(args.model))
+        model_count = 1
+        # intake's file names are NNNNN_<image id><suffix>; the image id is the photo's own name here
+        file_of = {im.name.split("_", 1)[1].rsplit(".", 1)[0]: im.name for im in rec.images.values()}
+    else:
+        sources = [ImageSource(p.name, _copier(p), p.suffix.lower()) for p in photos]
+        with timings.step("intake"):
+            got = intake(sources, work / "images")
+        file_of = {image_id: name for name, image_id in got.image_ids.items()}  # intake renames the files it keeps
+        result = run_sparse(got.images, got.priors, work / "sfm", work / "images",
+                            SparseOptions(threads=args.threads, max_image_size_px=args.max_image_size),
+                            timings=timings)
+        model_count = len(result.models)
+        rec = max((m.reconstruction for m in result.models), key=lambda r: r.num_reg_images())
     for p in listed:
         p.observations = [(file_of[o[0]], o[1], o[2]) for o in p.observations if o[0] in file_of]
-    result = run_sparse(got.images, got.priors, work / "sfm", work / "images",
-                        SparseOptions(threads=args.threads, max_image_size_px=args.max_image_size), timings=timings)
     sparse_s = time.perf_counter() - t0
-    rec = max((m.reconstruction for m in result.models), key=lambda r: r.num_reg_images())
     stats = combined_stats([rec])
-    print(f"sparse: {rec.num_reg_images()} of {len(photos)} images in the largest of {len(result.models)} models, "
+    print(f"sparse: {rec.num_reg_images()} of {len(photos)} images in the largest of {model_count} models, "
           f"{stats['points']} points, {stats['mean_reprojection_error_px']:.3f} px, {sparse_s:.0f} s", flush=True)
 
     none = np.zeros((0, 3))
@@ -97,7 +109,7 @@ def main() -> None:
     fit_all, warnings_all = fit_control(rec, control_points(listed, frame, None), none, none, 1.0)
     checks = [r["check_error_m"] for r in loo if r.get("check_error_m") is not None]
     summary = {
-        "photos": len(photos), "registered_largest": rec.num_reg_images(), "models": len(result.models),
+        "photos": len(photos), "registered_largest": rec.num_reg_images(), "models": model_count,
         "mean_reprojection_error_px": stats["mean_reprojection_error_px"],
         "listed_points": len(listed), "points_with_2_views": len(usable),
         "leave_one_out_check_rmse_m": float(np.sqrt(np.mean(np.square(checks)))) if checks else None,

@@ -114,3 +114,24 @@ def test_a_mis_marked_control_point_is_named() -> None:
     assert fit is not None and any("'g2'" in w and "left out" in w for w in warnings) and len(warnings) == 1
     assert fit.control_count == 4 and fit.rmse(False) < 0.05
     assert next(r for r in fit.residuals if r.gcp_id == "g2").error_m == pytest.approx(2.0, abs=0.1)
+
+
+def test_a_survey_less_accurate_than_stated_keeps_its_points() -> None:
+    """Every point metres off (hand-held GPS) against a stated 2-3 cm: none is dropped as mis-marked, one warning
+    says the points agree only to metres; a point 15 m off among them is still left out."""
+    rec = _scene(4)
+    rng = np.random.default_rng(4)
+    xyz = np.array([p.xyz for p in rec.points3D.values()])
+    pick = rng.choice(len(xyz), 9, replace=False)
+    scale = 10.0  # model units to metres: the scene spans ~100 m
+    noise = rng.normal(scale=0.6, size=(len(pick), 3))
+    points = [ControlPoint(f"g{k}", scale * xyz[i] + noise[k] + (np.array([15.0, 0, 0]) if k == 8 else 0),
+                           _observe(rec, xyz[i], rng, 0.3)) for k, i in enumerate(pick)]
+    fit, warnings = fit_control(rec, points[:8], np.zeros((0, 3)), np.zeros((0, 3)), 3.0)
+    assert fit is not None and fit.control_count == 8, warnings
+    assert not any("left out" in w for w in warnings)
+    assert [w for w in warnings if "agree with each other only to" in w]
+    assert 0.5 < fit.rmse(False) < 2.0
+    fit, warnings = fit_control(rec, points, np.zeros((0, 3)), np.zeros((0, 3)), 3.0)
+    assert fit is not None and fit.control_count == 8
+    assert [w for w in warnings if "'g8'" in w and "left out" in w]

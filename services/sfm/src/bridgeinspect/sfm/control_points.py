@@ -21,6 +21,10 @@ from .georegistration import GeoFit, Similarity, residual_stats, umeyama
 if TYPE_CHECKING:
     from .sparse import SparseModel
 
+# A control point is left out only when its distance from the fit of the others is this many times the others'
+# own RMS spread (and over its stated-accuracy limit): far off from points that agree, not merely off.
+OUTLIER_RATIO = 4.0
+
 
 @dataclass(frozen=True)
 class ControlPoint:
@@ -138,36 +142,62 @@ def fit_control(rec: pycolmap.Reconstruction, points: list[ControlPoint], gps_sr
     w = np.r_[[t[0].weight for t in control], np.full(len(gps_src), 1.0 / gps_sigma_m**2)]
     limit = np.array([max(10 * np.sqrt(2 * t[0].sigma_h_m**2 + t[0].sigma_v_m**2), 0.1) for t in control])
     use = np.ones(len(control), bool)
+    gps_w = np.ones(len(gps_src), bool)
+
+    def fit_of(keep: np.ndarray) -> Similarity:
+        return umeyama(np.vstack([src[keep], gps_src]), np.vstack([enu[keep], gps_dst]), weights=w[np.r_[keep, gps_w]])
+
     while True:  # a mis-marked point: the one farthest from the fit of the others, while 3 others remain
-        t = umeyama(np.vstack([src[use], gps_src]), np.vstack([enu[use], gps_dst]), weights=w[np.r_[use, np.ones(len(gps_src), bool)]])
+        t = fit_of(use)
         if use.sum() < 4 or (np.linalg.norm(enu - t.apply(src), axis=1)[use] <= limit[use]).all():
             break
-        loo = np.full(len(control), -np.inf)
+        loo_m = np.full(len(control), -np.inf)
         for i in np.flatnonzero(use):
             keep = use.copy()
             keep[i] = False
-            ti = umeyama(np.vstack([src[keep], gps_src]), np.vstack([enu[keep], gps_dst]),
-                         weights=w[np.r_[keep, np.ones(len(gps_src), bool)]])
-            loo[i] = np.linalg.norm(enu[i] - ti.apply(src[i][None])[0]) / limit[i]
-        worst = int(np.argmax(loo))
-        if loo[worst] <= 1:
+            loo_m[i] = np.linalg.norm(enu[i] - fit_of(keep).apply(src[i][None])[0])
+        worst = int(np.argmax(loo_m / limit))
+        if loo_m[worst] <= limit[worst]:
+            break
+        keep = use.copy()
+        keep[worst] = False
+        # Only an outlier among points that agree: a survey less accurate than stated (hand-held GPS, metres)
+        # makes every point miss a centimetre limit, and dropping them in turn would leave three that agree by
+        # chance (seen on real kite photos: 5 of 8 points left out, the rest 3-6 m off at check).
+        if loo_m[worst] <= OUTLIER_RATIO * _spread(enu[keep], fit_of(keep).apply(src[keep]), len(gps_src)):
             break
         use[worst] = False
     dropped = {c[0].gcp_id for c, u in zip(control, use, strict=True) if not u}
     residuals = [ControlResidual(p.gcp_id, p.check, np.asarray(p.enu, float) - t.apply(x[None])[0], n, e,
                                  not p.check and p.gcp_id not in dropped) for p, x, n, e in tri]
+    spread = _spread(enu[use], t.apply(src[use]), len(gps_src))
+    stated = float(np.median([np.sqrt(2 * c[0].sigma_h_m**2 + c[0].sigma_v_m**2) for c in control]))
     for r, (p, *_rest) in zip(residuals, tri, strict=True):
         sigma = float(np.sqrt(2 * p.sigma_h_m**2 + p.sigma_v_m**2))
-        if not r.check and (r.gcp_id in dropped or r.error_m > max(10 * sigma, 0.1)):
+        if not r.check and (r.gcp_id in dropped or r.error_m > max(10 * sigma, 0.1, OUTLIER_RATIO * spread)):
             warnings.append(f"ground control point {r.gcp_id!r}: {r.error_m:.3f} m from the fit (sigma {sigma:.3f} m)"
                             + (", left out of it" if r.gcp_id in dropped else "")
                             + ": a mis-marked observation or a wrong survey?")
+    if use.sum() >= 4 and spread > max(10 * stated, 0.1):
+        warnings.append(f"the {int(use.sum())} control points agree with each other only to {spread:.3f} m RMS, "
+                        f"{spread / stated:.0f} x their stated accuracy ({stated:.3f} m): the survey is less accurate "
+                        "than stated (state its accuracy), or the model is distorted")
     gps = None
     if len(gps_src):
         res = gps_dst - t.apply(gps_src)
         rmse, h, v = residual_stats(res)
         gps = GeoFit(t, np.ones(len(res), bool), rmse, h, v, res)
     return ControlFit(t, "gcp+gps" if len(gps_src) else "gcp", residuals, gps), warnings
+
+
+def _spread(enu: np.ndarray, fitted: np.ndarray, gps_count: int) -> float:
+    """RMS distance between surveyed and fitted control points, metres, corrected for the similarity's 7
+    parameters when the control points alone fix it (no GPS centres in the fit)."""
+    if not len(enu):
+        return 0.0
+    ms = float(np.mean(np.sum((enu - fitted) ** 2, axis=1)))
+    dof = 3 * len(enu) - (0 if gps_count >= 3 else 7)
+    return float(np.sqrt(ms * 3 * len(enu) / max(dof, 1)))
 
 
 def compose(after: Similarity, before: Similarity) -> Similarity:
