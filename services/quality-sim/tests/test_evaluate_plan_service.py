@@ -68,7 +68,7 @@ def test_twin_geometry_is_table2_and_planner_accepts_it() -> None:
 
 def _violations(req: pb.EvaluatePlanRequest) -> list[str]:
     v = Violations("quality-sim")
-    requests.check_evaluate_plan(v, req)
+    requests.check_evaluate_plan(req, v)
     return [f"{x.field}: {x.description}" for x in v.items]
 
 

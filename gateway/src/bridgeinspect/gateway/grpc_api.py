@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from typing import TypeVar
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import message as pb_message
 from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.operations import OperationManager
@@ -39,66 +41,42 @@ class _Tenanted:
         return self.gctx.tenancy.authenticate_headers(metadata_of(context))
 
 
+Req = TypeVar("Req", bound=pb_message.Message)
+Resp = TypeVar("Resp", bound=pb_message.Message)
+
+
+def tenanted(fn: Callable[[GatewayContext, str, Req], Resp]
+             ) -> Callable[[_Tenanted, Req, grpc.ServicerContext], Resp]:
+    """An RPC method over a resource function: the caller's tenant from its API key, then `fn`."""
+
+    def method(self: _Tenanted, request: Req, context: grpc.ServicerContext) -> Resp:
+        return fn(self.gctx, self.tenant(context), request)
+
+    method.__doc__ = fn.__doc__
+    return method
+
+
 class BridgeServicer(_Tenanted, gw_grpc.BridgeServiceServicer):
-    def CreateBridge(self, request: gw.CreateBridgeRequest, context: grpc.ServicerContext
-                     ) -> gw.CreateBridgeResponse:
-        return resources.create_bridge(self.gctx, self.tenant(context), request)
-
-    def GetBridge(self, request: gw.GetBridgeRequest, context: grpc.ServicerContext
-                  ) -> gw.GetBridgeResponse:
-        return resources.get_bridge(self.gctx, self.tenant(context), request)
-
-    def ListBridges(self, request: gw.ListBridgesRequest, context: grpc.ServicerContext
-                    ) -> gw.ListBridgesResponse:
-        return resources.list_bridges(self.gctx, self.tenant(context), request)
-
-    def UpdateBridge(self, request: gw.UpdateBridgeRequest, context: grpc.ServicerContext
-                     ) -> gw.UpdateBridgeResponse:
-        return resources.update_bridge(self.gctx, self.tenant(context), request)
-
-    def DeleteBridge(self, request: gw.DeleteBridgeRequest, context: grpc.ServicerContext
-                     ) -> gw.DeleteBridgeResponse:
-        return resources.delete_bridge(self.gctx, self.tenant(context), request)
+    CreateBridge = tenanted(resources.create_bridge)
+    GetBridge = tenanted(resources.get_bridge)
+    ListBridges = tenanted(resources.list_bridges)
+    UpdateBridge = tenanted(resources.update_bridge)
+    DeleteBridge = tenanted(resources.delete_bridge)
 
 
 class InspectionServicer(_Tenanted, gw_grpc.InspectionServiceServicer):
-    def CreateInspection(self, request: gw.CreateInspectionRequest, context: grpc.ServicerContext
-                         ) -> gw.CreateInspectionResponse:
-        return resources.create_inspection(self.gctx, self.tenant(context), request)
-
-    def GetInspection(self, request: gw.GetInspectionRequest, context: grpc.ServicerContext
-                      ) -> gw.GetInspectionResponse:
-        return resources.get_inspection(self.gctx, self.tenant(context), request)
-
-    def ListInspections(self, request: gw.ListInspectionsRequest, context: grpc.ServicerContext
-                        ) -> gw.ListInspectionsResponse:
-        return resources.list_inspections(self.gctx, self.tenant(context), request)
-
-    def UpdateInspection(self, request: gw.UpdateInspectionRequest, context: grpc.ServicerContext
-                         ) -> gw.UpdateInspectionResponse:
-        return resources.update_inspection(self.gctx, self.tenant(context), request)
-
-    def DeleteInspection(self, request: gw.DeleteInspectionRequest, context: grpc.ServicerContext
-                         ) -> gw.DeleteInspectionResponse:
-        return resources.delete_inspection(self.gctx, self.tenant(context), request)
+    CreateInspection = tenanted(resources.create_inspection)
+    GetInspection = tenanted(resources.get_inspection)
+    ListInspections = tenanted(resources.list_inspections)
+    UpdateInspection = tenanted(resources.update_inspection)
+    DeleteInspection = tenanted(resources.delete_inspection)
 
 
 class UploadServicer(_Tenanted, gw_grpc.UploadServiceServicer):
-    def CreateUpload(self, request: gw.CreateUploadRequest, context: grpc.ServicerContext
-                     ) -> gw.CreateUploadResponse:
-        return uploads.create_upload(self.gctx, self.tenant(context), request)
-
-    def GetUpload(self, request: gw.GetUploadRequest, context: grpc.ServicerContext
-                  ) -> gw.GetUploadResponse:
-        return uploads.get_upload(self.gctx, self.tenant(context), request)
-
-    def CommitUpload(self, request: gw.CommitUploadRequest, context: grpc.ServicerContext
-                     ) -> gw.CommitUploadResponse:
-        return uploads.commit_upload(self.gctx, self.tenant(context), request)
-
-    def ListUploads(self, request: gw.ListUploadsRequest, context: grpc.ServicerContext
-                    ) -> gw.ListUploadsResponse:
-        return uploads.list_uploads(self.gctx, self.tenant(context), request)
+    CreateUpload = tenanted(uploads.create_upload)
+    GetUpload = tenanted(uploads.get_upload)
+    CommitUpload = tenanted(uploads.commit_upload)
+    ListUploads = tenanted(uploads.list_uploads)
 
 
 class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
@@ -110,12 +88,8 @@ class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
                   ) -> lro.Operation:
         return runs.create_run(self.gctx, self.ops, self.tenant(context), request)
 
-    def GetRun(self, request: gw.GetRunRequest, context: grpc.ServicerContext) -> gw.GetRunResponse:
-        return runs.get_run(self.gctx, self.tenant(context), request)
-
-    def ListRuns(self, request: gw.ListRunsRequest, context: grpc.ServicerContext
-                 ) -> gw.ListRunsResponse:
-        return runs.list_runs(self.gctx, self.tenant(context), request)
+    GetRun = tenanted(runs.get_run)
+    ListRuns = tenanted(runs.list_runs)
 
     def CancelRun(self, request: gw.CancelRunRequest, context: grpc.ServicerContext
                   ) -> gw.CancelRunResponse:
@@ -151,34 +125,16 @@ class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
 
 
 class ArtifactServicer(_Tenanted, gw_grpc.ArtifactServiceServicer):
-    def ListArtifacts(self, request: gw.ListArtifactsRequest, context: grpc.ServicerContext
-                      ) -> gw.ListArtifactsResponse:
-        return artifacts.list_artifacts(self.gctx, self.tenant(context), request)
-
-    def GetArtifact(self, request: gw.GetArtifactRequest, context: grpc.ServicerContext
-                    ) -> gw.GetArtifactResponse:
-        return artifacts.get_artifact(self.gctx, self.tenant(context), request)
+    ListArtifacts = tenanted(artifacts.list_artifacts)
+    GetArtifact = tenanted(artifacts.get_artifact)
 
 
 class PinServicer(_Tenanted, gw_grpc.PinServiceServicer):
-    def CreatePin(self, request: gw.CreatePinRequest, context: grpc.ServicerContext
-                  ) -> gw.CreatePinResponse:
-        return pins.create_pin(self.gctx, self.tenant(context), request)
-
-    def GetPin(self, request: gw.GetPinRequest, context: grpc.ServicerContext) -> gw.GetPinResponse:
-        return pins.get_pin(self.gctx, self.tenant(context), request)
-
-    def ListPins(self, request: gw.ListPinsRequest, context: grpc.ServicerContext
-                 ) -> gw.ListPinsResponse:
-        return pins.list_pins(self.gctx, self.tenant(context), request)
-
-    def UpdatePin(self, request: gw.UpdatePinRequest, context: grpc.ServicerContext
-                  ) -> gw.UpdatePinResponse:
-        return pins.update_pin(self.gctx, self.tenant(context), request)
-
-    def DeletePin(self, request: gw.DeletePinRequest, context: grpc.ServicerContext
-                  ) -> gw.DeletePinResponse:
-        return pins.delete_pin(self.gctx, self.tenant(context), request)
+    CreatePin = tenanted(pins.create_pin)
+    GetPin = tenanted(pins.get_pin)
+    ListPins = tenanted(pins.list_pins)
+    UpdatePin = tenanted(pins.update_pin)
+    DeletePin = tenanted(pins.delete_pin)
 
 
 def add_gateway_services(server: grpc.Server, gctx: GatewayContext, ops: OperationManager) -> tuple[str, ...]:

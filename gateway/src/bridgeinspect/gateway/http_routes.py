@@ -30,6 +30,7 @@ from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 M = TypeVar("M", bound=pb_message.Message)
+L = TypeVar("L", bound=pb_message.Message)
 
 SPOOL_BYTES = 1024 * 1024
 MAX_PAGE_SIZE = 1000
@@ -56,6 +57,11 @@ def clamp_page(value: int) -> int:
     return min(value, MAX_PAGE_SIZE)
 
 
+def page(cls: type[L], parent: str, page_size: int, page_token: str, **fields: str) -> L:
+    """A List request (AIP-132) of `parent`, the page size coerced to the maximum (AIP-158)."""
+    return cls(parent=parent, page_size=clamp_page(page_size), page_token=page_token, **fields)
+
+
 def mask(update_mask: str) -> field_mask_pb2.FieldMask:
     return field_mask_pb2.FieldMask(paths=[p for p in update_mask.split(",") if p])
 
@@ -74,6 +80,15 @@ def caller_tenant(request: Request, _key: str | None = Security(API_KEY), _beare
 
 # The one dependency every tenant route takes.
 Tenant = Annotated[str, Depends(caller_tenant)]
+
+
+def inspection_path(tenant: str, bridge: str, inspection: str) -> str:
+    """The resource name of the inspection a route's path names (the parent of its uploads, runs, ...)."""
+    return insp_name(tenant, bridge, inspection)
+
+
+# The one dependency of every route under an inspection.
+InspectionPath = Annotated[str, Depends(inspection_path)]
 
 
 def add_resource_routes(app: FastAPI, gctx: GatewayContext, ops: OperationManager) -> None:
@@ -96,8 +111,8 @@ def _bridges(gctx: GatewayContext) -> APIRouter:
 
     @r.get("")
     def list_bridges(t: Tenant, tenant: str, page_size: PageSize = 0, page_token: str = "") -> dict[str, Any]:
-        return to_json(resources.list_bridges(gctx, t, gw.ListBridgesRequest(
-            parent=f"tenants/{tenant}", page_size=clamp_page(page_size), page_token=page_token)))
+        req = page(gw.ListBridgesRequest, f"tenants/{tenant}", page_size, page_token)
+        return to_json(resources.list_bridges(gctx, t, req))
 
     @r.get("/{bridge}")
     def get_bridge(t: Tenant, tenant: str, bridge: str) -> dict[str, Any]:
@@ -137,8 +152,8 @@ def _inspections(gctx: GatewayContext) -> APIRouter:
     @r.get("")
     def list_inspections(t: Tenant, tenant: str, bridge: str, page_size: PageSize = 0, page_token: str = ""
                          ) -> dict[str, Any]:
-        return to_json(resources.list_inspections(gctx, t, gw.ListInspectionsRequest(
-            parent=f"tenants/{tenant}/bridges/{bridge}", page_size=clamp_page(page_size), page_token=page_token)))
+        req = page(gw.ListInspectionsRequest, f"tenants/{tenant}/bridges/{bridge}", page_size, page_token)
+        return to_json(resources.list_inspections(gctx, t, req))
 
     @r.get("/{inspection}")
     def get_inspection(t: Tenant, tenant: str, bridge: str, inspection: str) -> dict[str, Any]:
@@ -167,34 +182,33 @@ def _uploads(gctx: GatewayContext) -> APIRouter:
     r = APIRouter(prefix=INSPECTION + "/uploads", tags=["uploads"])
 
     @r.post("", status_code=201)
-    def create_upload(t: Tenant, tenant: str, bridge: str, inspection: str, body: dict[str, Any] = Body(...),
+    def create_upload(t: Tenant, parent: InspectionPath, body: dict[str, Any] = Body(...),
                       upload_id: str = "", request_id: str = "") -> dict[str, Any]:
-        req = gw.CreateUploadRequest(parent=insp_name(tenant, bridge, inspection),
-                                     upload=parse(body, gw.Upload, "upload"), upload_id=upload_id,
+        req = gw.CreateUploadRequest(parent=parent, upload=parse(body, gw.Upload, "upload"), upload_id=upload_id,
                                      request_id=request_id)
         return to_json(uploads.create_upload(gctx, t, req).upload)
 
     @r.get("")
-    def list_uploads(t: Tenant, tenant: str, bridge: str, inspection: str, page_size: PageSize = 0,
+    def list_uploads(t: Tenant, parent: InspectionPath, page_size: PageSize = 0,
                      page_token: str = "") -> dict[str, Any]:
-        return to_json(uploads.list_uploads(gctx, t, gw.ListUploadsRequest(
-            parent=insp_name(tenant, bridge, inspection), page_size=clamp_page(page_size), page_token=page_token)))
+        req = page(gw.ListUploadsRequest, parent, page_size, page_token)
+        return to_json(uploads.list_uploads(gctx, t, req))
 
     @r.post("/{upload}:commit")
-    def commit_upload(t: Tenant, tenant: str, bridge: str, inspection: str, upload: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/uploads/{upload}"
+    def commit_upload(t: Tenant, parent: InspectionPath, upload: str) -> dict[str, Any]:
+        name = f"{parent}/uploads/{upload}"
         return to_json(uploads.commit_upload(gctx, t, gw.CommitUploadRequest(name=name)).upload)
 
     @r.get("/{upload}")
-    def get_upload(t: Tenant, tenant: str, bridge: str, inspection: str, upload: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/uploads/{upload}"
+    def get_upload(t: Tenant, parent: InspectionPath, upload: str) -> dict[str, Any]:
+        name = f"{parent}/uploads/{upload}"
         return to_json(uploads.get_upload(gctx, t, gw.GetUploadRequest(name=name)).upload)
 
     @r.put("/{upload}/chunks/{index}")
-    async def put_chunk(t: Tenant, tenant: str, bridge: str, inspection: str, upload: str, index: int,
+    async def put_chunk(t: Tenant, parent: InspectionPath, upload: str, index: int,
                         request: Request, content_length: int | None = Header(default=None)) -> dict[str, Any]:
         """Upload one chunk as the raw request body (Content-Length required); spooled, never held whole."""
-        name = f"{insp_name(tenant, bridge, inspection)}/uploads/{upload}"
+        name = f"{parent}/uploads/{upload}"
         require_in_tenant(t, name, what="upload")
         if content_length is None:
             raise bad_field("Content-Length", "is required for a chunk", service=SERVICE)
@@ -220,9 +234,9 @@ def _runs(gctx: GatewayContext, ops: OperationManager) -> APIRouter:
     r = APIRouter(prefix=INSPECTION + "/runs", tags=["runs"])
 
     @r.post("", status_code=202)
-    def create_run(t: Tenant, tenant: str, bridge: str, inspection: str, body: dict[str, Any] = Body(default={}),
+    def create_run(t: Tenant, parent: InspectionPath, body: dict[str, Any] = Body(default={}),
                    run_id: str = "", request_id: str = "") -> dict[str, Any]:
-        req = gw.CreateRunRequest(parent=insp_name(tenant, bridge, inspection), run=parse(body, gw.Run, "run"),
+        req = gw.CreateRunRequest(parent=parent, run=parse(body, gw.Run, "run"),
                                   run_id=run_id, request_id=request_id)
         op = runs.create_run(gctx, ops, t, req)
         meta = gw.RunMetadata()
@@ -231,19 +245,19 @@ def _runs(gctx: GatewayContext, ops: OperationManager) -> APIRouter:
         return {"operation": op.name, "run": to_json(run) if run is not None else None}
 
     @r.get("")
-    def list_runs(t: Tenant, tenant: str, bridge: str, inspection: str, page_size: PageSize = 0,
+    def list_runs(t: Tenant, parent: InspectionPath, page_size: PageSize = 0,
                   page_token: str = "") -> dict[str, Any]:
-        return to_json(runs.list_runs(gctx, t, gw.ListRunsRequest(
-            parent=insp_name(tenant, bridge, inspection), page_size=clamp_page(page_size), page_token=page_token)))
+        req = page(gw.ListRunsRequest, parent, page_size, page_token)
+        return to_json(runs.list_runs(gctx, t, req))
 
     @r.post("/{run}:cancel")
-    def cancel_run(t: Tenant, tenant: str, bridge: str, inspection: str, run: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/runs/{run}"
+    def cancel_run(t: Tenant, parent: InspectionPath, run: str) -> dict[str, Any]:
+        name = f"{parent}/runs/{run}"
         return to_json(runs.cancel_run(gctx, ops, t, gw.CancelRunRequest(name=name)).run)
 
     @r.get("/{run}")
-    def get_run(t: Tenant, tenant: str, bridge: str, inspection: str, run: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/runs/{run}"
+    def get_run(t: Tenant, parent: InspectionPath, run: str) -> dict[str, Any]:
+        name = f"{parent}/runs/{run}"
         return to_json(runs.get_run(gctx, t, gw.GetRunRequest(name=name)).run)
 
     return r
@@ -253,16 +267,15 @@ def _events(gctx: GatewayContext) -> APIRouter:
     r = APIRouter(prefix=INSPECTION, tags=["events"])
 
     @r.get("/events")
-    async def events(t: Tenant, tenant: str, bridge: str, inspection: str, request: Request,
+    async def events(t: Tenant, parent: InspectionPath, request: Request,
                      heartbeat_s: float = Query(default=15.0, ge=1, le=300),
                      max_events: int = Query(default=0, ge=0)) -> StreamingResponse:
         """Server-Sent Events of the inspection, fed from Zenoh."""
-        name = insp_name(tenant, bridge, inspection)
-        await run_in_threadpool(resources.get_inspection_doc, gctx, t, name)
+        await run_in_threadpool(resources.get_inspection_doc, gctx, t, parent)
         if gctx.bus is None:
             raise ServiceError(grpc.StatusCode.UNAVAILABLE, "EVENTS_UNAVAILABLE",
                                "the event bus is not configured", SERVICE)
-        feed = EventFeed(gctx.bus, name)
+        feed = EventFeed(gctx.bus, parent)
 
         async def stream() -> AsyncIterator[bytes]:
             sent, idle = 0, 0.0
@@ -295,21 +308,21 @@ def _artifacts(gctx: GatewayContext) -> APIRouter:
     r = APIRouter(prefix=INSPECTION + "/artifacts", tags=["artifacts"])
 
     @r.get("")
-    def list_artifacts(t: Tenant, tenant: str, bridge: str, inspection: str, page_size: PageSize = 0,
+    def list_artifacts(t: Tenant, parent: InspectionPath, page_size: PageSize = 0,
                        page_token: str = "", filter: str = "") -> dict[str, Any]:  # noqa: A002
-        return to_json(artifacts.list_artifacts(gctx, t, gw.ListArtifactsRequest(
-            parent=insp_name(tenant, bridge, inspection), page_size=clamp_page(page_size), page_token=page_token,
-            filter=filter)))
+        req = page(gw.ListArtifactsRequest, parent, page_size, page_token,
+                   filter=filter)
+        return to_json(artifacts.list_artifacts(gctx, t, req))
 
     @r.get("/{artifact}:download")
-    def download_artifact(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str) -> RedirectResponse:
-        name = f"{insp_name(tenant, bridge, inspection)}/artifacts/{artifact}"
+    def download_artifact(t: Tenant, parent: InspectionPath, artifact: str) -> RedirectResponse:
+        name = f"{parent}/artifacts/{artifact}"
         resp = artifacts.get_artifact(gctx, t, gw.GetArtifactRequest(name=name))
         return RedirectResponse(resp.download_url, status_code=307)
 
     @r.get("/{artifact}")
-    def get_artifact(t: Tenant, tenant: str, bridge: str, inspection: str, artifact: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/artifacts/{artifact}"
+    def get_artifact(t: Tenant, parent: InspectionPath, artifact: str) -> dict[str, Any]:
+        name = f"{parent}/artifacts/{artifact}"
         return to_json(artifacts.get_artifact(gctx, t, gw.GetArtifactRequest(name=name)))
 
     return r
@@ -320,35 +333,35 @@ def _pins(gctx: GatewayContext) -> APIRouter:
     r = APIRouter(prefix=INSPECTION + "/pins", tags=["pins"])
 
     @r.post("", status_code=201)
-    def create_pin(t: Tenant, tenant: str, bridge: str, inspection: str, body: dict[str, Any] = Body(...),
+    def create_pin(t: Tenant, parent: InspectionPath, body: dict[str, Any] = Body(...),
                    pin_id: str = "", request_id: str = "", validate_only: bool = False) -> dict[str, Any]:
-        req = gw.CreatePinRequest(parent=insp_name(tenant, bridge, inspection), pin=parse(body, gw.Pin, "pin"),
+        req = gw.CreatePinRequest(parent=parent, pin=parse(body, gw.Pin, "pin"),
                                   pin_id=pin_id, request_id=request_id, validate_only=validate_only)
         return to_json(pins.create_pin(gctx, t, req).pin)
 
     @r.get("")
-    def list_pins(t: Tenant, tenant: str, bridge: str, inspection: str, page_size: PageSize = 0,
+    def list_pins(t: Tenant, parent: InspectionPath, page_size: PageSize = 0,
                   page_token: str = "") -> dict[str, Any]:
-        return to_json(pins.list_pins(gctx, t, gw.ListPinsRequest(
-            parent=insp_name(tenant, bridge, inspection), page_size=clamp_page(page_size), page_token=page_token)))
+        req = page(gw.ListPinsRequest, parent, page_size, page_token)
+        return to_json(pins.list_pins(gctx, t, req))
 
     @r.get("/{pin}")
-    def get_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str) -> dict[str, Any]:
-        name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+    def get_pin(t: Tenant, parent: InspectionPath, pin: str) -> dict[str, Any]:
+        name = f"{parent}/pins/{pin}"
         return to_json(pins.get_pin(gctx, t, gw.GetPinRequest(name=name)).pin)
 
     @r.patch("/{pin}")
-    def update_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str, body: dict[str, Any] = Body(...),
+    def update_pin(t: Tenant, parent: InspectionPath, pin: str, body: dict[str, Any] = Body(...),
                    update_mask: str = "", validate_only: bool = False) -> dict[str, Any]:
         msg = parse(body, gw.Pin, "pin")
-        msg.name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+        msg.name = f"{parent}/pins/{pin}"
         return to_json(pins.update_pin(gctx, t, gw.UpdatePinRequest(pin=msg, update_mask=mask(update_mask),
                                                                     validate_only=validate_only)).pin)
 
     @r.delete("/{pin}", status_code=204)
-    def delete_pin(t: Tenant, tenant: str, bridge: str, inspection: str, pin: str, etag: str = "",
+    def delete_pin(t: Tenant, parent: InspectionPath, pin: str, etag: str = "",
                    allow_missing: bool = False) -> Response:
-        name = f"{insp_name(tenant, bridge, inspection)}/pins/{pin}"
+        name = f"{parent}/pins/{pin}"
         pins.delete_pin(gctx, t, gw.DeletePinRequest(name=name, etag=etag, allow_missing=allow_missing))
         return Response(status_code=204)
 

@@ -23,12 +23,10 @@ from bridgeinspect.gateway.resources import (
     GatewayContext,
     _apply_mask,
     _is_set,
-    _remember,
-    _replayed,
     check_id,
     check_text,
+    create_document,
     get_inspection_doc,
-    new_id,
     now,
 )
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
@@ -146,24 +144,10 @@ def create_pin(ctx: GatewayContext, tenant: str, req: gw.CreatePinRequest) -> gw
     check_id(v, "pin_id", req.pin_id)
     check_pin(v, req.pin)
     v.raise_if_any()
-    key, previous = _replayed(ctx, tenant, "pin", req.request_id)
-    if previous:
-        return gw.CreatePinResponse(pin=get_pin_doc(ctx, tenant, previous))
-    name = f"{inspection.name}/pins/{req.pin_id or new_id()}"
-    if records.load(ctx.store, gw.Pin, name) is not None:
-        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "PIN_EXISTS", f"{name} already exists", SERVICE,
-                           {"resource": name})
-    pin = gw.Pin()
-    pin.CopyFrom(req.pin)
-    pin.name = name
-    pin.create_time.CopyFrom(now())
-    pin.update_time.CopyFrom(pin.create_time)
-    _finish(ctx, inspection, pin)
-    if req.validate_only:
-        return gw.CreatePinResponse(pin=pin)
-    records.save(ctx.store, pin)
-    _remember(ctx, key, name)
-    return gw.CreatePinResponse(pin=pin)
+    return gw.CreatePinResponse(pin=create_document(
+        ctx, tenant, source=req.pin, parent=inspection.name, collection="pins", resource_id=req.pin_id,
+        request_id=req.request_id, validate_only=req.validate_only, get=get_pin_doc,
+        fill=lambda pin: _finish(ctx, inspection, pin)))
 
 
 def get_pin(ctx: GatewayContext, tenant: str, req: gw.GetPinRequest) -> gw.GetPinResponse:

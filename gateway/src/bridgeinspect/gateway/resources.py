@@ -9,8 +9,9 @@ from __future__ import annotations
 import hashlib
 import re
 import uuid
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TypeVar
 
 import grpc
 from google.protobuf import message as pb_message
@@ -35,6 +36,8 @@ TEXT_LIMITS = {"display_name": 200, "description": 10_000, "structure_number": 2
                "conditions": 2_000, "name": 2_048, "previous_inspection": 2_048}
 DEFAULT_TEXT_LIMIT = 1_000
 MAX_TEXT_ITEMS = 50
+# The resources created by `create_document`: each has name, create_time and update_time.
+D = TypeVar("D", gw.Bridge, gw.Inspection, gw.Pin)
 
 
 @dataclass
@@ -142,6 +145,36 @@ def _remember(ctx: GatewayContext, key: str, name: str) -> None:
         ctx.store.put_bytes(name.encode(), key, media_type="text/plain", role="request_id")
 
 
+def create_document(ctx: GatewayContext, tenant: str, *, source: D, parent: str, collection: str,
+                    resource_id: str, request_id: str, validate_only: bool,
+                    get: Callable[[GatewayContext, str, str], D], fill: Callable[[D], None] | None = None) -> D:
+    """AIP-133 create of a checked resource, idempotent by `request_id` (AIP-155).
+
+    A replayed request id answers the resource it created (read with `get`); otherwise `source` is copied
+    under `parent`/`collection`/`resource_id` (generated when empty), stamped, completed by `fill` (output-only
+    fields) and stored unless `validate_only`. ALREADY_EXISTS names a taken name.
+    """
+    kind = source.DESCRIPTOR.name.lower()
+    key, previous = _replayed(ctx, tenant, kind, request_id)
+    if previous:
+        return get(ctx, tenant, previous)
+    name = f"{parent}/{collection}/{resource_id or new_id()}"
+    if records.load(ctx.store, type(source), name) is not None:
+        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, f"{kind.upper()}_EXISTS", f"{name} already exists",
+                           SERVICE, {"resource": name})
+    doc = type(source)()
+    doc.CopyFrom(source)
+    doc.name = name
+    doc.create_time.CopyFrom(now())
+    doc.update_time.CopyFrom(doc.create_time)
+    if fill is not None:
+        fill(doc)
+    if not validate_only:
+        records.save(ctx.store, doc)
+        _remember(ctx, key, name)
+    return doc
+
+
 def _apply_mask(target: pb_message.Message, source: pb_message.Message, paths: list[str], *,
                 mutable: set[str], field: str) -> None:
     v = Violations(SERVICE)
@@ -188,24 +221,13 @@ def create_bridge(ctx: GatewayContext, tenant: str, req: gw.CreateBridgeRequest)
     check_geometry(v, req.bridge.geometry, "bridge.geometry")
     check_state_code(v, req.bridge.state_code)
     v.raise_if_any()
-    key, previous = _replayed(ctx, tenant, "bridge", req.request_id)
-    if previous:
-        return gw.CreateBridgeResponse(bridge=get_bridge_doc(ctx, tenant, previous))
-    name = f"{req.parent}/bridges/{req.bridge_id or new_id()}"
-    if records.load(ctx.store, gw.Bridge, name) is not None:
-        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "BRIDGE_EXISTS", f"{name} already exists", SERVICE,
-                           {"resource": name})
-    bridge = gw.Bridge()
-    bridge.CopyFrom(req.bridge)
-    bridge.name = name
+    return gw.CreateBridgeResponse(bridge=create_document(
+        ctx, tenant, source=req.bridge, parent=req.parent, collection="bridges", resource_id=req.bridge_id,
+        request_id=req.request_id, validate_only=req.validate_only, get=get_bridge_doc, fill=_no_inspections))
+
+
+def _no_inspections(bridge: gw.Bridge) -> None:
     bridge.inspection_count = 0
-    bridge.create_time.CopyFrom(now())
-    bridge.update_time.CopyFrom(bridge.create_time)
-    if req.validate_only:
-        return gw.CreateBridgeResponse(bridge=bridge)
-    records.save(ctx.store, bridge)
-    _remember(ctx, key, name)
-    return gw.CreateBridgeResponse(bridge=bridge)
 
 
 def get_bridge(ctx: GatewayContext, tenant: str, req: gw.GetBridgeRequest) -> gw.GetBridgeResponse:
@@ -291,25 +313,15 @@ def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspection
     check_common(v, "inspection", req.inspection)
     v.raise_if_any()
     check_previous(ctx, tenant, req.parent, req.inspection.previous_inspection, this="")
-    key, previous = _replayed(ctx, tenant, "inspection", req.request_id)
-    if previous:
-        return gw.CreateInspectionResponse(inspection=get_inspection_doc(ctx, tenant, previous))
-    name = f"{req.parent}/inspections/{req.inspection_id or new_id()}"
-    if records.load(ctx.store, gw.Inspection, name) is not None:
-        raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "INSPECTION_EXISTS", f"{name} already exists",
-                           SERVICE, {"resource": name})
-    inspection = gw.Inspection()
-    inspection.CopyFrom(req.inspection)
-    inspection.name = name
+    return gw.CreateInspectionResponse(inspection=create_document(
+        ctx, tenant, source=req.inspection, parent=req.parent, collection="inspections",
+        resource_id=req.inspection_id, request_id=req.request_id, validate_only=req.validate_only,
+        get=get_inspection_doc, fill=_opened))
+
+
+def _opened(inspection: gw.Inspection) -> None:
     inspection.state = gw.INSPECTION_STATE_OPEN
     inspection.image_count = 0
-    inspection.create_time.CopyFrom(now())
-    inspection.update_time.CopyFrom(inspection.create_time)
-    if req.validate_only:
-        return gw.CreateInspectionResponse(inspection=inspection)
-    records.save(ctx.store, inspection)
-    _remember(ctx, key, name)
-    return gw.CreateInspectionResponse(inspection=inspection)
 
 
 def check_previous(ctx: GatewayContext, tenant: str, bridge: str, previous: str, *, this: str) -> None:

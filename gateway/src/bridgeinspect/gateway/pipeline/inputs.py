@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import Generic, TypeVar
 
 from google.protobuf import message as pb_message
 
@@ -36,6 +37,16 @@ class Fail:
     reason: str
 
 
+class StageOutput(Generic[M]):
+    """The typed accessor of one stage's response on `Outputs` (`outputs.twin()`; None when it did not answer)."""
+
+    def __init__(self, stage: int, cls: type[M]) -> None:
+        self.stage, self.cls = stage, cls
+
+    def __get__(self, outputs: Outputs, owner: type | None = None) -> Callable[[], M | None]:
+        return lambda: outputs.get(self.stage, self.cls)
+
+
 @dataclass
 class Outputs:
     """Earlier stages' responses, with one typed accessor per stage (None when the stage did not answer)."""
@@ -52,44 +63,19 @@ class Outputs:
     def __getitem__(self, stage: int) -> pb_message.Message:
         return self.by_stage[stage]
 
-    def twin(self) -> qs.GenerateTwinResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_GENERATE_TWIN, qs.GenerateTwinResponse)
-
-    def plan(self) -> planner_pb2.PlanFlightResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_PLAN_FLIGHT, planner_pb2.PlanFlightResponse)
-
-    def evaluation(self) -> qs.EvaluatePlanResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_EVALUATE_PLAN, qs.EvaluatePlanResponse)
-
-    def capture(self) -> qs.SimulateCaptureResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_SIMULATE_CAPTURE, qs.SimulateCaptureResponse)
-
-    def sampled_cloud(self) -> qs.SamplePointCloudResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD, qs.SamplePointCloudResponse)
-
-    def reconstruction(self) -> sfm_pb2.ReconstructResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_RECONSTRUCT, sfm_pb2.ReconstructResponse)
-
-    def detections(self) -> detector_pb2.DetectResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_DETECT, detector_pb2.DetectResponse)
-
-    def located(self) -> mapper_pb2.LocateObjectsResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_LOCATE_OBJECTS, mapper_pb2.LocateObjectsResponse)
-
-    def mapped(self) -> mapper_pb2.MapDetectionsResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_MAP_DETECTIONS, mapper_pb2.MapDetectionsResponse)
-
-    def components(self) -> mapper_pb2.SegmentComponentsResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS, mapper_pb2.SegmentComponentsResponse)
-
-    def missing_bolts(self) -> bolt_tda_pb2.FindMissingBoltsResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS, bolt_tda_pb2.FindMissingBoltsResponse)
-
-    def orthoviews(self) -> mapper_pb2.RenderOrthoviewResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW, mapper_pb2.RenderOrthoviewResponse)
-
-    def report(self) -> reporter_pb2.BuildReportResponse | None:
-        return self.get(Stage.PIPELINE_STAGE_BUILD_REPORT, reporter_pb2.BuildReportResponse)
+    twin = StageOutput(Stage.PIPELINE_STAGE_GENERATE_TWIN, qs.GenerateTwinResponse)
+    plan = StageOutput(Stage.PIPELINE_STAGE_PLAN_FLIGHT, planner_pb2.PlanFlightResponse)
+    evaluation = StageOutput(Stage.PIPELINE_STAGE_EVALUATE_PLAN, qs.EvaluatePlanResponse)
+    capture = StageOutput(Stage.PIPELINE_STAGE_SIMULATE_CAPTURE, qs.SimulateCaptureResponse)
+    sampled_cloud = StageOutput(Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD, qs.SamplePointCloudResponse)
+    reconstruction = StageOutput(Stage.PIPELINE_STAGE_RECONSTRUCT, sfm_pb2.ReconstructResponse)
+    detections = StageOutput(Stage.PIPELINE_STAGE_DETECT, detector_pb2.DetectResponse)
+    located = StageOutput(Stage.PIPELINE_STAGE_LOCATE_OBJECTS, mapper_pb2.LocateObjectsResponse)
+    mapped = StageOutput(Stage.PIPELINE_STAGE_MAP_DETECTIONS, mapper_pb2.MapDetectionsResponse)
+    components = StageOutput(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS, mapper_pb2.SegmentComponentsResponse)
+    missing_bolts = StageOutput(Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS, bolt_tda_pb2.FindMissingBoltsResponse)
+    orthoviews = StageOutput(Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW, mapper_pb2.RenderOrthoviewResponse)
+    report = StageOutput(Stage.PIPELINE_STAGE_BUILD_REPORT, reporter_pb2.BuildReportResponse)
 
 
 @dataclass

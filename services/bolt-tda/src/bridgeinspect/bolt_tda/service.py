@@ -16,7 +16,6 @@ from collections.abc import Iterator
 
 import grpc
 import numpy as np
-from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import json_format
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2 as pb
@@ -26,9 +25,8 @@ from bridgeinspect.core.errors import bad_field
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
-from bridgeinspect.core.validation import check_request
 
 from . import requests, responses
 from .connections import AnalysisOptions, ConnectionResult
@@ -46,17 +44,11 @@ DEFAULT_ROBUSTNESS_FRACTIONS = (1.0, 0.5, 0.26)
 DEFAULT_ROBUSTNESS_REPEATS = 3
 
 
-class BoltTdaServicer(bolt_tda_pb2_grpc.BoltTdaServiceServicer):
+class BoltTdaServicer(OperationServicer, bolt_tda_pb2_grpc.BoltTdaServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def FindMissingBolts(self, request: pb.FindMissingBoltsRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_find_missing_bolts(request, v)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
+    service = SERVICE
+    FindMissingBolts = long_running(requests.check_find_missing_bolts)
 
 
 # -- the operation --------------------------------------------------------------------------------------------

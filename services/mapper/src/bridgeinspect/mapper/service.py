@@ -10,12 +10,10 @@ response.
 from __future__ import annotations
 
 import grpc
-from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from bridgeinspect.mapper.v1 import mapper_pb2_grpc
 
@@ -28,37 +26,15 @@ from .segmenting import segment_components
 render_orthoview = _scratch(rendering.render_orthoview)
 
 
-class MapperServicer(mapper_pb2_grpc.MapperServiceServicer):
+class MapperServicer(OperationServicer, mapper_pb2_grpc.MapperServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def LocateObjects(self, request: pb.LocateObjectsRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_locate_objects(request, v)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def MapDetections(self, request: pb.MapDetectionsRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_map_detections(request, v)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def RenderOrthoview(self, request: pb.RenderOrthoviewRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        orthorequests.check_render_orthoview(request, v)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def SegmentComponents(self, request: pb.SegmentComponentsRequest,
-                          context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        segrequests.check_segment_components(request, v)
-        v.raise_if_any()
-        segrequests.check_method_runs(request)
-        return start_operation(self.runtime, request, service=SERVICE)
+    service = SERVICE
+    LocateObjects = long_running(requests.check_locate_objects)
+    MapDetections = long_running(requests.check_map_detections)
+    RenderOrthoview = long_running(orthorequests.check_render_orthoview)
+    SegmentComponents = long_running(segrequests.check_segment_components,
+                                     then=lambda _, request: segrequests.check_method_runs(request))
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:

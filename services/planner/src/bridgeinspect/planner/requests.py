@@ -10,6 +10,7 @@ from google.protobuf import duration_pb2
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.core.validation import Violations
 from bridgeinspect.planner.v1 import planner_pb2 as pb
 
 from .flightpaths import ALL_SURFACES, PlanParams
@@ -204,6 +205,15 @@ class PlanInputs(NamedTuple):
     region: Region
     operators: list[np.ndarray] | None
     home: np.ndarray | None
+
+
+def check_plan_flight(req: pb.PlanFlightRequest, v: Violations) -> None:
+    """The geometry rules: the first the geometry breaks is added to `v`, naming its field."""
+    if req.HasField("geometry"):
+        try:
+            checked(req)
+        except GeometryError as exc:
+            v.add(exc.field, exc.rule)
 
 
 def checked(req: pb.PlanFlightRequest) -> PlanInputs:

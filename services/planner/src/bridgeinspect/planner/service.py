@@ -9,43 +9,33 @@ the sibling modules and know no gRPC.
 from __future__ import annotations
 
 import grpc
-from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.core.channels import open_channel
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.planner.v1 import planner_pb2 as pb
 from bridgeinspect.planner.v1 import planner_pb2_grpc
 
 from . import requests
-from .geodesy import GeometryError
 from .operations import plan_flight
 from .requests import SERVICE
 from .settings import PlannerSettings
 
 
-class PlannerServicer(planner_pb2_grpc.PlannerServiceServicer):
+def _quality_sim_configured(servicer: OperationServicer, request: pb.PlanFlightRequest) -> None:
+    if request.options.optimize and not getattr(servicer.runtime.settings, "quality_sim_target", ""):
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "QUALITY_SIM_NOT_CONFIGURED",
+                           "options.optimize needs BRIDGEINSPECT_QUALITY_SIM_TARGET (quality-sim EvaluatePlan)",
+                           SERVICE, {"setting": "BRIDGEINSPECT_QUALITY_SIM_TARGET"})
+
+
+class PlannerServicer(OperationServicer, planner_pb2_grpc.PlannerServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def PlanFlight(self, request: pb.PlanFlightRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        if request.HasField("geometry"):
-            try:
-                requests.checked(request)
-            except GeometryError as exc:
-                v.add(exc.field, exc.rule)
-        v.raise_if_any()
-        if request.options.optimize and not getattr(self.runtime.settings, "quality_sim_target", ""):
-            raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "QUALITY_SIM_NOT_CONFIGURED",
-                               "options.optimize needs BRIDGEINSPECT_QUALITY_SIM_TARGET (quality-sim EvaluatePlan)",
-                               SERVICE, {"setting": "BRIDGEINSPECT_QUALITY_SIM_TARGET"})
-        return start_operation(self.runtime, request, service=SERVICE)
+    service = SERVICE
+    PlanFlight = long_running(requests.check_plan_flight, then=_quality_sim_configured)
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:

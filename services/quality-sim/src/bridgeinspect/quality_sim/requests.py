@@ -122,7 +122,7 @@ def _check_image_size(v: Violations, o: pb.SimulateCaptureOptions | pb.GenerateD
             v.add(f"options.{f}", f"in [0, {MAX_IMAGE_PX}]")
 
 
-def check_simulate_capture(v: Violations, req: pb.SimulateCaptureRequest) -> None:
+def check_simulate_capture(req: pb.SimulateCaptureRequest, v: Violations) -> None:
     check_twin(v, req.twin, "twin")
     if req.WhichOneof("viewpoints") == "viewpoint_list" and not req.viewpoint_list.viewpoints:
         v.add("viewpoint_list.viewpoints", "at least one viewpoint")
@@ -136,11 +136,11 @@ def check_simulate_capture(v: Violations, req: pb.SimulateCaptureRequest) -> Non
         v.add("options.jpeg_quality", "in [1, 100]")
 
 
-def check_generate_twin(v: Violations, req: pb.GenerateTwinRequest) -> None:
+def check_generate_twin(req: pb.GenerateTwinRequest, v: Violations) -> None:
     check_twin(v, pb.TwinSource(spec=req.spec), "spec")
 
 
-def check_generate_dataset(v: Violations, req: pb.GenerateDatasetRequest) -> None:
+def check_generate_dataset(req: pb.GenerateDatasetRequest, v: Violations) -> None:
     if req.dataset not in DATASET_NAMES:
         v.add("dataset", "required: one of the named datasets")
     _check_image_size(v, req.options)
@@ -148,7 +148,7 @@ def check_generate_dataset(v: Violations, req: pb.GenerateDatasetRequest) -> Non
         v.add("options.image_count", "not negative")
 
 
-def check_sample_point_cloud(v: Violations, req: pb.SamplePointCloudRequest) -> None:
+def check_sample_point_cloud(req: pb.SamplePointCloudRequest, v: Violations) -> None:
     check_twin(v, req.twin, "twin")
     if req.WhichOneof("visibility") is None:
         v.add("visibility", "required: flight_plan, viewpoint_list or cameras")
@@ -225,7 +225,7 @@ def _check_thresholds(v: Violations, t: pb.QualityThresholds) -> None:
               f"must not exceed orientation_acceptable_max_deg ({r.orientation_acceptable_deg})")
 
 
-def check_evaluate_plan(v: Violations, req: pb.EvaluatePlanRequest) -> None:
+def check_evaluate_plan(req: pb.EvaluatePlanRequest, v: Violations) -> None:
     _check_viewpoints(v, req)
     _check_prior_model(v, req)
     o = req.options

@@ -8,12 +8,10 @@ and `viewpoints`, run the library and answer with `responses`. Algorithms know n
 from __future__ import annotations
 
 import grpc
-from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2_grpc
 
@@ -21,41 +19,15 @@ from . import operations, requests
 from .requests import SERVICE
 
 
-class QualitySimServicer(quality_sim_pb2_grpc.QualitySimServiceServicer):
+class QualitySimServicer(OperationServicer, quality_sim_pb2_grpc.QualitySimServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def EvaluatePlan(self, request: pb.EvaluatePlanRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_evaluate_plan(v, request)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def SimulateCapture(self, request: pb.SimulateCaptureRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_simulate_capture(v, request)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def GenerateTwin(self, request: pb.GenerateTwinRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_generate_twin(v, request)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def GenerateDataset(self, request: pb.GenerateDatasetRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_generate_dataset(v, request)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
-
-    def SamplePointCloud(self, request: pb.SamplePointCloudRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_sample_point_cloud(v, request)
-        v.raise_if_any()
-        return start_operation(self.runtime, request, service=SERVICE)
+    service = SERVICE
+    EvaluatePlan = long_running(requests.check_evaluate_plan)
+    SimulateCapture = long_running(requests.check_simulate_capture)
+    GenerateTwin = long_running(requests.check_generate_twin)
+    GenerateDataset = long_running(requests.check_generate_dataset)
+    SamplePointCloud = long_running(requests.check_sample_point_cloud)
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:

@@ -17,7 +17,6 @@ from typing import Any
 
 import grpc
 import numpy as np
-from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import json_format
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
@@ -26,9 +25,8 @@ from bridgeinspect.core.errors import bad_field, not_found
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore, IntegrityError
-from bridgeinspect.core.validation import check_request
 from bridgeinspect.reporter.v1 import reporter_pb2 as pb
 from bridgeinspect.reporter.v1 import reporter_pb2_grpc
 
@@ -48,19 +46,16 @@ SERVICE = "reporter"
 RECORD_NAME = "report_record.json"
 
 
-class ReporterServicer(reporter_pb2_grpc.ReporterServiceServicer):
+def _previous_report_exists(servicer: OperationServicer, request: pb.BuildReportRequest) -> None:
+    if request.previous_inspection and latest_record(servicer.runtime.store, request.previous_inspection) is None:
+        raise not_found("previous inspection report", request.previous_inspection, service=SERVICE)
+
+
+class ReporterServicer(OperationServicer, reporter_pb2_grpc.ReporterServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def BuildReport(self, request: pb.BuildReportRequest, context: grpc.ServicerContext) -> lro.Operation:
-        v = check_request(request, service=SERVICE)
-        requests.check_build_report(request, v)
-        v.raise_if_any()
-        if request.previous_inspection and latest_record(self.runtime.store, request.previous_inspection) is None:
-            raise not_found("previous inspection report", request.previous_inspection, service=SERVICE)
-        return start_operation(self.runtime, request, service=SERVICE)
+    service = SERVICE
+    BuildReport = long_running(requests.check_build_report, then=_previous_report_exists)
 
 
 def latest_record(store: ArtifactStore, inspection: str) -> str | None:

@@ -10,7 +10,7 @@ import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
-from bridgeinspect.core.validation import Violations, check_request
+from bridgeinspect.core.validation import Violations
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from .control_points import ControlPoint
@@ -42,10 +42,8 @@ def cuda_available() -> bool:
     return bool(pycolmap.has_cuda)
 
 
-def check_reconstruct(request: pb.ReconstructRequest) -> None:
-    """Contract and service rules; raises INVALID_ARGUMENT naming every bad field, UNIMPLEMENTED or
-    FAILED_PRECONDITION for a dense mode this replica cannot run."""
-    v = check_request(request, service=SERVICE)
+def check_reconstruct(request: pb.ReconstructRequest, v: Violations) -> None:
+    """The service rules, each bad field added to `v`."""
     v.check(len(request.images) >= 2, "images", "at least 2 images are required")
     seen: set[str] = set()
     for i, im in enumerate(request.images):
@@ -78,7 +76,11 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
     v.check(o.matching in STRATEGY, "options.matching", "unknown matching strategy")
     if o.matching == pb.MATCHING_STRATEGY_VOCAB_TREE and o.HasField("vocab_tree"):
         v.check(bool(o.vocab_tree.key), "options.vocab_tree.key", "is required when vocab_tree is set")
-    v.raise_if_any()
+
+
+def check_dense_mode(request: pb.ReconstructRequest) -> None:
+    """UNIMPLEMENTED or FAILED_PRECONDITION for a dense mode this replica cannot run."""
+    o = request.options
     if o.dense == pb.DENSE_MODE_CPU_PLANE_SWEEP:
         raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "PLANE_SWEEP_UNIMPLEMENTED",
                            "options.dense: DENSE_MODE_CPU_PLANE_SWEEP is not built yet; DENSE_MODE_CPU_SGM (or "

@@ -7,11 +7,10 @@ images into its work folder, runs the library and answers with `responses`. Algo
 from __future__ import annotations
 
 import grpc
-from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
-from bridgeinspect.core.servicer import start_operation
+from bridgeinspect.core.servicer import OperationServicer, long_running
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from bridgeinspect.sfm.v1 import sfm_pb2_grpc
 
@@ -20,16 +19,11 @@ from .operations import reconstruct
 from .requests import SERVICE
 
 
-class SfmServicer(sfm_pb2_grpc.SfmServiceServicer):
+class SfmServicer(OperationServicer, sfm_pb2_grpc.SfmServiceServicer):
     """Validates each request and hands it to the operation manager."""
 
-    def __init__(self, runtime: Runtime) -> None:
-        self.runtime = runtime
-
-    def Reconstruct(self, request: pb.ReconstructRequest, context: grpc.ServicerContext) -> lro.Operation:
-        requests.check_reconstruct(request)
-        return start_operation(self.runtime, request, service=SERVICE)
-
+    service = SERVICE
+    Reconstruct = long_running(requests.check_reconstruct, then=lambda _, request: requests.check_dense_mode(request))
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:
@@ -44,5 +38,3 @@ DEFINITION = ServiceDefinition(
     grpc_services=(pb.DESCRIPTOR.services_by_name["SfmService"].full_name,),
     register=register,
 )
-
-
