@@ -68,21 +68,28 @@ def check_render_orthoview(req: pb.RenderOrthoviewRequest, v: Violations) -> Non
         v.check(s.span_number >= 0, f"{f}.span_number", "must be >= 0 (0: the whole bridge)")
         if s.near_m or s.far_m:
             v.check(s.far_m > s.near_m, f"{f}.far_m", f"must exceed near_m ({s.near_m:g} m)")
-        gsd = (s.gsd_mm_per_px or DEFAULT_GSD_MM) / 1000
         if s.width_m and s.height_m:
-            cap = s.max_size_px or DEFAULT_MAX_SIZE_PX
-            g = max(gsd, max(s.width_m, s.height_m) / cap)
+            g = max(view_gsd_m(s), max(s.width_m, s.height_m) / view_max_size_px(s))
             v.check(s.width_m * s.height_m / g ** 2 <= MAX_PIXELS, f"{f}.gsd_mm_per_px",
                     f"gives {s.width_m * s.height_m / g ** 2 / 1e6:.0f} Mpx; at most {MAX_PIXELS / 1e6:.0f} Mpx")
     for i, ref in enumerate(req.annotation_files):
         _check_ref(v, ref, f"annotation_files[{i}]")
 
 
+def view_gsd_m(s: pb.OrthoviewSpec) -> float:
+    """The view's ground sampling distance, metres per pixel (0: DEFAULT_GSD_MM)."""
+    return (s.gsd_mm_per_px or DEFAULT_GSD_MM) / 1000
+
+
+def view_max_size_px(s: pb.OrthoviewSpec) -> int:
+    """The view's longest side, pixels (0: DEFAULT_MAX_SIZE_PX)."""
+    return s.max_size_px or DEFAULT_MAX_SIZE_PX
+
+
 def view_request(s: pb.OrthoviewSpec) -> ViewRequest:
     """The library's view with the contract's defaults applied (0 or absent: the structure decides)."""
     return ViewRequest(
-        kind=KINDS[s.kind], gsd_m=(s.gsd_mm_per_px or DEFAULT_GSD_MM) / 1000,
-        max_size_px=s.max_size_px or DEFAULT_MAX_SIZE_PX, centre=_xyz(s.centre) if s.HasField("centre") else None,
+        kind=KINDS[s.kind], gsd_m=view_gsd_m(s), max_size_px=view_max_size_px(s), centre=_xyz(s.centre) if s.HasField("centre") else None,
         width_m=s.width_m, height_m=s.height_m, near_m=s.near_m, far_m=s.far_m, span=s.span_number,
         direction=_xyz(s.direction) if s.HasField("direction") else None,
         up=_xyz(s.up) if s.HasField("up") else None)

@@ -149,7 +149,7 @@ def _write(ctx: OperationContext, spec: pb.OrthoviewSpec, fr: ViewFrame, model: 
     resolved.gsd_mm_per_px = fr.gsd_m * 1000
     resolved.width_m, resolved.height_m = fr.width_px * fr.gsd_m, fr.height_px * fr.gsd_m
     resolved.centre.CopyFrom(responses.vec3(fr.centre))
-    resolved.max_size_px = spec.max_size_px or orthorequests.DEFAULT_MAX_SIZE_PX
+    resolved.max_size_px = orthorequests.view_max_size_px(spec)
     out = pb.RenderedOrthoview(spec=resolved, width_px=fr.width_px, height_px=fr.height_px,
                                gsd_mm_per_px=fr.gsd_m * 1000, origin_enu=responses.vec3(fr.origin),
                                pixel_x_enu=responses.vec3(fr.right * fr.gsd_m),

@@ -12,12 +12,12 @@ import json
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import PurePosixPath
 
 import numpy as np
 from google.protobuf import json_format
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.cameras_document import ColmapLens, Lens, parse_cameras_document
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.validation import Violations
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
@@ -270,66 +270,26 @@ def views_from_inline(cams: pb.CameraSet) -> CameraInput:
                              np.array(ts).reshape(-1, 3)), frame, refs)
 
 
-def _frame_of(doc: dict) -> LocalFrame | None:
-    o = doc.get("origin_wgs84")
-    if isinstance(o, dict):
-        return LocalFrame(float(o["latitude_deg"]), float(o["longitude_deg"]), float(o.get("altitude_m", 0.0)))
-    g = doc.get("georeference")
-    if isinstance(g, dict) and "latitude_deg" in g:
-        return LocalFrame(float(g["latitude_deg"]), float(g["longitude_deg"]), float(g.get("height_m", 0.0)))
-    return None
+def _intrinsics(lens: Lens) -> Intrinsics:
+    if isinstance(lens, ColmapLens):
+        i = Intrinsics.from_colmap(lens.model, lens.width, lens.height, list(lens.params))
+        problem = i.check()
+        if problem:
+            raise ValueError(problem)
+        return i
+    return intrinsics_of(lens)
 
 
 def views_from_document(doc: object) -> CameraInput:
-    """Views from sfm's cameras JSON (`cameras` with COLMAP models, `images` with rotation_matrix and translation)
-    or quality-sim's cameras_ground_truth (`camera` as a Camera message, `images` with R and t). Raises
-    ValueError when the document is neither; refuses images one by one when their camera is unusable."""
-    if not isinstance(doc, dict) or not isinstance(doc.get("images"), list):
-        raise ValueError("expected a cameras JSON object with an 'images' list")
-    lenses: dict[str, Intrinsics] = {}
-    problems: dict[str, str] = {}
-    if isinstance(doc.get("camera"), dict):  # quality-sim's cameras_ground_truth: one Camera message
-        cam = json_format.ParseDict(doc["camera"], common_pb2.Camera(), ignore_unknown_fields=True)
-        lenses[cam.camera_id or "camera"] = intrinsics_of(cam)
-        default_lens = cam.camera_id or "camera"
-    else:
-        default_lens = ""
-        for c in doc.get("cameras", []):
-            cid = str(c.get("camera_id", ""))
-            try:
-                lenses[cid] = Intrinsics.from_colmap(str(c["model"]), int(c["width"]), int(c["height"]),
-                                                     [float(x) for x in c["params"]])
-                problem = lenses[cid].check()
-            except (KeyError, TypeError, ValueError) as exc:
-                problem = str(exc)
-            if problem:
-                lenses.pop(cid, None)
-                problems[cid] = problem
-    order = list(lenses)
-    ids, lens, rs, ts, refused = [], [], [], [], {}
-    for k, im in enumerate(doc["images"]):
-        if not isinstance(im, dict):
-            raise ValueError(f"images[{k}] is not an object")
-        image_id = str(im.get("image_id") or PurePosixPath(str(im.get("image", im.get("file", "")))).stem)
-        if not image_id:
-            raise ValueError(f"images[{k}] has no image_id")
-        cid = str(im.get("camera_id", default_lens))
-        if cid not in lenses:
-            refused[image_id] = f"camera {cid!r} is unusable: {problems.get(cid, 'not in the document')}"
-            continue
-        r = np.asarray(im.get("rotation_matrix", im.get("R")), float)
-        t = np.asarray(im.get("translation", im.get("t")), float)
-        if r.shape != (3, 3) or t.shape != (3,) or not (np.isfinite(r).all() and np.isfinite(t).all()):
-            raise ValueError(f"images[{k}] ({image_id}): needs a 3x3 rotation and a 3-vector translation")
-        if abs(np.linalg.det(r) - 1) > 1e-3:
-            raise ValueError(f"images[{k}] ({image_id}): the rotation is not a rotation (det {np.linalg.det(r):.3f})")
-        ids.append(image_id)
-        lens.append(order.index(cid))
-        rs.append(r)
-        ts.append(t)
-    views = Views(ids, [lenses[k] for k in order], np.array(lens), np.array(rs).reshape(-1, 3, 3),
-                  np.array(ts).reshape(-1, 3))
-    return CameraInput(views, _frame_of(doc), {}, refused)
+    """Views from a cameras document (sfm's or quality-sim's; `core.cameras_document`). Raises ValueError when
+    the document is neither; refuses images one by one when their camera is unusable."""
+    read = parse_cameras_document(doc, _intrinsics)
+    order = list(read.lenses)
+    views = Views([im.image_id for im in read.images], [read.lenses[k] for k in order],
+                  np.array([order.index(im.camera_id) for im in read.images]),
+                  np.array([im.rotation for im in read.images]).reshape(-1, 3, 3),
+                  np.array([im.translation for im in read.images]).reshape(-1, 3))
+    return CameraInput(views, read.frame, {}, read.refused)
 
 
 # -- detections -----------------------------------------------------------------------------------------------

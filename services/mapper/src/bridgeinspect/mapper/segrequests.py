@@ -53,7 +53,7 @@ def check_segment_components(req: pb.SegmentComponentsRequest, v: Violations) ->
             f"must be in [0, 1) (got {s.similarity_threshold:g}; 0: 0.6)")
     v.check(0.0 <= s.voxel_size_m <= 1.0, "options.supervoxels.voxel_size_m", "must be in [0, 1] m (0: 0.02 m)")
     v.check(0.0 <= s.seed_resolution_m <= 5.0, "options.supervoxels.seed_resolution_m", "must be in [0, 5] m (0: 0.15 m)")
-    if s.seed_resolution_m and s.seed_resolution_m < (s.voxel_size_m or 0.02):
+    if s.seed_resolution_m and s.seed_resolution_m < supervoxel_params(s).voxel_size_m:
         v.add("options.supervoxels.seed_resolution_m", "must be at least the voxel size")
     v.check(0 <= s.normal_neighbors <= 200, "options.supervoxels.normal_neighbors", "must be in [0, 200] (0: 20)")
     v.check(0.0 <= s.density_radius_m <= 2.0, "options.supervoxels.density_radius_m", "must be in [0, 2] m (0: 0.05 m)")
@@ -82,17 +82,22 @@ def check_method_runs(req: pb.SegmentComponentsRequest) -> None:
                            {"field": "options.method"}, (FieldViolation("options.method", "not built yet"),))
 
 
-def recognition_params(req: pb.SegmentComponentsRequest) -> RecognitionParams:
-    """The options with every documented default applied."""
-    o, s = req.options, req.options.supervoxels
-    sp = SupervoxelParams(
+def supervoxel_params(s: pb.SupervoxelOptions) -> SupervoxelParams:
+    """The supervoxel options with every documented default applied."""
+    return SupervoxelParams(
         voxel_size_m=s.voxel_size_m or 0.02, seed_resolution_m=s.seed_resolution_m or 0.15,
         normal_neighbors=s.normal_neighbors or 20, density_radius_m=s.density_radius_m or 0.05,
         weight_spatial=s.weight_spatial or 0.4, weight_normal=s.weight_normal or 0.3,
         weight_density=s.weight_density or 0.2, weight_response=s.weight_response or 0.1,
         weight_color=s.weight_color or 0.1, similarity_threshold=s.similarity_threshold or 0.6,
     )  # fmt: skip
-    return RecognitionParams(supervoxels=sp, grow=GrowParams(), nms_iou_threshold=o.nms_iou_threshold or 0.6,
+
+
+def recognition_params(req: pb.SegmentComponentsRequest) -> RecognitionParams:
+    """The options with every documented default applied."""
+    o = req.options
+    return RecognitionParams(supervoxels=supervoxel_params(o.supervoxels), grow=GrowParams(),
+                             nms_iou_threshold=o.nms_iou_threshold or 0.6,
                              confidence_threshold=o.confidence_threshold or 0.5,
                              min_instance_points=o.min_instance_points or 50, types=tuple(int(t) for t in o.types))
 

@@ -63,16 +63,20 @@ class Options:
 
 def options(req: pb.BuildReportRequest) -> Options:
     o = req.options
-    limits = o.crack_width_limits
     return Options(
         formats=tuple(dict.fromkeys(o.formats)) or DEFAULT_FORMATS,
         us=o.units == pb.UNIT_SYSTEM_US_CUSTOMARY, viewer_base_url=o.viewer_base_url,
         photos_per_finding=o.photos_per_finding or DEFAULT_PHOTOS, crop_margin=o.photo_crop_margin or DEFAULT_MARGIN,
-        limits=CrackLimits(limits.cs2_min_mm or CrackLimits.cs2_min_mm, limits.cs3_min_mm or CrackLimits.cs3_min_mm),
+        limits=crack_limits(o.crack_width_limits),
         min_confidence=o.min_confidence or DEFAULT_MIN_CONFIDENCE, omit_orthoviews=o.omit_orthoviews,
         match_m=o.comparison.match_distance_m or DEFAULT_MATCH_M,
         growth_fraction=o.comparison.growth_fraction or DEFAULT_GROWTH,
     )  # fmt: skip
+
+
+def crack_limits(lim: pb.CrackWidthLimits) -> CrackLimits:
+    """The crack widths that start condition states 2 and 3, millimetres (0: CrackLimits' defaults)."""
+    return CrackLimits(lim.cs2_min_mm or CrackLimits.cs2_min_mm, lim.cs3_min_mm or CrackLimits.cs3_min_mm)
 
 
 # -- validation ---------------------------------------------------------------------------------------------
@@ -104,8 +108,10 @@ def check_build_report(req: pb.BuildReportRequest, v: Violations) -> None:
     v.check(o.comparison.growth_fraction >= 0, "options.comparison.growth_fraction", "must be >= 0")
     lim = o.crack_width_limits
     v.check(lim.cs2_min_mm >= 0 and lim.cs3_min_mm >= 0, "options.crack_width_limits", "must be >= 0 mm")
-    if (lim.cs2_min_mm or 0.3) >= (lim.cs3_min_mm or 1.3):
-        v.add("options.crack_width_limits.cs2_min_mm", "must be below cs3_min_mm (after defaults 0.3 and 1.3 mm)")
+    resolved = crack_limits(lim)
+    if resolved.cs2_min_mm >= resolved.cs3_min_mm:
+        v.add("options.crack_width_limits.cs2_min_mm", f"must be below cs3_min_mm (after defaults "
+              f"{CrackLimits.cs2_min_mm:g} and {CrackLimits.cs3_min_mm:g} mm)")
     if o.viewer_base_url and not re.match(r"^https?://", o.viewer_base_url):
         v.add("options.viewer_base_url", "must be an http(s) URL")
     element_ids = _check_elements(req, v)

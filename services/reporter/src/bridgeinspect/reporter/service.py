@@ -12,15 +12,14 @@ import json
 import shutil
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from pathlib import PurePosixPath
 from typing import Any
 
 import grpc
 import numpy as np
-from google.protobuf import json_format
 
 from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.cameras_document import ColmapLens, Lens, parse_cameras_document
 from bridgeinspect.core.errors import bad_field, not_found
 from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext, OperationSpec
@@ -38,7 +37,7 @@ from .html import render_html
 from .occlusion import LineOfSight
 from .pdf import render_pdf
 from .photo_set import PhotoPlan, cut_photos, plan_photos
-from .photos import CameraModel, View, colmap_camera, quaternion_matrix
+from .photos import CameraModel, View, colmap_camera
 from .views import annotate_orthoview, schematic_views
 from .xlsx import render_xlsx
 
@@ -128,26 +127,25 @@ def _camera_model(c: common_pb2.Camera) -> CameraModel | None:
     return CameraModel(k.width_px, k.height_px, k.fx_px, k.fy_px or k.fx_px, k.cx_px, k.cy_px, k.k1, k.k2, k.k3, k.p1, k.p2)
 
 
+def _camera(lens: Lens) -> CameraModel:
+    if isinstance(lens, ColmapLens):
+        return colmap_camera(lens.model, list(lens.params), lens.width, lens.height)
+    model = _camera_model(lens)
+    if model is None:
+        raise ValueError("the capture's camera has no intrinsics")
+    return model
+
+
 def _views(req: pb.BuildReportRequest, cams: dict | None) -> tuple[list[View], dict[str, common_pb2.ArtifactRef]]:
     """Posed views and the image artifact of each (inline images give the artifacts; sfm's JSON the poses)."""
     refs = {im.image_id: im.image for im in req.cameras.images if im.HasField("image") and im.image.key}
+    if cams is not None:  # sfm's cameras JSON or quality-sim's cameras_ground_truth (core.cameras_document)
+        try:
+            read = parse_cameras_document(cams, _camera)
+        except ValueError as exc:
+            raise bad_field("cameras.cameras_json", str(exc), service=SERVICE) from None
+        return [View(im.image_id, read.lenses[im.camera_id], im.rotation, im.translation) for im in read.images], refs
     views = []
-    if cams is not None and isinstance(cams.get("camera"), dict):  # quality-sim's cameras_ground_truth: R, t
-        model = _camera_model(json_format.ParseDict(cams["camera"], common_pb2.Camera(), ignore_unknown_fields=True))
-        if model is None:
-            raise bad_field("cameras.cameras_json", "the capture's camera has no intrinsics", service=SERVICE)
-        for im in cams["images"]:
-            image_id = str(im.get("image_id") or PurePosixPath(str(im.get("image", ""))).stem)
-            views.append(View(image_id, model, np.asarray(im["R"], float), np.asarray(im["t"], float)))
-        return views, refs
-    if cams is not None:
-        models = {c["camera_id"]: colmap_camera(c["model"], c["params"], c["width"], c["height"]) for c in cams["cameras"]}
-        for im in cams["images"]:
-            if im["camera_id"] in models:
-                q = im["rotation"]
-                views.append(View(im["image_id"], models[im["camera_id"]], quaternion_matrix(q["w"], q["x"], q["y"], q["z"]),
-                                  np.asarray(im["translation"], float)))
-        return views, refs
     models = {c.camera_id: m for c in req.cameras.cameras if (m := _camera_model(c)) is not None}
     for image_id, (rot, t) in requests.camera_poses(list(req.cameras.images)).items():
         cam_id = next(im.camera_id for im in req.cameras.images if im.image_id == image_id)

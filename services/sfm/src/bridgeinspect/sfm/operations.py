@@ -269,7 +269,7 @@ def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model: SparseModel
     from .dense_views import ViewTiming
 
     meta: pb.ReconstructMetadata = ctx.metadata
-    o = req.options
+    o, cloud_opts = req.options, requests.cloud_options(req.options)
     georeferenced = model.georegistration is not None
     opts = requests.dense_options(req, cuda=backend == pb.DENSE_MODE_CUDA_PATCH_MATCH, georeferenced=georeferenced,
                                   full_side=max(max(c.width, c.height) for c in model.reconstruction.cameras.values()))
@@ -293,18 +293,18 @@ def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model: SparseModel
         return
     ctx.progress("filtering", 92, f"{len(cloud.points)} fused points; removing outliers")
     with timings.step("filtering"):
-        cloud = surface.clean(cloud, neighbors=o.outlier_neighbors or 20, std_ratio=o.outlier_std_ratio or 2.0,
-                              radius_m=o.outlier_radius_m, min_neighbors=o.outlier_min_neighbors or 8,
-                              voxel_m=o.voxel_size_m)
+        cloud = surface.clean(cloud, neighbors=cloud_opts.neighbors, std_ratio=cloud_opts.std_ratio,
+                              radius_m=cloud_opts.radius_m, min_neighbors=cloud_opts.min_neighbors,
+                              voxel_m=cloud_opts.voxel_m)
     ply = export.write_ply(work / "out" / f"dense_{k}.ply", cloud.points, cloud.colors, cloud.normals)
     summary.dense_ply.CopyFrom(ctx.put_file(ply, f"{base}/dense.ply", role="dense_cloud", media_type="application/vnd.ply"))
     summary.dense_point_count = len(cloud.points)
-    if req.options.mesh:
+    if cloud_opts.mesh:
         ctx.progress("mesh", 95, "meshing")
         with timings.step("mesh"):
             path, triangles = surface.mesh(cloud, work / "out" / f"mesh_{k}.ply",
-                                           ball_pivoting=o.mesh_method == pb.MESH_METHOD_BALL_PIVOTING,
-                                           depth=o.poisson_depth or 11, trim_quantile=o.poisson_trim_quantile or 0.02)
+                                           ball_pivoting=cloud_opts.ball_pivoting, depth=cloud_opts.poisson_depth,
+                                           trim_quantile=cloud_opts.trim_quantile)
         summary.mesh_ply.CopyFrom(ctx.put_file(path, f"{base}/mesh.ply", role="mesh", media_type="application/vnd.ply"))
         summary.mesh_triangle_count = triangles
 

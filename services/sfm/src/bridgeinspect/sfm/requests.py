@@ -4,6 +4,7 @@ option default applied here once."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import grpc
 import numpy as np
@@ -175,6 +176,31 @@ def dense_options(req: pb.ReconstructRequest, *, cuda: bool, georeferenced: bool
         neighbor_views=o.dense_neighbor_views or 4, min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0,
         min_views=o.fusion_min_views or 3, max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0,
         threads=o.threads or 0, cuda=cuda, sgbm_mode="3way" if o.dense_fast_stereo else "sgbm",
+    )
+
+
+@dataclass(frozen=True)
+class CloudOptions:
+    """Outlier removal and meshing of the dense cloud (`surface.clean`, `surface.mesh`), defaults applied."""
+
+    neighbors: int
+    std_ratio: float
+    radius_m: float  # 0: four times the median point spacing (surface.clean's own rule)
+    min_neighbors: int
+    voxel_m: float  # 0: no downsampling
+    mesh: bool
+    ball_pivoting: bool
+    poisson_depth: int
+    trim_quantile: float
+
+
+def cloud_options(o: pb.ReconstructOptions) -> CloudOptions:
+    """The dense cloud's filtering and meshing options, with the contract's defaults."""
+    return CloudOptions(
+        neighbors=o.outlier_neighbors or 20, std_ratio=o.outlier_std_ratio or 2.0, radius_m=o.outlier_radius_m,
+        min_neighbors=o.outlier_min_neighbors or 8, voxel_m=o.voxel_size_m, mesh=o.mesh,
+        ball_pivoting=o.mesh_method == pb.MESH_METHOD_BALL_PIVOTING, poisson_depth=o.poisson_depth or 11,
+        trim_quantile=o.poisson_trim_quantile or 0.02,
     )
 
 
