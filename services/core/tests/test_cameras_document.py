@@ -79,3 +79,13 @@ def test_bad_poses_raise(rotation: list, translation: list, message: str) -> Non
     doc["images"] = [{"image_id": "a", "camera_id": "1", "rotation_matrix": rotation, "translation": translation}]
     with pytest.raises(ValueError, match=message):
         parse_cameras_document(doc, _focal)
+
+
+def test_colmap_lens_names_its_parameters_in_colmaps_order_and_refuses_other_counts() -> None:
+    assert ColmapLens("OPENCV", 800, 600, (700, 710, 400, 300, -0.05, 0.01, 0.001, 0.002)).named() == {
+        "fx": 700.0, "fy": 710.0, "cx": 400.0, "cy": 300.0, "k1": -0.05, "k2": 0.01, "p1": 0.001, "p2": 0.002}
+    assert ColmapLens("simple_radial", 8, 6, (5, 4, 3, 0.1)).named() == {"f": 5.0, "cx": 4.0, "cy": 3.0, "k1": 0.1}
+    with pytest.raises(ValueError, match="takes 4 parameters, got 3"):
+        ColmapLens("PINHOLE", 8, 6, (1, 2, 3)).named()
+    with pytest.raises(ValueError, match="'THIN_PRISM' is not supported"):
+        ColmapLens("THIN_PRISM", 8, 6, ()).named()

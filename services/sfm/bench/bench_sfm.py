@@ -34,8 +34,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from synthetic_captures import Capture, capture  # noqa: E402
 
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.sfm import dense, surface  # noqa: E402
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse, umeyama  # noqa: E402
+from bridgeinspect.sfm.georegistration import alignment_rmse, umeyama  # noqa: E402
 from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats  # noqa: E402
 from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse, to_sim3d  # noqa: E402
@@ -44,7 +45,7 @@ from bridgeinspect.sfm.timing import Timings  # noqa: E402
 if TYPE_CHECKING:
     import pycolmap
 
-ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+ORIGIN = LocalFrame(-33.8166, 150.8710, 30.0)
 
 
 DENSE = dense.DenseOptions(neighbor_views=4, threads=2)

@@ -35,7 +35,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from synthetic_captures import Capture, capture  # noqa: E402
 
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse  # noqa: E402
+from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.sfm.georegistration import alignment_rmse  # noqa: E402
 from bridgeinspect.sfm.matching import PairingOptions, Strategy  # noqa: E402
 from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats, digest  # noqa: E402
@@ -44,7 +45,7 @@ from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse  
 if TYPE_CHECKING:
     import pycolmap
 
-ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+ORIGIN = LocalFrame(-33.8166, 150.8710, 30.0)
 # name: (capture, count, every k-th image, sparse options beyond threads) as the tests run them
 DATASETS = {
     "splice-plate": ("splice-plate", 33, 1, {}),

@@ -21,14 +21,15 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from synthetic_captures import capture  # noqa: E402
 
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse  # noqa: E402
+from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.sfm.georegistration import alignment_rmse  # noqa: E402
 from bridgeinspect.sfm.matching import PairingOptions, Strategy  # noqa: E402
 from bridgeinspect.sfm.pipeline import ImageSource, intake  # noqa: E402
 from bridgeinspect.sfm.quality import combined_stats  # noqa: E402
 from bridgeinspect.sfm.sparse import SparseOptions, camera_centres, run_sparse  # noqa: E402
 from bridgeinspect.sfm.timing import Timings  # noqa: E402
 
-ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+ORIGIN = LocalFrame(-33.8166, 150.8710, 30.0)
 
 
 def main() -> None:

@@ -14,11 +14,12 @@ import numpy as np
 import pycolmap
 from synthetic_captures import Capture, capture
 
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse
+from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.sfm.georegistration import alignment_rmse
 from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake
 from bridgeinspect.sfm.sparse import SparseOptions, SparseResult, camera_centres, run_sparse
 
-TWIN_ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
+TWIN_ORIGIN = LocalFrame(-33.8166, 150.8710, 30.0)
 
 
 @dataclass(frozen=True)

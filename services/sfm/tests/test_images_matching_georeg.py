@@ -11,7 +11,8 @@ import piexif
 import pytest
 from PIL import Image
 
-from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse, robust_similarity, umeyama
+from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.sfm.georegistration import alignment_rmse, robust_similarity, umeyama
 from bridgeinspect.sfm.images import ImageError, normalise_image, read_image_info
 from bridgeinspect.sfm.matching import (
     PairingOptions,
@@ -141,11 +142,11 @@ def test_gps_clusters_follow_span_gaps_and_pairs_link_only_neighbours() -> None:
 
 
 def test_enu_round_trip_and_robust_similarity() -> None:
-    frame = EnuFrame(-33.8166, 150.871, 30.0)
+    frame = LocalFrame(-33.8166, 150.871, 30.0)
     enu = np.array([[0.0, 0.0, 0.0], [100.0, -50.0, 12.0]])
-    llh = frame.enu_to_wgs84(enu)
+    llh = frame.enu_to_geodetic(enu)
     assert llh[0] == pytest.approx([-33.8166, 150.871, 30.0], abs=1e-9)
-    assert np.abs(frame.wgs84_to_enu(llh) - enu).max() < 1e-6
+    assert np.abs(frame.geodetic_to_enu(llh) - enu).max() < 1e-6
     rng = np.random.default_rng(3)
     src = rng.uniform(-1, 1, (40, 3))
     angle = 0.7

@@ -171,12 +171,12 @@ def _gcps(cap, names: list[str], points: np.ndarray) -> list[pb.GroundControlPoi
     k = np.array([[c["fx"], 0, c["cx"]], [0, c["fy"], c["cy"]], [0, 0, 1.0]])
     dist = np.array([c["k1"], c["k2"], c["p1"], c["p2"], c["k3"]])
     frame = None
-    from bridgeinspect.sfm.georegistration import EnuFrame
+    from bridgeinspect.core.geodesy import LocalFrame
 
-    frame = EnuFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m)
+    frame = LocalFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m)
     out = []
     for g, x in enumerate(points):
-        lat, lon, h = frame.enu_to_wgs84(x[None])[0]
+        lat, lon, h = frame.enu_to_geodetic(x[None])[0]
         gcp = pb.GroundControlPoint(gcp_id=f"GCP-{g}", wgs84=common_pb2.GeoPoint(latitude_deg=lat, longitude_deg=lon,
                                                                                  altitude_m=h), check_point=g == 4)
         for name in names:
@@ -232,9 +232,9 @@ def test_reconstruct_without_gps_georeferenced_by_ground_control_points(start_se
     assert check.check_point and check.error_m == q.check_point_rmse_m and check.error_m < 0.02
     # The origin is the control points' mean position, on the lowest of them: the ENU frame is the twin's shifted.
     o = g.georeference.origin
-    from bridgeinspect.sfm.georegistration import EnuFrame
+    from bridgeinspect.core.geodesy import LocalFrame
 
-    shift = EnuFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m).wgs84_to_enu(
+    shift = LocalFrame(ORIGIN.latitude_deg, ORIGIN.longitude_deg, ORIGIN.altitude_m).geodetic_to_enu(
         np.array([[o.latitude_deg, o.longitude_deg, o.altitude_m]]))[0]
     est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
     gt = cap.centres[[cap.names.index(v.image_id) for v in resp.registered_images]] - shift

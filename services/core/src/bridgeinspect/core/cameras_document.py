@@ -22,6 +22,15 @@ from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.geodesy import LocalFrame
 
 L = TypeVar("L")
+# COLMAP parameter orders (colmap/src/colmap/sensor/models.h) of the models bridgeinspect speaks.
+COLMAP_PARAMETERS: dict[str, tuple[str, ...]] = {
+    "SIMPLE_PINHOLE": ("f", "cx", "cy"),
+    "PINHOLE": ("fx", "fy", "cx", "cy"),
+    "SIMPLE_RADIAL": ("f", "cx", "cy", "k1"),
+    "RADIAL": ("f", "cx", "cy", "k1", "k2"),
+    "OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"),
+    "FULL_OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
+}
 
 
 @dataclass(frozen=True)
@@ -32,6 +41,16 @@ class ColmapLens:
     width: int
     height: int
     params: tuple[float, ...]
+
+    def named(self) -> dict[str, float]:
+        """The parameters by COLMAP's names ("f" or "fx" and "fy", "cx", "cy", "k1", ..., pixels); ValueError
+        for a model not in COLMAP_PARAMETERS or a parameter count other than the model's."""
+        names = COLMAP_PARAMETERS.get(self.model.upper())
+        if names is None:
+            raise ValueError(f"camera model {self.model!r} is not supported (use one of {', '.join(COLMAP_PARAMETERS)})")
+        if len(self.params) != len(names):
+            raise ValueError(f"camera model {self.model} takes {len(names)} parameters, got {len(self.params)}")
+        return dict(zip(names, (float(x) for x in self.params), strict=True))
 
 
 # A lens as the document gives it: sfm's COLMAP camera, or quality-sim's Camera message.

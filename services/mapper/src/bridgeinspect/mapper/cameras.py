@@ -14,18 +14,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from bridgeinspect.core.cameras_document import ColmapLens
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-# COLMAP parameter orders (colmap/src/colmap/sensor/models.h) of the models this library speaks.
-COLMAP_MODELS: dict[str, tuple[str, ...]] = {
-    "SIMPLE_PINHOLE": ("f", "cx", "cy"),
-    "PINHOLE": ("fx", "fy", "cx", "cy"),
-    "SIMPLE_RADIAL": ("f", "cx", "cy", "k1"),
-    "RADIAL": ("f", "cx", "cy", "k1", "k2"),
-    "OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"),
-    "FULL_OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
-}
 _DIST_NAMES = ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6")
 UNDISTORT_ITERATIONS = 20
 
@@ -45,12 +38,7 @@ class Intrinsics:
     @classmethod
     def from_colmap(cls, model: str, width: int, height: int, params: list[float]) -> Intrinsics:
         """From a COLMAP model name and parameter list; raises ValueError for other models or counts."""
-        names = COLMAP_MODELS.get(model.upper())
-        if names is None:
-            raise ValueError(f"camera model {model!r} is not supported (use one of {', '.join(COLMAP_MODELS)})")
-        if len(params) != len(names):
-            raise ValueError(f"camera model {model} takes {len(names)} parameters, got {len(params)}")
-        p = dict(zip(names, (float(x) for x in params), strict=True))
+        p = ColmapLens(model, int(width), int(height), tuple(params)).named()
         fx = p.get("fx", p.get("f", 0.0))
         fy = p.get("fy", p.get("f", 0.0))
         return cls(int(width), int(height), fx, fy, p["cx"], p["cy"], tuple(p.get(n, 0.0) for n in _DIST_NAMES))

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from PIL import Image, ImageDraw
 
+from bridgeinspect.core.cameras_document import ColmapLens
+
 from .elements import FloatArray
 
 MAX_ANGLE_DEG = 75.0  # a surface seen more obliquely than this shows too little of the finding
@@ -48,22 +50,9 @@ class CameraModel:
         return np.stack([self.fx * xd + self.cx, self.fy * yd + self.cy], axis=1)
 
 
-COLMAP_PARAMS = {  # COLMAP model name -> names of its params in order
-    "SIMPLE_PINHOLE": ("f", "cx", "cy"), "PINHOLE": ("fx", "fy", "cx", "cy"),
-    "SIMPLE_RADIAL": ("f", "cx", "cy", "k1"), "RADIAL": ("f", "cx", "cy", "k1", "k2"),
-    "OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"),
-    "FULL_OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
-}  # fmt: skip
-
-
 def colmap_camera(model: str, params: list[float], width: int, height: int) -> CameraModel:
     """A camera from COLMAP's model name and parameter list (sfm's cameras JSON)."""
-    names = COLMAP_PARAMS.get(model.upper())
-    if names is None:
-        raise ValueError(f"camera model {model!r} is not one of {sorted(COLMAP_PARAMS)}")
-    if len(params) < len(names):
-        raise ValueError(f"camera model {model} needs {len(names)} parameters, got {len(params)}")
-    p = dict(zip(names, (float(v) for v in params), strict=False))
+    p = ColmapLens(model, width, height, tuple(params)).named()
     fx = p.get("fx", p.get("f", 0.0))
     fy = p.get("fy", p.get("f", 0.0))
     return CameraModel(width, height, fx, fy, p["cx"], p["cy"], p.get("k1", 0.0), p.get("k2", 0.0),

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from .georegistration import EnuFrame, GeoFit
+from bridgeinspect.core.geodesy import LocalFrame
+
+from .georegistration import GeoFit
 
 
 def rotation_to_quaternion(r: np.ndarray) -> dict[str, float]:
@@ -20,7 +22,7 @@ def rotation_to_quaternion(r: np.ndarray) -> dict[str, float]:
 
 
 def cameras_document(rec: pycolmap.Reconstruction, *, image_ids: dict[str, str], camera_ids: dict[int, str],
-                     frame: EnuFrame | None, georegistration: GeoFit | None) -> dict:
+                     frame: LocalFrame | None, georegistration: GeoFit | None) -> dict:
     """Per camera intrinsics and distortion; per image rotation, translation (x_cam = R x_enu + t) and centre in
     ENU and WGS84. image_ids maps COLMAP image names to the caller's ids; camera_ids COLMAP camera ids to
     the caller's camera ids."""
@@ -43,7 +45,7 @@ def cameras_document(rec: pycolmap.Reconstruction, *, image_ids: dict[str, str],
                  "rotation_matrix": r.tolist(), "rotation": rotation_to_quaternion(r), "translation": t.tolist(),
                  "centre_enu": c.tolist(), "observed_points": int(im.num_points3D)}
         if frame is not None and georegistration is not None:
-            lat, lon, h = frame.enu_to_wgs84(c[None])[0]
+            lat, lon, h = frame.enu_to_geodetic(c[None])[0]
             entry["centre_wgs84"] = {"latitude_deg": float(lat), "longitude_deg": float(lon), "altitude_m": float(h)}
         imgs.append(entry)
     doc: dict[str, object] = {"frame": "local ENU metres; x_cam = R x_enu + t (COLMAP/OpenCV camera: x right, y down, z forward)"

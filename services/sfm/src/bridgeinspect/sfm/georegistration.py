@@ -1,4 +1,4 @@
-"""Georegistration: local ENU from WGS84, and a robust similarity from the SfM frame to ENU.
+"""Georegistration: a robust similarity from the SfM frame to local ENU (core.geodesy.LocalFrame).
 
 The similarity x_enu = s R x_sfm + t is fitted to camera centres and their EXIF GPS positions (Umeyama's
 closed form inside RANSAC, then refitted on the inliers); residuals are reported in metres.
@@ -10,23 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-
-from bridgeinspect.core.geodesy import LocalFrame
-
-
-class EnuFrame(LocalFrame):
-    """Local ENU (x east, y north, z up, metres) tangent at a WGS84 origin (degrees, ellipsoidal metres).
-
-    The conversions are the shared ones of bridgeinspect.core.geodesy.
-    """
-
-    def wgs84_to_enu(self, lat_lon_h: np.ndarray) -> np.ndarray:
-        """(N, 3) latitude deg, longitude deg, height m -> (N, 3) ENU metres."""
-        return self.geodetic_to_enu(lat_lon_h)
-
-    def enu_to_wgs84(self, enu: np.ndarray) -> np.ndarray:
-        """(N, 3) ENU metres -> (N, 3) latitude deg, longitude deg, height m."""
-        return self.enu_to_geodetic(enu)
 
 
 @dataclass(frozen=True)

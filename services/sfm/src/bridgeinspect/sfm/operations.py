@@ -21,12 +21,12 @@ from google.protobuf.internal.containers import RepeatedCompositeFieldContainer
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from . import control_points, export, quality, requests, responses
-from .georegistration import EnuFrame
 from .images import ImageError
 from .pipeline import Fetch, ImageSource, Intake, intake
 from .sparse import SparseError, SparseModel, SparseOptions, SparseResult, run_sparse
@@ -63,7 +63,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
     frame = None
     if req.HasField("georeference"):
         o = req.georeference.origin
-        frame = EnuFrame(o.latitude_deg, o.longitude_deg, o.altitude_m)
+        frame = LocalFrame(o.latitude_deg, o.longitude_deg, o.altitude_m)
     sources = []
     for view in req.images:
         pos = None

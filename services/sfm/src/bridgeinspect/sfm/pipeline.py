@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .georegistration import EnuFrame
+from bridgeinspect.core.geodesy import LocalFrame
+
 from .images import ImageError, ImageInfo, normalise_image, read_image_info
 from .sparse import CameraPrior, InputImage, default_camera_prior, params_for
 
@@ -59,7 +60,7 @@ class Intake:
     images: list[InputImage]
     priors: dict[str, CameraPrior]
     skipped: list[Skipped] = field(default_factory=list)
-    frame: EnuFrame | None = None
+    frame: LocalFrame | None = None
     image_ids: dict[str, str] = field(default_factory=dict)  # COLMAP file name -> caller image id
 
 
@@ -69,7 +70,7 @@ def _safe_stem(k: int, image_id: str) -> str:
 
 
 def intake(sources: Iterable[ImageSource], image_dir: Path, *, hints: dict[str, CameraHint] | None = None,
-           camera_model: str = "RADIAL", camera_per_image: bool = False, frame: EnuFrame | None = None,
+           camera_model: str = "RADIAL", camera_per_image: bool = False, frame: LocalFrame | None = None,
            progress: Callable[[int, str], None] | None = None) -> Intake:
     """Fetch, check and normalise every image; unusable ones are skipped and named, never fatal."""
     hints = hints or {}
@@ -110,7 +111,7 @@ def intake(sources: Iterable[ImageSource], image_dir: Path, *, hints: dict[str, 
     known = np.array([g for g in gps if g is not None], float).reshape(-1, 3)
     if frame is None and len(known):
         # Origin at the mean GPS position, at the lowest recorded height (the ground is not known here).
-        frame = EnuFrame(float(known[:, 0].mean()), float(known[:, 1].mean()), float(known[:, 2].min()))
+        frame = LocalFrame(float(known[:, 0].mean()), float(known[:, 1].mean()), float(known[:, 2].min()))
     images: list[InputImage] = []
     priors: dict[str, CameraPrior] = {}
     image_ids: dict[str, str] = {}
@@ -124,7 +125,7 @@ def intake(sources: Iterable[ImageSource], image_dir: Path, *, hints: dict[str, 
         elif (priors[cam_id].width, priors[cam_id].height) != (info.width, info.height):
             cam_id = f"{cam_id}/{info.width}x{info.height}"  # one camera id, several image sizes
             priors.setdefault(cam_id, _prior(cam_id, info, hints.get(src.camera_id), camera_model))
-        enu = frame.wgs84_to_enu(np.array([g]))[0] if (g is not None and frame is not None) else None
+        enu = frame.geodetic_to_enu(np.array([g]))[0] if (g is not None and frame is not None) else None
         images.append(InputImage(src.image_id, name, info, cam_id, enu))
         image_ids[name] = src.image_id
     return Intake(images, priors, skipped, frame, image_ids)

@@ -11,12 +11,12 @@ import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.validation import Violations
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from .control_points import ControlPoint
 from .dense import DenseOptions
-from .georegistration import EnuFrame
 from .matching import PairingOptions, Strategy
 from .pipeline import CameraHint
 from .sparse import SparseOptions
@@ -119,17 +119,17 @@ def _check_control_points(request: pb.ReconstructRequest, image_ids: set[str], v
             v.check(math.isfinite(ob.y_px) and ob.y_px >= 0, f"{fo}.y_px", "must be finite and not negative")
 
 
-def control_frame(req: pb.ReconstructRequest) -> EnuFrame | None:
+def control_frame(req: pb.ReconstructRequest) -> LocalFrame | None:
     """The ENU frame the control points give when nothing else does: origin at the mean latitude and longitude of
     the WGS84 ones, on the lowest of their heights (as the GPS frame is on the ground)."""
     geo = [g.wgs84 for g in req.ground_control_points if g.WhichOneof("position") == "wgs84"]
     if not geo:
         return None
-    return EnuFrame(float(np.mean([p.latitude_deg for p in geo])), float(np.mean([p.longitude_deg for p in geo])),
+    return LocalFrame(float(np.mean([p.latitude_deg for p in geo])), float(np.mean([p.longitude_deg for p in geo])),
                     float(min(p.altitude_m for p in geo)))
 
 
-def control_points(req: pb.ReconstructRequest, frame: EnuFrame | None, file_names: dict[str, str]) -> list[ControlPoint]:
+def control_points(req: pb.ReconstructRequest, frame: LocalFrame | None, file_names: dict[str, str]) -> list[ControlPoint]:
     """The request's ground control points in `frame` (ENU metres), observations by COLMAP file name (images that
     were not taken in are dropped), sigmas defaulted (0.02 m horizontal, 0.03 m vertical)."""
     out = []
@@ -137,7 +137,7 @@ def control_points(req: pb.ReconstructRequest, frame: EnuFrame | None, file_name
         if g.WhichOneof("position") == "wgs84":
             p = g.wgs84
             assert frame is not None  # a WGS84 point gives control_frame its origin when nothing else does
-            enu = frame.wgs84_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
+            enu = frame.geodetic_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
         else:
             enu = np.array([g.local_enu_m.x, g.local_enu_m.y, g.local_enu_m.z], float)
         obs = tuple((file_names[o.image_id], o.x_px, o.y_px) for o in g.observations if o.image_id in file_names)

@@ -5,11 +5,12 @@ from __future__ import annotations
 from google.protobuf import duration_pb2
 
 from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from . import export
 from .control_points import ControlFit
-from .georegistration import EnuFrame, GeoFit
+from .georegistration import GeoFit
 from .images import ImageInfo
 from .merge import PieceJoin
 from .requests import CAMERA_MODEL
@@ -24,7 +25,7 @@ def duration(seconds: float) -> duration_pb2.Duration:
     return d
 
 
-def georegistration(frame: EnuFrame, fit: GeoFit, control: ControlFit | None = None) -> pb.Georegistration:
+def georegistration(frame: LocalFrame, fit: GeoFit, control: ControlFit | None = None) -> pb.Georegistration:
     """A model's similarity onto the local ENU frame, with its residuals (metres); `control` when ground control
     points were in the fit."""
     q = export.rotation_to_quaternion(fit.transform.rotation)
