@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import grpc
 import pytest
@@ -38,7 +39,7 @@ class Gateway:
 
 
 @pytest.fixture
-def start_gateway(store: ArtifactStore, bus: EventBus, tmp_path) -> Iterator[Callable[..., Gateway]]:  # noqa: ANN001
+def start_gateway(store: ArtifactStore, bus: EventBus, tmp_path: Path) -> Iterator[Callable[..., Gateway]]:
     started: list[Gateway] = []
 
     def start(**overrides: object) -> Gateway:

@@ -17,6 +17,7 @@ import grpc
 import httpx
 from google.protobuf import descriptor_pool, duration_pb2, json_format
 from google.protobuf import message as pb_message
+from google.protobuf.descriptor import MethodDescriptor
 from google.protobuf.message_factory import GetMessageClass
 from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
 
@@ -93,7 +94,7 @@ def _noun(method: str) -> str:
     return noun.removesuffix("s").lower()
 
 
-def _request_for(md, names: dict[str, str]) -> pb_message.Message:  # noqa: ANN001
+def _request_for(md: MethodDescriptor, names: dict[str, str]) -> pb_message.Message:
     """A request of `md` aimed at A's resource of the method's kind: its name, its parent, or its message."""
     noun = _noun(md.name)
     assert noun in names, f"{md.full_name}: the sweep knows no resource kind '{noun}'; teach it"
@@ -113,7 +114,7 @@ def _request_for(md, names: dict[str, str]) -> pb_message.Message:  # noqa: ANN0
     return json_format.ParseDict(doc, GetMessageClass(md.input_type)())
 
 
-def _served(channel: grpc.Channel) -> list:
+def _served(channel: grpc.Channel) -> list[MethodDescriptor]:
     """Every method the gateway's port serves but health and reflection, from reflection and the descriptors."""
     refl = reflection_pb2_grpc.ServerReflectionStub(channel)
     listed = refl.ServerReflectionInfo(iter([reflection_pb2.ServerReflectionRequest(list_services="")]), timeout=10)
@@ -134,7 +135,8 @@ def _ghosts(names: dict[str, str]) -> dict[str, str]:
     return out
 
 
-def _call(channel: grpc.Channel, md, request: pb_message.Message, key: str) -> pb_message.Message:  # noqa: ANN001
+def _call(channel: grpc.Channel, md: MethodDescriptor, request: pb_message.Message, key: str
+          ) -> pb_message.Message:
     path = f"/{md.containing_service.full_name}/{md.name}"
     out = GetMessageClass(md.output_type)
     if md.server_streaming:

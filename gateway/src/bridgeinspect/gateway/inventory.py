@@ -12,7 +12,7 @@ import json
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any, TypeAlias
+from typing import TypeAlias
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.geodesy import LocalFrame
@@ -21,8 +21,8 @@ from bridgeinspect.gateway import records
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
-# A JSON artifact as json.loads returns it (dict, list or scalar); each reader checks the shape it needs.
-Json: TypeAlias = Any
+# A JSON artifact as json.loads returns it; each reader checks the shape it needs.
+Json: TypeAlias = "dict[str, Json] | list[Json] | str | int | float | bool | None"
 
 UPLOAD_ROLES = {"images": "image", "clouds": "point_cloud", "meshes": "mesh", "flight-logs": "flight_log"}
 _JSON_CACHE_ITEMS = 64
