@@ -314,8 +314,3 @@ def build_report(inputs: StageInputs) -> Built:
     if not req.options.units:
         req.options.units = b.units  # the bridge's unit system unless the run asks for another
     return req
-
-
-def scratch_probe(inputs: StageInputs) -> Skip:
-    """Scratch stage (reverted): never runs."""
-    return Skip("scratch probe: a throwaway stage")

@@ -64,7 +64,6 @@ STAGES: tuple[StageDef, ...] = (
     StageDef(Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS, "bolt-tda", "FindMissingBolts", builders.find_missing_bolts),
     StageDef(Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW, "mapper", "RenderOrthoview", builders.render_orthoview),
     StageDef(Stage.PIPELINE_STAGE_BUILD_REPORT, "reporter", "BuildReport", builders.build_report),
-    StageDef(Stage.PIPELINE_STAGE_SCRATCH_PROBE, "planner", "PlanFlight", builders.scratch_probe),
 )
 BY_STAGE = {s.stage: s for s in STAGES}
 TWIN_STAGES = (Stage.PIPELINE_STAGE_GENERATE_TWIN, Stage.PIPELINE_STAGE_SIMULATE_CAPTURE,

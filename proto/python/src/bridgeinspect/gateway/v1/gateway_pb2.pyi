@@ -68,7 +68,6 @@ class PipelineStage(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     PIPELINE_STAGE_FIND_MISSING_BOLTS: _ClassVar[PipelineStage]
     PIPELINE_STAGE_RENDER_ORTHOVIEW: _ClassVar[PipelineStage]
     PIPELINE_STAGE_BUILD_REPORT: _ClassVar[PipelineStage]
-    PIPELINE_STAGE_SCRATCH_PROBE: _ClassVar[PipelineStage]
 
 class EventKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -115,7 +114,6 @@ PIPELINE_STAGE_SEGMENT_COMPONENTS: PipelineStage
 PIPELINE_STAGE_FIND_MISSING_BOLTS: PipelineStage
 PIPELINE_STAGE_RENDER_ORTHOVIEW: PipelineStage
 PIPELINE_STAGE_BUILD_REPORT: PipelineStage
-PIPELINE_STAGE_SCRATCH_PROBE: PipelineStage
 EVENT_KIND_UNSPECIFIED: EventKind
 EVENT_KIND_OPERATION: EventKind
 EVENT_KIND_ARTIFACT: EventKind
