@@ -40,9 +40,13 @@ def minio_version() -> str:
 
 
 def workspace_members() -> list[str]:
-    """The uv workspace's member folders (their pyproject.toml files let uv read the lock)."""
+    """The uv workspace's member folders (their pyproject.toml files let uv read the lock), globs expanded as uv
+    expands them (`services/*`: every folder with a pyproject.toml), in the order the root lists them."""
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    members: list[str] = data["tool"]["uv"]["workspace"]["members"]
+    members: list[str] = []
+    for pattern in data["tool"]["uv"]["workspace"]["members"]:
+        found = sorted(p.parent.relative_to(ROOT).as_posix() for p in ROOT.glob(f"{pattern}/pyproject.toml"))
+        members += found or [pattern]
     return members
 
 

@@ -23,14 +23,14 @@ WORKDIR /src
 # of bridgeinspect-core alone as their own layer, then the distributions it is made of.
 COPY pyproject.toml uv.lock ./
 COPY proto/python/pyproject.toml proto/python/
+COPY services/bolt-tda/pyproject.toml services/bolt-tda/
 COPY services/core/pyproject.toml services/core/
-COPY services/planner/pyproject.toml services/planner/
-COPY services/quality-sim/pyproject.toml services/quality-sim/
-COPY services/sfm/pyproject.toml services/sfm/
 COPY services/detector/pyproject.toml services/detector/
 COPY services/mapper/pyproject.toml services/mapper/
-COPY services/bolt-tda/pyproject.toml services/bolt-tda/
+COPY services/planner/pyproject.toml services/planner/
+COPY services/quality-sim/pyproject.toml services/quality-sim/
 COPY services/reporter/pyproject.toml services/reporter/
+COPY services/sfm/pyproject.toml services/sfm/
 COPY gateway/pyproject.toml gateway/
 RUN --mount=type=cache,target=/root/.cache/uv \
     uv sync --no-dev --no-editable --package bridgeinspect-core --no-install-workspace
