@@ -2,8 +2,8 @@
 
 The registry (`bridgeinspect.core.registry`) knows each service's name, module, gRPC service and ports;
 `deploy/render.py` joins it with the facts below to write the Containerfiles and the Kubernetes manifests,
-and `tests/deploy` checks that the two agree. A service missing here, or named here but not in the
-registry, stops the render.
+and `tests/deploy` checks that the two agree. A service missing here runs with `Facts()`'s defaults; one named
+here but not in the registry stops the render.
 
 Resources are starting points sized from the services' measured figures where there are some (sfm's
 2,067-image sparse run peaks at 1,057 MiB; bolt-tda caps each connection at 1 GiB by default; quality-sim
@@ -54,6 +54,12 @@ FACTS: dict[str, Facts] = {
 }
 
 
+def facts_of(name: str) -> Facts:
+    """A service's deployment facts; a service not in FACTS runs with the defaults (no system libraries, a
+    500m/512Mi request, called by the gateway), so a new service needs a row only where those do not fit."""
+    return FACTS.get(name, Facts())
+
+
 @dataclass(frozen=True)
 class Deployable:
     """A registry entry joined with its deployment facts."""
@@ -87,19 +93,18 @@ class Deployable:
     @property
     def calls(self) -> tuple[str, ...]:
         """The services whose callers name this one: it needs a caller certificate, and their targets."""
-        return tuple(s.name for s in SERVICES if self.name in FACTS[s.name].callers)
+        return tuple(s.name for s in SERVICES if self.name in facts_of(s.name).callers)
 
 
 def deployables() -> list[Deployable]:
     """Every service of the registry, then the gateway, each with its facts."""
     entries = [*SERVICES, GATEWAY]
-    unknown = set(FACTS) - {e.name for e in entries}
-    missing = [e.name for e in entries if e.name not in FACTS]
-    if unknown or missing:
-        raise KeyError(f"deploy/catalog.py FACTS must name exactly the registry's services: "
-                       f"missing {missing}, unknown {sorted(unknown)}")
-    for e in entries:
-        bad = [c for c in FACTS[e.name].callers if c not in FACTS]
+    names = {e.name for e in entries}
+    unknown = set(FACTS) - names
+    if unknown:
+        raise KeyError(f"deploy/catalog.py FACTS names services the registry does not: {sorted(unknown)}")
+    for name, facts in FACTS.items():
+        bad = [c for c in facts.callers if c not in names]
         if bad:
-            raise KeyError(f"{e.name}: callers {bad} are not services")
-    return [Deployable(e, FACTS[e.name]) for e in entries]
+            raise KeyError(f"{name}: callers {bad} are not services")
+    return [Deployable(e, facts_of(e.name)) for e in entries]

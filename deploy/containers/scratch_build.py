@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from deploy.catalog import FACTS
+from deploy.catalog import deployables, facts_of
 from deploy.containers.containerfiles import ROOT, instructions, workspace_members
 from deploy.render import images
 
@@ -67,15 +67,16 @@ def main(argv: list[str] | None = None) -> int:
                         help="then run the image against a local MinIO and Zenoh router until it serves")
     ns = parser.parse_args(argv)
     table = {name: (path, ref) for name, path, ref in images()}
-    if ns.name not in FACTS:
-        parser.error(f"{ns.name!r} is not a service; known: {', '.join(FACTS)}")
+    known = [d.name for d in deployables()]
+    if ns.name not in known:
+        parser.error(f"{ns.name!r} is not a service; known: {', '.join(known)}")
     containerfile, ref = table[ns.name]
     source_dir = str(containerfile.parent.relative_to(ROOT))
     ctr = run("buildah", "from", "scratch", capture=True)
     mnt = Path(run("buildah", "mount", ctr, capture=True))
     mounted: list[Path] = []
     try:
-        packages = ",".join(("python3.11", "ca-certificates", *FACTS[ns.name].apt))
+        packages = ",".join(("python3.11", "ca-certificates", *facts_of(ns.name).apt))
         run("debootstrap", "--variant=minbase", f"--include={packages}", "bookworm", str(mnt), MIRROR)
         src = mnt / "src"
         for rel in context_files(source_dir):

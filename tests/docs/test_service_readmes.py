@@ -137,16 +137,23 @@ def test_every_service_publishes_operation_and_artifact_events() -> None:
     assert {"upload", "run"} <= published_events("gateway")
 
 
-def test_ruff_exempts_exactly_the_rpc_names() -> None:
-    """pep8-naming's extend-ignore-names lists the contract's RPCs (servicer methods carry them) and nothing
-    else but the few names it explains; a new RPC must be added there, a removed one taken out."""
+def test_ruff_exempts_rpc_names_only_where_servicers_define_them() -> None:
+    """pep8-naming is off (N802) only in the servicer modules, and every CamelCase method defined there is an RPC
+    of the contract; elsewhere it exempts only the few names it explains."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
-    ignored = set(config["tool"]["ruff"]["lint"]["pep8-naming"]["extend-ignore-names"])
+    lint = config["tool"]["ruff"]["lint"]
+    assert set(lint["pep8-naming"]["extend-ignore-names"]) == {"Check", "K", "showPage"}
+    patterns = [p for p, rules in lint["per-file-ignores"].items() if "N802" in rules]
+    files = sorted({f for p in patterns for f in ROOT.glob(p)})
+    assert files and all(f.name in ("service.py", "operation_api.py", "grpc_api.py") for f in files), patterns
     pool = descriptor_pool.Default()
     for s in (*registry.SERVICES, registry.GATEWAY):
         importlib.import_module(f"bridgeinspect.{s.module}.service")
-    files = [p.relative_to(ROOT / "proto").as_posix() for p in (ROOT / "proto" / "bridgeinspect").rglob("*.proto")]
-    rpcs = methods([s.full_name for f in files for s in pool.FindFileByName(f).services_by_name.values()])
-    # google.longrunning's and grpc.health's servicer methods; the camera matrix K; reportlab's showPage hook
-    expected = rpcs | methods(OPERATION_SERVICES) | {"Check", "K", "showPage"}
-    assert ignored == expected, f"missing {sorted(expected - ignored)}, stale {sorted(ignored - expected)}"
+    protos = [p.relative_to(ROOT / "proto").as_posix() for p in (ROOT / "proto" / "bridgeinspect").rglob("*.proto")]
+    rpcs = methods([s.full_name for f in protos for s in pool.FindFileByName(f).services_by_name.values()])
+    rpcs |= methods(OPERATION_SERVICES)
+    for f in files:
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        camel = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef)
+                 and n.name[:1].isupper()}
+        assert camel <= rpcs, f"{f.relative_to(ROOT)}: {sorted(camel - rpcs)} are not RPCs of the contract"
