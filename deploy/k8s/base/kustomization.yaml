@@ -10,6 +10,7 @@ resources:
 - mapper.yaml
 - bolt-tda.yaml
 - reporter.yaml
+- echo.yaml
 - gateway.yaml
 configMapGenerator:
 - name: bridgeinspect-config

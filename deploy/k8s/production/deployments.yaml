@@ -759,6 +759,109 @@ spec:
 apiVersion: apps/v1
 kind: Deployment
 metadata:
+  name: echo
+spec:
+  template:
+    spec:
+      volumes:
+      - name: services-ca
+        secret:
+          secretName: services-ca
+          defaultMode: 288
+          items:
+          - key: ca.crt
+            path: ca.crt
+      - name: tls-server
+        secret:
+          secretName: tls-echo
+          defaultMode: 288
+          items:
+          - key: tls.crt
+            path: tls.crt
+          - key: tls.key
+            path: tls.key
+      - name: callers-ca
+        secret:
+          secretName: callers-ca
+          defaultMode: 288
+          items:
+          - key: ca.crt
+            path: ca.crt
+      - name: tls-probe
+        secret:
+          secretName: tls-caller-probe
+          defaultMode: 288
+          items:
+          - key: tls.crt
+            path: tls.crt
+          - key: tls.key
+            path: tls.key
+      containers:
+      - name: echo
+        env:
+        - name: BRIDGEINSPECT_TLS_CERT_FILE
+          value: /etc/bridgeinspect/tls/tls-server/tls.crt
+        - name: BRIDGEINSPECT_TLS_KEY_FILE
+          value: /etc/bridgeinspect/tls/tls-server/tls.key
+        - name: BRIDGEINSPECT_TLS_CLIENT_CA_FILE
+          value: /etc/bridgeinspect/tls/callers-ca/ca.crt
+        startupProbe:
+          grpc: null
+          exec:
+            command:
+            - grpc-health-probe
+            - -addr=127.0.0.1:50068
+            - -tls
+            - -tls-ca-cert=/etc/bridgeinspect/tls/services-ca/ca.crt
+            - -tls-server-name=echo
+            - -connect-timeout=2s
+            - -rpc-timeout=2s
+            - -tls-client-cert=/etc/bridgeinspect/tls/tls-probe/tls.crt
+            - -tls-client-key=/etc/bridgeinspect/tls/tls-probe/tls.key
+        readinessProbe:
+          grpc: null
+          exec:
+            command:
+            - grpc-health-probe
+            - -addr=127.0.0.1:50068
+            - -tls
+            - -tls-ca-cert=/etc/bridgeinspect/tls/services-ca/ca.crt
+            - -tls-server-name=echo
+            - -connect-timeout=2s
+            - -rpc-timeout=2s
+            - -tls-client-cert=/etc/bridgeinspect/tls/tls-probe/tls.crt
+            - -tls-client-key=/etc/bridgeinspect/tls/tls-probe/tls.key
+        livenessProbe:
+          grpc: null
+          exec:
+            command:
+            - grpc-health-probe
+            - -addr=127.0.0.1:50068
+            - -tls
+            - -tls-ca-cert=/etc/bridgeinspect/tls/services-ca/ca.crt
+            - -tls-server-name=echo
+            - -connect-timeout=2s
+            - -rpc-timeout=2s
+            - -tls-client-cert=/etc/bridgeinspect/tls/tls-probe/tls.crt
+            - -tls-client-key=/etc/bridgeinspect/tls/tls-probe/tls.key
+        volumeMounts:
+        - name: services-ca
+          mountPath: /etc/bridgeinspect/tls/services-ca
+          readOnly: true
+        - name: tls-server
+          mountPath: /etc/bridgeinspect/tls/tls-server
+          readOnly: true
+        - name: callers-ca
+          mountPath: /etc/bridgeinspect/tls/callers-ca
+          readOnly: true
+        - name: tls-probe
+          mountPath: /etc/bridgeinspect/tls/tls-probe
+          readOnly: true
+  replicas: null
+---
+apiVersion: apps/v1
+kind: Deployment
+metadata:
   name: gateway
 spec:
   template:
