@@ -26,7 +26,6 @@ COPY proto/python/pyproject.toml proto/python/
 COPY services/bolt-tda/pyproject.toml services/bolt-tda/
 COPY services/core/pyproject.toml services/core/
 COPY services/detector/pyproject.toml services/detector/
-COPY services/echo/pyproject.toml services/echo/
 COPY services/mapper/pyproject.toml services/mapper/
 COPY services/planner/pyproject.toml services/planner/
 COPY services/quality-sim/pyproject.toml services/quality-sim/

@@ -139,8 +139,6 @@ spec:
           value: dns:///bolt-tda.$(POD_NAMESPACE).svc.cluster.local:50066
         - name: BRIDGEINSPECT_REPORTER_TARGET
           value: dns:///reporter.$(POD_NAMESPACE).svc.cluster.local:50067
-        - name: BRIDGEINSPECT_ECHO_TARGET
-          value: dns:///echo.$(POD_NAMESPACE).svc.cluster.local:50068
         resources:
           requests:
             cpu: 500m

@@ -10,7 +10,6 @@ resources:
 - mapper.yaml
 - bolt-tda.yaml
 - reporter.yaml
-- echo.yaml
 - gateway.yaml
 configMapGenerator:
 - name: bridgeinspect-config

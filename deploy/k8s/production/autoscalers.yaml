@@ -275,45 +275,6 @@ spec:
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
 metadata:
-  name: echo
-  labels:
-    app.kubernetes.io/name: echo
-    app.kubernetes.io/component: service
-    app.kubernetes.io/part-of: bridgeinspect
-spec:
-  scaleTargetRef:
-    apiVersion: apps/v1
-    kind: Deployment
-    name: echo
-  minReplicas: 2
-  maxReplicas: 4
-  metrics:
-  - type: Resource
-    resource:
-      name: cpu
-      target:
-        type: Utilization
-        averageUtilization: 70
-  - type: Pods
-    pods:
-      metric:
-        name: bridgeinspect_operations_in_flight
-      target:
-        type: AverageValue
-        averageValue: '2'
-  behavior:
-    scaleUp:
-      stabilizationWindowSeconds: 60
-    scaleDown:
-      stabilizationWindowSeconds: 900
-      policies:
-      - type: Pods
-        value: 1
-        periodSeconds: 300
----
-apiVersion: autoscaling/v2
-kind: HorizontalPodAutoscaler
-metadata:
   name: gateway
   labels:
     app.kubernetes.io/name: gateway

@@ -42,7 +42,6 @@ SERVICES: tuple[ServiceEntry, ...] = (
     ServiceEntry("mapper", "mapper", "bridgeinspect.mapper.v1.MapperService", 50065, 9165),
     ServiceEntry("bolt-tda", "bolt_tda", "bridgeinspect.bolt_tda.v1.BoltTdaService", 50066, 9166),
     ServiceEntry("reporter", "reporter", "bridgeinspect.reporter.v1.ReporterService", 50067, 9167),
-    ServiceEntry("echo", "echo", "bridgeinspect.echo.v1.EchoService", 50068, 9168),
 )
 GATEWAY = ServiceEntry("gateway", "gateway", "bridgeinspect.gateway.v1.RunService", 50060, 9160, 8080)
 BY_NAME: dict[str, ServiceEntry] = {s.name: s for s in (*SERVICES, GATEWAY)}
