@@ -4,18 +4,19 @@ option default applied here once."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import grpc
 import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
-from bridgeinspect.core.validation import Violations, check_request
+from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.core.validation import Violations
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
 from .control_points import ControlPoint
 from .dense import DenseOptions
-from .georegistration import EnuFrame
 from .matching import PairingOptions, Strategy
 from .pipeline import CameraHint
 from .sparse import SparseOptions
@@ -42,10 +43,8 @@ def cuda_available() -> bool:
     return bool(pycolmap.has_cuda)
 
 
-def check_reconstruct(request: pb.ReconstructRequest) -> None:
-    """Contract and service rules; raises INVALID_ARGUMENT naming every bad field, UNIMPLEMENTED or
-    FAILED_PRECONDITION for a dense mode this replica cannot run."""
-    v = check_request(request, service=SERVICE)
+def check_reconstruct(request: pb.ReconstructRequest, v: Violations) -> None:
+    """The service rules, each bad field added to `v`."""
     v.check(len(request.images) >= 2, "images", "at least 2 images are required")
     seen: set[str] = set()
     for i, im in enumerate(request.images):
@@ -78,7 +77,11 @@ def check_reconstruct(request: pb.ReconstructRequest) -> None:
     v.check(o.matching in STRATEGY, "options.matching", "unknown matching strategy")
     if o.matching == pb.MATCHING_STRATEGY_VOCAB_TREE and o.HasField("vocab_tree"):
         v.check(bool(o.vocab_tree.key), "options.vocab_tree.key", "is required when vocab_tree is set")
-    v.raise_if_any()
+
+
+def check_dense_mode(request: pb.ReconstructRequest) -> None:
+    """UNIMPLEMENTED or FAILED_PRECONDITION for a dense mode this replica cannot run."""
+    o = request.options
     if o.dense == pb.DENSE_MODE_CPU_PLANE_SWEEP:
         raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "PLANE_SWEEP_UNIMPLEMENTED",
                            "options.dense: DENSE_MODE_CPU_PLANE_SWEEP is not built yet; DENSE_MODE_CPU_SGM (or "
@@ -116,17 +119,17 @@ def _check_control_points(request: pb.ReconstructRequest, image_ids: set[str], v
             v.check(math.isfinite(ob.y_px) and ob.y_px >= 0, f"{fo}.y_px", "must be finite and not negative")
 
 
-def control_frame(req: pb.ReconstructRequest) -> EnuFrame | None:
+def control_frame(req: pb.ReconstructRequest) -> LocalFrame | None:
     """The ENU frame the control points give when nothing else does: origin at the mean latitude and longitude of
     the WGS84 ones, on the lowest of their heights (as the GPS frame is on the ground)."""
     geo = [g.wgs84 for g in req.ground_control_points if g.WhichOneof("position") == "wgs84"]
     if not geo:
         return None
-    return EnuFrame(float(np.mean([p.latitude_deg for p in geo])), float(np.mean([p.longitude_deg for p in geo])),
+    return LocalFrame(float(np.mean([p.latitude_deg for p in geo])), float(np.mean([p.longitude_deg for p in geo])),
                     float(min(p.altitude_m for p in geo)))
 
 
-def control_points(req: pb.ReconstructRequest, frame: EnuFrame | None, file_names: dict[str, str]) -> list[ControlPoint]:
+def control_points(req: pb.ReconstructRequest, frame: LocalFrame | None, file_names: dict[str, str]) -> list[ControlPoint]:
     """The request's ground control points in `frame` (ENU metres), observations by COLMAP file name (images that
     were not taken in are dropped), sigmas defaulted (0.02 m horizontal, 0.03 m vertical)."""
     out = []
@@ -134,7 +137,7 @@ def control_points(req: pb.ReconstructRequest, frame: EnuFrame | None, file_name
         if g.WhichOneof("position") == "wgs84":
             p = g.wgs84
             assert frame is not None  # a WGS84 point gives control_frame its origin when nothing else does
-            enu = frame.wgs84_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
+            enu = frame.geodetic_to_enu(np.array([[p.latitude_deg, p.longitude_deg, p.altitude_m]]))[0]
         else:
             enu = np.array([g.local_enu_m.x, g.local_enu_m.y, g.local_enu_m.z], float)
         obs = tuple((file_names[o.image_id], o.x_px, o.y_px) for o in g.observations if o.image_id in file_names)
@@ -173,6 +176,31 @@ def dense_options(req: pb.ReconstructRequest, *, cuda: bool, georeferenced: bool
         neighbor_views=o.dense_neighbor_views or 4, min_triangulation_angle_deg=o.dense_min_triangulation_angle_deg or 3.0,
         min_views=o.fusion_min_views or 3, max_reprojection_error_px=o.fusion_max_reprojection_error_px or 2.0,
         threads=o.threads or 0, cuda=cuda, sgbm_mode="3way" if o.dense_fast_stereo else "sgbm",
+    )
+
+
+@dataclass(frozen=True)
+class CloudOptions:
+    """Outlier removal and meshing of the dense cloud (`surface.clean`, `surface.mesh`), defaults applied."""
+
+    neighbors: int
+    std_ratio: float
+    radius_m: float  # 0: four times the median point spacing (surface.clean's own rule)
+    min_neighbors: int
+    voxel_m: float  # 0: no downsampling
+    mesh: bool
+    ball_pivoting: bool
+    poisson_depth: int
+    trim_quantile: float
+
+
+def cloud_options(o: pb.ReconstructOptions) -> CloudOptions:
+    """The dense cloud's filtering and meshing options, with the contract's defaults."""
+    return CloudOptions(
+        neighbors=o.outlier_neighbors or 20, std_ratio=o.outlier_std_ratio or 2.0, radius_m=o.outlier_radius_m,
+        min_neighbors=o.outlier_min_neighbors or 8, voxel_m=o.voxel_size_m, mesh=o.mesh,
+        ball_pivoting=o.mesh_method == pb.MESH_METHOD_BALL_PIVOTING, poisson_depth=o.poisson_depth or 11,
+        trim_quantile=o.poisson_trim_quantile or 0.02,
     )
 
 
