@@ -444,3 +444,81 @@ class ReconstructMetadata(_message.Message):
     dense_views_total: int
     model_count: int
     def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., images_total: _Optional[int] = ..., images_extracted: _Optional[int] = ..., pairs_matched: _Optional[int] = ..., pairs_total: _Optional[int] = ..., images_registered: _Optional[int] = ..., dense_views_done: _Optional[int] = ..., dense_views_total: _Optional[int] = ..., model_count: _Optional[int] = ...) -> None: ...
+
+class SubmodelMappingOptions(_message.Message):
+    __slots__ = ("mapper", "seed", "min_model_size", "min_num_matches", "init_min_inliers", "abs_pose_min_inliers", "abs_pose_min_inlier_ratio", "ignore_two_view_tracks", "use_prior_position", "refine_focal_length", "refine_extra_params", "constant_camera_ids", "extract_colors")
+    MAPPER_FIELD_NUMBER: _ClassVar[int]
+    SEED_FIELD_NUMBER: _ClassVar[int]
+    MIN_MODEL_SIZE_FIELD_NUMBER: _ClassVar[int]
+    MIN_NUM_MATCHES_FIELD_NUMBER: _ClassVar[int]
+    INIT_MIN_INLIERS_FIELD_NUMBER: _ClassVar[int]
+    ABS_POSE_MIN_INLIERS_FIELD_NUMBER: _ClassVar[int]
+    ABS_POSE_MIN_INLIER_RATIO_FIELD_NUMBER: _ClassVar[int]
+    IGNORE_TWO_VIEW_TRACKS_FIELD_NUMBER: _ClassVar[int]
+    USE_PRIOR_POSITION_FIELD_NUMBER: _ClassVar[int]
+    REFINE_FOCAL_LENGTH_FIELD_NUMBER: _ClassVar[int]
+    REFINE_EXTRA_PARAMS_FIELD_NUMBER: _ClassVar[int]
+    CONSTANT_CAMERA_IDS_FIELD_NUMBER: _ClassVar[int]
+    EXTRACT_COLORS_FIELD_NUMBER: _ClassVar[int]
+    mapper: MapperKind
+    seed: int
+    min_model_size: int
+    min_num_matches: int
+    init_min_inliers: int
+    abs_pose_min_inliers: int
+    abs_pose_min_inlier_ratio: float
+    ignore_two_view_tracks: bool
+    use_prior_position: bool
+    refine_focal_length: bool
+    refine_extra_params: bool
+    constant_camera_ids: _containers.RepeatedScalarFieldContainer[int]
+    extract_colors: bool
+    def __init__(self, mapper: _Optional[_Union[MapperKind, str]] = ..., seed: _Optional[int] = ..., min_model_size: _Optional[int] = ..., min_num_matches: _Optional[int] = ..., init_min_inliers: _Optional[int] = ..., abs_pose_min_inliers: _Optional[int] = ..., abs_pose_min_inlier_ratio: _Optional[float] = ..., ignore_two_view_tracks: _Optional[bool] = ..., use_prior_position: _Optional[bool] = ..., refine_focal_length: _Optional[bool] = ..., refine_extra_params: _Optional[bool] = ..., constant_camera_ids: _Optional[_Iterable[int]] = ..., extract_colors: _Optional[bool] = ...) -> None: ...
+
+class MapSubmodelRequest(_message.Message):
+    __slots__ = ("inspection", "request_id", "database", "image_names", "submodel_index", "options", "coordinator_operation")
+    INSPECTION_FIELD_NUMBER: _ClassVar[int]
+    REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
+    DATABASE_FIELD_NUMBER: _ClassVar[int]
+    IMAGE_NAMES_FIELD_NUMBER: _ClassVar[int]
+    SUBMODEL_INDEX_FIELD_NUMBER: _ClassVar[int]
+    OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    COORDINATOR_OPERATION_FIELD_NUMBER: _ClassVar[int]
+    inspection: str
+    request_id: str
+    database: _common_pb2.ArtifactRef
+    image_names: _containers.RepeatedScalarFieldContainer[str]
+    submodel_index: int
+    options: SubmodelMappingOptions
+    coordinator_operation: str
+    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., database: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., image_names: _Optional[_Iterable[str]] = ..., submodel_index: _Optional[int] = ..., options: _Optional[_Union[SubmodelMappingOptions, _Mapping]] = ..., coordinator_operation: _Optional[str] = ...) -> None: ...
+
+class SubmodelReconstruction(_message.Message):
+    __slots__ = ("sparse_model", "registered_image_count", "sparse_point_count")
+    SPARSE_MODEL_FIELD_NUMBER: _ClassVar[int]
+    REGISTERED_IMAGE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    SPARSE_POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
+    sparse_model: _common_pb2.ArtifactRef
+    registered_image_count: int
+    sparse_point_count: int
+    def __init__(self, sparse_model: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., registered_image_count: _Optional[int] = ..., sparse_point_count: _Optional[int] = ...) -> None: ...
+
+class MapSubmodelResponse(_message.Message):
+    __slots__ = ("reconstructions", "submodel_index")
+    RECONSTRUCTIONS_FIELD_NUMBER: _ClassVar[int]
+    SUBMODEL_INDEX_FIELD_NUMBER: _ClassVar[int]
+    reconstructions: _containers.RepeatedCompositeFieldContainer[SubmodelReconstruction]
+    submodel_index: int
+    def __init__(self, reconstructions: _Optional[_Iterable[_Union[SubmodelReconstruction, _Mapping]]] = ..., submodel_index: _Optional[int] = ...) -> None: ...
+
+class MapSubmodelMetadata(_message.Message):
+    __slots__ = ("info", "images_total", "images_registered", "submodel_index")
+    INFO_FIELD_NUMBER: _ClassVar[int]
+    IMAGES_TOTAL_FIELD_NUMBER: _ClassVar[int]
+    IMAGES_REGISTERED_FIELD_NUMBER: _ClassVar[int]
+    SUBMODEL_INDEX_FIELD_NUMBER: _ClassVar[int]
+    info: _common_pb2.OperationInfo
+    images_total: int
+    images_registered: int
+    submodel_index: int
+    def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., images_total: _Optional[int] = ..., images_registered: _Optional[int] = ..., submodel_index: _Optional[int] = ...) -> None: ...

@@ -43,6 +43,11 @@ class SfmServiceStub:
                 request_serializer=bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.ReconstructRequest.SerializeToString,
                 response_deserializer=google_dot_longrunning_dot_operations__pb2.Operation.FromString,
                 _registered_method=True)
+        self.MapSubmodel = channel.unary_unary(
+                '/bridgeinspect.sfm.v1.SfmService/MapSubmodel',
+                request_serializer=bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.MapSubmodelRequest.SerializeToString,
+                response_deserializer=google_dot_longrunning_dot_operations__pb2.Operation.FromString,
+                _registered_method=True)
 
 
 class SfmServiceServicer:
@@ -60,12 +65,28 @@ class SfmServiceServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def MapSubmodel(self, request, context):
+        """Internal: maps one sub-model of a split capture (split-merge, see ReconstructOptions.max_images_per_submodel)
+        from a COLMAP database that the coordinating Reconstruct stored, and returns its reconstructions. A
+        coordinator calls it on its peers over the balanced channel (BRIDGEINSPECT_SFM_SUBMODEL_TARGET) and merges
+        what comes back; callers outside sfm have no use for it. Progress is registered images k/N; cancellation
+        takes effect between registrations.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_SfmServiceServicer_to_server(servicer, server):
     rpc_method_handlers = {
             'Reconstruct': grpc.unary_unary_rpc_method_handler(
                     servicer.Reconstruct,
                     request_deserializer=bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.ReconstructRequest.FromString,
+                    response_serializer=google_dot_longrunning_dot_operations__pb2.Operation.SerializeToString,
+            ),
+            'MapSubmodel': grpc.unary_unary_rpc_method_handler(
+                    servicer.MapSubmodel,
+                    request_deserializer=bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.MapSubmodelRequest.FromString,
                     response_serializer=google_dot_longrunning_dot_operations__pb2.Operation.SerializeToString,
             ),
     }
@@ -98,6 +119,33 @@ class SfmService:
             target,
             '/bridgeinspect.sfm.v1.SfmService/Reconstruct',
             bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.ReconstructRequest.SerializeToString,
+            google_dot_longrunning_dot_operations__pb2.Operation.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def MapSubmodel(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/bridgeinspect.sfm.v1.SfmService/MapSubmodel',
+            bridgeinspect_dot_sfm_dot_v1_dot_sfm__pb2.MapSubmodelRequest.SerializeToString,
             google_dot_longrunning_dot_operations__pb2.Operation.FromString,
             options,
             channel_credentials,
