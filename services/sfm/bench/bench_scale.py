@@ -244,11 +244,11 @@ def database_figures(db: Path) -> dict:
 
 def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 0) -> dict:
     """The experiment switches: patch the sparse pipeline in this process (nothing on disk changes)."""
-    from bridgeinspect.sfm import features, sparse
+    from bridgeinspect.sfm import features, mapping, sparse
 
     patched: dict = {}
     if mapper_threads:
-        sparse.MAPPER_THREADS = mapper_threads
+        mapping.MAPPER_THREADS = mapper_threads
         patched["mapper_threads"] = mapper_threads
     if max_num_models:
         base = sparse.incremental_options
@@ -258,7 +258,7 @@ def _patch_sparse(max_num_models: int, match_chunks: int, mapper_threads: int = 
             o.max_num_models = max_num_models
             return o
 
-        sparse.incremental_options = options  # type: ignore[assignment]
+        sparse.incremental_options = mapping.incremental_options = options  # type: ignore[assignment]
         patched["max_num_models"] = max_num_models
     if match_chunks:
         features.MATCH_CHUNKS = match_chunks

@@ -104,3 +104,13 @@ def sparse_model_tar(rec: pycolmap.Reconstruction, folder: Path, tar_path: Path)
         for f in sorted(folder.iterdir()):
             tar.add(f, arcname=f.name)
     return tar_path
+
+
+def read_sparse_model_tar(tar_path: Path, folder: Path) -> pycolmap.Reconstruction:
+    """A model written by sparse_model_tar, unpacked into `folder` (only plain files, no paths: the tar may come
+    from another replica)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with tarfile.open(tar_path, "r") as tar:
+        members = [m for m in tar.getmembers() if m.isfile() and "/" not in m.name and m.name not in ("", ".", "..")]
+        tar.extractall(folder, members=members, filter="data")
+    return pycolmap.Reconstruction(str(folder))

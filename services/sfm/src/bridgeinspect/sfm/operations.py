@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import shutil
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import grpc
@@ -29,14 +30,19 @@ from . import control_points, export, quality, requests, responses
 from .georegistration import EnuFrame
 from .images import ImageError
 from .pipeline import Fetch, ImageSource, Intake, intake
-from .sparse import SparseError, SparseModel, SparseOptions, SparseResult, run_sparse
+from .sparse import SparseError, SparseModel, SparseOptions, SparseResult, SubmodelMapping, run_sparse
+from .submodels import map_in_process
 from .timing import Timings
 
+SubmodelDispatch = Callable[[OperationContext], SubmodelMapping]  # per operation: where its sub-models are mapped
 
-def reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.ReconstructResponse:
-    """The Reconstruct operation; its scratch folder is removed whatever the outcome."""
+
+def reconstruct(ctx: OperationContext, req: pb.ReconstructRequest, *,
+                submodels: SubmodelDispatch | None = None) -> pb.ReconstructResponse:
+    """The Reconstruct operation; its scratch folder is removed whatever the outcome. `submodels` maps the
+    sub-models of a split on peer replicas (None: in-process)."""
     try:
-        return _reconstruct(ctx, req)
+        return _reconstruct(ctx, req, submodels(ctx) if submodels is not None else map_in_process)
     finally:
         shutil.rmtree(ctx.work_dir(), ignore_errors=True)
 
@@ -53,7 +59,8 @@ def _fetcher(ctx: OperationContext, view: common_pb2.ImageView) -> Fetch:
     return fetch
 
 
-def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.ReconstructResponse:
+def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest,
+                 submodel_mapping: SubmodelMapping) -> pb.ReconstructResponse:
     t0 = time.perf_counter()
     meta: pb.ReconstructMetadata = ctx.metadata
     work = ctx.work_dir()
@@ -105,7 +112,7 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest) -> pb.Recons
 
     try:
         result = run_sparse(got.images, got.priors, work / "sfm", work / "images", options, timings=timings,
-                            progress=progress)
+                            progress=progress, submodel_mapping=submodel_mapping)
     except SparseError as exc:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, exc.reason, exc.message, service=requests.SERVICE) from None
     models = result.models

@@ -1,7 +1,10 @@
-"""sfm service, gRPC layer: Reconstruct, structure from motion and CPU dense reconstruction (seeds 002, 000).
+"""sfm service, gRPC layer: Reconstruct, structure from motion and CPU dense reconstruction (seeds 002, 000), and
+the internal MapSubmodel (one sub-model of a split capture, for a coordinating Reconstruct on another replica).
 
-The servicer checks the request (`requests`) and starts an operation; its handler (`operations`) streams the
-images into its work folder, runs the library and answers with `responses`. Algorithms know no gRPC.
+The servicer checks the request (`requests`, `submodel_rpc`) and starts an operation; its handler (`operations`)
+streams the images into its work folder, runs the library and answers with `responses`; with
+BRIDGEINSPECT_SFM_SUBMODEL_TARGET set, a split capture's sub-models go to the replicas there
+(`submodel_rpc.peer_mapping`). Algorithms know no gRPC.
 """
 
 from __future__ import annotations
@@ -9,15 +12,17 @@ from __future__ import annotations
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
 
+from bridgeinspect.core.channels import open_channel
 from bridgeinspect.core.operations import OperationSpec
 from bridgeinspect.core.server import Runtime, ServiceDefinition
 from bridgeinspect.core.servicer import start_operation
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from bridgeinspect.sfm.v1 import sfm_pb2_grpc
 
-from . import requests
+from . import requests, submodel_rpc
 from .operations import reconstruct
 from .requests import SERVICE
+from .settings import SfmSettings
 
 
 class SfmServicer(sfm_pb2_grpc.SfmServiceServicer):
@@ -30,11 +35,21 @@ class SfmServicer(sfm_pb2_grpc.SfmServiceServicer):
         requests.check_reconstruct(request)
         return start_operation(self.runtime, request, service=SERVICE)
 
+    def MapSubmodel(self, request: pb.MapSubmodelRequest, context: grpc.ServicerContext) -> lro.Operation:
+        submodel_rpc.check_map_submodel(request)
+        return start_operation(self.runtime, request, service=SERVICE)
 
 
 def register(server: grpc.Server, runtime: Runtime) -> None:
+    settings = runtime.settings
+    assert isinstance(settings, SfmSettings)
+    submodels = submodel_rpc.peer_mapping(settings, lambda target: open_channel(target, settings))
     runtime.operations.register(OperationSpec(
-        pb.ReconstructRequest, pb.ReconstructResponse, pb.ReconstructMetadata, reconstruct,
+        pb.ReconstructRequest, pb.ReconstructResponse, pb.ReconstructMetadata,
+        lambda ctx, req: reconstruct(ctx, req, submodels=submodels),
+    ))
+    runtime.operations.register(OperationSpec(
+        pb.MapSubmodelRequest, pb.MapSubmodelResponse, pb.MapSubmodelMetadata, submodel_rpc.map_submodel,
     ))
     sfm_pb2_grpc.add_SfmServiceServicer_to_server(SfmServicer(runtime), server)
 
@@ -43,6 +58,7 @@ DEFINITION = ServiceDefinition(
     name=SERVICE,
     grpc_services=(pb.DESCRIPTOR.services_by_name["SfmService"].full_name,),
     register=register,
+    settings_type=SfmSettings,
 )
 
 

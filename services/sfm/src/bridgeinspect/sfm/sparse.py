@@ -28,22 +28,23 @@ from .features import match_named_pairs as match_named_pairs
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
 from .intrinsics import Calibration, refine_intrinsics
+from .mapping import MAPPER_THREADS as MAPPER_THREADS  # the mapping names are still importable from sparse
+from .mapping import MapperSettings, incremental_options, map_images, refinement
+from .mapping import Progress as Progress
+from .mapping import Refinement as Refinement
+from .mapping import _map as _map
 from .matching import PairingOptions, Strategy, resolve
-from .merge import PieceJoin, drop_failed_seeds
+from .merge import PieceJoin
 from .splitmerge import Submodel, split
+from .submodels import DispatchResult, SubmodelJob, SubmodelPlan, map_in_process
 from .timing import Timings
 
 log = logging.getLogger(__name__)
 
-Progress = Callable[[str, int, int, str], None]  # stage, done, total, message; may raise to cancel
+# How the sub-models of a split are mapped: in-process one after another (submodels.map_in_process), or handed to
+# peer replicas by the service layer (submodels.map_with_peers over its gRPC peer).
+SubmodelMapping = Callable[[SubmodelPlan], DispatchResult]
 GPS_PRIOR_MIN_EXTENT = 5.0  # GPS priors only where the GPS extent exceeds 5 x its horizontal sigma
-# Mapping runs on one thread whatever SparseOptions.threads says (extraction and matching use them all). With
-# more, COLMAP's mapper is not reproducible: its initial-pair search tries candidate first images in parallel and
-# stops every worker once one finds a pair, so the seed depends on which thread got there first (the splice-plate
-# database mapped ten times on 2 threads: one model 8 times, an extra model twice; on one thread: ten identical
-# results), and its bundle adjustment goes multi-threaded in Ceres from 50,000 residuals on, where the
-# order of floating-point sums is not fixed either. What one thread costs is in the README (Reproducibility).
-MAPPER_THREADS = 1
 
 
 class SparseError(Exception):
@@ -177,82 +178,6 @@ def params_for(model: str, fx: float, fy: float, cx: float, cy: float,
     return tuple(float(x) for x in table[model])
 
 
-@dataclass(frozen=True)
-class Refinement:
-    """Which intrinsics bundle adjustment refines: focal length, distortion, and the cameras held entirely."""
-
-    focal: bool
-    extra: bool
-    constant: frozenset[int]  # COLMAP camera ids
-
-
-def refinement(priors: dict[str, CameraPrior], colmap_cam: dict[str, int], mode: str) -> Refinement:
-    if mode == "none":
-        return Refinement(False, False, frozenset(colmap_cam.values()))
-    if mode == "all":
-        return Refinement(True, True, frozenset())
-    if mode != "auto":
-        raise ValueError(f"unknown intrinsics refinement {mode!r}")
-    free = [p for p in priors.values() if not p.fixed]
-    return Refinement(focal=any(p.source == "default" for p in free), extra=True,
-                      constant=frozenset(colmap_cam[c] for c, p in priors.items() if p.fixed))
-
-
-def incremental_options(options: SparseOptions, refine: Refinement, use_prior: bool) -> pycolmap.IncrementalPipelineOptions:
-    o = pycolmap.IncrementalPipelineOptions()
-    o.num_threads = MAPPER_THREADS
-    o.random_seed = options.seed
-    o.min_model_size = options.min_model_size
-    o.min_num_matches = options.mapper_min_matches
-    o.multiple_models = True
-    # COLMAP stops after 50 models by default and leaves the rest unregistered: a 2,067-image capture of 13 spans
-    # (flight lines that see nothing of each other) lost 255 images that way. Every piece is mapped and returned.
-    o.max_num_models = 1_000_000
-    o.extract_colors = True
-    o.use_prior_position = use_prior
-    o.use_robust_loss_on_prior_position = use_prior
-    o.mapper.init_min_num_inliers = options.init_min_inliers
-    o.mapper.abs_pose_min_num_inliers = options.abs_pose_min_inliers
-    o.mapper.abs_pose_min_inlier_ratio = options.abs_pose_min_inlier_ratio
-    o.triangulation.ignore_two_view_tracks = not options.two_view_tracks
-    o.ba_refine_focal_length = o.mapper.abs_pose_refine_focal_length = refine.focal
-    o.ba_refine_extra_params = o.mapper.abs_pose_refine_extra_params = refine.extra
-    o.constant_cameras = o.mapper.constant_cameras = set(refine.constant)
-    return o
-
-
-def _map(database: Path, image_dir: Path, out: Path, options: SparseOptions, refine: Refinement, use_prior: bool,
-         n_images: int, progress: Progress, image_names: list[str] | None = None) -> list[pycolmap.Reconstruction]:
-    """Map the database's images (only `image_names` when given); models largest first."""
-    out.mkdir(parents=True, exist_ok=True)
-    if options.mapper == "global":
-        go = pycolmap.GlobalPipelineOptions()
-        if image_names:
-            go.image_names = image_names
-        go.num_threads = MAPPER_THREADS
-        go.random_seed = options.seed
-        go.min_model_size = options.min_model_size
-        go.min_num_matches = options.mapper_min_matches
-        ba = go.mapper.bundle_adjustment
-        # The global pipeline holds no camera on its own: a calibrated (held) camera holds every distortion.
-        ba.refine_focal_length, ba.refine_extra_params = refine.focal, refine.extra and not refine.constant
-        progress("mapping", 0, n_images, "global mapping")
-        recs = pycolmap.global_mapping(database, image_dir, out, go)
-    else:
-        o = incremental_options(options, refine, use_prior)
-        if image_names:
-            o.image_names = image_names
-        registered = [0]
-
-        def next_image() -> None:
-            registered[0] += 1
-            progress("mapping", min(registered[0], n_images), n_images, f"registered {registered[0]} images")
-
-        progress("mapping", 0, n_images, "incremental mapping")
-        recs = pycolmap.incremental_mapping(database, image_dir, out, o, next_image_callback=next_image)
-    return drop_failed_seeds(list(recs.values()), options.min_model_size)
-
-
 def camera_centres(rec: pycolmap.Reconstruction) -> dict[str, np.ndarray]:
     """Camera centre per registered image name, in the reconstruction's frame."""
     return {im.name: np.asarray(im.projection_center(), float) for im in rec.images.values() if im.has_pose}
@@ -289,33 +214,46 @@ def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options:
 
 
 def _map_submodels(parts: list[Submodel], images: list[InputImage], database: Path, image_dir: Path, work: Path,
-                   options: SparseOptions, refine: Refinement, use_prior: bool,
-                   progress: Progress) -> list[pycolmap.Reconstruction]:
-    """Map every sub-model on its own (here one after another; each is the unit one replica runs) and return all
+                   settings: MapperSettings, progress: Progress, strategy: SubmodelMapping
+                   ) -> tuple[list[pycolmap.Reconstruction], DispatchResult]:
+    """Map every sub-model on its own (each is the unit one replica runs; `strategy` says where) and return all
     their pieces for merging, largest first."""
-    total = sum(len(p.images) for p in parts)
-    done = 0
-    recs: list[pycolmap.Reconstruction] = []
-    for p in parts:
-        names = [images[i].file_name for i in p.images]
-        offset = done
+    jobs = [SubmodelJob(p.index, tuple(images[i].file_name for i in p.images)) for p in parts]
+    offsets = dict(zip((j.index for j in jobs), np.cumsum([0] + [len(j.image_names) for j in jobs])[:-1], strict=True))
+    total = sum(len(j.image_names) for j in jobs)
 
-        def sub_progress(stage: str, k: int, n: int, message: str, p: Submodel = p, offset: int = offset) -> None:
-            progress(stage, offset + k, total, f"sub-model {p.index + 1} of {len(parts)}: {message}")
+    def map_local(job: SubmodelJob, sub_progress: Progress) -> list[pycolmap.Reconstruction]:
+        def scaled(stage: str, k: int, n: int, message: str) -> None:
+            sub_progress(stage, k, n, f"sub-model {job.index + 1} of {len(jobs)}: {message}")
 
-        got = _map(database, image_dir, work / "sparse" / f"sub{p.index:03d}", options, refine, use_prior,
-                   len(names), sub_progress, image_names=names)
-        log.info("sub-model %d: %d images, %s registered", p.index, len(names),
+        got = map_images(database, image_dir, work / "sparse" / f"sub{job.index:03d}", settings,
+                         list(job.image_names), scaled)
+        log.info("sub-model %d: %d images, %s registered", job.index, len(job.image_names),
                  "+".join(str(r.num_reg_images()) for r in got) or "none")
-        recs.extend(got)
-        done += len(names)
-    return sorted(recs, key=lambda r: -r.num_reg_images())
+        return got
+
+    def in_order(job: SubmodelJob, sub_progress: Progress) -> list[pycolmap.Reconstruction]:
+        # In-process the sub-models run one after another: progress counts on from the ones before.
+        def shifted(stage: str, k: int, n: int, message: str) -> None:
+            progress(stage, int(offsets[job.index]) + k, total, message)
+
+        return map_local(job, shifted)
+
+    if strategy is map_in_process:
+        plan = SubmodelPlan(jobs, database, settings, in_order, lambda rec: None, progress)
+    else:
+        plan = SubmodelPlan(jobs, database, replace(settings, extract_colors=False), map_local,
+                            lambda rec: rec.extract_colors_for_all_images(str(image_dir)), progress)
+    result = strategy(plan)
+    recs = [r for got in result.reconstructions for r in got]
+    return sorted(recs, key=lambda r: -r.num_reg_images()), result
 
 
 def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: Path, image_dir: Path,
-               options: SparseOptions, *, timings: Timings | None = None,
-               progress: Progress | None = None) -> SparseResult:
-    """The sparse pipeline over `images` (capture order) whose upright files are in image_dir."""
+               options: SparseOptions, *, timings: Timings | None = None, progress: Progress | None = None,
+               submodel_mapping: SubmodelMapping = map_in_process) -> SparseResult:
+    """The sparse pipeline over `images` (capture order) whose upright files are in image_dir; the sub-models of
+    a split are mapped by `submodel_mapping` (in-process by default; the global mapper always in-process)."""
     timings = timings or Timings()
     progress = progress or (lambda *a: None)
     if len(images) < 2:
@@ -360,10 +298,16 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
         if len(parts) == 1:
             recs = _map(database, image_dir, work / "sparse", options, refine, use_prior, len(images), progress)
         else:
-            recs = _map_submodels(parts, images, database, image_dir, work, options, refine, use_prior, progress)
+            where_to = map_in_process if options.mapper == "global" else submodel_mapping
+            recs, dispatch = _map_submodels(parts, images, database, image_dir, work,
+                                            MapperSettings(options, refine, use_prior), progress, where_to)
             sizes = ", ".join(f"{len(p.core)}+{len(p.overlap)}" for p in parts)
             warnings.append(f"split-merge: {len(images)} images mapped as {len(parts)} sub-models "
                             f"(own+shared images: {sizes}), merged through the shared images")
+            if where_to is not map_in_process:
+                where = ", ".join(f"{p.index}: {p.where}" + (f" after {len(p.errors)} failed attempt(s)" if p.errors
+                                                             else "") for p in dispatch.placements)
+                warnings.append(f"split-merge: sub-models mapped across replicas ({where})")
     recs = [r for r in recs if r.num_reg_images() > 0]
     if not recs:
         raise SparseError("NO_MODEL", f"no model could be initialised from {len(images)} images "

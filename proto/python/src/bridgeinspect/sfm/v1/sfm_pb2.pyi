@@ -446,7 +446,7 @@ class ReconstructMetadata(_message.Message):
     def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., images_total: _Optional[int] = ..., images_extracted: _Optional[int] = ..., pairs_matched: _Optional[int] = ..., pairs_total: _Optional[int] = ..., images_registered: _Optional[int] = ..., dense_views_done: _Optional[int] = ..., dense_views_total: _Optional[int] = ..., model_count: _Optional[int] = ...) -> None: ...
 
 class SubmodelMappingOptions(_message.Message):
-    __slots__ = ("mapper", "seed", "min_model_size", "min_num_matches", "init_min_inliers", "abs_pose_min_inliers", "abs_pose_min_inlier_ratio", "ignore_two_view_tracks", "use_prior_position", "refine_focal_length", "refine_extra_params", "constant_camera_ids", "extract_colors")
+    __slots__ = ("mapper", "seed", "min_model_size", "min_num_matches", "init_min_inliers", "abs_pose_min_inliers", "abs_pose_min_inlier_ratio", "ignore_two_view_tracks", "use_prior_position", "refine_focal_length", "refine_extra_params", "constant_camera_ids")
     MAPPER_FIELD_NUMBER: _ClassVar[int]
     SEED_FIELD_NUMBER: _ClassVar[int]
     MIN_MODEL_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -459,7 +459,6 @@ class SubmodelMappingOptions(_message.Message):
     REFINE_FOCAL_LENGTH_FIELD_NUMBER: _ClassVar[int]
     REFINE_EXTRA_PARAMS_FIELD_NUMBER: _ClassVar[int]
     CONSTANT_CAMERA_IDS_FIELD_NUMBER: _ClassVar[int]
-    EXTRACT_COLORS_FIELD_NUMBER: _ClassVar[int]
     mapper: MapperKind
     seed: int
     min_model_size: int
@@ -472,8 +471,7 @@ class SubmodelMappingOptions(_message.Message):
     refine_focal_length: bool
     refine_extra_params: bool
     constant_camera_ids: _containers.RepeatedScalarFieldContainer[int]
-    extract_colors: bool
-    def __init__(self, mapper: _Optional[_Union[MapperKind, str]] = ..., seed: _Optional[int] = ..., min_model_size: _Optional[int] = ..., min_num_matches: _Optional[int] = ..., init_min_inliers: _Optional[int] = ..., abs_pose_min_inliers: _Optional[int] = ..., abs_pose_min_inlier_ratio: _Optional[float] = ..., ignore_two_view_tracks: _Optional[bool] = ..., use_prior_position: _Optional[bool] = ..., refine_focal_length: _Optional[bool] = ..., refine_extra_params: _Optional[bool] = ..., constant_camera_ids: _Optional[_Iterable[int]] = ..., extract_colors: _Optional[bool] = ...) -> None: ...
+    def __init__(self, mapper: _Optional[_Union[MapperKind, str]] = ..., seed: _Optional[int] = ..., min_model_size: _Optional[int] = ..., min_num_matches: _Optional[int] = ..., init_min_inliers: _Optional[int] = ..., abs_pose_min_inliers: _Optional[int] = ..., abs_pose_min_inlier_ratio: _Optional[float] = ..., ignore_two_view_tracks: _Optional[bool] = ..., use_prior_position: _Optional[bool] = ..., refine_focal_length: _Optional[bool] = ..., refine_extra_params: _Optional[bool] = ..., constant_camera_ids: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class MapSubmodelRequest(_message.Message):
     __slots__ = ("inspection", "request_id", "database", "image_names", "submodel_index", "options", "coordinator_operation")
