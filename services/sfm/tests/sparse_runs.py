@@ -16,7 +16,8 @@ from synthetic_captures import Capture, capture
 
 from bridgeinspect.sfm.georegistration import EnuFrame, alignment_rmse
 from bridgeinspect.sfm.pipeline import ImageSource, Intake, intake
-from bridgeinspect.sfm.sparse import SparseOptions, SparseResult, camera_centres, run_sparse
+from bridgeinspect.sfm.sparse import SparseOptions, SparseResult, SubmodelMapping, camera_centres, run_sparse
+from bridgeinspect.sfm.submodels import map_in_process
 
 TWIN_ORIGIN = EnuFrame(-33.8166, 150.8710, 30.0)
 
@@ -35,14 +36,15 @@ class Run:
 
 
 def run_capture(name: str, tmp: Path, capture_kw: dict | None = None, every: int = 1, threads: int = 2,
-                **options: object) -> Run:
-    """Intake and the sparse pipeline on every `every`-th image of a capture."""
+                submodel_mapping: SubmodelMapping = map_in_process, **options: object) -> Run:
+    """Intake and the sparse pipeline on every `every`-th image of a capture (a split's sub-models mapped by
+    `submodel_mapping`)."""
     cap = capture(name, **(capture_kw or {}))
     srcs = [ImageSource(n, (lambda p, n=n: shutil.copyfile(cap.images / n, p)), ".jpg") for n in cap.names[::every]]
     got = intake(srcs, tmp / "images", frame=TWIN_ORIGIN)
     stages: list[str] = []
     res = run_sparse(got.images, got.priors, tmp / "sfm", tmp / "images", SparseOptions(threads=threads, **options),
-                     progress=lambda s, d, n, m: stages.append(s))
+                     progress=lambda s, d, n, m: stages.append(s), submodel_mapping=submodel_mapping)
     return Run(cap, got, res, stages, tmp)
 
 
