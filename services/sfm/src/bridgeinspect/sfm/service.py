@@ -43,7 +43,8 @@ class SfmServicer(sfm_pb2_grpc.SfmServiceServicer):
 def register(server: grpc.Server, runtime: Runtime) -> None:
     settings = runtime.settings
     assert isinstance(settings, SfmSettings)
-    submodels = submodel_rpc.peer_mapping(settings, lambda target: open_channel(target, settings))
+    submodels = submodel_rpc.peer_mapping(
+        settings, lambda target: open_channel(target, settings, submodel_rpc.PEER_CHANNEL_OPTIONS))
     runtime.operations.register(OperationSpec(
         pb.ReconstructRequest, pb.ReconstructResponse, pb.ReconstructMetadata,
         lambda ctx, req: reconstruct(ctx, req, submodels=submodels),

@@ -10,7 +10,6 @@ sparse_model.tar per reconstruction, under this operation's prefix.
 from __future__ import annotations
 
 import shutil
-import threading
 import uuid
 from collections.abc import Callable
 from pathlib import Path
@@ -38,6 +37,9 @@ from .submodels import DispatchResult, PeerUnavailable, RemoteState, SubmodelJob
 
 DATABASE_NAME = "submodels/database.db"  # under the coordinator's operation prefix, deleted when mapping is done
 CALL_TIMEOUT_S = 30.0
+# Peers come and go (an autoscaler, a restart): a lost replica is tried again within seconds, not gRPC's default
+# of up to two minutes, so that sub-models spread over it again soon after it is back.
+PEER_CHANNEL_OPTIONS = (("grpc.initial_reconnect_backoff_ms", 500), ("grpc.max_reconnect_backoff_ms", 5000))
 R = TypeVar("R")
 REQUEST_IDS = uuid.UUID("6f1d0c1e-9a52-4b7e-8f0a-21c0a5b0e021")  # uuid5 namespace: one request_id per attempt
 
@@ -214,23 +216,18 @@ class GrpcPeer:
 
 def peer_mapping(settings: SfmSettings, open_channel: Callable[[str], grpc.Channel]
                  ) -> Callable[[OperationContext], SubmodelMapping] | None:
-    """The coordinator's dispatch strategy per operation, or None (in-process) when no target is set. The
-    channel is opened on first use and shared by every operation of this process."""
+    """The coordinator's dispatch strategy per operation, or None (in-process) when no target is set. One
+    channel, shared by every operation of this process, starts connecting at once: round robin connects to
+    every replica the target resolves to, and a sub-model dispatched before a replica is ready would miss it."""
     target = settings.sfm_submodel_target
     if not target:
         return None
-    lock = threading.Lock()
-    channels: list[grpc.Channel] = []
-
-    def channel() -> grpc.Channel:
-        with lock:
-            if not channels:
-                channels.append(open_channel(target))
-            return channels[0]
+    channel = open_channel(target)
+    grpc.channel_ready_future(channel)  # leaves IDLE now; nothing waits on it
 
     def for_operation(ctx: OperationContext) -> SubmodelMapping:
         def strategy(plan: SubmodelPlan) -> DispatchResult:
-            return map_with_peers(plan, GrpcPeer(channel(), ctx), attempts=settings.sfm_submodel_attempts,
+            return map_with_peers(plan, GrpcPeer(channel, ctx), attempts=settings.sfm_submodel_attempts,
                                   poll_s=settings.sfm_submodel_poll_s,
                                   steal_after_s=settings.sfm_submodel_steal_after_s,
                                   lost_after_s=settings.sfm_submodel_lost_after_s)
