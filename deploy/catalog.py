@@ -36,6 +36,9 @@ class Facts:
     callers: tuple[str, ...] = ("gateway",)  # pods allowed to reach its gRPC port
     max_replicas: int = 4  # production HorizontalPodAutoscaler bound
     operation_workers: int = 2  # BRIDGEINSPECT_OPERATION_WORKERS: operations one replica runs at once
+    # The variable that points a service's replicas at their own headless Service, for one that hands work to its
+    # peers (sfm's split-merge sub-models, MapSubmodel); "" for the others.
+    peer_target_env: str = ""
 
 
 FACTS: dict[str, Facts] = {
@@ -45,7 +48,8 @@ FACTS: dict[str, Facts] = {
                          callers=("gateway", "planner"), max_replicas=8),
     # sfm's own replicas call it too: the coordinator hands sub-models to its peers (issue #21, MapSubmodel).
     "sfm": Facts(apt=OPEN3D_LIBS, cpu="2", memory="4Gi", memory_limit="12Gi", work_size="40Gi",
-                 callers=("gateway", "sfm"), max_replicas=8, operation_workers=1),
+                 callers=("gateway", "sfm"), max_replicas=8, operation_workers=1,
+                 peer_target_env="BRIDGEINSPECT_SFM_SUBMODEL_TARGET"),
     "detector": Facts(cpu="1", memory="1Gi", memory_limit="3Gi", work_size="10Gi"),
     "mapper": Facts(apt=OPEN3D_LIBS, cpu="1", memory="1Gi", memory_limit="4Gi", work_size="10Gi"),
     "bolt-tda": Facts(apt=OPEN3D_LIBS, cpu="2", memory="2Gi", memory_limit="6Gi", work_size="10Gi", max_replicas=6),

@@ -66,6 +66,8 @@ def _env(d: Deployable) -> list[Obj]:
                 {"name": "BRIDGEINSPECT_API_KEY_SECRET", "valueFrom": {"secretKeyRef": {
                     "name": GATEWAY_SECRET, "key": "api-key-secret", "optional": True}}}]
     env += [{"name": registry.entry(c).target_env, "value": target(c)} for c in d.calls if c != d.name]
+    if d.facts.peer_target_env:  # its own replicas, balanced per call like any other target
+        env.append({"name": d.facts.peer_target_env, "value": target(d.name)})
     return env
 
 

@@ -101,6 +101,9 @@ def test_each_service_is_deployed_as_the_registry_says(overlay: str) -> None:
         for callee in d.calls:
             if callee != d.name:
                 assert env[registry.entry(callee).target_env].startswith(f"dns:///{callee}.$(POD_NAMESPACE).svc.")
+        if d.facts.peer_target_env:  # sfm's coordinator reaches its peers through its own headless Service
+            assert d.name in d.facts.callers
+            assert env[d.facts.peer_target_env] == f"dns:///{d.name}.$(POD_NAMESPACE).svc.cluster.local:{e.grpc_port}"
         for kind in objects.PROBES:
             probe = c[kind]
             port = probe["grpc"]["port"] if "grpc" in probe else int(

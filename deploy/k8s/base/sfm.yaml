@@ -107,6 +107,8 @@ spec:
             secretKeyRef:
               name: bridgeinspect-s3
               key: secret-key
+        - name: BRIDGEINSPECT_SFM_SUBMODEL_TARGET
+          value: dns:///sfm.$(POD_NAMESPACE).svc.cluster.local:50063
         resources:
           requests:
             cpu: '2'
