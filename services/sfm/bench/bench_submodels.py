@@ -50,8 +50,13 @@ def _load() -> str:
     return " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def _run(replicas: int, args: argparse.Namespace, env: dict[str, str], store: ArtifactStore, work: Path) -> dict:
-    """One Reconstruct on `replicas` fresh sfm processes; its figures."""
+def _run(replicas: int, args: argparse.Namespace, minio: MinioServer, router: ZenohRouter, work: Path) -> dict:
+    """One Reconstruct on `replicas` fresh sfm processes and a fresh bucket (so that the operations counted are
+    this run's); its figures."""
+    bucket = f"bench-{replicas}-{uuid.uuid4().hex[:8]}"
+    store = ArtifactStore(StoreConfig(minio.endpoint, minio.access_key, minio.secret_key, bucket))
+    store.ensure_bucket()
+    env = {**infra_env(minio, router, bucket), "PYTHONUNBUFFERED": "1", "PATH": os.environ.get("PATH", "")}
     cap = capture(args.dataset, count=args.count)
     ports = [free_port() for _ in range(replicas)]
     target = "ipv4:" + ",".join(f"127.0.0.1:{p}" for p in ports)
@@ -85,6 +90,7 @@ def _run(replicas: int, args: argparse.Namespace, env: dict[str, str], store: Ar
         op.response.Unpack(resp)
         q = resp.quality
         steps = {t.step: t.duration.seconds + t.duration.nanos * 1e-9 for t in q.timings}
+        time.sleep(5.0)  # sub-models taken back from a busy replica settle (cancelled) once its worker is free
         listed = operations_grpc_pb2.OperationsStub(channel).ListOperations(
             lro.ListOperationsRequest(page_size=500), timeout=10).operations
         ran: Counter[str] = Counter()
@@ -121,13 +127,9 @@ def main(argv: list[str] | None = None) -> int:
         minio = MinioServer(work / "minio").start()
         router = ZenohRouter(work / "logs").start()
         try:
-            bucket = f"bench-{uuid.uuid4().hex[:8]}"
-            store = ArtifactStore(StoreConfig(minio.endpoint, minio.access_key, minio.secret_key, bucket))
-            store.ensure_bucket()
-            env = {**infra_env(minio, router, bucket), "PYTHONUNBUFFERED": "1", "PATH": os.environ.get("PATH", "")}
             runs = {}
             for n in (int(x) for x in args.order.split(",")):
-                runs[n] = _run(n, args, env, store, work)
+                runs[n] = _run(n, args, minio, router, work)
                 print(json.dumps(runs[n]), file=sys.stderr)
         finally:
             router.stop()

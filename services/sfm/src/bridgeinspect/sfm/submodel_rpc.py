@@ -10,6 +10,7 @@ sparse_model.tar per reconstruction, under this operation's prefix.
 from __future__ import annotations
 
 import shutil
+import time
 import uuid
 from collections.abc import Callable
 from pathlib import Path
@@ -22,6 +23,7 @@ from google.longrunning import operations_proto_pb2 as lro
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
+from bridgeinspect.core.operation_context import OperationCancelled
 from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.core.storage import ArtifactNotFound, IntegrityError
 from bridgeinspect.core.validation import check_request
@@ -37,6 +39,7 @@ from .submodels import DispatchResult, PeerUnavailable, RemoteState, SubmodelJob
 
 DATABASE_NAME = "submodels/database.db"  # under the coordinator's operation prefix, deleted when mapping is done
 CALL_TIMEOUT_S = 30.0
+DATABASE_CHECK_S = 2.0  # how often a mapping replica checks that its coordinator still wants the sub-model
 # Peers come and go (an autoscaler, a restart): a lost replica is tried again within seconds, not gRPC's default
 # of up to two minutes, so that sub-models spread over it again soon after it is back.
 PEER_CHANNEL_OPTIONS = (("grpc.initial_reconnect_backoff_ms", 500), ("grpc.max_reconnect_backoff_ms", 5000))
@@ -112,6 +115,8 @@ def _map_submodel(ctx: OperationContext, req: pb.MapSubmodelRequest) -> pb.MapSu
     try:
         ctx.store.download(req.database, database)
     except ArtifactNotFound:
+        if req.coordinator_operation:  # its coordinator deleted it: the sub-model is no longer wanted
+            raise OperationCancelled(ctx.name) from None
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "DATABASE_NOT_FOUND",
                            f"database: artifact {req.database.key!r} not found in the store", service=SERVICE) from None
     except IntegrityError as exc:
@@ -130,9 +135,18 @@ def _map_submodel(ctx: OperationContext, req: pb.MapSubmodelRequest) -> pb.MapSu
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "IMAGES_NOT_IN_DATABASE",
                            f"image_names: {shown} not in the database", service=SERVICE)
 
+    last_check = [time.monotonic()]
+
     def progress(stage: str, done: int, total: int, message: str) -> None:
         meta.images_registered = done
         ctx.progress("mapping", 5 + 85 * done / max(total, 1), message, done=done, total=total)
+        # The coordinator deletes the database when it needs no more sub-models (merged, cancelled, failed, or
+        # it died and its Reconstruct was failed as interrupted): stop then. This also catches a cancel that
+        # reached another replica, which the runtime may not pass on (see the README, Scaling).
+        if time.monotonic() - last_check[0] >= DATABASE_CHECK_S:
+            last_check[0] = time.monotonic()
+            if ctx.store.stat(req.database.key) is None:
+                raise OperationCancelled(ctx.name)
 
     (work / "images").mkdir(exist_ok=True)  # no pixels here: the mapper reads none without colour extraction
     recs = map_images(database, work / "images", work / "sparse", mapper_settings(req.options), names, progress)
