@@ -9,6 +9,7 @@ sparse_model.tar per reconstruction, under this operation's prefix.
 
 from __future__ import annotations
 
+import logging
 import shutil
 import time
 import uuid
@@ -44,6 +45,7 @@ DATABASE_CHECK_S = 2.0  # how often a mapping replica checks that its coordinato
 # of up to two minutes, so that sub-models spread over it again soon after it is back.
 PEER_CHANNEL_OPTIONS = (("grpc.initial_reconnect_backoff_ms", 500), ("grpc.max_reconnect_backoff_ms", 5000))
 R = TypeVar("R")
+log = logging.getLogger(__name__)
 REQUEST_IDS = uuid.UUID("6f1d0c1e-9a52-4b7e-8f0a-21c0a5b0e021")  # uuid5 namespace: one request_id per attempt
 
 
@@ -217,7 +219,10 @@ class GrpcPeer:
 
     def finish(self) -> None:
         if self.database is not None:
-            self.ctx.store.delete(self.database.key)
+            try:
+                self.ctx.store.delete(self.database.key)
+            except Exception:  # the merge must not fail for it; a failed operation's prefix goes anyway
+                log.warning("could not delete %s", self.database.key, exc_info=True)
             self.database = None
 
     def _call(self, method: Callable[..., R], request: object) -> R:
