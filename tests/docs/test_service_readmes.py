@@ -138,14 +138,16 @@ def test_every_service_publishes_operation_and_artifact_events() -> None:
 
 
 def test_ruff_exempts_rpc_names_only_where_servicers_define_them() -> None:
-    """pep8-naming is off (N802) only in the servicer modules, and every CamelCase method defined there is an RPC
+    """pep8-naming is off (N802) only in the servicer modules (and tests with a fake peer), and every CamelCase method defined there is an RPC
     of the contract; elsewhere it exempts only the few names it explains."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
     lint = config["tool"]["ruff"]["lint"]
     assert set(lint["pep8-naming"]["extend-ignore-names"]) == {"Check", "K", "showPage"}
     patterns = [p for p, rules in lint["per-file-ignores"].items() if "N802" in rules]
     files = sorted({f for p in patterns for f in ROOT.glob(p)})
-    assert files and all(f.name in ("service.py", "operation_api.py", "grpc_api.py") for f in files), patterns
+    # servicers, and tests whose fake peers serve the contract's RPCs
+    assert files and all(f.name in ("service.py", "operation_api.py", "grpc_api.py") or f.name.startswith("test_")
+                         for f in files), patterns
     pool = descriptor_pool.Default()
     for s in (*registry.SERVICES, registry.GATEWAY):
         importlib.import_module(f"bridgeinspect.{s.module}.service")
