@@ -103,18 +103,30 @@ class Context:
         return self.store.put_file(path, self.prefix + name, role=role, media_type=media_type)
 
 
-def simulated_capture(width: int, height: int, seed: int) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
-    """SimulateCapture of the default twin (its built-in girder-span path), cached; returns (store, response)."""
+def simulated_capture(width: int, height: int, seed: int, *, flight_plan: Path | None = None,
+                      share: qs_pb.PlanShare | None = None) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
+    """SimulateCapture of the default twin, cached; returns (store, response). Without `flight_plan`, along the
+    twin's built-in girder-span path; with it (a planner flight plan JSON, role "flight_plan"), along that plan,
+    or the `share` of it (issue #15: SimulateCaptureOptions.plan_share)."""
+    from google.protobuf import json_format
+
     from bridgeinspect.quality_sim import operations as qs_operations
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
-    root = CACHE / f"simulate-capture-default-s{seed}-{width}x{height}"
+    req = qs.SimulateCaptureRequest(twin=qs.TwinSource(spec=qs.TwinSpec(seed=seed)),
+                                    options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
+    name = f"simulate-capture-default-s{seed}-{width}x{height}"
+    if flight_plan is not None:
+        json_format.Parse(flight_plan.read_text(), req.flight_plan, ignore_unknown_fields=True)
+        if share is not None:
+            req.options.plan_share.CopyFrom(share)
+        key = hashlib.sha256(req.flight_plan.SerializeToString(deterministic=True) + req.options.SerializeToString(deterministic=True)).hexdigest()[:12]
+        name = f"simulate-capture-plan-s{seed}-{width}x{height}-{key}"
+    root = CACHE / name
     store = LocalStore(root)
     done = root / "response.pb"
     if done.exists():
         return store, qs.SimulateCaptureResponse.FromString(done.read_bytes())
-    req = qs.SimulateCaptureRequest(twin=qs.TwinSource(spec=qs.TwinSpec(seed=seed)),
-                                    options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
     ctx = Context(store, root / "work", qs.SimulateCaptureMetadata(), "capture/")
     t0 = time.perf_counter()
     resp = qs_operations.simulate_capture(ctx, req)
@@ -192,6 +204,9 @@ def main() -> None:
     ap.add_argument("--no-join", action="store_true", help="issue #15's joining off: pieces returned as before")
     ap.add_argument("--no-tie-ba", action="store_true", help="GPS tie without its pose-prior bundle adjustment")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
+    ap.add_argument("--flight-plan", default="", help="fly this planner flight plan JSON instead of the built-in path")
+    ap.add_argument("--spans", default="", help="with --flight-plan: fly only these spans (plan_share), e.g. 1")
+    ap.add_argument("--missions", default="", help="with --flight-plan: fly only these missions, e.g. top-1,left-1")
     a = ap.parse_args()
     from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
@@ -207,7 +222,14 @@ def main() -> None:
         from bridgeinspect.sfm import join
 
         join.pose_prior_adjust = lambda rec, *x: (rec, None)
-    store, sim = simulated_capture(a.width, a.height, a.seed)
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+
+    share = None
+    if a.spans or a.missions:
+        share = qs.PlanShare(span_numbers=[int(x) for x in a.spans.split(",") if x],
+                             mission_ids=[x for x in a.missions.split(",") if x])
+    store, sim = simulated_capture(a.width, a.height, a.seed, flight_plan=Path(a.flight_plan) if a.flight_plan else None,
+                                   share=share)
     sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
     req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense, gps_sigma=sigma)  # type: ignore[arg-type]
     work = Path(tempfile.mkdtemp(prefix="sfm-e2e-"))

@@ -21,6 +21,7 @@ from bridgeinspect.quality_sim.v1 import quality_sim_pb2_grpc
 from . import responses
 from .plan import Plan
 from .requests import SERVICE
+from .tielines import Link
 
 EVALUATE_TIMEOUT_S = 600.0
 
@@ -37,6 +38,16 @@ class RemoteElement:
     visibility_class: int
     resolution_class: int
     orientation_class: int
+
+
+LINK_KINDS = {qpb.LINK_KIND_CONSECUTIVE_MISSIONS: "consecutive_missions", qpb.LINK_KIND_OTHER_MISSIONS: "other_missions",
+              qpb.LINK_KIND_NEIGHBOURING_LINES: "neighbouring_lines"}
+
+
+def links_of(resp: qpb.EvaluatePlanResponse) -> list[Link]:
+    """An evaluation's connectivity links in the terms tie repair reads."""
+    return [Link(LINK_KINDS.get(x.kind, "unspecified"), x.group_a, x.group_b, x.shared_percent / 100)
+            for x in resp.connectivity]
 
 
 def _array(v: common_pb2.Vector3) -> np.ndarray:

@@ -14,11 +14,12 @@ from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.planner.v1 import planner_pb2 as pb
 
 from . import exports, plots, requests, responses
-from .evaluator import GrpcEvaluator
+from .evaluator import GrpcEvaluator, links_of
 from .geodesy import GeometryError
 from .plan import Plan, make_plan
 from .repair import repair
 from .requests import SERVICE
+from .tielines import repair_ties
 
 
 def _optimize(ctx: OperationContext, req: pb.PlanFlightRequest, plan: Plan, channel: grpc.Channel,
@@ -31,9 +32,24 @@ def _optimize(ctx: OperationContext, req: pb.PlanFlightRequest, plan: Plan, chan
         meta.optimize_iteration = it
         ctx.progress("optimize", 30 + 40 * it / opts.max_iterations, f"repair iteration {it}")
 
+    t0 = plan.duration_s
     result = repair(plan, evaluator, max_iterations=opts.max_iterations, max_added_waypoints=opts.max_added_waypoints,
                     max_added_time_s=opts.max_added_time_s, require_all=opts.require_all, on_iteration=on_iteration)
     out = responses.optimization_message(result)
+    time_left = (opts.max_added_time_s or 0.5 * t0) - result.added_time_s
+    first = evaluator.last_response
+    if opts.connectivity and first is not None and time_left > 0:
+        ctx.progress("connectivity", 72, "tie photos where connectivity links are weak")
+
+        def measure(p: Plan) -> list:
+            evaluator(p)
+            assert evaluator.last_response is not None
+            return links_of(evaluator.last_response)
+
+        ties = repair_ties(plan, measure, min_share=opts.min_link_share, max_added=opts.max_tie_photos,
+                           max_added_time_s=time_left, links=links_of(first))
+        responses.add_ties(out, ties, first.connectivity, evaluator.last_response.connectivity,
+                           [i for i, w in enumerate(plan.waypoints) if w.added_by_optimizer])
     if evaluator.last_response is not None:
         out.final_evaluation.CopyFrom(evaluator.last_response.evaluation_json)
     meta.evaluation_operation = ""

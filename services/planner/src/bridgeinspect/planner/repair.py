@@ -73,7 +73,7 @@ class RepairResult:
     final_elements: Sequence[ElementResult] = field(default_factory=list)
 
 
-def _safe(plan: Plan, pos: FloatArray) -> bool:
+def safe(plan: Plan, pos: FloatArray) -> bool:
     """Height limits, clear of inflated piers and exclusions, and min_offset_m from the deck block."""
     p = plan.params
     if not p.min_height_agl_m <= pos[2] <= p.max_height_agl_m:
@@ -140,7 +140,7 @@ def viewpoints_for(plan: Plan, centroid_b: FloatArray, normal_b: FloatArray, cou
         if len(out) >= count:
             break
         pos = base + step * (a * t1 + b * t2)
-        if not _safe(plan, pos):
+        if not safe(plan, pos):
             continue
         view, pitch = _aim(plan, pos, centroid_b)
         dist = float(np.linalg.norm(centroid_b - pos))
@@ -148,13 +148,20 @@ def viewpoints_for(plan: Plan, centroid_b: FloatArray, normal_b: FloatArray, cou
     return out
 
 
-def _insert(plan: Plan, new: list[Waypoint]) -> None:
+def insert_nearest(plan: Plan, new: list[Waypoint]) -> None:
     """Insert each new waypoint after the nearest existing waypoint, taking that waypoint's surface and row."""
     for w in new:
         pos = np.array([x.position for x in plan.waypoints])
         k = int(np.argmin(np.linalg.norm(pos - w.position, axis=1)))
         w.surface, w.row = plan.waypoints[k].surface, plan.waypoints[k].row
         plan.waypoints.insert(k + 1, w)
+
+
+def drop_waypoint(plan: Plan, w: Waypoint) -> None:
+    """Remove `w` itself (by identity: waypoints hold arrays, so == between two of them is ambiguous) and
+    re-slice the missions."""
+    plan.waypoints = [x for x in plan.waypoints if x is not w]
+    plan.reslice()
 
 
 def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added_waypoints: int = 0,
@@ -198,10 +205,10 @@ def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added
         if not new:
             stop = stop if stop == WAYPOINT_BUDGET else NO_IMPROVEMENT
             break
-        _insert(plan, new)
+        insert_nearest(plan, new)
         plan.reslice()
         while plan.duration_s - t0 > budget_t and new:
-            plan.waypoints.remove(new.pop())
+            drop_waypoint(plan, new.pop())
             stop = FLIGHT_TIME_BUDGET
         plan.reslice()
         added_total += len(new)

@@ -15,6 +15,7 @@ from bridgeinspect.planner.v1 import planner_pb2 as pb
 from .flightpaths import ALL_SURFACES, PlanParams
 from .footprints import CAMERA_PRESETS, CameraSpec
 from .geodesy import GeometryError, Region, build_region, check_lat_lon
+from .tielines import MIN_SHARE
 
 SERVICE = "planner"
 DEFAULT_PRESET = "dji-phantom-4-pro"
@@ -212,6 +213,8 @@ def checked(req: pb.PlanFlightRequest) -> PlanInputs:
     frame, ground = frame_of(req.geometry)
     region = region_of(req.geometry, frame, ground)
     ops, home = stands(req, frame, ground, params.operator_eye_height_m)
+    if req.options.optimize:
+        repair_options(req.options.optimize_options)
     return PlanInputs(params, frame, region, ops, home)
 
 
@@ -224,10 +227,22 @@ class RepairOptions:
     max_added_waypoints: int
     max_added_time_s: float
     require_all: bool
+    connectivity: bool  # run connectivity repair after coverage repair
+    min_link_share: float  # fraction; links below it get tie photos
+    max_tie_photos: int  # 0: 25 % of the plan's photos
 
 
 def repair_options(opt: pb.OptimizeOptions) -> RepairOptions:
+    """Resolved OptimizeOptions; raises GeometryError naming the field."""
+    field = "options.optimize_options"
+    if not (np.isfinite(opt.min_connectivity_percent) and 0 <= opt.min_connectivity_percent <= 100):
+        raise GeometryError(f"{field}.min_connectivity_percent", "must be in [0, 100] (0 means 20)")
+    if opt.max_added_tie_photos < 0:
+        raise GeometryError(f"{field}.max_added_tie_photos", "must not be negative (0 means 25% of the photos)")
     t = opt.max_added_flight_time
     return RepairOptions(max_iterations=opt.max_iterations or 8, max_added_waypoints=opt.max_added_waypoints,
                          max_added_time_s=t.seconds + t.nanos * 1e-9 if opt.HasField("max_added_flight_time") else 0.0,
-                         require_all=opt.require_all_metrics_satisfactory)  # fmt: skip
+                         require_all=opt.require_all_metrics_satisfactory,
+                         connectivity=not opt.skip_connectivity_repair,
+                         min_link_share=(opt.min_connectivity_percent or 100 * MIN_SHARE) / 100,
+                         max_tie_photos=opt.max_added_tie_photos)  # fmt: skip

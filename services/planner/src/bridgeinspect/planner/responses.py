@@ -3,6 +3,8 @@ result -> OptimizationResult."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 from google.protobuf import json_format
 
@@ -12,6 +14,7 @@ from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qpb
 
 from .plan import Plan
 from .repair import RepairResult
+from .tielines import TieRepair
 
 
 def _geo(llh: np.ndarray) -> common_pb2.GeoPoint:
@@ -98,3 +101,18 @@ def optimization_message(r: RepairResult) -> pb.OptimizationResult:
                                 changed_waypoint_indices=r.changed_indices, unsatisfied_element_ids=r.unsatisfied)
     out.added_flight_time.FromNanoseconds(int(max(r.added_time_s, 0.0) * 1e9))
     return out
+
+
+def add_ties(out: pb.OptimizationResult, ties: TieRepair, before: Iterable[qpb.ConnectivityLink],
+             after: Iterable[qpb.ConnectivityLink], changed: list[int]) -> None:
+    """Connectivity repair's outcome into the optimisation result (its photos and time added to the totals)."""
+    out.connectivity_before.extend(before)
+    out.connectivity_after.extend(after)
+    out.tie_photo_count = ties.added
+    out.tie_flight_time.FromNanoseconds(int(max(ties.added_time_s, 0.0) * 1e9))
+    out.added_waypoint_count += ties.added
+    total = out.added_flight_time.ToNanoseconds() + out.tie_flight_time.ToNanoseconds()
+    out.added_flight_time.FromNanoseconds(total)
+    del out.changed_waypoint_indices[:]
+    out.changed_waypoint_indices.extend(changed)
+    out.unbridged_links.extend(f"{x.a} -> {x.b}" for x in ties.unbridged)

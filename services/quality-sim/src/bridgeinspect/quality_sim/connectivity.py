@@ -30,7 +30,7 @@ MIN_SHARE = 0.1  # a link below this is reported as weak
 
 @dataclass(frozen=True)
 class Link:
-    kind: str  # "consecutive_missions" or "neighbouring_lines"
+    kind: str  # "consecutive_missions", "other_missions" or "neighbouring_lines"
     a: str  # group labels: mission id, or "mission/row"
     b: str
     shared_area_m2: float  # surface seen in common by linking frame pairs
@@ -39,15 +39,25 @@ class Link:
     frame_pairs: int  # linking frame pairs
 
 
-def group_pairs(missions: list[str], rows: list[int]) -> list[tuple[str, str, str, NDArray[np.int64], NDArray[np.int64]]]:
+def group_pairs(missions: list[str], rows: list[int], *, other_missions: bool = False,
+                seen: sparse.csr_matrix | None = None) -> list[tuple[str, str, str, NDArray[np.int64], NDArray[np.int64]]]:
     """(kind, label a, label b, frames of a, frames of b): consecutive missions in flight order, and within each
-    mission its rows in order (each row with the next one)."""
+    mission its rows in order (each row with the next one). With `other_missions`, also every pair of missions
+    not flown one after the other whose frames see some surface cell in common (`seen`, frames x cells): the
+    left and right side missions of a deck are consecutive but face away from each other, and are tied through
+    the top and bottom missions, which are not consecutive to both."""
     m = np.asarray(missions, dtype=object)
     r = np.asarray(rows, dtype=np.int64)
     order = list(dict.fromkeys(missions))
     out = []
     for a, b in zip(order, order[1:], strict=False):
         out.append(("consecutive_missions", a, b, np.flatnonzero(m == a), np.flatnonzero(m == b)))
+    if other_missions:
+        cells = {x: np.asarray(seen[np.flatnonzero(m == x)].sum(0)).ravel() > 0 for x in order} if seen is not None else {}
+        for i, a in enumerate(order):
+            for b in order[i + 2:]:
+                if seen is None or (cells[a] & cells[b]).any():
+                    out.append(("other_missions", a, b, np.flatnonzero(m == a), np.flatnonzero(m == b)))
     for mission in order:
         in_m = m == mission
         rs = sorted(set(r[in_m].tolist()))
@@ -85,10 +95,10 @@ def link(seen: sparse.csr_matrix, axes: NDArray[np.float64], face_area: NDArray[
 
 
 def connectivity(seen: sparse.csr_matrix, axes: NDArray[np.float64], face_area: NDArray[np.float64],
-                 missions: list[str], rows: list[int], **kw: float) -> list[Link]:
+                 missions: list[str], rows: list[int], *, other_missions: bool = False, **kw: float) -> list[Link]:
     """Every link of group_pairs, measured."""
     out = []
-    for kind, la, lb, a, b in group_pairs(missions, rows):
+    for kind, la, lb, a, b in group_pairs(missions, rows, other_missions=other_missions, seen=seen):
         shared, smaller, n = link(seen, axes, face_area, a, b, **kw)
         out.append(Link(kind, la, lb, shared, smaller, shared / smaller if smaller > 0 else 0.0, n))
     return out
@@ -100,4 +110,4 @@ def plan_connectivity(cells_seen: sparse.csr_matrix, rotations: NDArray[np.float
     metres, each counted as cell_m^2 of surface) and the frames' world-to-camera rotations (frames, 3, 3)."""
     axes = np.asarray(rotations, float)[:, 2, :]  # the optical axis in world coordinates
     area = np.full(cells_seen.shape[1], cell_m**2)
-    return connectivity(cells_seen.tocsr(), axes, area, missions, rows)
+    return connectivity(cells_seen.tocsr(), axes, area, missions, rows, other_missions=True)

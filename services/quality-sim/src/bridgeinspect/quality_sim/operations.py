@@ -24,7 +24,7 @@ from bridgeinspect.core.geodesy import LocalFrame
 from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
-from . import connectivity, requests, responses, viewpoints
+from . import connectivity, planshare, requests, responses, viewpoints
 from . import evaluation as ev
 from .datasets import CLASSES, generate, girder_span_poses
 from .meshfiles import mesh_model, write_gltf
@@ -59,8 +59,12 @@ def request_viewpoints(ctx: OperationContext, req: pb.SimulateCaptureRequest | p
     """Poses, viewpoint ids and the camera of a request's flight plan / artifact / viewpoint list / cameras JSON."""
     if isinstance(req, pb.SimulateCaptureRequest):
         which = req.WhichOneof("viewpoints")
-        if which == "flight_plan_artifact":
-            return viewpoints.plan_viewpoints(viewpoints.flight_plan_from_json(ctx.store.get_bytes(req.flight_plan_artifact.key)))
+        if which in ("flight_plan", "flight_plan_artifact"):
+            plan = req.flight_plan if which == "flight_plan" else viewpoints.flight_plan_from_json(
+                ctx.store.get_bytes(req.flight_plan_artifact.key))
+            if req.options.HasField("plan_share"):
+                plan = plan_share(plan, bridge, req.options.plan_share)
+            return viewpoints.plan_viewpoints(plan)
         if which is None:  # no plan given: the twin's built-in planner-style path over its first span (the contract)
             poses = girder_span_poses(bridge)
             assert isinstance(poses, list)  # without with_groups: the poses alone
@@ -74,6 +78,32 @@ def request_viewpoints(ctx: OperationContext, req: pb.SimulateCaptureRequest | p
     if which == "flight_plan":
         return viewpoints.plan_viewpoints(req.flight_plan)
     return Viewpoints([], [], None)
+
+
+def plan_share(plan: domain_pb2.FlightPlan, bridge: Bridge, share: pb.PlanShare) -> domain_pb2.FlightPlan:
+    """A copy of `plan` whose photo waypoints outside the share no longer take photos; the share's spans and
+    mission ids checked against the twin and the plan."""
+    field = "options.plan_share"
+    edges = planshare.span_edges(bridge.params.span_lengths)
+    if any(n > len(edges) - 1 for n in share.span_numbers):
+        raise bad_field(f"{field}.span_numbers", f"the twin has {len(edges) - 1} spans", service=SERVICE)
+    known = {w.mission_id for w in plan.waypoints}
+    unknown = sorted(set(share.mission_ids) - known)
+    if unknown:
+        raise bad_field(f"{field}.mission_ids", f"not missions of the plan: {', '.join(unknown)}; it has "
+                        f"{', '.join(sorted(known))}", service=SERVICE)
+    out = domain_pb2.FlightPlan()
+    out.CopyFrom(plan)
+    wps = [w for w in out.waypoints if w.take_photo]
+    enu = np.array([[w.position_enu.x, w.position_enu.y, w.position_enu.z] for w in wps]).reshape(-1, 3)
+    along = bridge.to_bridge_frame(enu)[:, 0]
+    keep = planshare.share_mask(along, [w.mission_id for w in wps], edges, spans=list(share.span_numbers),
+                                mission_ids=list(share.mission_ids), margin_m=share.span_margin_m)
+    if not keep.any():
+        raise bad_field(field, "no photo waypoint of the plan lies in the share", service=SERVICE)
+    for w, k in zip(wps, keep, strict=True):
+        w.take_photo = bool(k)
+    return out
 
 
 # -- SimulateCapture ------------------------------------------------------------------------------------------

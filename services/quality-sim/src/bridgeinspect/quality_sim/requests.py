@@ -6,6 +6,7 @@ applied here, once (the proto comment states the same default). Viewpoints and g
 from __future__ import annotations
 
 import dataclasses
+import math
 from datetime import datetime, timedelta
 from functools import lru_cache
 from typing import Any
@@ -134,6 +135,14 @@ def check_simulate_capture(v: Violations, req: pb.SimulateCaptureRequest) -> Non
         v.add("options.noise_sigma", "in [0, 0.2]")
     if o.jpeg_quality and not 1 <= o.jpeg_quality <= 100:
         v.add("options.jpeg_quality", "in [1, 100]")
+    if o.HasField("plan_share"):
+        sh = o.plan_share
+        if req.WhichOneof("viewpoints") not in ("flight_plan", "flight_plan_artifact"):
+            v.add("options.plan_share", "only with flight_plan or flight_plan_artifact")
+        if any(n < 1 for n in sh.span_numbers):
+            v.add("options.plan_share.span_numbers", "span numbers start at 1")
+        if not (math.isfinite(sh.span_margin_m) and sh.span_margin_m >= 0):
+            v.add("options.plan_share.span_margin_m", "finite and not negative")
 
 
 def check_generate_twin(v: Violations, req: pb.GenerateTwinRequest) -> None:

@@ -247,7 +247,7 @@ def evaluation_doc(result: ev.Evaluation, cam: Camera, thresholds: ev.Thresholds
 
 
 LINK_KIND = {"consecutive_missions": pb.LINK_KIND_CONSECUTIVE_MISSIONS,
-             "neighbouring_lines": pb.LINK_KIND_NEIGHBOURING_LINES}
+             "neighbouring_lines": pb.LINK_KIND_NEIGHBOURING_LINES, "other_missions": pb.LINK_KIND_OTHER_MISSIONS}
 
 
 def link_message(x: Link) -> pb.ConnectivityLink:

@@ -40,20 +40,26 @@ class GimbalLimits(_message.Message):
     def __init__(self, min_pitch_deg: _Optional[float] = ..., max_pitch_deg: _Optional[float] = ...) -> None: ...
 
 class OptimizeOptions(_message.Message):
-    __slots__ = ("prior_model", "evaluation", "max_iterations", "max_added_waypoints", "max_added_flight_time", "require_all_metrics_satisfactory")
+    __slots__ = ("prior_model", "evaluation", "max_iterations", "max_added_waypoints", "max_added_flight_time", "require_all_metrics_satisfactory", "min_connectivity_percent", "skip_connectivity_repair", "max_added_tie_photos")
     PRIOR_MODEL_FIELD_NUMBER: _ClassVar[int]
     EVALUATION_FIELD_NUMBER: _ClassVar[int]
     MAX_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
     MAX_ADDED_WAYPOINTS_FIELD_NUMBER: _ClassVar[int]
     MAX_ADDED_FLIGHT_TIME_FIELD_NUMBER: _ClassVar[int]
     REQUIRE_ALL_METRICS_SATISFACTORY_FIELD_NUMBER: _ClassVar[int]
+    MIN_CONNECTIVITY_PERCENT_FIELD_NUMBER: _ClassVar[int]
+    SKIP_CONNECTIVITY_REPAIR_FIELD_NUMBER: _ClassVar[int]
+    MAX_ADDED_TIE_PHOTOS_FIELD_NUMBER: _ClassVar[int]
     prior_model: _quality_sim_pb2.PriorModel
     evaluation: _quality_sim_pb2.EvaluatePlanOptions
     max_iterations: int
     max_added_waypoints: int
     max_added_flight_time: _duration_pb2.Duration
     require_all_metrics_satisfactory: bool
-    def __init__(self, prior_model: _Optional[_Union[_quality_sim_pb2.PriorModel, _Mapping]] = ..., evaluation: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., max_iterations: _Optional[int] = ..., max_added_waypoints: _Optional[int] = ..., max_added_flight_time: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., require_all_metrics_satisfactory: _Optional[bool] = ...) -> None: ...
+    min_connectivity_percent: float
+    skip_connectivity_repair: bool
+    max_added_tie_photos: int
+    def __init__(self, prior_model: _Optional[_Union[_quality_sim_pb2.PriorModel, _Mapping]] = ..., evaluation: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., max_iterations: _Optional[int] = ..., max_added_waypoints: _Optional[int] = ..., max_added_flight_time: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., require_all_metrics_satisfactory: _Optional[bool] = ..., min_connectivity_percent: _Optional[float] = ..., skip_connectivity_repair: _Optional[bool] = ..., max_added_tie_photos: _Optional[int] = ...) -> None: ...
 
 class PlanFlightOptions(_message.Message):
     __slots__ = ("top_offset_m", "bottom_offset_m", "side_offset_m", "target_gsd_mm_per_px", "min_offset_m", "obstacle_margin_m", "camera", "front_overlap", "side_overlap", "gimbal_limits", "speed_mps", "transit_speed_mps", "battery_flight_time", "battery_reserve", "dwell_per_photo", "line_of_sight_fov_deg", "max_operator_distance_m", "home_position", "operator_positions", "surfaces", "transition_row_pitch_deg", "max_heading_step_deg", "min_height_agl_m", "max_height_agl_m", "optimize", "optimize_options", "skip_exports")
@@ -150,7 +156,7 @@ class SurfaceCoverage(_message.Message):
     def __init__(self, surface: _Optional[_Union[_domain_pb2.CaptureSurface, str]] = ..., offset_m: _Optional[float] = ..., gsd_mm_per_px: _Optional[float] = ..., footprint_width_m: _Optional[float] = ..., footprint_height_m: _Optional[float] = ..., waypoint_spacing_m: _Optional[float] = ..., row_spacing_m: _Optional[float] = ..., row_count: _Optional[int] = ..., photo_count: _Optional[int] = ..., removed_by_obstacles: _Optional[int] = ...) -> None: ...
 
 class OptimizationResult(_message.Message):
-    __slots__ = ("iterations", "stop_reason", "summary_before", "summary_after", "added_waypoint_count", "moved_waypoint_count", "changed_waypoint_indices", "added_flight_time", "unsatisfied_element_ids", "final_evaluation")
+    __slots__ = ("iterations", "stop_reason", "summary_before", "summary_after", "added_waypoint_count", "moved_waypoint_count", "changed_waypoint_indices", "added_flight_time", "unsatisfied_element_ids", "final_evaluation", "connectivity_before", "connectivity_after", "tie_photo_count", "tie_flight_time", "unbridged_links")
     ITERATIONS_FIELD_NUMBER: _ClassVar[int]
     STOP_REASON_FIELD_NUMBER: _ClassVar[int]
     SUMMARY_BEFORE_FIELD_NUMBER: _ClassVar[int]
@@ -161,6 +167,11 @@ class OptimizationResult(_message.Message):
     ADDED_FLIGHT_TIME_FIELD_NUMBER: _ClassVar[int]
     UNSATISFIED_ELEMENT_IDS_FIELD_NUMBER: _ClassVar[int]
     FINAL_EVALUATION_FIELD_NUMBER: _ClassVar[int]
+    CONNECTIVITY_BEFORE_FIELD_NUMBER: _ClassVar[int]
+    CONNECTIVITY_AFTER_FIELD_NUMBER: _ClassVar[int]
+    TIE_PHOTO_COUNT_FIELD_NUMBER: _ClassVar[int]
+    TIE_FLIGHT_TIME_FIELD_NUMBER: _ClassVar[int]
+    UNBRIDGED_LINKS_FIELD_NUMBER: _ClassVar[int]
     iterations: int
     stop_reason: OptimizeStopReason
     summary_before: _quality_sim_pb2.EvaluationSummary
@@ -171,7 +182,12 @@ class OptimizationResult(_message.Message):
     added_flight_time: _duration_pb2.Duration
     unsatisfied_element_ids: _containers.RepeatedScalarFieldContainer[str]
     final_evaluation: _common_pb2.ArtifactRef
-    def __init__(self, iterations: _Optional[int] = ..., stop_reason: _Optional[_Union[OptimizeStopReason, str]] = ..., summary_before: _Optional[_Union[_quality_sim_pb2.EvaluationSummary, _Mapping]] = ..., summary_after: _Optional[_Union[_quality_sim_pb2.EvaluationSummary, _Mapping]] = ..., added_waypoint_count: _Optional[int] = ..., moved_waypoint_count: _Optional[int] = ..., changed_waypoint_indices: _Optional[_Iterable[int]] = ..., added_flight_time: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., unsatisfied_element_ids: _Optional[_Iterable[str]] = ..., final_evaluation: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
+    connectivity_before: _containers.RepeatedCompositeFieldContainer[_quality_sim_pb2.ConnectivityLink]
+    connectivity_after: _containers.RepeatedCompositeFieldContainer[_quality_sim_pb2.ConnectivityLink]
+    tie_photo_count: int
+    tie_flight_time: _duration_pb2.Duration
+    unbridged_links: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, iterations: _Optional[int] = ..., stop_reason: _Optional[_Union[OptimizeStopReason, str]] = ..., summary_before: _Optional[_Union[_quality_sim_pb2.EvaluationSummary, _Mapping]] = ..., summary_after: _Optional[_Union[_quality_sim_pb2.EvaluationSummary, _Mapping]] = ..., added_waypoint_count: _Optional[int] = ..., moved_waypoint_count: _Optional[int] = ..., changed_waypoint_indices: _Optional[_Iterable[int]] = ..., added_flight_time: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., unsatisfied_element_ids: _Optional[_Iterable[str]] = ..., final_evaluation: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., connectivity_before: _Optional[_Iterable[_Union[_quality_sim_pb2.ConnectivityLink, _Mapping]]] = ..., connectivity_after: _Optional[_Iterable[_Union[_quality_sim_pb2.ConnectivityLink, _Mapping]]] = ..., tie_photo_count: _Optional[int] = ..., tie_flight_time: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., unbridged_links: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class PlanFlightResponse(_message.Message):
     __slots__ = ("plan", "coverage", "recommended_operator_positions", "warnings", "plan_json", "geojson", "kml", "qgc_plan", "litchi_csv", "dji_wpml", "plan_view_png", "plan_3d_png", "optimization", "resolved_options")

@@ -72,6 +72,7 @@ class LinkKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     LINK_KIND_UNSPECIFIED: _ClassVar[LinkKind]
     LINK_KIND_CONSECUTIVE_MISSIONS: _ClassVar[LinkKind]
     LINK_KIND_NEIGHBOURING_LINES: _ClassVar[LinkKind]
+    LINK_KIND_OTHER_MISSIONS: _ClassVar[LinkKind]
 
 class DatasetName(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -119,6 +120,7 @@ QUALITY_CLASS_NOT_EVALUATED: QualityClass
 LINK_KIND_UNSPECIFIED: LinkKind
 LINK_KIND_CONSECUTIVE_MISSIONS: LinkKind
 LINK_KIND_NEIGHBOURING_LINES: LinkKind
+LINK_KIND_OTHER_MISSIONS: LinkKind
 DATASET_NAME_UNSPECIFIED: DatasetName
 DATASET_NAME_SPLICE_PLATE: DatasetName
 DATASET_NAME_GIRDER_SPAN: DatasetName
@@ -329,7 +331,7 @@ class GenerateTwinMetadata(_message.Message):
     def __init__(self, info: _Optional[_Union[_common_pb2.OperationInfo, _Mapping]] = ..., elements_built: _Optional[int] = ..., defects_placed: _Optional[int] = ...) -> None: ...
 
 class SimulateCaptureOptions(_message.Message):
-    __slots__ = ("camera", "width_px", "height_px", "disable_distortion", "exposure_compensation_ev", "noise_sigma", "disable_noise", "motion_blur_px", "gps_horizontal_sigma_m", "gps_vertical_sigma_m", "capture_start_time", "capture_interval", "disable_shadows", "samples_per_pixel", "jpeg_quality", "write_depth_maps", "write_masks", "min_visible_fraction", "min_visible_pixels", "workers")
+    __slots__ = ("camera", "width_px", "height_px", "disable_distortion", "exposure_compensation_ev", "noise_sigma", "disable_noise", "motion_blur_px", "gps_horizontal_sigma_m", "gps_vertical_sigma_m", "capture_start_time", "capture_interval", "disable_shadows", "samples_per_pixel", "jpeg_quality", "write_depth_maps", "write_masks", "min_visible_fraction", "min_visible_pixels", "workers", "plan_share")
     CAMERA_FIELD_NUMBER: _ClassVar[int]
     WIDTH_PX_FIELD_NUMBER: _ClassVar[int]
     HEIGHT_PX_FIELD_NUMBER: _ClassVar[int]
@@ -350,6 +352,7 @@ class SimulateCaptureOptions(_message.Message):
     MIN_VISIBLE_FRACTION_FIELD_NUMBER: _ClassVar[int]
     MIN_VISIBLE_PIXELS_FIELD_NUMBER: _ClassVar[int]
     WORKERS_FIELD_NUMBER: _ClassVar[int]
+    PLAN_SHARE_FIELD_NUMBER: _ClassVar[int]
     camera: _common_pb2.Camera
     width_px: int
     height_px: int
@@ -370,7 +373,18 @@ class SimulateCaptureOptions(_message.Message):
     min_visible_fraction: float
     min_visible_pixels: int
     workers: int
-    def __init__(self, camera: _Optional[_Union[_common_pb2.Camera, _Mapping]] = ..., width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., disable_distortion: _Optional[bool] = ..., exposure_compensation_ev: _Optional[float] = ..., noise_sigma: _Optional[float] = ..., disable_noise: _Optional[bool] = ..., motion_blur_px: _Optional[float] = ..., gps_horizontal_sigma_m: _Optional[float] = ..., gps_vertical_sigma_m: _Optional[float] = ..., capture_start_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., capture_interval: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., disable_shadows: _Optional[bool] = ..., samples_per_pixel: _Optional[int] = ..., jpeg_quality: _Optional[int] = ..., write_depth_maps: _Optional[bool] = ..., write_masks: _Optional[bool] = ..., min_visible_fraction: _Optional[float] = ..., min_visible_pixels: _Optional[int] = ..., workers: _Optional[int] = ...) -> None: ...
+    plan_share: PlanShare
+    def __init__(self, camera: _Optional[_Union[_common_pb2.Camera, _Mapping]] = ..., width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., disable_distortion: _Optional[bool] = ..., exposure_compensation_ev: _Optional[float] = ..., noise_sigma: _Optional[float] = ..., disable_noise: _Optional[bool] = ..., motion_blur_px: _Optional[float] = ..., gps_horizontal_sigma_m: _Optional[float] = ..., gps_vertical_sigma_m: _Optional[float] = ..., capture_start_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., capture_interval: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., disable_shadows: _Optional[bool] = ..., samples_per_pixel: _Optional[int] = ..., jpeg_quality: _Optional[int] = ..., write_depth_maps: _Optional[bool] = ..., write_masks: _Optional[bool] = ..., min_visible_fraction: _Optional[float] = ..., min_visible_pixels: _Optional[int] = ..., workers: _Optional[int] = ..., plan_share: _Optional[_Union[PlanShare, _Mapping]] = ...) -> None: ...
+
+class PlanShare(_message.Message):
+    __slots__ = ("span_numbers", "mission_ids", "span_margin_m")
+    SPAN_NUMBERS_FIELD_NUMBER: _ClassVar[int]
+    MISSION_IDS_FIELD_NUMBER: _ClassVar[int]
+    SPAN_MARGIN_M_FIELD_NUMBER: _ClassVar[int]
+    span_numbers: _containers.RepeatedScalarFieldContainer[int]
+    mission_ids: _containers.RepeatedScalarFieldContainer[str]
+    span_margin_m: float
+    def __init__(self, span_numbers: _Optional[_Iterable[int]] = ..., mission_ids: _Optional[_Iterable[str]] = ..., span_margin_m: _Optional[float] = ...) -> None: ...
 
 class SimulateCaptureRequest(_message.Message):
     __slots__ = ("inspection", "request_id", "twin", "flight_plan", "flight_plan_artifact", "viewpoint_list", "options")
