@@ -43,10 +43,11 @@ class LocalEvaluation:
     """EvaluatePlan's library path on a plan: frames from the plan's FlightPlan message, the twin's elements,
     and the connectivity links of the photo waypoints' missions and rows."""
 
-    def __init__(self, source: qs.TwinSource, req: planner_pb2.PlanFlightRequest) -> None:
+    def __init__(self, source: qs.TwinSource, req: planner_pb2.PlanFlightRequest, ray_columns: int = 192) -> None:
         self.model = ev.model_from_twin(twin_from(source))
         self.req = req
         self.calls = 0
+        self.ray_columns = ray_columns
 
     @lru_cache(maxsize=8)  # noqa: B019 - a study object, few plans
     def _run(self, key: bytes) -> tuple[list, list]:
@@ -56,7 +57,7 @@ class LocalEvaluation:
         frames, cam, frame, geometry = viewpoints.plan_evaluation_inputs(fp)
         roi = viewpoints.polygon_enu(geometry.region, frame) if geometry is not None and frame is not None else None
         t0 = time.perf_counter()
-        result = ev.evaluate(self.model, frames, cam, roi_enu=roi)
+        result = ev.evaluate(self.model, frames, cam, roi_enu=roi, ray_grid_columns=self.ray_columns)
         wps = viewpoints.photo_waypoints(fp)
         links = connectivity.plan_connectivity(result.cells_seen, np.array([f.R for f in frames]), ev.HIT_CELL_M,
                                                [w.mission_id for w in wps], [w.row for w in wps])
@@ -77,11 +78,12 @@ def main() -> None:
     ap.add_argument("--preset", default="default")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--threshold", type=float, default=100 * tielines.MIN_SHARE, help="repair links below, percent")
+    ap.add_argument("--ray-columns", type=int, default=192, help="EvaluatePlan's ray_grid_columns")
     ap.add_argument("--write-plans", default="", help="folder: write the plan before and after as flight plan JSON")
     a = ap.parse_args()
     source, req = twin_request(a.preset, a.seed)
     plan = plan_for(req)
-    evaluation = LocalEvaluation(source, req)
+    evaluation = LocalEvaluation(source, req, a.ray_columns)
     if a.write_plans:
         out = Path(a.write_plans)
         out.mkdir(parents=True, exist_ok=True)

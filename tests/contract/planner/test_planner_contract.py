@@ -152,8 +152,17 @@ def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to
             assert sum(c.count for c in m.classes) == m.element_count
     added = [w for w in resp.plan.waypoints if w.added_by_optimizer]
     assert len(added) == o.added_waypoint_count == len(o.changed_waypoint_indices)
-    assert all(w.target_element_id for w in added)
+    # Coverage repair aims each viewpoint at an element; connectivity repair's tie photos are transitions.
+    ties = [w for w in added if not w.target_element_id]
+    assert len(ties) == o.tie_photo_count and all(w.transition and w.take_photo for w in ties)
     assert (o.added_flight_time.seconds > 0) == (o.added_waypoint_count > 0)
+    # Connectivity measured before and after the tie photos (issue #15); a weak side -> soffit link is tied.
+    assert o.connectivity_before and o.connectivity_after
+    share = lambda links, a, b: next((x.shared_percent for x in links if (x.group_a, x.group_b) == (a, b)), None)  # noqa: E731
+    side_soffit = share(o.connectivity_before, "right-1", "bottom-1")
+    assert side_soffit is not None and side_soffit < 20 and o.tie_photo_count > 0
+    assert share(o.connectivity_after, "right-1", "bottom-1") > side_soffit
+    assert "left-1 -> right-1" in o.unbridged_links  # the deck's two sides face away from each other
     final = _json.loads(store.get_bytes(o.final_evaluation.key))
     inspection = [e for e in final["elements"] if e["in_roi"]]
     assert inspection and all(e["visibility_class_name"] == "satisfactory" for e in inspection), \
@@ -162,4 +171,5 @@ def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to
     print("optimize:", o.stop_reason, o.iterations, "iterations, +", o.added_waypoint_count, "waypoints, +",
           o.added_flight_time.seconds, "s;", "before vis/res/ori satisfactory",
           [next(c.count for c in m.classes if c.quality_class == 3) for m in before.metrics], "after",
-          [next(c.count for c in m.classes if c.quality_class == 3) for m in after.metrics])
+          [next(c.count for c in m.classes if c.quality_class == 3) for m in after.metrics], "; ties", o.tie_photo_count,
+          [(x.group_a, x.group_b, round(x.shared_percent, 1)) for x in o.connectivity_after if x.kind != 2])

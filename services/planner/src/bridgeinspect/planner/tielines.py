@@ -9,8 +9,9 @@ their seam: each station pairs a frame of B with the frame of A whose aimed-at s
 optical axis times the planned distance) is nearest, and between the two poses tie photos are placed whose
 optical axis is slerped from one to the other in steps of at most STEP_DEG (half the 45 degrees the measure
 allows between matching frames, so that each tie photo matches both neighbours in the chain), aimed at the
-interpolated surface point from the interpolated distance. Pairs aiming more than a footprint apart (the two
-faces of a deck, which connect only through the top and the soffit) are not bridged, and reported as such.
+interpolated surface point from the interpolated distance. Pairs aiming more than a footprint apart or turned
+more than 90 degrees (the two sides of a deck, or its top and soffit, which connect only through the faces
+between them) are not bridged, and reported as such.
 
 Bridge frame, metres and degrees. `measure(plan)` returns the plan's links (quality-sim's EvaluatePlan over
 gRPC, or its library in-process).
@@ -31,6 +32,9 @@ from .repair import drop_waypoint, insert_nearest, safe
 
 STEP_DEG = 22.5  # largest turn of the optical axis between consecutive photos of a tie chain
 MIN_SHARE = 0.2  # a link below this share is repaired (see `repair_ties`)
+# Views turned further apart than this look at surfaces facing away from each other (the two sides of a deck, its
+# top and its soffit): no chain between them sees one surface throughout; they are tied through the faces between.
+MAX_TURN_DEG = 90.0
 BACKOFFS = (1.0, 1.25, 1.5, 2.0)  # distance factors tried when a tie photo's pose is too close to the structure
 
 
@@ -118,12 +122,12 @@ def seam(plan: Plan, a: list[int], b: list[int], stride: int) -> list[tuple[int,
     near, gap = d.argmin(1), d.min(1)
     reach = np.array([max(plan.params.camera.footprint(wps[j].distance_m)[0],
                           plan.params.camera.footprint(wps[a[near[k]]].distance_m)[0]) for k, j in enumerate(b)])
-    ok = gap <= reach
+    turn = np.degrees(np.arccos(np.clip([wps[j].optical_axis() @ wps[a[near[k]]].optical_axis()
+                                         for k, j in enumerate(b)], -1.0, 1.0)))
+    ok = (gap <= reach) & (turn <= MAX_TURN_DEG + 1e-6)
     if not ok.any():
         return []
     rows = np.array([wps[j].row for j in b])
-    turn = np.degrees(np.arccos(np.clip([wps[j].optical_axis() @ wps[a[near[k]]].optical_axis()
-                                         for k, j in enumerate(b)], -1.0, 1.0)))
 
     def cost(r: int) -> tuple[int, float]:  # fewest tie photos per station first, then the closest aim
         m = ok & (rows == r)
@@ -152,12 +156,16 @@ def repair_ties(plan: Plan, measure: Measure, *, min_share: float = MIN_SHARE, m
     before, added, it = links, 0, 0
     unbridged: list[Link] = []
     tried: dict[tuple[str, str], int] = {}
+    shares: dict[tuple[str, str], float] = {}  # each link's share when it was last tied
     for it in range(1, max_iterations + 1):
         weak = _weak(links, min_share)
         new: list[Waypoint] = []
         unbridged = []
         for x in weak:
             key = (x.a, x.b)
+            if key in shares and x.share <= shares[key] + 0.01:
+                continue  # tied before without effect: more of the same will not help
+            shares[key] = x.share
             tried[key] = tried.get(key, 0) + 1
             pairs = seam(plan, group_of(plan, x.a), group_of(plan, x.b), 2 if tried[key] == 1 else 1)
             if not pairs:
