@@ -62,3 +62,19 @@ def test_groups_are_consecutive_missions_and_neighbouring_rows() -> None:
     # m1 sees faces 80-94 and 0-14 (30), of which m0 (0-34) shares 0-14; rows share 5 of 15 faces.
     assert [round(x.share, 2) for x in links] == [0.5, 0.33, 0.33, 0.0]
     assert links[-1].frame_pairs == 0 and links[0].frame_pairs > 0
+
+
+def test_other_missions_are_linked_where_they_see_common_surface() -> None:
+    # Three missions flown m0, m1, m2: m0 and m2 share faces 0-9, m1 sees elsewhere.
+    seen = _frames([0, 50, 0], 10, 100)
+    missions, rows = ["m0", "m1", "m2"], [0, 0, 0]
+    plain = cn.group_pairs(missions, rows)
+    assert [(k, a, b) for k, a, b, _, _ in plain] == [("consecutive_missions", "m0", "m1"),
+                                                      ("consecutive_missions", "m1", "m2")]
+    more = cn.group_pairs(missions, rows, other_missions=True, seen=seen)
+    assert [(k, a, b) for k, a, b, _, _ in more][2:] == [("other_missions", "m0", "m2")]
+    links = cn.connectivity(seen, np.tile(UP, (3, 1)), np.ones(100), missions, rows, other_missions=True)
+    assert [round(x.share, 2) for x in links] == [0.0, 0.0, 1.0]
+    # Nothing in common: no other-missions link at all.
+    apart = _frames([0, 50, 80], 10, 100)
+    assert len(cn.group_pairs(missions, rows, other_missions=True, seen=apart)) == 2

@@ -124,12 +124,16 @@ def test_evaluate_plan_handler_twin_elements_table4() -> None:
     assert any(stage == "cast" and total == s.frame_count for stage, _, _, total in ctx.progress_calls)
     doc = json.loads(ctx.files["evaluation.json"][1])
     assert doc["summary"]["visibility"]["element_count"] == 45
-    # Connectivity (issue #15): one link per consecutive mission pair and per neighbouring row pair.
+    # Connectivity (issue #15): one link per consecutive mission pair, per other mission pair seeing common
+    # surface (the top with the right side, flown after the left one), and per neighbouring row pair.
     photos = [w for w in fp.waypoints if w.take_photo]
     missions = list(dict.fromkeys(w.mission_id for w in photos))
     rows = sum(len({w.row for w in photos if w.mission_id == m}) - 1 for m in missions)
     links = list(resp.connectivity)
-    assert len(links) == len(missions) - 1 + rows
+    others = [x for x in links if x.kind == pb.LINK_KIND_OTHER_MISSIONS]
+    assert len(links) == len(missions) - 1 + len(others) + rows
+    assert 1 <= len(others) <= len(missions) * (len(missions) - 1) // 2 - (len(missions) - 1)
+    assert ("top-1", "right-1") in {(x.group_a, x.group_b) for x in others}
     assert [x.kind for x in links[: len(missions) - 1]] == [pb.LINK_KIND_CONSECUTIVE_MISSIONS] * (len(missions) - 1)
     assert all(0 <= x.shared_percent <= 100 and x.shared_area_m2 <= x.smaller_area_m2 + 1e-9 for x in links)
     lines = [x for x in links if x.kind == pb.LINK_KIND_NEIGHBOURING_LINES]

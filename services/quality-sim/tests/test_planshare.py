@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from test_evaluate_plan_service import INSPECTION, SPEC, twin_plan
 
+from bridgeinspect.common.v1 import domain_pb2
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.validation import Violations
 from bridgeinspect.quality_sim import operations, planshare, requests
@@ -44,6 +45,8 @@ def test_one_span_of_the_planned_flight() -> None:
     top = operations.plan_share(fp, bridge, pb.PlanShare(span_numbers=[1], mission_ids=["top-1"]))
     got = Counter(w.mission_id for w in top.waypoints if w.take_photo)
     assert set(got) == {"top-1"} and 0 < got["top-1"] < counts[0]
+    by_surface = operations.plan_share(fp, bridge, pb.PlanShare(span_numbers=[1], surfaces=[domain_pb2.CAPTURE_SURFACE_TOP]))
+    assert [w.take_photo for w in by_surface.waypoints] == [w.take_photo for w in top.waypoints]
 
 
 def test_a_share_the_twin_or_plan_lacks_is_invalid() -> None:
@@ -62,6 +65,8 @@ def test_a_share_the_twin_or_plan_lacks_is_invalid() -> None:
      "options.plan_share.span_numbers"),
     (pb.SimulateCaptureRequest(flight_plan={}, options=pb.SimulateCaptureOptions(plan_share=pb.PlanShare(span_margin_m=-1))),
      "options.plan_share.span_margin_m"),
+    (pb.SimulateCaptureRequest(flight_plan={}, options=pb.SimulateCaptureOptions(plan_share=pb.PlanShare(surfaces=[0]))),
+     "options.plan_share.surfaces"),
 ])
 def test_plan_share_rules_name_the_field(req: pb.SimulateCaptureRequest, field: str) -> None:
     req.inspection = INSPECTION

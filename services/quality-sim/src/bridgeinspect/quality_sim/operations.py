@@ -98,7 +98,8 @@ def plan_share(plan: domain_pb2.FlightPlan, bridge: Bridge, share: pb.PlanShare)
     enu = np.array([[w.position_enu.x, w.position_enu.y, w.position_enu.z] for w in wps]).reshape(-1, 3)
     along = bridge.to_bridge_frame(enu)[:, 0]
     keep = planshare.share_mask(along, [w.mission_id for w in wps], edges, spans=list(share.span_numbers),
-                                mission_ids=list(share.mission_ids), margin_m=share.span_margin_m)
+                                mission_ids=list(share.mission_ids), margin_m=share.span_margin_m,
+                                surfaces=list(share.surfaces), surface_of=[w.surface for w in wps])
     if not keep.any():
         raise bad_field(field, "no photo waypoint of the plan lies in the share", service=SERVICE)
     for w, k in zip(wps, keep, strict=True):

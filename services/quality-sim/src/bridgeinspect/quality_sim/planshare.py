@@ -31,11 +31,15 @@ def over_spans(along_m: NDArray[np.float64], edges: NDArray[np.float64], spans: 
 
 
 def share_mask(along_m: NDArray[np.float64], missions: list[str], edges: NDArray[np.float64], *,
-               spans: list[int], mission_ids: list[str], margin_m: float = 0.0) -> NDArray[np.bool_]:
-    """Photo waypoints in the share: over one of `spans` (empty: any) and in one of `mission_ids` (empty: any)."""
+               spans: list[int], mission_ids: list[str], margin_m: float = 0.0,
+               surfaces: list[int] | None = None, surface_of: list[int] | None = None) -> NDArray[np.bool_]:
+    """Photo waypoints in the share: over one of `spans`, in one of `mission_ids` and on one of `surfaces`
+    (`surface_of`: each waypoint's); an empty choice allows any."""
     keep = np.ones(len(missions), bool)
     if spans:
         keep &= over_spans(along_m, edges, spans, margin_m)
     if mission_ids:
         keep &= np.isin(np.asarray(missions, dtype=object), list(mission_ids))
+    if surfaces:
+        keep &= np.isin(np.asarray(surface_of, dtype=np.int64), list(surfaces))
     return keep

@@ -143,6 +143,8 @@ def check_simulate_capture(v: Violations, req: pb.SimulateCaptureRequest) -> Non
             v.add("options.plan_share.span_numbers", "span numbers start at 1")
         if not (math.isfinite(sh.span_margin_m) and sh.span_margin_m >= 0):
             v.add("options.plan_share.span_margin_m", "finite and not negative")
+        if any(s not in (1, 2, 3, 4) for s in sh.surfaces):
+            v.add("options.plan_share.surfaces", "TOP, BOTTOM, LEFT_SIDE or RIGHT_SIDE")
 
 
 def check_generate_twin(v: Violations, req: pb.GenerateTwinRequest) -> None:

@@ -377,14 +377,16 @@ class SimulateCaptureOptions(_message.Message):
     def __init__(self, camera: _Optional[_Union[_common_pb2.Camera, _Mapping]] = ..., width_px: _Optional[int] = ..., height_px: _Optional[int] = ..., disable_distortion: _Optional[bool] = ..., exposure_compensation_ev: _Optional[float] = ..., noise_sigma: _Optional[float] = ..., disable_noise: _Optional[bool] = ..., motion_blur_px: _Optional[float] = ..., gps_horizontal_sigma_m: _Optional[float] = ..., gps_vertical_sigma_m: _Optional[float] = ..., capture_start_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., capture_interval: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., disable_shadows: _Optional[bool] = ..., samples_per_pixel: _Optional[int] = ..., jpeg_quality: _Optional[int] = ..., write_depth_maps: _Optional[bool] = ..., write_masks: _Optional[bool] = ..., min_visible_fraction: _Optional[float] = ..., min_visible_pixels: _Optional[int] = ..., workers: _Optional[int] = ..., plan_share: _Optional[_Union[PlanShare, _Mapping]] = ...) -> None: ...
 
 class PlanShare(_message.Message):
-    __slots__ = ("span_numbers", "mission_ids", "span_margin_m")
+    __slots__ = ("span_numbers", "mission_ids", "span_margin_m", "surfaces")
     SPAN_NUMBERS_FIELD_NUMBER: _ClassVar[int]
     MISSION_IDS_FIELD_NUMBER: _ClassVar[int]
     SPAN_MARGIN_M_FIELD_NUMBER: _ClassVar[int]
+    SURFACES_FIELD_NUMBER: _ClassVar[int]
     span_numbers: _containers.RepeatedScalarFieldContainer[int]
     mission_ids: _containers.RepeatedScalarFieldContainer[str]
     span_margin_m: float
-    def __init__(self, span_numbers: _Optional[_Iterable[int]] = ..., mission_ids: _Optional[_Iterable[str]] = ..., span_margin_m: _Optional[float] = ...) -> None: ...
+    surfaces: _containers.RepeatedScalarFieldContainer[_domain_pb2.CaptureSurface]
+    def __init__(self, span_numbers: _Optional[_Iterable[int]] = ..., mission_ids: _Optional[_Iterable[str]] = ..., span_margin_m: _Optional[float] = ..., surfaces: _Optional[_Iterable[_Union[_domain_pb2.CaptureSurface, str]]] = ...) -> None: ...
 
 class SimulateCaptureRequest(_message.Message):
     __slots__ = ("inspection", "request_id", "twin", "flight_plan", "flight_plan_artifact", "viewpoint_list", "options")
