@@ -45,6 +45,8 @@ def test_seams_tie_neighbouring_faces_not_opposite_ones() -> None:
     # The left side's seam row is its 45-degree top row, the one seed 002 turns towards the top mission.
     assert {plan.waypoints[j].pitch_deg for _, j in pairs} == {-45.0}
     assert tl.seam(plan, tl.group_of(plan, "left-1"), tl.group_of(plan, "right-1"), 1) == []
+    assert tl.seam(plan, tl.group_of(plan, "top-1"), tl.group_of(plan, "bottom-1"), 1) == []  # turned 180 degrees
+    assert tl.seam(plan, [], tl.group_of(plan, "top-1"), 1) == []
     every_other = tl.seam(plan, tl.group_of(plan, "top-1"), tl.group_of(plan, "left-1"), 2)
     assert len(every_other) == math.ceil(len(pairs) / 2)
 

@@ -115,6 +115,8 @@ def seam(plan: Plan, a: list[int], b: list[int], stride: int) -> list[tuple[int,
     """Station pairs (frame of A, frame of B) along the seam: every `stride`-th frame of one row of B, each with
     the frame of A aiming nearest; pairs aiming more than a footprint width apart are dropped (nothing to tie).
     The row is the one whose views are turned least from A's (fewest tie photos), then aim nearest A's."""
+    if not a or not b:
+        return []
     wps = plan.waypoints
     ta = np.array([_target(wps[i]) for i in a])
     tb = np.array([_target(wps[j]) for j in b])
