@@ -6,6 +6,11 @@ Both operations run in-process with a local-folder store and a plain operation c
 rendered once and cached (``BRIDGEINSPECT_SFM_CACHE``, default /tmp/bridgeinspect-sfm-cache). Usage:
 
     python services/sfm/bench/e2e_capture.py [--width 640 --height 480 --seed 7 --count 0 --dense]
+        [--flight-plan plan.json [--spans 1] [--missions right-1,bottom-1]] [--gps-sigma 0.03,0.03]
+
+With --flight-plan the capture flies that planner plan (PlanFlight's "flight_plan" JSON; the planner's
+bench/connectivity_study.py --write-plans writes the default twin's plan before and after connectivity repair),
+or the share of it that --spans / --missions choose (SimulateCaptureOptions.plan_share, issue #15).
 
 The last printed line is one JSON object (time, registered, models, camera errors against the truth).
 """

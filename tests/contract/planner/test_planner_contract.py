@@ -49,7 +49,11 @@ def project1(**options: Any) -> planner_pb2.PlanFlightRequest:
 def _wait(channel: grpc.Channel, op: lro.Operation) -> lro.Operation:
     ops = operations_grpc_pb2.OperationsStub(channel)
     for _ in range(60):
-        op = ops.WaitOperation(lro.WaitOperationRequest(name=op.name), timeout=30)
+        # The server's wait ends well inside the client's deadline: a loaded machine needs more than the 50 ms
+        # margin the server keeps when it waits for the whole deadline.
+        req = lro.WaitOperationRequest(name=op.name)
+        req.timeout.FromSeconds(20)
+        op = ops.WaitOperation(req, timeout=30)
         if op.done:
             return op
     raise AssertionError("operation did not finish")
