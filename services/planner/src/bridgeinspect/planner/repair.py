@@ -157,11 +157,26 @@ def insert_nearest(plan: Plan, new: list[Waypoint]) -> None:
         plan.waypoints.insert(k + 1, w)
 
 
-def drop_waypoint(plan: Plan, w: Waypoint) -> None:
-    """Remove `w` itself (by identity: waypoints hold arrays, so == between two of them is ambiguous) and
-    re-slice the missions."""
-    plan.waypoints = [x for x in plan.waypoints if x is not w]
-    plan.reslice()
+def trim_to_time(plan: Plan, new: list[Waypoint], t0: float, budget_s: float) -> list[Waypoint]:
+    """Keep the longest head of `new` (already inserted and re-sliced) for which the plan's flight time stays
+    within `budget_s` of `t0`; returns it. Bisection: one re-slice per probe, not one per dropped waypoint
+    (slicing is the costly step). Waypoints are told apart by identity: they hold arrays, so == is ambiguous."""
+    if plan.duration_s - t0 <= budget_s or not new:
+        return new
+    full, added = list(plan.waypoints), {id(w) for w in new}
+
+    def keep(k: int) -> bool:
+        head = {id(w) for w in new[:k]}
+        plan.waypoints = [w for w in full if id(w) not in added or id(w) in head]
+        plan.reslice()
+        return plan.duration_s - t0 <= budget_s
+
+    lo, hi = 0, len(new)  # new[:lo] fits (none added fits), new[:hi] does not
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if keep(mid) else (lo, mid)
+    keep(lo)
+    return new[:lo]
 
 
 def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added_waypoints: int = 0,
@@ -207,10 +222,9 @@ def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added
             break
         insert_nearest(plan, new)
         plan.reslice()
-        while plan.duration_s - t0 > budget_t and new:
-            drop_waypoint(plan, new.pop())
-            stop = FLIGHT_TIME_BUDGET
-        plan.reslice()
+        kept = trim_to_time(plan, new, t0, budget_t)
+        if len(kept) < len(new):
+            new, stop = kept, FLIGHT_TIME_BUDGET
         added_total += len(new)
         previous = {e.element_id: e.observations for e in failing}
         elements = evaluate(plan)

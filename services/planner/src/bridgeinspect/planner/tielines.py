@@ -28,7 +28,7 @@ import numpy as np
 from .flightpaths import Waypoint
 from .geodesy import FloatArray
 from .plan import Plan
-from .repair import drop_waypoint, insert_nearest, safe
+from .repair import insert_nearest, safe, trim_to_time
 
 STEP_DEG = 22.5  # largest turn of the optical axis between consecutive photos of a tie chain
 MIN_SHARE = 0.2  # a link below this share is repaired (see `repair_ties`)
@@ -180,9 +180,7 @@ def repair_ties(plan: Plan, measure: Measure, *, min_share: float = MIN_SHARE, m
             break
         insert_nearest(plan, new)
         plan.reslice()
-        while plan.duration_s - t0 > budget_t and new:
-            drop_waypoint(plan, new.pop())
-        plan.reslice()
+        new = trim_to_time(plan, new, t0, budget_t)
         added += len(new)
         links = list(measure(plan))
         if added >= budget or plan.duration_s - t0 >= budget_t:
