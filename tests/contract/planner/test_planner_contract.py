@@ -166,7 +166,8 @@ def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to
     side_soffit = share(o.connectivity_before, "right-1", "bottom-1")
     assert side_soffit is not None and side_soffit < 20 and o.tie_photo_count > 0
     assert share(o.connectivity_after, "right-1", "bottom-1") > side_soffit
-    assert "left-1 -> right-1" in o.unbridged_links  # the deck's two sides face away from each other
+    # Only faces turned away from each other may stay untied (the deck's two sides; its top and soffit).
+    assert set(o.unbridged_links) <= {"left-1 -> right-1", "top-1 -> bottom-1"}, o.unbridged_links
     final = _json.loads(store.get_bytes(o.final_evaluation.key))
     inspection = [e for e in final["elements"] if e["in_roi"]]
     assert inspection and all(e["visibility_class_name"] == "satisfactory" for e in inspection), \

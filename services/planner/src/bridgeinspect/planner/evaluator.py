@@ -83,7 +83,11 @@ class GrpcEvaluator:
             meta.evaluation_operation = op.name
             while not op.done and time.monotonic() < deadline:
                 self.ctx.check_cancelled()
-                op = ops.WaitOperation(lro.WaitOperationRequest(name=op.name), timeout=30)
+                # Ask for a wait well inside the call's deadline: the server otherwise waits until 50 ms before
+                # it, too tight a margin on a loaded machine (DEADLINE_EXCEEDED, and the plan fails).
+                wait = lro.WaitOperationRequest(name=op.name)
+                wait.timeout.FromSeconds(20)
+                op = ops.WaitOperation(wait, timeout=30)
         except grpc.RpcError as err:
             e = from_rpc_error(err)
             raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "QUALITY_SIM_UNAVAILABLE",
