@@ -116,6 +116,7 @@ PLANNER: list[Row] = [
     ("planner", "PlanFlightOptions", "min_height_agl_m", "0 means 1.5 m", _plan, "min_height_agl_m", 1.5),
     ("planner", "PlanFlightOptions", "max_height_agl_m", "0 means 120 m", _plan, "max_height_agl_m", 120.0),
     ("planner", "OptimizeOptions", "max_iterations", "0 means 8", _repair, "max_iterations", 8),
+    ("planner", "OptimizeOptions", "min_connectivity_percent", "0 means 20 %", _repair, "min_link_share", 0.2),
 ]
 
 
