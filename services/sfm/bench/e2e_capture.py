@@ -154,7 +154,13 @@ def camera_errors(resp: sfm_pb2.ReconstructResponse, sim: qs_pb.SimulateCaptureR
         gt = np.array([[truth[v.image_id].x, truth[v.image_id].y, truth[v.image_id].z] for v in regs])
         rmse, err = alignment_rmse(est, gt)
         out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
-                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())))
+                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())),
+                   camera_error_median_m=float(np.median(err)), camera_error_p95_m=float(np.quantile(err, 0.95)),
+                   cameras_over_0_1_m=int((err > 0.1).sum()))
+        vid = {im.view.image_id: im.viewpoint_id for im in sim.images}
+        worst = np.argsort(err)[::-1][:8]
+        out["worst_cameras"] = [{"image_id": regs[k].image_id, "viewpoint_id": vid[regs[k].image_id],
+                                 "error_m": round(float(err[k]), 3)} for k in worst]
     per_model = []
     for m in resp.models:
         doc = json.loads(store.get_bytes(m.cameras_json.key))

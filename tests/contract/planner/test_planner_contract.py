@@ -48,12 +48,17 @@ def project1(**options: Any) -> planner_pb2.PlanFlightRequest:
 
 def _wait(channel: grpc.Channel, op: lro.Operation) -> lro.Operation:
     ops = operations_grpc_pb2.OperationsStub(channel)
-    for _ in range(60):
-        # The server's wait ends well inside the client's deadline: a loaded machine needs more than the 50 ms
-        # margin the server keeps when it waits for the whole deadline.
+    for _ in range(120):
+        # Core's wait returns only when the operation changes: a stretch without progress outlives the deadline,
+        # so a timed-out wait falls back to reading the operation.
         req = lro.WaitOperationRequest(name=op.name)
-        req.timeout.FromSeconds(20)
-        op = ops.WaitOperation(req, timeout=30)
+        req.timeout.FromSeconds(10)
+        try:
+            op = ops.WaitOperation(req, timeout=30)
+        except grpc.RpcError as err:
+            if err.code() != grpc.StatusCode.DEADLINE_EXCEEDED:
+                raise
+            op = ops.GetOperation(lro.GetOperationRequest(name=op.name), timeout=30)
         if op.done:
             return op
     raise AssertionError("operation did not finish")

@@ -24,6 +24,7 @@ from .requests import SERVICE
 from .tielines import Link
 
 EVALUATE_TIMEOUT_S = 600.0
+WAIT_S = 5  # one WaitOperation on quality-sim, seconds
 
 
 @dataclass
@@ -61,6 +62,7 @@ class GrpcEvaluator:
         self.channel = channel
         self.req, self.ctx = req, ctx
         self.last_response: qpb.EvaluatePlanResponse | None = None
+        self.stage, self.percent = "optimize", 30.0  # where the caller's progress stands while evaluating
 
     def _request(self, plan: Plan) -> qpb.EvaluatePlanRequest:
         opt = self.req.options.optimize_options
@@ -73,6 +75,26 @@ class GrpcEvaluator:
         q.options.skip_renders = True
         return q
 
+    @staticmethod
+    def _wait(ops: lro_grpc.OperationsStub, name: str) -> lro.Operation:
+        """WaitOperation for a few seconds, else the operation as it stands: core's wait returns only when the
+        operation changes, so a long stretch without progress outlives the call's deadline."""
+        wait = lro.WaitOperationRequest(name=name)
+        wait.timeout.FromSeconds(WAIT_S)
+        try:
+            return ops.WaitOperation(wait, timeout=3 * WAIT_S)
+        except grpc.RpcError as err:
+            if err.code() != grpc.StatusCode.DEADLINE_EXCEEDED:
+                raise
+            return ops.GetOperation(lro.GetOperationRequest(name=name), timeout=3 * WAIT_S)
+
+    def _mirror(self, op: lro.Operation) -> None:
+        """The evaluation's frames as this operation's progress, so that its own watchers see it move."""
+        m = qpb.EvaluatePlanMetadata()
+        if op.metadata.Unpack(m) and m.frames_total:
+            self.ctx.progress(self.stage, self.percent, f"EvaluatePlan: frame {m.frames_done} of {m.frames_total}",
+                              done=m.frames_done, total=m.frames_total)
+
     def __call__(self, plan: Plan) -> list[RemoteElement]:
         meta = self.ctx.metadata
         assert isinstance(meta, pb.PlanFlightMetadata)
@@ -83,11 +105,8 @@ class GrpcEvaluator:
             meta.evaluation_operation = op.name
             while not op.done and time.monotonic() < deadline:
                 self.ctx.check_cancelled()
-                # Ask for a wait well inside the call's deadline: the server otherwise waits until 50 ms before
-                # it, too tight a margin on a loaded machine (DEADLINE_EXCEEDED, and the plan fails).
-                wait = lro.WaitOperationRequest(name=op.name)
-                wait.timeout.FromSeconds(20)
-                op = ops.WaitOperation(wait, timeout=30)
+                op = self._wait(ops, op.name)
+                self._mirror(op)
         except grpc.RpcError as err:
             e = from_rpc_error(err)
             raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "QUALITY_SIM_UNAVAILABLE",

@@ -30,7 +30,8 @@ def _optimize(ctx: OperationContext, req: pb.PlanFlightRequest, plan: Plan, chan
 
     def on_iteration(it: int, _elements: object) -> None:
         meta.optimize_iteration = it
-        ctx.progress("optimize", 30 + 40 * it / opts.max_iterations, f"repair iteration {it}")
+        evaluator.percent = 30 + 40 * it / opts.max_iterations
+        ctx.progress("optimize", evaluator.percent, f"repair iteration {it}")
 
     t0 = plan.duration_s
     result = repair(plan, evaluator, max_iterations=opts.max_iterations, max_added_waypoints=opts.max_added_waypoints,
@@ -39,6 +40,7 @@ def _optimize(ctx: OperationContext, req: pb.PlanFlightRequest, plan: Plan, chan
     time_left = (opts.max_added_time_s or 0.5 * t0) - result.added_time_s
     first = evaluator.last_response
     if opts.connectivity and first is not None and time_left > 0:
+        evaluator.stage, evaluator.percent = "connectivity", 72.0
         ctx.progress("connectivity", 72, "tie photos where connectivity links are weak")
 
         def measure(p: Plan) -> list:
