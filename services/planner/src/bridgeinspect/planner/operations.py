@@ -50,7 +50,9 @@ def _optimize(ctx: OperationContext, req: pb.PlanFlightRequest, plan: Plan, chan
 
         ties = repair_ties(plan, measure, min_share=opts.min_link_share, max_added=opts.max_tie_photos,
                            max_added_time_s=time_left, links=links_of(first))
-        responses.add_ties(out, ties, first.connectivity, evaluator.last_response.connectivity,
+        last = evaluator.last_response
+        assert last is not None  # the coverage loop's evaluation at least
+        responses.add_ties(out, ties, first.connectivity, last.connectivity,
                            [i for i, w in enumerate(plan.waypoints) if w.added_by_optimizer])
     if evaluator.last_response is not None:
         out.final_evaluation.CopyFrom(evaluator.last_response.evaluation_json)
