@@ -6,6 +6,11 @@ Both operations run in-process with a local-folder store and a plain operation c
 rendered once and cached (``BRIDGEINSPECT_SFM_CACHE``, default /tmp/bridgeinspect-sfm-cache). Usage:
 
     python services/sfm/bench/e2e_capture.py [--width 640 --height 480 --seed 7 --count 0 --dense]
+        [--flight-plan plan.json [--spans 1] [--missions right-1,bottom-1]] [--gps-sigma 0.03,0.03]
+
+With --flight-plan the capture flies that planner plan (PlanFlight's "flight_plan" JSON; the planner's
+bench/connectivity_study.py --write-plans writes the default twin's plan before and after connectivity repair),
+or the share of it that --spans / --missions choose (SimulateCaptureOptions.plan_share, issue #15).
 
 The last printed line is one JSON object (time, registered, models, camera errors against the truth).
 """
@@ -103,18 +108,30 @@ class Context:
         return self.store.put_file(path, self.prefix + name, role=role, media_type=media_type)
 
 
-def simulated_capture(width: int, height: int, seed: int) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
-    """SimulateCapture of the default twin (its built-in girder-span path), cached; returns (store, response)."""
+def simulated_capture(width: int, height: int, seed: int, *, flight_plan: Path | None = None,
+                      share: qs_pb.PlanShare | None = None) -> tuple[LocalStore, qs_pb.SimulateCaptureResponse]:
+    """SimulateCapture of the default twin, cached; returns (store, response). Without `flight_plan`, along the
+    twin's built-in girder-span path; with it (a planner flight plan JSON, role "flight_plan"), along that plan,
+    or the `share` of it (issue #15: SimulateCaptureOptions.plan_share)."""
+    from google.protobuf import json_format
+
     from bridgeinspect.quality_sim import operations as qs_operations
     from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 
-    root = CACHE / f"simulate-capture-default-s{seed}-{width}x{height}"
+    req = qs.SimulateCaptureRequest(twin=qs.TwinSource(spec=qs.TwinSpec(seed=seed)),
+                                    options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
+    name = f"simulate-capture-default-s{seed}-{width}x{height}"
+    if flight_plan is not None:
+        json_format.Parse(flight_plan.read_text(), req.flight_plan, ignore_unknown_fields=True)
+        if share is not None:
+            req.options.plan_share.CopyFrom(share)
+        key = hashlib.sha256(req.flight_plan.SerializeToString(deterministic=True) + req.options.SerializeToString(deterministic=True)).hexdigest()[:12]
+        name = f"simulate-capture-plan-s{seed}-{width}x{height}-{key}"
+    root = CACHE / name
     store = LocalStore(root)
     done = root / "response.pb"
     if done.exists():
         return store, qs.SimulateCaptureResponse.FromString(done.read_bytes())
-    req = qs.SimulateCaptureRequest(twin=qs.TwinSource(spec=qs.TwinSpec(seed=seed)),
-                                    options=qs.SimulateCaptureOptions(width_px=width, height_px=height))
     ctx = Context(store, root / "work", qs.SimulateCaptureMetadata(), "capture/")
     t0 = time.perf_counter()
     resp = qs_operations.simulate_capture(ctx, req)
@@ -137,7 +154,13 @@ def camera_errors(resp: sfm_pb2.ReconstructResponse, sim: qs_pb.SimulateCaptureR
         gt = np.array([[truth[v.image_id].x, truth[v.image_id].y, truth[v.image_id].z] for v in regs])
         rmse, err = alignment_rmse(est, gt)
         out.update(camera_rmse_after_alignment_m=rmse, camera_max_error_m=float(err.max()),
-                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())))
+                   camera_absolute_rmse_m=float(np.sqrt((np.linalg.norm(est - gt, axis=1) ** 2).mean())),
+                   camera_error_median_m=float(np.median(err)), camera_error_p95_m=float(np.quantile(err, 0.95)),
+                   cameras_over_0_1_m=int((err > 0.1).sum()))
+        vid = {im.view.image_id: im.viewpoint_id for im in sim.images}
+        worst = np.argsort(err)[::-1][:8]
+        out["worst_cameras"] = [{"image_id": regs[k].image_id, "viewpoint_id": vid[regs[k].image_id],
+                                 "error_m": round(float(err[k]), 3)} for k in worst]
     per_model = []
     for m in resp.models:
         doc = json.loads(store.get_bytes(m.cameras_json.key))
@@ -192,6 +215,9 @@ def main() -> None:
     ap.add_argument("--no-join", action="store_true", help="issue #15's joining off: pieces returned as before")
     ap.add_argument("--no-tie-ba", action="store_true", help="GPS tie without its pose-prior bundle adjustment")
     ap.add_argument("--keep", default="", help="copy the operation's images and COLMAP database here")
+    ap.add_argument("--flight-plan", default="", help="fly this planner flight plan JSON instead of the built-in path")
+    ap.add_argument("--spans", default="", help="with --flight-plan: fly only these spans (plan_share), e.g. 1")
+    ap.add_argument("--missions", default="", help="with --flight-plan: fly only these missions, e.g. top-1,left-1")
     a = ap.parse_args()
     from bridgeinspect.sfm import operations as service
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
@@ -207,7 +233,14 @@ def main() -> None:
         from bridgeinspect.sfm import join
 
         join.pose_prior_adjust = lambda rec, *x: (rec, None)
-    store, sim = simulated_capture(a.width, a.height, a.seed)
+    from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
+
+    share = None
+    if a.spans or a.missions:
+        share = qs.PlanShare(span_numbers=[int(x) for x in a.spans.split(",") if x],
+                             mission_ids=[x for x in a.missions.split(",") if x])
+    store, sim = simulated_capture(a.width, a.height, a.seed, flight_plan=Path(a.flight_plan) if a.flight_plan else None,
+                                   share=share)
     sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
     req = gateway_request(store, sim, a.seed, count=a.count, dense=a.dense, gps_sigma=sigma)  # type: ignore[arg-type]
     work = Path(tempfile.mkdtemp(prefix="sfm-e2e-"))

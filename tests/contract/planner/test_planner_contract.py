@@ -48,8 +48,17 @@ def project1(**options: Any) -> planner_pb2.PlanFlightRequest:
 
 def _wait(channel: grpc.Channel, op: lro.Operation) -> lro.Operation:
     ops = operations_grpc_pb2.OperationsStub(channel)
-    for _ in range(60):
-        op = ops.WaitOperation(lro.WaitOperationRequest(name=op.name), timeout=30)
+    for _ in range(120):
+        # Core's wait returns only when the operation changes: a stretch without progress outlives the deadline,
+        # so a timed-out wait falls back to reading the operation.
+        req = lro.WaitOperationRequest(name=op.name)
+        req.timeout.FromSeconds(10)
+        try:
+            op = ops.WaitOperation(req, timeout=30)
+        except grpc.RpcError as err:
+            if err.code() != grpc.StatusCode.DEADLINE_EXCEEDED:
+                raise
+            op = ops.GetOperation(lro.GetOperationRequest(name=op.name), timeout=30)
         if op.done:
             return op
     raise AssertionError("operation did not finish")
@@ -152,8 +161,18 @@ def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to
             assert sum(c.count for c in m.classes) == m.element_count
     added = [w for w in resp.plan.waypoints if w.added_by_optimizer]
     assert len(added) == o.added_waypoint_count == len(o.changed_waypoint_indices)
-    assert all(w.target_element_id for w in added)
+    # Coverage repair aims each viewpoint at an element; connectivity repair's tie photos are transitions.
+    ties = [w for w in added if not w.target_element_id]
+    assert len(ties) == o.tie_photo_count and all(w.transition and w.take_photo for w in ties)
     assert (o.added_flight_time.seconds > 0) == (o.added_waypoint_count > 0)
+    # Connectivity measured before and after the tie photos (issue #15); a weak side -> soffit link is tied.
+    assert o.connectivity_before and o.connectivity_after
+    share = lambda links, a, b: next((x.shared_percent for x in links if (x.group_a, x.group_b) == (a, b)), None)  # noqa: E731
+    side_soffit = share(o.connectivity_before, "right-1", "bottom-1")
+    assert side_soffit is not None and side_soffit < 20 and o.tie_photo_count > 0
+    assert share(o.connectivity_after, "right-1", "bottom-1") > side_soffit
+    # Only faces turned away from each other may stay untied (the deck's two sides; its top and soffit).
+    assert set(o.unbridged_links) <= {"left-1 -> right-1", "top-1 -> bottom-1"}, o.unbridged_links
     final = _json.loads(store.get_bytes(o.final_evaluation.key))
     inspection = [e for e in final["elements"] if e["in_roi"]]
     assert inspection and all(e["visibility_class_name"] == "satisfactory" for e in inspection), \
@@ -162,4 +181,5 @@ def test_plan_flight_optimize_against_real_quality_sim(start_service, channel_to
     print("optimize:", o.stop_reason, o.iterations, "iterations, +", o.added_waypoint_count, "waypoints, +",
           o.added_flight_time.seconds, "s;", "before vis/res/ori satisfactory",
           [next(c.count for c in m.classes if c.quality_class == 3) for m in before.metrics], "after",
-          [next(c.count for c in m.classes if c.quality_class == 3) for m in after.metrics])
+          [next(c.count for c in m.classes if c.quality_class == 3) for m in after.metrics], "; ties", o.tie_photo_count,
+          [(x.group_a, x.group_b, round(x.shared_percent, 1)) for x in o.connectivity_after if x.kind != 2])

@@ -21,8 +21,10 @@ from bridgeinspect.quality_sim.v1 import quality_sim_pb2_grpc
 from . import responses
 from .plan import Plan
 from .requests import SERVICE
+from .tielines import Link
 
 EVALUATE_TIMEOUT_S = 600.0
+WAIT_S = 5  # one WaitOperation on quality-sim, seconds
 
 
 @dataclass
@@ -39,6 +41,16 @@ class RemoteElement:
     orientation_class: int
 
 
+LINK_KINDS = {qpb.LINK_KIND_CONSECUTIVE_MISSIONS: "consecutive_missions", qpb.LINK_KIND_OTHER_MISSIONS: "other_missions",
+              qpb.LINK_KIND_NEIGHBOURING_LINES: "neighbouring_lines"}
+
+
+def links_of(resp: qpb.EvaluatePlanResponse) -> list[Link]:
+    """An evaluation's connectivity links in the terms tie repair reads."""
+    return [Link(LINK_KINDS.get(x.kind, "unspecified"), x.group_a, x.group_b, x.shared_percent / 100)
+            for x in resp.connectivity]
+
+
 def _array(v: common_pb2.Vector3) -> np.ndarray:
     return np.array([v.x, v.y, v.z])
 
@@ -50,6 +62,7 @@ class GrpcEvaluator:
         self.channel = channel
         self.req, self.ctx = req, ctx
         self.last_response: qpb.EvaluatePlanResponse | None = None
+        self.stage, self.percent = "optimize", 30.0  # where the caller's progress stands while evaluating
 
     def _request(self, plan: Plan) -> qpb.EvaluatePlanRequest:
         opt = self.req.options.optimize_options
@@ -62,6 +75,26 @@ class GrpcEvaluator:
         q.options.skip_renders = True
         return q
 
+    @staticmethod
+    def _wait(ops: lro_grpc.OperationsStub, name: str) -> lro.Operation:
+        """WaitOperation for a few seconds, else the operation as it stands: core's wait returns only when the
+        operation changes, so a long stretch without progress outlives the call's deadline."""
+        wait = lro.WaitOperationRequest(name=name)
+        wait.timeout.FromSeconds(WAIT_S)
+        try:
+            return ops.WaitOperation(wait, timeout=3 * WAIT_S)
+        except grpc.RpcError as err:
+            if err.code() != grpc.StatusCode.DEADLINE_EXCEEDED:
+                raise
+            return ops.GetOperation(lro.GetOperationRequest(name=name), timeout=3 * WAIT_S)
+
+    def _mirror(self, op: lro.Operation) -> None:
+        """The evaluation's frames as this operation's progress, so that its own watchers see it move."""
+        m = qpb.EvaluatePlanMetadata()
+        if op.metadata.Unpack(m) and m.frames_total:
+            self.ctx.progress(self.stage, self.percent, f"EvaluatePlan: frame {m.frames_done} of {m.frames_total}",
+                              done=m.frames_done, total=m.frames_total)
+
     def __call__(self, plan: Plan) -> list[RemoteElement]:
         meta = self.ctx.metadata
         assert isinstance(meta, pb.PlanFlightMetadata)
@@ -72,7 +105,8 @@ class GrpcEvaluator:
             meta.evaluation_operation = op.name
             while not op.done and time.monotonic() < deadline:
                 self.ctx.check_cancelled()
-                op = ops.WaitOperation(lro.WaitOperationRequest(name=op.name), timeout=30)
+                op = self._wait(ops, op.name)
+                self._mirror(op)
         except grpc.RpcError as err:
             e = from_rpc_error(err)
             raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "QUALITY_SIM_UNAVAILABLE",

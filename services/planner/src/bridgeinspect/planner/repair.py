@@ -73,7 +73,7 @@ class RepairResult:
     final_elements: Sequence[ElementResult] = field(default_factory=list)
 
 
-def _safe(plan: Plan, pos: FloatArray) -> bool:
+def safe(plan: Plan, pos: FloatArray) -> bool:
     """Height limits, clear of inflated piers and exclusions, and min_offset_m from the deck block."""
     p = plan.params
     if not p.min_height_agl_m <= pos[2] <= p.max_height_agl_m:
@@ -140,7 +140,7 @@ def viewpoints_for(plan: Plan, centroid_b: FloatArray, normal_b: FloatArray, cou
         if len(out) >= count:
             break
         pos = base + step * (a * t1 + b * t2)
-        if not _safe(plan, pos):
+        if not safe(plan, pos):
             continue
         view, pitch = _aim(plan, pos, centroid_b)
         dist = float(np.linalg.norm(centroid_b - pos))
@@ -148,13 +148,35 @@ def viewpoints_for(plan: Plan, centroid_b: FloatArray, normal_b: FloatArray, cou
     return out
 
 
-def _insert(plan: Plan, new: list[Waypoint]) -> None:
+def insert_nearest(plan: Plan, new: list[Waypoint]) -> None:
     """Insert each new waypoint after the nearest existing waypoint, taking that waypoint's surface and row."""
     for w in new:
         pos = np.array([x.position for x in plan.waypoints])
         k = int(np.argmin(np.linalg.norm(pos - w.position, axis=1)))
         w.surface, w.row = plan.waypoints[k].surface, plan.waypoints[k].row
         plan.waypoints.insert(k + 1, w)
+
+
+def trim_to_time(plan: Plan, new: list[Waypoint], t0: float, budget_s: float) -> list[Waypoint]:
+    """Keep the longest head of `new` (already inserted and re-sliced) for which the plan's flight time stays
+    within `budget_s` of `t0`; returns it. Bisection: one re-slice per probe, not one per dropped waypoint
+    (slicing is the costly step). Waypoints are told apart by identity: they hold arrays, so == is ambiguous."""
+    if plan.duration_s - t0 <= budget_s or not new:
+        return new
+    full, added = list(plan.waypoints), {id(w) for w in new}
+
+    def keep(k: int) -> bool:
+        head = {id(w) for w in new[:k]}
+        plan.waypoints = [w for w in full if id(w) not in added or id(w) in head]
+        plan.reslice()
+        return plan.duration_s - t0 <= budget_s
+
+    lo, hi = 0, len(new)  # new[:lo] fits (none added fits), new[:hi] does not
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if keep(mid) else (lo, mid)
+    keep(lo)
+    return new[:lo]
 
 
 def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added_waypoints: int = 0,
@@ -198,12 +220,11 @@ def repair(plan: Plan, evaluate: Evaluate, *, max_iterations: int = 8, max_added
         if not new:
             stop = stop if stop == WAYPOINT_BUDGET else NO_IMPROVEMENT
             break
-        _insert(plan, new)
+        insert_nearest(plan, new)
         plan.reslice()
-        while plan.duration_s - t0 > budget_t and new:
-            plan.waypoints.remove(new.pop())
-            stop = FLIGHT_TIME_BUDGET
-        plan.reslice()
+        kept = trim_to_time(plan, new, t0, budget_t)
+        if len(kept) < len(new):
+            new, stop = kept, FLIGHT_TIME_BUDGET
         added_total += len(new)
         previous = {e.element_id: e.observations for e in failing}
         elements = evaluate(plan)
