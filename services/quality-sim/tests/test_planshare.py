@@ -72,5 +72,5 @@ def test_plan_share_rules_name_the_field(req: pb.SimulateCaptureRequest, field: 
     req.inspection = INSPECTION
     req.twin.spec.CopyFrom(SPEC)
     v = Violations(service="quality-sim")
-    requests.check_simulate_capture(v, req)
+    requests.check_simulate_capture(req, v)
     assert field in [x.field for x in v.items]
