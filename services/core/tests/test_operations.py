@@ -156,3 +156,23 @@ def test_list_filters_and_paginates(store: ArtifactStore) -> None:
     assert token and not token2
     done_only, _ = m.list(filter_="done=true", page_size=100)
     assert all(o.done for o in done_only)
+
+
+def test_wait_returns_at_its_timeout_on_an_operation_without_progress(store: ArtifactStore) -> None:
+    """WaitOperation's timeout holds even when the operation never changes (no yield from the watch)."""
+    release = threading.Event()
+
+    def silent(ctx: OperationContext, request: planner_pb2.PlanFlightRequest) -> planner_pb2.PlanFlightResponse:
+        release.wait(20)
+        return planner_pb2.PlanFlightResponse()
+
+    m = _manager(store, None, silent)
+    op = m.start(planner_pb2.PlanFlightRequest(), inspection=INSPECTION)
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    got = m.wait(op.name, 1.0)
+    took = time.monotonic() - t0
+    release.set()
+    assert not got.done and got.name == op.name
+    assert took < 3.0, f"wait(1 s) took {took:.1f} s"
+    _wait_done(m, op.name)

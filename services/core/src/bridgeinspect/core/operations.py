@@ -21,6 +21,7 @@ import uuid
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Protocol
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
@@ -373,7 +374,7 @@ class OperationManager(RecoveryMixin):
         with self._lock:
             self._live.pop(name, None)
 
-    def watch(self, name: str, *, poll_s: float = 0.5, stop: threading.Event | None = None) -> Iterator[lro.Operation]:
+    def watch(self, name: str, *, poll_s: float = 0.5, stop: StopSignal | None = None) -> Iterator[lro.Operation]:
         """Yield the operation now and on every change until it is done."""
         with self._lock:
             live = self._live.get(name)
@@ -404,15 +405,32 @@ class OperationManager(RecoveryMixin):
 
     def wait(self, name: str, timeout_s: float) -> lro.Operation:
         """Block until done or the timeout passes; returns the latest state either way."""
-        deadline = time.monotonic() + max(0.0, timeout_s)
+        # The deadline stops the watch itself: an operation that makes no progress yields nothing, and a check
+        # only between yields let WaitOperation outlive its caller's deadline (DEADLINE_EXCEEDED under load).
         op = self.get(name)
-        for op in self.watch(name, poll_s=0.2):
-            if op.done or time.monotonic() >= deadline:
+        for op in self.watch(name, poll_s=0.2, stop=_Until(time.monotonic() + max(0.0, timeout_s))):
+            if op.done:
                 break
         return op
 
     def _running_key(self, name: str) -> str:
         return f"{self._prefix}running/{name.split('/', 1)[1]}"
+
+
+class StopSignal(Protocol):
+    """What stops a watch: a threading.Event, or a deadline."""
+
+    def is_set(self) -> bool: ...
+
+
+class _Until:
+    """Set once a monotonic deadline passes (a watch's stop without a timer thread)."""
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+
+    def is_set(self) -> bool:
+        return time.monotonic() >= self.deadline
 
 
 def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:
