@@ -7,7 +7,7 @@ PY := uv run --frozen --no-sync python
 # The services come from the one registry (services/core/src/bridgeinspect/core/registry.py).
 SERVICES = $(shell $(PY) -m bridgeinspect.core.registry names)
 
-.PHONY: setup test test-fast lint protos protos-check demo up down bench train-detector
+.PHONY: setup test test-fast lint protos protos-check demo up down bench train-detector train-segmenter
 
 setup:
 	@bash deploy/local/setup.sh
@@ -41,6 +41,9 @@ down:
 ## last checkpoint): services/detector/README.md, "Built-in model".
 train-detector: setup
 	@bash services/detector/training/train_detector.sh
+
+train-segmenter: setup
+	@bash services/mapper/training/train_segmenter.sh
 
 bench: setup
 	@for s in $(SERVICES); do bash .ci/bench.sh $$s || exit 1; done

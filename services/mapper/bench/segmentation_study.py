@@ -1,12 +1,13 @@
-"""SegmentComponents' region-growing baseline (seed 001's RG) on held-back random twins: quality-sim's
-`random_params(family="val")` (spans, widths, heights, girder counts and pier shapes outside the training
-ranges; nothing here is trained, so every twin is held back), each sampled on its faces (`twin_cloud`: 2 mm
-noise, faces in contact with another solid left out). Per twin and on average: point IoU of girders, deck,
-cross-frames (with diaphragms), piers (with caps), bearings, their mean (mIoU), instance precision and recall
-(point IoU >= 0.5), centre RMSE, and seconds per million points on this machine (state `uptime` with them).
+"""SegmentComponents' two methods, seed 001's SC-Transformer (the bundled model, or --model) and its
+region-growing baseline (RG), on the same held-back random twins: quality-sim's `random_params(family="val")`
+(spans, widths, heights, girder counts and pier shapes outside the training family's ranges; the model never saw
+a val twin), each sampled on its faces (`twin_cloud`: 2 mm noise, faces in contact with another solid left out).
+Per twin and on average: point IoU of girders, deck, cross-frames (with diaphragms), piers (with caps),
+bearings, their mean (mIoU), instance precision and recall (point IoU >= 0.5), centre RMSE, and seconds per
+million points on this machine (state `uptime` with them).
 
     python services/mapper/bench/segmentation_study.py [--twins 4] [--first-seed 1001] [--spacing 0.05]
-        [--voxel 0.03] [--json out.json]
+        [--voxel 0.03] [--methods sc,rg] [--model file.onnx] [--json out.json]
 
 The last printed line is one JSON object.
 """
@@ -27,16 +28,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from twin_cloud import twin_cloud  # noqa: E402
 
 from bridgeinspect.mapper.recognition import RecognitionParams, recognise  # noqa: E402
+from bridgeinspect.mapper.scmodel import BUILTIN, SCModel  # noqa: E402
 from bridgeinspect.mapper.segmentation_eval import CLASS_NAMES, EVAL_CLASSES, evaluate, truth_from_twin  # noqa: E402
 from bridgeinspect.mapper.supervoxels import SupervoxelParams  # noqa: E402
 
 
-def one(seed: int, spacing_m: float, voxel_m: float) -> dict:
+def one(seed: int, spacing_m: float, voxel_m: float, models: dict[str, SCModel | None]) -> dict[str, dict]:
     from bridgeinspect.quality_sim.twin.bridges import random_params
 
     p = random_params(np.random.default_rng(seed), family="val")
     pts, nrm, col, eid, bridge = twin_cloud(p, seed, spacing_m=spacing_m)
-    params = RecognitionParams(supervoxels=SupervoxelParams(voxel_size_m=voxel_m))
+    return {name: score(seed, p, pts, nrm, col, eid, bridge, voxel_m, m) for name, m in models.items()}
+
+
+def score(seed: int, p: object, pts: np.ndarray, nrm: np.ndarray, col: np.ndarray, eid: np.ndarray, bridge: object,
+          voxel_m: float, model: SCModel | None) -> dict:
+    sp = SupervoxelParams(voxel_size_m=voxel_m) if model is None else model.graph.supervoxels
+    params = RecognitionParams(supervoxels=sp, model=model)
     t0 = time.perf_counter()
     rec = recognise(pts, nrm, col, params=params)
     secs = time.perf_counter() - t0
@@ -58,30 +66,41 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=1001)
     ap.add_argument("--spacing", type=float, default=0.05)
     ap.add_argument("--voxel", type=float, default=0.03)
+    ap.add_argument("--methods", default="sc,rg")
+    ap.add_argument("--model", default=str(BUILTIN))
     ap.add_argument("--json", default="")
     a = ap.parse_args()
-    rows = []
+    models = {m: (SCModel.load(Path(a.model).read_bytes()) if m == "sc" else None) for m in a.methods.split(",")}
+    rows: dict[str, list[dict]] = {m: [] for m in models}
     for s in range(a.first_seed, a.first_seed + a.twins):
-        r = one(s, a.spacing, a.voxel)
-        rows.append(r)
-        print(json.dumps(r), file=sys.stderr)
+        for m, r in one(s, a.spacing, a.voxel, models).items():
+            rows[m].append(r)
+            print(json.dumps({"method": m, **r}), file=sys.stderr)
+    out = {"twins": a.twins, "family": "val (held back)", "spacing_m": a.spacing,
+           "methods": {m: summary(m, r) for m, r in rows.items()},
+           "load_average": [round(x, 2) for x in os.getloadavg()], "cpus": os.cpu_count()}
+    if {"sc", "rg"} <= set(rows):
+        out["miou_sc_over_rg"] = round(out["methods"]["sc"]["miou"] / max(out["methods"]["rg"]["miou"], 1e-9), 3)
+    if a.json:
+        Path(a.json).write_text(json.dumps({**out, "rows": rows}, indent=1))
+    print(json.dumps(out))
+
+
+def summary(method: str, rows: list[dict]) -> dict:
     names = [CLASS_NAMES[c] for c in EVAL_CLASSES]
     mean_iou = {n: round(float(np.mean([r["iou"][n] for r in rows if n in r["iou"]])), 3)
                 for n in names if any(n in r["iou"] for r in rows)}
+    print(f"== {method}", file=sys.stderr)
     print(f"{'twin':>6} {'type':>18} " + " ".join(f"{n:>11}" for n in names) + "   mIoU     P     R  s/Mpt",
           file=sys.stderr)
     for r in rows:
         print(f"{r['seed']:>6} {r['structure']:>18} " + " ".join(f"{r['iou'].get(n, float('nan')):>11.3f}" for n in names)
               + f"  {r['miou']:.3f} {r['precision']:.3f} {r['recall']:.3f} {r['s_per_million_points']:6.1f}", file=sys.stderr)
-    out = {"method": "region_growing", "twins": len(rows), "family": "val (held back)", "spacing_m": a.spacing,
-           "voxel_m": a.voxel, "mean_iou": mean_iou, "miou": round(float(np.mean([r["miou"] for r in rows])), 3),
-           "precision": round(float(np.mean([r["precision"] for r in rows])), 3),
-           "recall": round(float(np.mean([r["recall"] for r in rows])), 3),
-           "s_per_million_points": round(float(np.mean([r["s_per_million_points"] for r in rows])), 2),
-           "load_average": [round(x, 2) for x in os.getloadavg()], "cpus": os.cpu_count(), "rows": rows}
-    if a.json:
-        Path(a.json).write_text(json.dumps(out, indent=1))
-    print(json.dumps(out))
+    return {"method": "sc_transformer" if method == "sc" else "region_growing", "twins": len(rows),
+            "mean_iou": mean_iou, "miou": round(float(np.mean([r["miou"] for r in rows])), 3),
+            "precision": round(float(np.mean([r["precision"] for r in rows])), 3),
+            "recall": round(float(np.mean([r["recall"] for r in rows])), 3),
+            "s_per_million_points": round(float(np.mean([r["s_per_million_points"] for r in rows])), 2)}
 
 
 if __name__ == "__main__":

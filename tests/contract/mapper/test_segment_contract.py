@@ -1,7 +1,9 @@
 """SegmentComponents end to end through the real mapper process on real MinIO and Zenoh: a small twin's cloud
-(quality-sim's benchmark-35 bridge) recognised by the region-growing baseline, every artifact written and
-scored against the twin's element ids; bad inputs (no model for the default method, out-of-range weights, an
-unknown method, an empty cloud, a cloud without normals) fail naming the field and write nothing."""
+(quality-sim's benchmark-35 bridge, never trained on) recognised by the region-growing baseline and by seed
+001's SC-Transformer with the bundled model (the default method), every artifact written and scored against the
+twin's element ids; bad inputs (weights that are no model, supervoxel options other than the model's recipe,
+out-of-range weights, an unknown method, an empty cloud, a cloud without normals) fail naming the field and
+write nothing."""
 
 from __future__ import annotations
 
@@ -30,6 +32,8 @@ if TYPE_CHECKING:
     from bridgeinspect.quality_sim.twin.bridges import Bridge
 
 RG = pb.SEGMENTATION_METHOD_REGION_GROWING
+SC = pb.SEGMENTATION_METHOD_SC_TRANSFORMER
+SC_MIOU_BOUND = 0.7  # the bundled model on this twin measured MEASURED; RG measured RGMEASURED
 COARSE = pb.SupervoxelOptions(voxel_size_m=0.04, seed_resolution_m=0.2)
 
 
@@ -103,10 +107,15 @@ def test_segment_components_bad_inputs_write_nothing(start_service, channel_to, 
         _, fields, _ = harness.expect_error(code, _start, channel, "SegmentComponents", req)
         return fields
 
-    base = pb.SegmentComponentsRequest(inspection=INSPECTION, point_cloud=cloud)
-    assert "model_weights" in refused(base)  # the default method needs a model, and none is bundled
-    with_weights = pb.SegmentComponentsRequest(inspection=INSPECTION, point_cloud=cloud, model_weights=cloud)
-    assert refused(with_weights, grpc.StatusCode.UNIMPLEMENTED) == ["options.method"]  # never a silent fallback
+    for req, field in ((pb.SegmentComponentsRequest(inspection=INSPECTION, request_id=str(uuid.uuid4()),
+                                                    point_cloud=cloud, model_weights=cloud), "model_weights"),
+                       (pb.SegmentComponentsRequest(inspection=INSPECTION, request_id=str(uuid.uuid4()),
+                                                    point_cloud=cloud, options=pb.SegmentComponentsOptions(
+                                                        method=SC, supervoxels=COARSE)),
+                        "options.supervoxels.voxel_size_m")):
+        op = harness.follow(channel, _start(channel, "SegmentComponents", req), 60)  # a PLY is no model
+        assert op.error.code == code_pb2.INVALID_ARGUMENT and field in _op_fields(op), op.error
+        assert _written(store, op) == []
     req = pb.SegmentComponentsRequest(inspection=INSPECTION, point_cloud=cloud, options=pb.SegmentComponentsOptions(
         method=RG, supervoxels=pb.SupervoxelOptions(weight_spatial=1.5, similarity_threshold=1.0),
         nms_iou_threshold=2.0))
@@ -130,3 +139,27 @@ def test_segment_components_bad_inputs_write_nothing(start_service, channel_to, 
         op = harness.follow(channel, _start(channel, "SegmentComponents", req), 60)
         assert op.error.code == code_pb2.INVALID_ARGUMENT and _op_fields(op) == ["point_cloud"], op.error
         assert words in op.error.message and _written(store, op) == []
+
+
+def test_segment_components_sc_transformer_bundled_model(start_service, channel_to, store) -> None:
+    cloud, gt, labels = _inputs(store)
+    pts = _cloud()[0]
+    req = pb.SegmentComponentsRequest(inspection=INSPECTION, request_id=str(uuid.uuid4()), point_cloud=cloud,
+                                      ground_truth=gt, ground_truth_labels=labels)  # UNSPECIFIED: the SC-Transformer
+    proc = start_service("mapper", "mapper")
+    channel = channel_to(proc)
+    op = harness.follow(channel, _start(channel, "SegmentComponents", req), 400)
+    assert op.HasField("response"), op.error
+    resp = pb.SegmentComponentsResponse()
+    op.response.Unpack(resp)
+    assert resp.method == SC
+    ev = resp.evaluation
+    ious = {c.type: c.iou for c in ev.class_iou}
+    assert ev.miou > SC_MIOU_BOUND, ious
+    assert ious[domain_pb2.COMPONENT_TYPE_DECK] > 0.8 and ious[domain_pb2.COMPONENT_TYPE_GIRDER] > 0.7
+    assert ev.instance_recall > 0.3 and all(0.5 <= i.confidence <= 1.0 for i in resp.instances)
+    ply = read_ply(store.get_bytes(resp.labelled_cloud.key))
+    assert ply.vertices.shape[0] == len(pts)
+    doc = json.loads(store.get_bytes(resp.instances_json.key))
+    assert doc["method"] == "sc_transformer" and doc["model"] == "sc-transformer-v1"
+    assert len(_written(store, op)) == 4

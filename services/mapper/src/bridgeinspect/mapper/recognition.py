@@ -1,6 +1,10 @@
-"""Component recognition end to end on plain arrays: voxels, multimodal supervoxels, the region-growing
-baseline's classes, instances with boxes, NMS, per-point labels. The SC-Transformer path (seed 001's learned
-classifier) is not here yet: no trained model exists (see the README).
+"""Component recognition end to end on plain arrays: voxels, multimodal supervoxels, then the classes of
+either the region-growing baseline (rules on smooth regions) or seed 001's SC-Transformer (a graph Transformer
+over the supervoxel graph, `scmodel`), instances with boxes, NMS, per-point labels.
+
+Instances are grouped the same way for both methods (connected sets of one class's voxels); with the
+SC-Transformer an instance's confidence is its voxels' mean class probability, so the contract's confidence
+threshold (seed 001: p > 0.5) and NMS act on what the model says.
 """
 
 from __future__ import annotations
@@ -13,7 +17,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .components import Instance, connected_instances, nms, point_labels
-from .regiongrowing import GROUND, BridgeFrame, GrowParams, region_growing_classes
+from .regiongrowing import GROUND, BridgeFrame, GrowParams, estimate_frame, region_growing_classes
+from .scmodel import SCModel, classify_supervoxels
+from .supervoxelgraph import build_graph
 from .supervoxels import (
     FloatArray,
     IntArray,
@@ -37,6 +43,7 @@ class RecognitionParams:
     link_m: float = 0.0  # instance linkage; 0 means 2.5 voxel sizes or median voxel spacings, the larger
     types: tuple[int, ...] = ()  # ComponentType values to report; empty: all
     report_ground: bool = False  # the ground is context, not a component: no instance unless asked for
+    model: SCModel | None = None  # the SC-Transformer; None: the region-growing baseline
 
 
 @dataclass
@@ -55,7 +62,8 @@ class Recognition:
 def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None = None, *,
               response: FloatArray | None = None, params: RecognitionParams = RecognitionParams(),
               progress: Callable[[str, float, str], None] | None = None) -> Recognition:
-    """Seed 001's RG baseline: region classes by rules, supervoxels for the features and counts."""
+    """Components of a cloud: the SC-Transformer's supervoxel classes when params.model is set (on the
+    supervoxels its recipe names), else the RG baseline's region classes by rules."""
     report = progress or (lambda stage, frac, msg: None)
     t = {"start": time.perf_counter()}
     sp = params.supervoxels
@@ -66,16 +74,28 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
     label = grow_supervoxels(vc, sp)
     sv = describe(vc, label)
     t["supervoxels"] = time.perf_counter()
-    report("regions", 0.5, f"{len(sv)} supervoxels; growing smooth regions")
-    vcls, _, frame = region_growing_classes(vc, sp.voxel_size_m, params.grow)
-    t["regions"] = time.perf_counter()
+    conf = None
+    if params.model is None:
+        report("regions", 0.5, f"{len(sv)} supervoxels; growing smooth regions")
+        vcls, _, frame = region_growing_classes(vc, sp.voxel_size_m, params.grow)
+        t["regions"] = time.perf_counter()
+    else:
+        report("classes", 0.5, f"{len(sv)} supervoxels; the graph Transformer classifies them")
+        frame = estimate_frame(vc)
+        gp = params.model.graph
+        g = build_graph(vc, sv, frame, radius_m=gp.radius_m, k=gp.neighbors)
+        t["graph"] = time.perf_counter()
+        ncls, nconf = classify_supervoxels(params.model, g)
+        vcls, conf = ncls[label], nconf[label]
+        t["classes"] = time.perf_counter()
     report("instances", 0.75, "grouping classes into instances")
     skip = (0,) if params.report_ground else (0, GROUND)
     # A sparse cloud leaves gaps wider than the voxel: link over 2.5 median voxel spacings then.
     spacing = float(np.median(cKDTree(vc.centres).query(vc.centres, k=2)[0][:, 1])) if len(vc) > 1 else 0.0
     link = params.link_m or 2.5 * max(sp.voxel_size_m, spacing)
     inst = connected_instances(vc.centres, vcls, vc.point_voxel, np.asarray(points, np.float64), link_m=link,
-                               min_points=params.min_instance_points, supervoxel_of=label, skip=skip)
+                               min_points=params.min_instance_points, confidence=conf, supervoxel_of=label,
+                               skip=skip)
     inst = [i for i in inst if i.confidence >= params.confidence_threshold and (not params.types or i.cls in params.types)]
     inst = nms(inst, params.nms_iou_threshold)
     inst.sort(key=lambda i: (i.cls, tuple(np.round(i.box.centre, 3))))

@@ -1,5 +1,6 @@
-"""SegmentComponents' operation: read the cloud (and ground truth), recognise components (seed 001's
-region-growing baseline), write the labelled cloud, the supervoxels and the instances, answer per contract."""
+"""SegmentComponents' operation: read the cloud (and ground truth) and the model when the method needs one,
+recognise components (seed 001's SC-Transformer or its region-growing baseline), write the labelled cloud, the
+supervoxels and the instances, answer per contract."""
 
 from __future__ import annotations
 
@@ -82,10 +83,11 @@ def evaluation_message(ev: Evaluation) -> pb.SegmentationEvaluation:
     return msg
 
 
-def _document(rec: Recognition, ids: list[str], ev: Evaluation | None, n_points: int, kept: np.ndarray) -> dict:
+def _document(rec: Recognition, ids: list[str], ev: Evaluation | None, n_points: int, kept: np.ndarray,
+              model: str | None) -> dict:
     f = rec.frame
     return {
-        "method": "region_growing", "frame": "local ENU metres",
+        "method": "sc_transformer" if model else "region_growing", "model": model, "frame": "local ENU metres",
         "points": n_points, "supervoxels": len(rec.supervoxels),
         "bridge_frame": {"axis": f.axis.round(5).tolist(), "origin": f.origin.round(4).tolist(),
                          "deck_length_m": round(f.deck_length, 3), "half_width_m": round(f.half_width, 3),
@@ -119,7 +121,13 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
     if req.HasField("ground_truth"):
         truth = segrequests.read_truth(_read(ctx, req.ground_truth, "ground_truth"),
                                        _read(ctx, req.ground_truth_labels, "ground_truth_labels"), cloud.points)
-    params = segrequests.recognition_params(req)
+    model = None
+    if segrequests.method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER:
+        ctx.progress("loading", 3, "loading the SC-Transformer")
+        weights = _read(ctx, req.model_weights, "model_weights") if req.HasField("model_weights") else None
+        model = segrequests.load_model(weights)
+        segrequests.check_model_options(req, model)
+    params = segrequests.recognition_params(req, model)
     assert cloud.normals is not None  # read_cloud(need_normals=True) refuses a cloud without them
     rec = recognise(cloud.points, cloud.normals, cloud.colors, params=params, progress=_progress(ctx, 5, 85))
     meta.points_done, meta.supervoxels = cloud.points.shape[0], len(rec.supervoxels)
@@ -142,7 +150,7 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
         role="components_cloud", media_type="application/vnd.ply"))
     resp.supervoxels.CopyFrom(ctx.put_bytes(supervoxel_ply(cloud.points, rec.point_supervoxel), "supervoxels.ply",
                                             role="supervoxels", media_type="application/vnd.ply"))
-    doc = _document(rec, ids, ev, cloud.points.shape[0], kept)
+    doc = _document(rec, ids, ev, cloud.points.shape[0], kept, None if model is None else model.recipe.get("name"))
     doc["input_points"] = n_in
     resp.instances_json.CopyFrom(ctx.put_json(doc, "components.json", role="components"))
     if ev is not None:

@@ -18,6 +18,7 @@ from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 from .recognition import RecognitionParams
 from .regiongrowing import GrowParams
 from .requests import _check_ref
+from .scmodel import BUILTIN, ModelError, SCModel
 from .segmentation_eval import Truth, truth_from_twin
 from .supervoxels import SupervoxelParams
 from .surface import SurfaceError, read_ply
@@ -42,10 +43,6 @@ def check_segment_components(req: pb.SegmentComponentsRequest, v: Violations) ->
         _check_ref(v, req.point_cloud, "point_cloud")
     if o.method not in METHODS:
         v.add("options.method", f"unknown SegmentationMethod {o.method}")
-    elif method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER and not req.HasField("model_weights"):
-        v.add("model_weights", "is required for SEGMENTATION_METHOD_SC_TRANSFORMER (also what UNSPECIFIED means) "
-              "and no trained model is bundled yet (issue #19); set options.method to "
-              "SEGMENTATION_METHOD_REGION_GROWING, which needs no model")
     for name in WEIGHTS:
         val = getattr(s, name)
         v.check(0.0 <= val <= 1.0, f"options.supervoxels.{name}", f"must be in [0, 1] (got {val:g}; 0: the default)")
@@ -75,15 +72,42 @@ def check_segment_components(req: pb.SegmentComponentsRequest, v: Violations) ->
 
 
 def check_method_runs(req: pb.SegmentComponentsRequest) -> None:
-    """UNIMPLEMENTED for the SC-Transformer even with weights: its runtime is not built (no silent fallback)."""
-    if method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER:
-        raise ServiceError(grpc.StatusCode.UNIMPLEMENTED, "METHOD_NOT_BUILT", "options.method: the SC-Transformer "
-                           "runtime is not built yet (issue #19); SEGMENTATION_METHOD_REGION_GROWING runs", SERVICE,
-                           {"field": "options.method"}, (FieldViolation("options.method", "not built yet"),))
+    """FAILED_PRECONDITION when the SC-Transformer is asked for without weights and no model is bundled (an
+    installation without the models folder): never a silent fallback to region growing."""
+    if method(req) == pb.SEGMENTATION_METHOD_SC_TRANSFORMER and not req.HasField("model_weights") \
+            and not BUILTIN.exists():
+        raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "MODEL_NOT_BUNDLED", "model_weights: not set and "
+                           f"this installation has no bundled SC-Transformer ({BUILTIN.name})", SERVICE,
+                           {"field": "model_weights"}, (FieldViolation("model_weights", "no bundled model"),))
 
 
-def recognition_params(req: pb.SegmentComponentsRequest) -> RecognitionParams:
-    """The options with every documented default applied."""
+def load_model(data: bytes | None) -> SCModel:
+    """The SC-Transformer of `model_weights` (bytes) or the bundled one (None); INVALID_ARGUMENT naming the
+    field when the bytes are no SC-Transformer graph."""
+    try:
+        return SCModel.load(BUILTIN.read_bytes() if data is None else data)
+    except ModelError as exc:
+        raise bad_field("model_weights", str(exc), service=SERVICE) from None
+
+
+def check_model_options(req: pb.SegmentComponentsRequest, model: SCModel) -> None:
+    """The SC-Transformer runs on the supervoxels and graph its model was trained on: a supervoxel option or
+    graph radius set to another value than the model's recipe is refused, naming the field."""
+    v = Violations(SERVICE)
+    s, sp = req.options.supervoxels, model.graph.supervoxels
+    for name in ("voxel_size_m", "seed_resolution_m", "normal_neighbors", "density_radius_m", *WEIGHTS,
+                 "similarity_threshold"):
+        got, want = getattr(s, name), getattr(sp, name)
+        v.check(not got or abs(got - want) < 1e-9, f"options.supervoxels.{name}", f"must be unset or {want:g} (the "
+                f"model's recipe: it was trained on those supervoxels; got {got:g})")
+    r = req.options.graph_radius_m
+    v.check(not r or abs(r - model.graph.radius_m) < 1e-9, "options.graph_radius_m",
+            f"must be unset or {model.graph.radius_m:g} m (the model's recipe; got {r:g})")
+    v.raise_if_any()
+
+
+def recognition_params(req: pb.SegmentComponentsRequest, model: SCModel | None = None) -> RecognitionParams:
+    """The options with every documented default applied (with a model: its recipe's supervoxels)."""
     o, s = req.options, req.options.supervoxels
     sp = SupervoxelParams(
         voxel_size_m=s.voxel_size_m or 0.02, seed_resolution_m=s.seed_resolution_m or 0.15,
@@ -92,9 +116,12 @@ def recognition_params(req: pb.SegmentComponentsRequest) -> RecognitionParams:
         weight_density=s.weight_density or 0.2, weight_response=s.weight_response or 0.1,
         weight_color=s.weight_color or 0.1, similarity_threshold=s.similarity_threshold or 0.6,
     )  # fmt: skip
+    if model is not None:
+        sp = model.graph.supervoxels
     return RecognitionParams(supervoxels=sp, grow=GrowParams(), nms_iou_threshold=o.nms_iou_threshold or 0.6,
                              confidence_threshold=o.confidence_threshold or 0.5,
-                             min_instance_points=o.min_instance_points or 50, types=tuple(int(t) for t in o.types))
+                             min_instance_points=o.min_instance_points or 50, types=tuple(int(t) for t in o.types),
+                             model=model)
 
 
 @dataclass
