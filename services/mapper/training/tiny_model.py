@@ -23,4 +23,4 @@ from bridgeinspect.mapper.supervoxelgraph import NODE_FEATURES  # noqa: E402
 if __name__ == "__main__":
     torch.manual_seed(0)
     model = SCTransformer(len(NODE_FEATURES), len(CLASSES), d=8, heads=2, layers=2, freqs=2).eval()
-    export(model, Path(sys.argv[1]), 2)
+    export(model, Path(sys.argv[1]), 2, "sc-tiny")

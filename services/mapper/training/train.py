@@ -79,6 +79,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--d", type=int, default=64)
     ap.add_argument("--layers", type=int, default=3)
+    ap.add_argument("--name", default="sc-transformer-v1", help="the model's name in its recipe")
     a = ap.parse_args()
     torch.manual_seed(a.seed)
     torch.set_num_threads(a.threads)
@@ -140,7 +141,7 @@ def main() -> None:
         d = load(f)
         hold[f.stem] = point_iou(d, predict(model, graph_of(d), a.layers).argmax(1))
         print(json.dumps({"holdout": f.stem, "iou": hold[f.stem]}), flush=True)
-    export(model, out / "model.onnx", a.layers)
+    export(model, out / "model.onnx", a.layers, a.name)
     summary = {"train_minutes": round(minutes, 2), "steps": a.steps, "crop_nodes": a.crop, "seed": a.seed,
                "threads": a.threads, "d": a.d, "layers": a.layers, "train_twins": len(train_files),
                "train_nodes": int(feats.shape[0]), "holdout_iou": hold,
@@ -149,7 +150,7 @@ def main() -> None:
     print(json.dumps(summary), flush=True)
 
 
-def export(model: SCTransformer, path: Path, layers: int) -> None:
+def export(model: SCTransformer, path: Path, layers: int, name: str) -> None:
     """ONNX (opset 17) with a dynamic node count and the recipe in metadata_props."""
     import onnx
 
@@ -160,7 +161,7 @@ def export(model: SCTransformer, path: Path, layers: int) -> None:
     torch.onnx.export(model, dummy, str(path), input_names=names, output_names=["logits"], opset_version=17,
                       dynamic_axes={n: {0: "nodes"} for n in [*names, "logits"]}, dynamo=False)
     m = onnx.load(str(path))
-    recipe = {**GraphParams().describe(), "layers": layers, "name": path.stem}
+    recipe = {**GraphParams().describe(), "layers": layers, "name": name}
     m.metadata_props.add(key=META_KEY, value=json.dumps(recipe))
     onnx.save(m, str(path))
 

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 RG = pb.SEGMENTATION_METHOD_REGION_GROWING
 SC = pb.SEGMENTATION_METHOD_SC_TRANSFORMER
-SC_MIOU_BOUND = 0.7  # the bundled model on this twin measured MEASURED; RG measured RGMEASURED
+SC_MIOU_BOUND = 0.7  # sc-transformer-v1 measured 0.767 on this cloud; RG at COARSE options 0.479
 COARSE = pb.SupervoxelOptions(voxel_size_m=0.04, seed_resolution_m=0.2)
 
 
