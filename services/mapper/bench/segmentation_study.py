@@ -8,6 +8,10 @@ million points on this machine (state `uptime` with them).
 
     python services/mapper/bench/segmentation_study.py [--twins 4] [--first-seed 1001] [--spacing 0.05]
         [--voxel 0.03] [--methods sc,rg] [--model file.onnx] [--json out.json]
+    python services/mapper/bench/segmentation_study.py --merge a.json b.json ... [--json out.json]
+
+(--merge: the table and summary of earlier runs' --json files together, e.g. one process per twin on a shared
+machine, where each process gets its own share of the cores.)
 
 The last printed line is one JSON object.
 """
@@ -69,20 +73,30 @@ def main() -> None:
     ap.add_argument("--methods", default="sc,rg")
     ap.add_argument("--model", default=str(BUILTIN))
     ap.add_argument("--json", default="")
+    ap.add_argument("--merge", nargs="*", default=[])
     a = ap.parse_args()
+    if a.merge:
+        parts = [json.loads(Path(f).read_text()) for f in a.merge]
+        rows = {m: [r for p in parts for r in p["rows"].get(m, [])] for m in parts[0]["rows"]}
+        report(rows, sum(p["twins"] for p in parts), a.spacing, a.json)
+        return
     models = {m: (SCModel.load(Path(a.model).read_bytes()) if m == "sc" else None) for m in a.methods.split(",")}
     rows: dict[str, list[dict]] = {m: [] for m in models}
     for s in range(a.first_seed, a.first_seed + a.twins):
         for m, r in one(s, a.spacing, a.voxel, models).items():
             rows[m].append(r)
             print(json.dumps({"method": m, **r}), file=sys.stderr)
-    out = {"twins": a.twins, "family": "val (held back)", "spacing_m": a.spacing,
+    report(rows, a.twins, a.spacing, a.json)
+
+
+def report(rows: dict[str, list[dict]], twins: int, spacing_m: float, json_path: str) -> None:
+    out = {"twins": twins, "family": "val (held back)", "spacing_m": spacing_m,
            "methods": {m: summary(m, r) for m, r in rows.items()},
            "load_average": [round(x, 2) for x in os.getloadavg()], "cpus": os.cpu_count()}
     if {"sc", "rg"} <= set(rows):
         out["miou_sc_over_rg"] = round(out["methods"]["sc"]["miou"] / max(out["methods"]["rg"]["miou"], 1e-9), 3)
-    if a.json:
-        Path(a.json).write_text(json.dumps({**out, "rows": rows}, indent=1))
+    if json_path:
+        Path(json_path).write_text(json.dumps({**out, "rows": rows}, indent=1))
     print(json.dumps(out))
 
 

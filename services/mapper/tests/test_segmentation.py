@@ -109,3 +109,19 @@ def test_box_iou_and_nms() -> None:
     ins = [Instance(GIRDER, np.arange(k + 1), np.zeros(0, np.int64), bx, 0.9) for k, bx in enumerate((a, b, far))]
     kept = nms(ins, 0.6)
     assert len(kept) == 2 and kept[0].box is far and kept[1].box is b  # at equal confidence, more points first
+
+
+def test_small_fragments_take_their_neighbours_class() -> None:
+    from bridgeinspect.mapper.components import reassign_fragments
+
+    rng = np.random.default_rng(4)
+    plate = np.c_[rng.random((3000, 2)) * [3.0, 1.0], np.zeros(3000)]  # a 3 m x 1 m plate of class 1
+    cls = np.ones(3000, np.int64)
+    cls[np.linalg.norm(plate[:, :2] - [1.5, 0.5], axis=1) < 0.1] = 2  # a 10 cm blot of class 2 inside it
+    far = np.c_[rng.random((400, 2)) * 0.3 + [5.0, 0.0], np.zeros(400)]  # a separate small class-2 part
+    p = np.r_[plate, far]
+    c = np.r_[cls, np.full(400, 2)]
+    out = reassign_fragments(p, c, np.ones(p.shape[0], np.int64), link_m=0.1, share=0.5)
+    assert (out[:3000] == 1).all()  # the blot (touching class 1) joins the plate
+    assert (out[3000:] == 2).all()  # the separate part touches nothing else: kept, though smaller
+    assert np.array_equal(reassign_fragments(p, c, np.ones(p.shape[0], np.int64), link_m=0.1, share=0.0), c)

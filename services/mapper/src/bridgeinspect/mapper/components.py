@@ -118,3 +118,34 @@ def point_labels(n_points: int, instances: list[Instance], point_class: IntArray
     for k, ins in enumerate(instances):
         inst[ins.points] = k
     return point_class.astype(np.int64), inst
+
+
+def reassign_fragments(centres: FloatArray, voxel_class: IntArray, voxel_points: IntArray, *, link_m: float,
+                       share: float, neighbors: int = 8) -> IntArray:
+    """Voxel classes with small fragments given to their neighbours' class: a connected set of one class's voxels
+    (single linkage within link_m) holding fewer points than `share` of its class's largest set, that touches
+    voxels of other classes, takes the class holding most points among those touching voxels. One pass (a
+    fragment's new class is not itself re-examined), so the result does not depend on an order of merges."""
+    out = voxel_class.copy()
+    frag_sets: list[np.ndarray] = []
+    for cls in np.unique(voxel_class):
+        vox = np.flatnonzero(voxel_class == cls)
+        pairs = cKDTree(centres[vox]).query_pairs(link_m, output_type="ndarray")
+        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(vox.size, vox.size))
+        _, comp = connected_components(g, directed=False)
+        pts = np.bincount(comp, weights=voxel_points[vox].astype(np.float64))
+        small = np.flatnonzero(pts < share * pts.max())
+        order = np.argsort(comp, kind="stable")
+        starts = np.searchsorted(comp[order], np.arange(pts.size + 1))
+        frag_sets += [vox[order[starts[c]:starts[c + 1]]] for c in small]
+    if not frag_sets:
+        return out
+    tree = cKDTree(centres)
+    for v in frag_sets:
+        dist, idx = tree.query(centres[v], k=min(neighbors, centres.shape[0]), distance_upper_bound=link_m)
+        idx = idx[np.isfinite(dist)]
+        other = idx[voxel_class[idx] != voxel_class[v[0]]]
+        if other.size:
+            votes = np.bincount(voxel_class[other], weights=voxel_points[other].astype(np.float64))
+            out[v] = int(np.argmax(votes))
+    return out

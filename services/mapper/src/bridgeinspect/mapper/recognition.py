@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .components import Instance, connected_instances, nms, point_labels
+from .components import Instance, connected_instances, nms, point_labels, reassign_fragments
 from .regiongrowing import GROUND, BridgeFrame, GrowParams, estimate_frame, region_growing_classes
 from .scmodel import SCModel, classify_supervoxels
 from .supervoxelgraph import build_graph
@@ -44,6 +44,7 @@ class RecognitionParams:
     types: tuple[int, ...] = ()  # ComponentType values to report; empty: all
     report_ground: bool = False  # the ground is context, not a component: no instance unless asked for
     model: SCModel | None = None  # the SC-Transformer; None: the region-growing baseline
+    fragment_share: float = 0.0  # > 0: a class's connected sets under this share of its largest join their neighbours
 
 
 @dataclass
@@ -93,6 +94,9 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
     # A sparse cloud leaves gaps wider than the voxel: link over 2.5 median voxel spacings then.
     spacing = float(np.median(cKDTree(vc.centres).query(vc.centres, k=2)[0][:, 1])) if len(vc) > 1 else 0.0
     link = params.link_m or 2.5 * max(sp.voxel_size_m, spacing)
+    if params.fragment_share > 0:
+        vcls = reassign_fragments(vc.centres, vcls, vc.counts, link_m=link, share=params.fragment_share)
+        t["fragments"] = time.perf_counter()
     inst = connected_instances(vc.centres, vcls, vc.point_voxel, np.asarray(points, np.float64), link_m=link,
                                min_points=params.min_instance_points, confidence=conf, supervoxel_of=label,
                                skip=skip)
