@@ -109,12 +109,14 @@ def summary(method: str, rows: list[dict]) -> dict:
           file=sys.stderr)
     for r in rows:
         print(f"{r['seed']:>6} {r['structure']:>18} " + " ".join(f"{r['iou'].get(n, float('nan')):>11.3f}" for n in names)
-              + f"  {r['miou']:.3f} {r['precision']:.3f} {r['recall']:.3f} {r['s_per_million_points']:6.1f}", file=sys.stderr)
+              + f"  {r['miou']:.3f} {r['precision']:.3f} {r['recall']:.3f} {r['s_per_million_points'] or float('nan'):6.1f}", file=sys.stderr)
     return {"method": "sc_transformer" if method == "sc" else "region_growing", "twins": len(rows),
             "mean_iou": mean_iou, "miou": round(float(np.mean([r["miou"] for r in rows])), 3),
             "precision": round(float(np.mean([r["precision"] for r in rows])), 3),
             "recall": round(float(np.mean([r["recall"] for r in rows])), 3),
-            "s_per_million_points": round(float(np.mean([r["s_per_million_points"] for r in rows])), 2)}
+            # a row whose time is not valid (its process was paused) carries None and is left out of the mean
+            "s_per_million_points": round(float(np.mean([r["s_per_million_points"] for r in rows
+                                                         if r["s_per_million_points"] is not None] or [np.nan])), 2)}
 
 
 if __name__ == "__main__":
