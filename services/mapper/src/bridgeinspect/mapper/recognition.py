@@ -44,7 +44,7 @@ class RecognitionParams:
     types: tuple[int, ...] = ()  # ComponentType values to report; empty: all
     report_ground: bool = False  # the ground is context, not a component: no instance unless asked for
     model: SCModel | None = None  # the SC-Transformer; None: the region-growing baseline
-    fragment_share: float = 0.0  # > 0: a class's connected sets under this share of its largest join their neighbours
+    fragment_share: float = 0.0  # > 0: small sets join their neighbours (off: at 0.05 it cost SC 0.014 mIoU on benchmark-35)
 
 
 @dataclass
