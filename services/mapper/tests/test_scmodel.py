@@ -107,8 +107,7 @@ def test_tiny_model_tiles_match_the_whole_graph_and_repeat_bitwise() -> None:
 def test_runner_refuses_what_is_not_its_graph() -> None:
     with pytest.raises(ModelError, match="not an ONNX graph"):
         SCModel.load(b"not a model")
-    import onnx
-
+    onnx = pytest.importorskip("onnx")  # in mapper's train group only; the garbage case above runs without it
     bare = onnx.load_from_string(TINY.read_bytes())
     del bare.metadata_props[:]
     with pytest.raises(ModelError, match="recipe"):
