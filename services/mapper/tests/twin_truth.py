@@ -75,6 +75,7 @@ def bolt_scores(bridge: Bridge, located: list, gt: Detections, views: Views, *, 
         views_of.setdefault(str(key), set()).add(int(v))
     seen = {k for k, vs in views_of.items() if len(vs) >= min_views and k.startswith("bolt-")}
     errors, lateral, nominal_err, owners, wrong = [], [], [], [], 0
+    err_kind: dict[str, list[float]] = {}
     for o in located:
         key, n = Counter(str(keys[d]) for d in o.detections).most_common(1)[0]
         if n < 0.5 * len(o.detections) or not key.startswith("bolt-"):
@@ -84,6 +85,8 @@ def bolt_scores(bridge: Bridge, located: list, gt: Detections, views: Views, *, 
         k = index[bolt]
         end = ends[k][0 if key.endswith("head") else 1]
         errors.append(float(np.linalg.norm(end - o.centre)))
+        err_kind.setdefault(f"{bridge.connections[bridge.bolts[bolt].connection_id].kind}/{key.split('/')[1]}",
+                            []).append(errors[-1])
         axis = bridge.bolts[bolt].axis / np.linalg.norm(bridge.bolts[bolt].axis)
         d = o.centre - end
         lateral.append(float(np.linalg.norm(d - (d @ axis) * axis)))
@@ -111,6 +114,8 @@ def bolt_scores(bridge: Bridge, located: list, gt: Detections, views: Views, *, 
         "median_error_mm": pct(err, 50), "p95_error_mm": pct(err, 95), "max_error_mm": pct(err, 100),
         "median_lateral_error_mm": pct(np.array(lateral), 50), "p95_lateral_error_mm": pct(np.array(lateral), 95),
         "median_error_to_plate_face_centre_mm": pct(np.array(nominal_err), 50),
+        "median_p95_error_mm_by_kind": {k: [round(pct(np.array(v), 50) or 0, 1), round(pct(np.array(v), 95) or 0, 1)]
+                                        for k, v in sorted(err_kind.items())},
     }
 
 

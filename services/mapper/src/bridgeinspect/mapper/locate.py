@@ -32,6 +32,7 @@ from scipy.spatial import cKDTree
 from .boxes import Detections
 from .cameras import Views
 from .intersection import PointFit, adjust_point, fit_box, midpoint, ray_pairs
+from .occlusion import half_size_m, seen_through_boxes, supported
 from .surface import Surface
 
 FloatArray = NDArray[np.float64]
@@ -40,7 +41,7 @@ IntArray = NDArray[np.int64]
 MAX_RANGE_M = 60.0  # hypotheses farther than this from both cameras are ray pairs that merely skim
 PAIR_BLOCK = 4096  # ray pairs evaluated per block (memory bound)
 INLIER_BOX_SHARE = 0.5
-MAX_VIEW_OFF_FACING_DEG = 80.0
+MAX_VIEW_SPREAD_DEG = 100.0  # largest angle between two views of one object (it stands on one side of a plate)
 MAX_TRACKS_PER_BOX = 1  # candidate tracks a box may seed with a box of no other track (a ghost may follow)
 MIN_INLIER_PX = 1.0
 
@@ -181,6 +182,13 @@ class _Scene:
     neighbours_of: list[IntArray]
     by_view_cls: dict[tuple[int, int], IntArray]
 
+    def seen(self, rows: IntArray, point: FloatArray) -> NDArray[np.bool_]:
+        """Per detection row, whether its view sees `point` through its box (all True without a surface)."""
+        if self.surface is None:
+            return np.ones(len(rows), bool)
+        return seen_through_boxes(self.views, self.surface, self.det.view[rows], self.det.box[rows], point,
+                                  self.opts.occlusion_tolerance_m)
+
     def adjust(self, chosen: IntArray, start: FloatArray) -> PointFit:
         return adjust_point(self.views, self.det.view[chosen], self.det.centres[chosen], start,
                             loss=self.opts.robust_loss, scale_px=self.opts.robust_scale_px, xy=self.xy[chosen])
@@ -271,10 +279,8 @@ def _track(sc: _Scene, nb: IntArray, pts: FloatArray, hyp: IntArray) -> Located 
     x0 = np.median(pts[nb], axis=0)
     cands = np.unique(hyp[nb].ravel())
     chosen = _one_per_view(sc, cands, x0, 2 * dmax)
-    if sc.surface is not None and len(chosen):
-        vis = sc.surface.visible(sc.views.centres[det.view[chosen]], np.repeat(x0[None], len(chosen), 0),
-                                 sc.opts.occlusion_tolerance_m)
-        chosen = chosen[vis]
+    if len(chosen):
+        chosen = chosen[sc.seen(chosen, x0)]
     if len(np.unique(det.view[chosen])) < 2:
         return None
     x = midpoint(sc.origins[chosen], sc.dirs[chosen])
@@ -320,11 +326,15 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
     rays = rays / np.linalg.norm(rays, axis=1, keepdims=True)
     facing = rays.mean(axis=0)
     facing /= max(np.linalg.norm(facing), 1e-12)
-    cos_limit = np.cos(np.radians(MAX_VIEW_OFF_FACING_DEG))
-    if (rays @ facing).min() < cos_limit:
-        # Views from both sides of a plate cannot see one object: a head and the nut behind it, fused.
-        keep = chosen[rays @ facing >= cos_limit]
-        return _refit(sc, keep, fit.point) if len(keep) < len(chosen) else None
+    cos = rays @ rays.T
+    if cos.min() < np.cos(np.radians(MAX_VIEW_SPREAD_DEG)):
+        # Views from both sides of a plate cannot see one object: a head and the nut behind it, fused (their
+        # point lies inside the plates, where boxes of the head's side reach it within the tolerance). The two
+        # farthest-apart views anchor the sides; the side with more views stays.
+        i, j = np.unravel_index(int(np.argmin(cos)), cos.shape)
+        side = cos[i] >= cos[j]
+        keep = chosen[side] if side.sum() >= (~side).sum() else chosen[~side]
+        return _refit(sc, keep, fit.point)
     point: FloatArray | None
     point, cov, snapped = fit.point, fit.covariance, False
     if fit.max_angle_deg < opts.min_triangulation_angle_deg:
@@ -333,9 +343,12 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
         point, snapped = _snap(sc.surface, point, centres, opts.association_distance_m[cls])
         if point is None:
             return None
-    elif sc.surface is not None and not sc.surface.visible(centres, np.repeat(point[None], len(centres), 0),
-                                                           opts.occlusion_tolerance_m).all():
-        return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
+    elif sc.surface is not None:
+        if not sc.seen(chosen, point).all():
+            return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
+        if not supported(sc.surface, point, half_size_m(sc.views, det.view[chosen], det.box[chosen], point),
+                         opts.occlusion_tolerance_m):
+            return None  # in the air, off the surface: a ghost of a regular bolt row in front of it
     return Located(cls, point, cov, chosen, det.view[chosen], fit.residual_px, fit.max_angle_deg,
                    float(det.score[chosen].mean()), facing, snapped=snapped)
 
@@ -365,10 +378,6 @@ def _extend(sc: _Scene, chosen: IntArray, x: FloatArray, cls: int) -> IntArray:
         return near
     uv, depth = views.project(near, np.repeat(x[None], len(near), 0))
     ok = (depth > 0) & views.inside(near, uv)
-    if sc.surface is not None and ok.any():
-        vis = sc.surface.visible(views.centres[near[ok]], np.repeat(x[None], int(ok.sum()), 0),
-                                 sc.opts.occlusion_tolerance_m)
-        ok[np.flatnonzero(ok)[~vis]] = False
     out = []
     for v, p in zip(near[ok].tolist(), uv[ok], strict=True):
         boxes = sc.by_view_cls[(v, cls)]
@@ -378,7 +387,8 @@ def _extend(sc: _Scene, chosen: IntArray, x: FloatArray, cls: int) -> IntArray:
         good = inside & (err <= inlier_limit_px(b, sc.opts))
         if good.any():
             out.append(int(boxes[good][np.argmin(err[good])]))
-    return np.array(out, np.int64)
+    found = np.array(out, np.int64)
+    return found[sc.seen(found, x)] if len(found) else found
 
 
 def _snap(surface: Surface, point: FloatArray, centres: FloatArray, tolerance_m: float

@@ -1,0 +1,68 @@
+"""Occlusion and support tests of a located object against the dense surface, through the boxes that show it.
+
+A view sees an object when some ray through its box reaches the object: the first surface hit along one of a
+few rays through the box lies no nearer than the object's depth less the tolerance. Testing only the ray to
+the object's centre is wrong for an object that wraps round a plate: a flange bolt seen edge-on is boxed from
+its nut above the plates to its head below, so the centre of what the box bounds lies inside the plates, and
+the plate's edge hides that centre though the nut and the head are in plain view.
+
+An object the surface supports lies on it: within its own half size (from its boxes and depth) and the
+tolerance of the nearest surface point. A point farther out floats in the air: the crossing of rays of
+neighbouring objects of a regular row (a ghost), which would otherwise take its neighbours' boxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .cameras import Views
+from .surface import Surface
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+# Where the rays go through a box, in half extents from its centre: the centre and four points inside it.
+BOX_SAMPLES = np.array([[0.0, 0.0], [-0.5, 0.0], [0.5, 0.0], [0.0, -0.5], [0.0, 0.5]])
+
+
+def seen_through_boxes(views: Views, surface: Surface, view: IntArray, boxes: FloatArray, point: FloatArray,
+                       tolerance_m: float) -> NDArray[np.bool_]:
+    """Per (view, box), whether a ray through the box reaches `point` (metres) unoccluded (see the module
+    docstring); a ray that hits nothing counts as reaching it."""
+    view = np.asarray(view, np.int64)
+    m = len(view)
+    if m == 0:
+        return np.zeros(0, bool)
+    k = len(BOX_SAMPLES)
+    centre = 0.5 * (boxes[:, :2] + boxes[:, 2:4])
+    half = 0.5 * (boxes[:, 2:4] - boxes[:, :2])
+    uv = (centre[:, None, :] + BOX_SAMPLES[None] * half[:, None, :]).reshape(-1, 2)
+    vv = np.repeat(view, k)
+    # The ray to the point itself: the box's centre ray misses it by the reprojection error.
+    uv_point, depth_point = views.project(view, np.repeat(point[None], m, 0))
+    front = depth_point > 0
+    uv_point = np.where(front[:, None], uv_point, centre)
+    uv = np.vstack([uv_point, uv])
+    vv = np.concatenate([view, vv])
+    origins, dirs = views.rays(vv, uv)
+    t, _, _ = surface.cast(origins, dirs)
+    # Depth (along the optical axis) of each hit, against the point's depth in that view.
+    axis_cos = np.einsum("ij,ij->i", dirs, views.axes[vv])
+    hit_depth = np.where(np.isfinite(t), t * axis_cos, np.inf)
+    reach = hit_depth >= np.tile(depth_point, k + 1) - tolerance_m
+    return front & reach.reshape(k + 1, m).any(axis=0)
+
+
+def half_size_m(views: Views, view: IntArray, boxes: FloatArray, point: FloatArray) -> float:
+    """The object's half size (metres): half its boxes' larger side at its depth over the focal length
+    (median over the views)."""
+    depth = views.to_camera(view, np.repeat(point[None], len(view), 0))[:, 2]
+    side = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
+    return float(np.median(0.5 * side * np.maximum(depth, 0.0) / views.focal[view])) if len(view) else 0.0
+
+
+def supported(surface: Surface, point: FloatArray, half_size: float, tolerance_m: float) -> bool:
+    """Whether the nearest surface point lies within the object's half size and the tolerance."""
+    near, _ = surface.closest(point[None])
+    return bool(np.linalg.norm(near[0] - point) <= half_size + tolerance_m)
