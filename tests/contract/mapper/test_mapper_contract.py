@@ -260,11 +260,12 @@ def test_map_detections_end_to_end(start_service, channel_to, store) -> None:
     det = gt.subset(np.arange(1, len(gt)))  # the detector missed the first view's box
     det.score[:] = 0.8
     false = Detections([len(views) - 1], [CORROSION], [[20.0, 20.0, 60.0, 60.0]], [0.9], ["false"])
+    cloud, instances = _components(store, square)
     request = pb.MapDetectionsRequest(
         inspection=INSPECTION, request_id=str(uuid.uuid4()), cameras=_camera_set(views, images), surface=mesh,
         element_mesh=mesh, detections=_detection_set(views, Detections.concat([det, false])),
         ground_truth=_detection_set(views, gt, domain_pb2.DETECTION_SOURCE_GROUND_TRUTH),
-        options=pb.MapDetectionsOptions(write_overlays=True))
+        options=pb.MapDetectionsOptions(write_overlays=True), components_cloud=cloud, components=instances)
     proc = start_service("mapper", "mapper")
     channel = channel_to(proc)
     op = harness.follow(channel, _start(channel, "MapDetections", request), 180)
@@ -286,14 +287,33 @@ def test_map_detections_end_to_end(start_service, channel_to, store) -> None:
     (d,) = resp.defects
     assert abs(d.area_m2 - (2 * square[2]) ** 2) / (2 * square[2]) ** 2 < 0.10, d.area_m2
     assert d.element_id == "7" and d.outline.closed and len(d.outline.vertices) >= 4
+    # On the component whose labelled points hold the stain (SegmentComponents' cloud and instances).
+    assert d.component_id == "girder-002" and d.component_type == domain_pb2.COMPONENT_TYPE_GIRDER, d
     assert abs(d.centroid_enu.x - square[0]) < 0.02 and abs(d.centroid_enu.z - square[1]) < 0.02
     assert abs(d.surface_normal.y) > 0.99 and d.centroid_wgs84.latitude_deg != 0
     doc = json.loads(store.get_bytes(resp.defects_json.key))
-    assert doc["defects"][0]["measured_from"] == "images"
+    assert doc["defects"][0]["measured_from"] == "images" and doc["defects"][0]["component_id"] == "girder-002"
     assert json.loads(store.get_bytes(resp.defects_geojson.key))["features"][0]["geometry"]["type"] == "Polygon"
     assert json.loads(store.get_bytes(resp.evaluation_json.key))["classes"]
     assert len(resp.overlays) == len(views) and store.get_bytes(resp.overlays[0].key)[:4] == b"\x89PNG"
     assert not resp.image_errors
+
+
+def _components(store, square: tuple) -> tuple[common_pb2.ArtifactRef, common_pb2.ArtifactRef]:
+    """A labelled cloud of the wall as SegmentComponents writes it: a deck left of x = square - 1 m, the
+    girder holding the stain right of it, unlabelled points beyond x = square + 1.5 m."""
+    from bridgeinspect.mapper.segmenting import labelled_ply
+
+    gx, gz = np.meshgrid(np.arange(-10.0, 10.0, 0.05), np.arange(-2.0, 5.0, 0.05))
+    pts = np.column_stack([gx.ravel(), np.zeros(gx.size), gz.ravel()])
+    inst = np.where(pts[:, 0] < square[0] - 1.0, 0, np.where(pts[:, 0] < square[0] + 1.5, 1, -1))
+    cls = np.where(inst == 0, domain_pb2.COMPONENT_TYPE_DECK, domain_pb2.COMPONENT_TYPE_GIRDER)
+    normals = np.tile([0.0, -1.0, 0.0], (len(pts), 1))
+    ply = labelled_ply(pts, normals, cls, inst, np.zeros(len(pts), np.int64))
+    doc = {"instances": [{"instance_id": "deck-001", "type": "deck"}, {"instance_id": "girder-002", "type": "girder"}]}
+    return (store.put_bytes(ply, "inputs/components_cloud.ply", media_type="application/vnd.ply", role="components_cloud"),
+            store.put_bytes(json.dumps(doc).encode(), "inputs/components.json", media_type="application/json",
+                            role="components"))
 
 
 def test_map_detections_refuses_what_is_not_a_mesh(start_service, channel_to, store) -> None:
@@ -312,3 +332,19 @@ def test_map_detections_refuses_what_is_not_a_mesh(start_service, channel_to, st
                                         pb.MapDetectionsRequest(inspection=INSPECTION, cameras=_camera_set(views),
                                                                 surface=junk))
     assert fields == ["detections"]
+    # A labelled cloud without its instances (or the reverse) is refused before anything runs.
+    _, fields, _ = harness.expect_error(grpc.StatusCode.INVALID_ARGUMENT, _start, channel, "MapDetections",
+                                        pb.MapDetectionsRequest(inspection=INSPECTION, cameras=_camera_set(views),
+                                                                surface=junk, detections=_detection_set(views, gt),
+                                                                components_cloud=junk))
+    assert fields == ["components"]
+    # Instances that are not components.json: the operation fails naming the field, nothing written.
+    bad = store.put_bytes(b"{}", "inputs/not_components.json", media_type="application/json", role="components")
+    v, f = wall_mesh()
+    mesh = store.put_bytes(mesh_ply(v, f, 7), "inputs/wall2.ply", media_type="application/vnd.ply", role="mesh")
+    cloud, _ = _components(store, square)
+    req = pb.MapDetectionsRequest(inspection=INSPECTION, cameras=_camera_set(views), surface=mesh,
+                                  detections=_detection_set(views, gt), components_cloud=cloud, components=bad)
+    op = harness.follow(channel, _start(channel, "MapDetections", req), 60)
+    assert op.error.code == code_pb2.INVALID_ARGUMENT and _op_fields(op) == ["components"], op.error
+    assert _written(store, op) == []

@@ -61,6 +61,7 @@ class Defect3D:
     mean_width_mm: float = 0.0
     depth_mm: float = 0.0
     element: int = -1
+    component: int = -1  # index of the recognised component instance (defectcomponents), -1 when none
     confidence: float = 0.0
     measured_from: str = "boxes"  # "images" or "boxes"
     views_measured: int = 0

@@ -12,9 +12,10 @@ from bridgeinspect.core.operations import OperationContext
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import requests, responses
+from .defectcomponents import defect_points
 from .defects3d import build_defects
 from .evaluation import average_precision
-from .inputs import _cameras, _detections, _Images, _issues, _progress, _scratch, _surface
+from .inputs import _cameras, _components, _detections, _Images, _issues, _progress, _scratch, _surface
 from .mapping import SetResult, map_set
 from .overlays import overlay_png
 
@@ -28,6 +29,7 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
     inputs = {n: _detections(ctx, d, n, cams, ground_truth=n == "ground_truth") for n, d in given}
     surface = _surface(ctx, req.surface, "surface")
     elements = _surface(ctx, req.element_mesh, "element_mesh") if req.HasField("element_mesh") else None
+    components = _components(ctx, req)
     views = cams.views
     meta.images_total = len(views)
     opts = requests.mapping_options(req)
@@ -72,8 +74,11 @@ def _map_detections(ctx: OperationContext, req: pb.MapDetectionsRequest) -> pb.M
         footprints = _footprints(rd)
         defects = build_defects(views, rd.final, rd.groups, footprints, surface, images, element_surface=elements,
                                 progress=lambda k, n: ctx.progress("defects", 75 + 15 * k / n, f"defect {k} of {n}"))
+        if components is not None:
+            for found in defects:
+                found.component = components.instance_at(defect_points(found.outline, found.centroid))
         ids = responses.class_ids([d.cls for d in defects])
-        resp.defects.extend(responses.defect_message(d, i, rd.final, views, cams.frame, {})
+        resp.defects.extend(responses.defect_message(d, i, rd.final, views, cams.frame, {}, components)
                             for d, i in zip(defects, ids, strict=True))
     if req.options.write_overlays and rd is not None:
         ctx.progress("overlays", 90, "drawing overlays")

@@ -20,7 +20,8 @@ from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import requests, responses
 from .cameras import Views
-from .surface import Surface, SurfaceError, load_surface
+from .defectcomponents import Components
+from .surface import Surface, SurfaceError, load_surface, read_ply
 
 SERVICE = "mapper"
 IMAGE_CACHE = 6  # decoded images kept while defects are measured (each defect reads up to 4)
@@ -85,6 +86,32 @@ def _surface(ctx: OperationContext, ref: common_pb2.ArtifactRef, field: str) -> 
         return load_surface(data)
     except SurfaceError as exc:
         raise bad_field(field, f"artifact {ref.key!r} is not a mesh or point cloud: {exc}", service=SERVICE) from None
+
+
+def _components(ctx: OperationContext, req: pb.MapDetectionsRequest) -> Components | None:
+    """SegmentComponents' labelled cloud and instances (MapDetections' components_cloud and components), or
+    None when not given; a cloud without per-point instance ids or instances that are not components.json
+    fail naming the field."""
+    if not (req.HasField("components_cloud") and req.HasField("components")):
+        return None
+    from bridgeinspect.common.v1 import domain_pb2
+
+    try:
+        ply = read_ply(_read(ctx, req.components_cloud, "components_cloud"))
+    except SurfaceError as exc:
+        raise bad_field("components_cloud", f"not a PLY point cloud: {exc}", service=SERVICE) from None
+    if "instance_id" not in ply.vertex_props:
+        raise bad_field("components_cloud", "has no per-point instance_id (SegmentComponents' components_cloud.ply)",
+                        service=SERVICE)
+    try:
+        doc = json.loads(_read(ctx, req.components, "components"))
+        rows = doc["instances"]
+        ids = [str(r["instance_id"]) for r in rows]
+        types = [domain_pb2.ComponentType.Value(f"COMPONENT_TYPE_{str(r['type']).upper()}") for r in rows]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise bad_field("components", f"artifact {req.components.key!r} is not SegmentComponents' components.json: "
+                        f"{exc!r}", service=SERVICE) from None
+    return Components(ply.vertices, np.asarray(ply.vertex_props["instance_id"], np.int64), ids, types)
 
 
 def _issues(cams: requests.CameraInput, *dets: requests.DetectionInput) -> list[pb.ImageIssue]:

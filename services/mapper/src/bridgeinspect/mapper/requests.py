@@ -157,6 +157,12 @@ def check_map_detections(req: pb.MapDetectionsRequest, v: Violations) -> None:
         _check_ref(v, req.surface, "surface")
     if req.HasField("element_mesh"):
         _check_ref(v, req.element_mesh, "element_mesh")
+    for name in ("components_cloud", "components"):
+        if req.HasField(name):
+            _check_ref(v, getattr(req, name), name)
+    if req.HasField("components_cloud") != req.HasField("components"):
+        v.add("components" if req.HasField("components_cloud") else "components_cloud",
+              "components_cloud and components go together (SegmentComponents' labelled cloud and its instances)")
     given = False
     for name in ("detections", "ground_truth"):
         if req.HasField(name):

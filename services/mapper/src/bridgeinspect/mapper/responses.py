@@ -16,6 +16,7 @@ from . import exports
 from .boxes import Detections
 from .cameras import Views, quaternion_from_rotation
 from .connections import Connection
+from .defectcomponents import Components
 from .defects3d import Defect3D
 from .evaluation import ClassAP
 from .locate import Located
@@ -190,7 +191,7 @@ def evaluation_document(rows: list[tuple[ClassAP, ClassAP, ClassAP]], iou_thresh
 
 
 def defect_message(d: Defect3D, defect_id: str, final: Detections, views: Views, frame: LocalFrame | None,
-                   element_ids: dict[int, str]) -> domain_pb2.Defect3D:
+                   element_ids: dict[int, str], components: Components | None = None) -> domain_pb2.Defect3D:
     msg = domain_pb2.Defect3D(
         defect_id=defect_id, object_class=d.cls, outline=common_pb2.Polyline3D(
             vertices=[vec3(p) for p in d.outline], closed=d.closed), centroid_enu=vec3(np.nan_to_num(d.centroid)),
@@ -199,6 +200,8 @@ def defect_message(d: Defect3D, defect_id: str, final: Detections, views: Views,
         confidence=d.confidence, image_ids=[views.image_ids[int(v)] for v in d.views],
         detection_ids=[final.ids[m] for m in d.members], surface_normal=vec3(d.normal),
     )
+    if components is not None and d.component >= 0:
+        msg.component_id, msg.component_type = components.ids[d.component], components.types[d.component]
     if np.isfinite(d.centroid).all():
         g = geo(frame, d.centroid)
         if g is not None:
@@ -212,7 +215,8 @@ def defects_geojson(defects: list[domain_pb2.Defect3D], frame: LocalFrame) -> di
         pts = np.array([[v.x, v.y, v.z] for v in d.outline.vertices]).reshape(-1, 3)
         props = {"defect_id": d.defect_id, "class": CLASS_NAMES.get(d.object_class, ""), "area_m2": d.area_m2,
                  "length_m": d.length_m, "max_width_mm": d.max_width_mm, "mean_width_mm": d.mean_width_mm,
-                 "depth_mm": d.depth_mm, "element_id": d.element_id, "confidence": round(d.confidence, 3)}
+                 "depth_mm": d.depth_mm, "element_id": d.element_id, "component_id": d.component_id,
+                 "confidence": round(d.confidence, 3)}
         if d.outline.closed and len(pts) >= 3:
             feats.append(exports.feature("Polygon", pts, frame.enu_to_lon_lat_h, props))
         elif len(pts) >= 2:

@@ -334,7 +334,7 @@ class ConnectionRegion(_message.Message):
     def __init__(self, connection_id: _Optional[str] = ..., region: _Optional[_Union[_common_pb2.BoundingBox3D, _Mapping]] = ..., plate_normal: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., bolt_object_ids: _Optional[_Iterable[str]] = ..., grid: _Optional[_Union[BoltGrid, _Mapping]] = ..., bolt_diameter_mm: _Optional[float] = ..., element_id: _Optional[str] = ..., plate_type: _Optional[_Union[ComponentType, str]] = ...) -> None: ...
 
 class Defect3D(_message.Message):
-    __slots__ = ("defect_id", "object_class", "outline", "centroid_enu", "centroid_wgs84", "area_m2", "length_m", "max_width_mm", "depth_mm", "element_id", "confidence", "image_ids", "detection_ids", "surface_normal", "mean_width_mm")
+    __slots__ = ("defect_id", "object_class", "outline", "centroid_enu", "centroid_wgs84", "area_m2", "length_m", "max_width_mm", "depth_mm", "element_id", "confidence", "image_ids", "detection_ids", "surface_normal", "mean_width_mm", "component_id", "component_type")
     DEFECT_ID_FIELD_NUMBER: _ClassVar[int]
     OBJECT_CLASS_FIELD_NUMBER: _ClassVar[int]
     OUTLINE_FIELD_NUMBER: _ClassVar[int]
@@ -350,6 +350,8 @@ class Defect3D(_message.Message):
     DETECTION_IDS_FIELD_NUMBER: _ClassVar[int]
     SURFACE_NORMAL_FIELD_NUMBER: _ClassVar[int]
     MEAN_WIDTH_MM_FIELD_NUMBER: _ClassVar[int]
+    COMPONENT_ID_FIELD_NUMBER: _ClassVar[int]
+    COMPONENT_TYPE_FIELD_NUMBER: _ClassVar[int]
     defect_id: str
     object_class: _common_pb2.ObjectClass
     outline: _common_pb2.Polyline3D
@@ -365,7 +367,9 @@ class Defect3D(_message.Message):
     detection_ids: _containers.RepeatedScalarFieldContainer[str]
     surface_normal: _common_pb2.Vector3
     mean_width_mm: float
-    def __init__(self, defect_id: _Optional[str] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., outline: _Optional[_Union[_common_pb2.Polyline3D, _Mapping]] = ..., centroid_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., centroid_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., area_m2: _Optional[float] = ..., length_m: _Optional[float] = ..., max_width_mm: _Optional[float] = ..., depth_mm: _Optional[float] = ..., element_id: _Optional[str] = ..., confidence: _Optional[float] = ..., image_ids: _Optional[_Iterable[str]] = ..., detection_ids: _Optional[_Iterable[str]] = ..., surface_normal: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., mean_width_mm: _Optional[float] = ...) -> None: ...
+    component_id: str
+    component_type: ComponentType
+    def __init__(self, defect_id: _Optional[str] = ..., object_class: _Optional[_Union[_common_pb2.ObjectClass, str]] = ..., outline: _Optional[_Union[_common_pb2.Polyline3D, _Mapping]] = ..., centroid_enu: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., centroid_wgs84: _Optional[_Union[_common_pb2.GeoPoint, _Mapping]] = ..., area_m2: _Optional[float] = ..., length_m: _Optional[float] = ..., max_width_mm: _Optional[float] = ..., depth_mm: _Optional[float] = ..., element_id: _Optional[str] = ..., confidence: _Optional[float] = ..., image_ids: _Optional[_Iterable[str]] = ..., detection_ids: _Optional[_Iterable[str]] = ..., surface_normal: _Optional[_Union[_common_pb2.Vector3, _Mapping]] = ..., mean_width_mm: _Optional[float] = ..., component_id: _Optional[str] = ..., component_type: _Optional[_Union[ComponentType, str]] = ...) -> None: ...
 
 class ObjectClassCount(_message.Message):
     __slots__ = ("object_class", "instances", "images")

@@ -196,7 +196,7 @@ class MapDetectionsOptions(_message.Message):
     def __init__(self, iou_threshold: _Optional[float] = ..., max_camera_distance_m: _Optional[float] = ..., max_camera_angle_deg: _Optional[float] = ..., reprojection_count_threshold: _Optional[int] = ..., nms_iou_threshold: _Optional[float] = ..., min_score: _Optional[float] = ..., occlusion_tolerance_m: _Optional[float] = ..., classes: _Optional[_Iterable[_Union[_common_pb2.ObjectClass, str]]] = ..., skip_defects_3d: _Optional[bool] = ..., write_overlays: _Optional[bool] = ..., evaluation_iou_threshold: _Optional[float] = ..., evaluation_score_threshold: _Optional[float] = ..., paper_rules: _Optional[bool] = ...) -> None: ...
 
 class MapDetectionsRequest(_message.Message):
-    __slots__ = ("inspection", "request_id", "cameras", "surface", "detections", "ground_truth", "element_mesh", "options")
+    __slots__ = ("inspection", "request_id", "cameras", "surface", "detections", "ground_truth", "element_mesh", "options", "components_cloud", "components")
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
     REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
     CAMERAS_FIELD_NUMBER: _ClassVar[int]
@@ -205,6 +205,8 @@ class MapDetectionsRequest(_message.Message):
     GROUND_TRUTH_FIELD_NUMBER: _ClassVar[int]
     ELEMENT_MESH_FIELD_NUMBER: _ClassVar[int]
     OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    COMPONENTS_CLOUD_FIELD_NUMBER: _ClassVar[int]
+    COMPONENTS_FIELD_NUMBER: _ClassVar[int]
     inspection: str
     request_id: str
     cameras: CameraSet
@@ -213,7 +215,9 @@ class MapDetectionsRequest(_message.Message):
     ground_truth: DetectionSet
     element_mesh: _common_pb2.ArtifactRef
     options: MapDetectionsOptions
-    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., cameras: _Optional[_Union[CameraSet, _Mapping]] = ..., surface: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., detections: _Optional[_Union[DetectionSet, _Mapping]] = ..., ground_truth: _Optional[_Union[DetectionSet, _Mapping]] = ..., element_mesh: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., options: _Optional[_Union[MapDetectionsOptions, _Mapping]] = ...) -> None: ...
+    components_cloud: _common_pb2.ArtifactRef
+    components: _common_pb2.ArtifactRef
+    def __init__(self, inspection: _Optional[str] = ..., request_id: _Optional[str] = ..., cameras: _Optional[_Union[CameraSet, _Mapping]] = ..., surface: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., detections: _Optional[_Union[DetectionSet, _Mapping]] = ..., ground_truth: _Optional[_Union[DetectionSet, _Mapping]] = ..., element_mesh: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., options: _Optional[_Union[MapDetectionsOptions, _Mapping]] = ..., components_cloud: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ..., components: _Optional[_Union[_common_pb2.ArtifactRef, _Mapping]] = ...) -> None: ...
 
 class MappingCounts(_message.Message):
     __slots__ = ("object_class", "kept", "added", "removed")
