@@ -32,7 +32,7 @@ from scipy.spatial import cKDTree
 from .boxes import Detections
 from .cameras import Views
 from .intersection import PointFit, adjust_point, fit_box, midpoint, ray_pairs
-from .occlusion import half_size_m, seen_through_boxes, supported
+from .occlusion import floating, half_size_m, seen_through_boxes
 from .surface import Surface
 
 FloatArray = NDArray[np.float64]
@@ -346,8 +346,8 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
     elif sc.surface is not None:
         if not sc.seen(chosen, point).all():
             return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
-        if not supported(sc.surface, point, half_size_m(sc.views, det.view[chosen], det.box[chosen], point),
-                         opts.occlusion_tolerance_m):
+        if floating(sc.views, sc.surface, det.view[chosen], point,
+                    half_size_m(sc.views, det.view[chosen], det.box[chosen], point), opts.occlusion_tolerance_m):
             return None  # in the air, off the surface: a ghost of a regular bolt row in front of it
     return Located(cls, point, cov, chosen, det.view[chosen], fit.residual_px, fit.max_angle_deg,
                    float(det.score[chosen].mean()), facing, snapped=snapped)

@@ -6,9 +6,10 @@ the object's centre is wrong for an object that wraps round a plate: a flange bo
 its nut above the plates to its head below, so the centre of what the box bounds lies inside the plates, and
 the plate's edge hides that centre though the nut and the head are in plain view.
 
-An object the surface supports lies on it: within its own half size (from its boxes and depth) and the
-tolerance of the nearest surface point. A point farther out floats in the air: the crossing of rays of
-neighbouring objects of a regular row (a ghost), which would otherwise take its neighbours' boxes.
+An object lies on the surface: its views' rays, continued through it, meet the surface within its own half
+size (from its boxes and depth) and the tolerance behind it. A point they pass farther in front of the surface
+floats in the air: the crossing of rays of neighbouring objects of a regular row (a ghost), which would
+otherwise take its neighbours' boxes.
 """
 
 from __future__ import annotations
@@ -62,7 +63,17 @@ def half_size_m(views: Views, view: IntArray, boxes: FloatArray, point: FloatArr
     return float(np.median(0.5 * side * np.maximum(depth, 0.0) / views.focal[view])) if len(view) else 0.0
 
 
-def supported(surface: Surface, point: FloatArray, half_size: float, tolerance_m: float) -> bool:
-    """Whether the nearest surface point lies within the object's half size and the tolerance."""
-    near, _ = surface.closest(point[None])
-    return bool(np.linalg.norm(near[0] - point) <= half_size + tolerance_m)
+def floating(views: Views, surface: Surface, view: IntArray, point: FloatArray, half_size: float,
+             tolerance_m: float) -> bool:
+    """Whether `point` floats in front of the surface: the rays of its views, continued through it, meet the
+    surface farther than its half size and the tolerance behind it, in every view whose ray meets the surface
+    (at least half of them: where the surface has a hole, as a sparse sfm mesh behind bolts does, it says
+    nothing)."""
+    eyes = views.centres[view]
+    d = point - eyes
+    dist = np.linalg.norm(d, axis=1)
+    t, _, _ = surface.cast(eyes, d / np.maximum(dist, 1e-12)[:, None])
+    hit = np.isfinite(t)
+    if 2 * int(hit.sum()) < len(view) or not hit.any():
+        return False
+    return bool((t[hit] - dist[hit] > half_size + tolerance_m).all())
