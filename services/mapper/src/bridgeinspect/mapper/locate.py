@@ -82,6 +82,7 @@ class Located:
     box_rms_px: float = 0.0
     snapped: bool = False
     element: int = -1
+    floating: bool = False  # in front of the surface by more than its size (occlusion.floating): a likely ghost
 
     @property
     def sigma(self) -> FloatArray:
@@ -243,13 +244,15 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
                 for d in obj.detections.tolist():
                     member_of.setdefault(d, set()).add(len(candidates))
                 candidates.append(obj)
-        # Phase B: the best candidates take their boxes first (more views, then a smaller residual); a candidate
-        # that lost boxes to a better one is adjusted again on what is left.
-        candidates.sort(key=lambda o: (-len(o.detections), o.rms_px))
+        # Phase B: the best candidates take their boxes first (on the surface, then more views, then a smaller
+        # residual); a candidate that lost boxes to a better one is adjusted again on what is left.
+        candidates.sort(key=lambda o: (o.floating, -len(o.detections), o.rms_px))
         for k, obj in enumerate(candidates):
             if k % 500 == 0:
                 report("intersection", 0.7 + 0.2 * k / max(len(candidates), 1), f"{len(objects)} objects located")
             lost = claimed[obj.detections]
+            if lost.any() and obj.floating:
+                continue  # off the surface and competing for boxes an object on it holds: a ghost
             if lost.any():
                 obj = _refit(scene, obj.detections[~lost], obj.centre)
                 if obj is None:
@@ -336,7 +339,7 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
         keep = chosen[side] if side.sum() >= (~side).sum() else chosen[~side]
         return _refit(sc, keep, fit.point)
     point: FloatArray | None
-    point, cov, snapped = fit.point, fit.covariance, False
+    point, cov, snapped, off = fit.point, fit.covariance, False, False
     if fit.max_angle_deg < opts.min_triangulation_angle_deg:
         if sc.surface is None:
             return None
@@ -346,11 +349,12 @@ def _refit(sc: _Scene, chosen: IntArray, start: FloatArray) -> Located | None:
     elif sc.surface is not None:
         if not sc.seen(chosen, point).all():
             return None  # hidden behind the surface from one of its own views: a ghost of a regular bolt row
-        if floating(sc.views, sc.surface, det.view[chosen], point,
-                    half_size_m(sc.views, det.view[chosen], det.box[chosen], point), opts.occlusion_tolerance_m):
-            return None  # in the air, off the surface: a ghost of a regular bolt row in front of it
+        # In the air, off the surface: a ghost of a regular bolt row in front of it, or a real object in front of
+        # a hole in the surface (sfm's meshes lack most splice plates): it yields its boxes to the others.
+        off = floating(sc.views, sc.surface, det.view[chosen], point,
+                       half_size_m(sc.views, det.view[chosen], det.box[chosen], point), opts.occlusion_tolerance_m)
     return Located(cls, point, cov, chosen, det.view[chosen], fit.residual_px, fit.max_angle_deg,
-                   float(det.score[chosen].mean()), facing, snapped=snapped)
+                   float(det.score[chosen].mean()), facing, snapped=snapped, floating=off)
 
 
 def _one_per_view(sc: _Scene, cands: IntArray, x0: FloatArray, max_dist: float) -> IntArray:
