@@ -35,24 +35,31 @@ def seen_through_boxes(views: Views, surface: Surface, view: IntArray, boxes: Fl
     m = len(view)
     if m == 0:
         return np.zeros(0, bool)
-    k = len(BOX_SAMPLES)
-    centre = 0.5 * (boxes[:, :2] + boxes[:, 2:4])
-    half = 0.5 * (boxes[:, 2:4] - boxes[:, :2])
-    uv = (centre[:, None, :] + BOX_SAMPLES[None] * half[:, None, :]).reshape(-1, 2)
-    vv = np.repeat(view, k)
-    # The ray to the point itself: the box's centre ray misses it by the reprojection error.
     uv_point, depth_point = views.project(view, np.repeat(point[None], m, 0))
     front = depth_point > 0
-    uv_point = np.where(front[:, None], uv_point, centre)
-    uv = np.vstack([uv_point, uv])
-    vv = np.concatenate([view, vv])
-    origins, dirs = views.rays(vv, uv)
+    # The ray to the point itself first (the box's centre ray misses it by the reprojection error); the rays
+    # through the box only where that one is stopped (few: they cost five casts each).
+    centre = 0.5 * (boxes[:, :2] + boxes[:, 2:4])
+    reach = front & _reaches(views, surface, view, np.where(front[:, None], uv_point, centre), depth_point,
+                             tolerance_m)
+    again = np.flatnonzero(front & ~reach)
+    if len(again):
+        k = len(BOX_SAMPLES)
+        half = 0.5 * (boxes[again, 2:4] - boxes[again, :2])
+        uv = (centre[again, None, :] + BOX_SAMPLES[None] * half[:, None, :]).reshape(-1, 2)
+        ok = _reaches(views, surface, np.repeat(view[again], k), uv, np.repeat(depth_point[again], k), tolerance_m)
+        reach[again] = ok.reshape(len(again), k).any(axis=1)
+    return reach
+
+
+def _reaches(views: Views, surface: Surface, view: IntArray, uv: FloatArray, depth: FloatArray,
+             tolerance_m: float) -> NDArray[np.bool_]:
+    """Per ray through pixel uv of its view: its first surface hit lies no nearer (along the optical axis)
+    than `depth` less the tolerance, or it hits nothing."""
+    origins, dirs = views.rays(view, uv)
     t, _, _ = surface.cast(origins, dirs)
-    # Depth (along the optical axis) of each hit, against the point's depth in that view.
-    axis_cos = np.einsum("ij,ij->i", dirs, views.axes[vv])
-    hit_depth = np.where(np.isfinite(t), t * axis_cos, np.inf)
-    reach = hit_depth >= np.tile(depth_point, k + 1) - tolerance_m
-    return front & reach.reshape(k + 1, m).any(axis=0)
+    hit_depth = np.where(np.isfinite(t), t * np.einsum("ij,ij->i", dirs, views.R[view, 2, :]), np.inf)
+    return hit_depth >= depth - tolerance_m
 
 
 def half_size_m(views: Views, view: IntArray, boxes: FloatArray, point: FloatArray) -> float:
