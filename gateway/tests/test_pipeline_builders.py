@@ -23,7 +23,11 @@ def twin_inputs() -> StageInputs:
 
 
 def test_every_stage_has_a_builder_and_a_registered_service() -> None:
-    assert [s.stage for s in STAGES] == sorted(s.stage for s in STAGES)  # pipeline order is enum order
+    # pipeline order is enum order, but for the components, segmented before the defects are mapped onto them
+    order = [s.stage for s in STAGES]
+    assert order.index(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS) == order.index(Stage.PIPELINE_STAGE_MAP_DETECTIONS) - 1
+    order.remove(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS)
+    assert order == sorted(order)
     assert {s.stage for s in STAGES} == set(gw.PipelineStage.values()) - {Stage.PIPELINE_STAGE_UNSPECIFIED}
     for stage in STAGES:
         assert stage.grpc_method.startswith("/bridgeinspect.") and stage.grpc_method.endswith(f"/{stage.method}")
@@ -193,6 +197,32 @@ def test_uploaded_photos_are_mapped_in_sfms_largest_model_with_its_own_images_an
     assert mapped.cameras.cameras_json.key == "sfm/m0/cameras.json" and mapped.surface.key == "sfm/m0/mesh.ply"
     assert [v.image_id for v in mapped.cameras.images] == ["img-0", "img-1"]  # model 0's images only
     assert not mapped.HasField("ground_truth") and not mapped.HasField("element_mesh")
+    assert not mapped.HasField("components_cloud")  # nothing segmented yet
+
+
+def test_defects_get_components_only_from_a_cloud_in_the_mapping_frame() -> None:
+    segmented = mapper_pb2.SegmentComponentsResponse(labelled_cloud=common_pb2.ArtifactRef(key="seg/cloud.ply"),
+                                                     instances_json=common_pb2.ArtifactRef(key="seg/components.json"))
+    detections = detector_pb2.DetectResponse(detections_json=common_pb2.ArtifactRef(key="det/detections.json"))
+    photos = twin_inputs()  # uploaded photos: sfm's model 0 is the frame, its dense cloud was segmented
+    recon = _reconstruction()
+    recon.models[0].dense_ply.key = "sfm/m0/dense.ply"
+    photos.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    photos.outputs[Stage.PIPELINE_STAGE_DETECT] = detections
+    photos.outputs[Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS] = segmented
+    mapped = builders.map_detections(photos)
+    assert isinstance(mapped, mapper_pb2.MapDetectionsRequest)
+    assert (mapped.components_cloud.key, mapped.components.key) == ("seg/cloud.ply", "seg/components.json")
+    twin = twin_inputs()  # the twin's frame, but the segmented cloud is sfm's (GPS-offset): no components
+    _twin_capture(twin)
+    twin.outputs[Stage.PIPELINE_STAGE_RECONSTRUCT] = recon
+    twin.outputs[Stage.PIPELINE_STAGE_DETECT] = detections
+    twin.outputs[Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS] = segmented
+    mapped = builders.map_detections(twin)
+    assert isinstance(mapped, mapper_pb2.MapDetectionsRequest) and not mapped.HasField("components_cloud")
+    del twin.outputs.by_stage[Stage.PIPELINE_STAGE_RECONSTRUCT]  # the twin's own sampled cloud was segmented: passed
+    mapped = builders.map_detections(twin)
+    assert isinstance(mapped, mapper_pb2.MapDetectionsRequest) and mapped.components.key == "seg/components.json"
 
 
 def test_detect_sees_every_captured_image_registered_or_not() -> None:
@@ -241,21 +271,22 @@ def test_orthoviews_default_to_under_deck_and_both_elevations_with_the_findings_
     assert isinstance(req, mapper_pb2.RenderOrthoviewRequest) and [v.view_id for v in req.views] == ["under-deck-span-1"]
 
 
-def test_components_are_segmented_by_region_growing_scored_on_the_twin_and_are_the_elements_without_one() -> None:
+def test_components_are_segmented_by_the_bundled_model_scored_on_the_twin_and_are_the_elements_without_one() -> None:
     inputs = twin_inputs()
     sampled = qs.SamplePointCloudResponse(point_cloud=common_pb2.ArtifactRef(key="sampled.ply"),
                                           labels=common_pb2.ArtifactRef(key="sampled_labels.json"))
     inputs.outputs[Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD] = sampled
     req = builders.segment_components(inputs)
     assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
-    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING  # no graph Transformer ships
+    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_UNSPECIFIED  # seed 001's, the bundled model
+    assert not req.HasField("model_weights")
     assert req.options.downsample_voxel_m == req.options.supervoxels.voxel_size_m == builders.SEGMENT_VOXEL_M
     assert req.ground_truth.key == "sampled.ply" and req.ground_truth_labels.key == "sampled_labels.json"
-    inputs.spec.segment_components.method = mapper_pb2.SEGMENTATION_METHOD_SC_TRANSFORMER
+    inputs.spec.segment_components.method = mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING
     inputs.spec.segment_components.downsample_voxel_m = 0.01
     req = builders.segment_components(inputs)
     assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
-    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_SC_TRANSFORMER
+    assert req.options.method == mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING
     assert req.options.downsample_voxel_m == 0.01  # what the run asks for wins
 
     segmented = mapper_pb2.SegmentComponentsResponse()

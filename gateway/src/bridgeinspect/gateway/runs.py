@@ -12,7 +12,7 @@ from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.gateway import records
 from bridgeinspect.gateway.limits import exhausted
-from bridgeinspect.gateway.pipeline import BY_STAGE, default_stages
+from bridgeinspect.gateway.pipeline import BY_STAGE, ORDER, default_stages
 from bridgeinspect.gateway.resources import (
     GatewayContext,
     check_common,
@@ -94,7 +94,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
     run.name = f"{inspection.name}/runs/{req.run_id or new_id()}"
     if records.load(ctx.store, gw.Run, run.name) is not None:
         raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "RUN_EXISTS", f"{run.name} exists", SERVICE)
-    stages = list(run.spec.stages) or default_stages(bridge, inspection.image_count > 0)
+    stages = sorted(run.spec.stages, key=ORDER.__getitem__) or default_stages(bridge, inspection.image_count > 0)
     del run.stages[:]
     for stage in stages:
         run.stages.add(stage=stage, state=common_pb2.OPERATION_STATE_PENDING, service=BY_STAGE[stage].service)

@@ -4,6 +4,7 @@ from bridgeinspect.gateway.pipeline.inputs import Fail, Outputs, Skip, StageInpu
 from bridgeinspect.gateway.pipeline.runner import PipelineRunner
 from bridgeinspect.gateway.pipeline.stages import (
            BY_STAGE,
+           ORDER,
            STAGES,
            StageDef,
            StagePolicy,
@@ -11,5 +12,5 @@ from bridgeinspect.gateway.pipeline.stages import (
            stage_name,
 )
 
-__all__ = ["BY_STAGE", "STAGES", "Fail", "Outputs", "PipelineRunner", "Skip", "StageDef", "StageInputs", "StagePolicy",
+__all__ = ["BY_STAGE", "ORDER", "STAGES", "Fail", "Outputs", "PipelineRunner", "Skip", "StageDef", "StageInputs", "StagePolicy",
            "default_stages", "stage_name"]

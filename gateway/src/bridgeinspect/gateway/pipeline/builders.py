@@ -18,6 +18,7 @@ from bridgeinspect.gateway.pipeline.readers import (
     capture_labels,
     captured_views,
     cloud_in_mapping_frame,
+    components_in_mapping_frame,
     dense_cloud,
     detection_set,
     flight_plan,
@@ -167,6 +168,10 @@ def map_detections(inputs: StageInputs) -> Built:
         req.ground_truth.CopyFrom(truth)
     if frame.element_mesh is not None:
         req.element_mesh.CopyFrom(frame.element_mesh)
+    seg = components_in_mapping_frame(inputs)
+    if seg is not None:  # each defect then names the recognised component it lies on
+        req.components_cloud.CopyFrom(seg.labelled_cloud)
+        req.components.CopyFrom(seg.instances_json)
     return req
 
 
@@ -188,10 +193,7 @@ def segment_components(inputs: StageInputs) -> Built:
     if cloud is None:
         return Skip("needs a point cloud from reconstruct or sample_point_cloud")
     req = mapper_pb2.SegmentComponentsRequest(point_cloud=cloud, options=inputs.spec.segment_components)
-    opts = req.options
-    if opts.method == mapper_pb2.SEGMENTATION_METHOD_UNSPECIFIED:
-        # The contract's default is seed 001's graph Transformer, which needs a model; none ships yet (#19).
-        opts.method = mapper_pb2.SEGMENTATION_METHOD_REGION_GROWING
+    opts = req.options  # method unset: the contract's default, seed 001's graph Transformer (its bundled model)
     if not opts.downsample_voxel_m:
         opts.downsample_voxel_m = SEGMENT_VOXEL_M  # a whole bridge's cloud, not a splice plate
     if not opts.supervoxels.voxel_size_m:

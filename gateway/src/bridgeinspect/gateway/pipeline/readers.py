@@ -119,6 +119,20 @@ def cloud_in_mapping_frame(inputs: StageInputs) -> bool:
             and (frame.element_mesh is not None) == reads_twin_cloud(inputs))
 
 
+def components_in_mapping_frame(inputs: StageInputs) -> mapper_pb2.SegmentComponentsResponse | None:
+    """SEGMENT_COMPONENTS' labelled cloud and instances when that cloud is in the mapping frame: the twin's
+    sampled cloud with the twin's frame, sfm's model-0 dense cloud with sfm's. sfm's cloud against the twin's
+    frame is metres off (GPS), so defects would take a neighbour's component: then none is passed."""
+    seg, frame = inputs.outputs.components(), mapping_frame(inputs)
+    if seg is None or frame is None or not (seg.HasField("labelled_cloud") and seg.HasField("instances_json")):
+        return None
+    cloud = photos_cloud(inputs)  # what segment_components reads first
+    if frame.element_mesh is not None:
+        return seg if cloud is None else None
+    recon = inputs.outputs.reconstruction()
+    return seg if recon is not None and len(recon.models) and cloud == recon.models[0].dense_ply else None
+
+
 def capture_labels(inputs: StageInputs) -> mapper_pb2.DetectionSet | None:
     """A simulated capture's ground-truth labels as detections (source GROUND_TRUTH, score 1)."""
     sim = inputs.outputs.capture()

@@ -59,13 +59,15 @@ STAGES: tuple[StageDef, ...] = (
     StageDef(Stage.PIPELINE_STAGE_RECONSTRUCT, "sfm", "Reconstruct", builders.reconstruct),
     StageDef(Stage.PIPELINE_STAGE_DETECT, "detector", "Detect", builders.detect),
     StageDef(Stage.PIPELINE_STAGE_LOCATE_OBJECTS, "mapper", "LocateObjects", builders.locate_objects),
-    StageDef(Stage.PIPELINE_STAGE_MAP_DETECTIONS, "mapper", "MapDetections", builders.map_detections),
+    # Components before mapping the detections, so that each mapped defect names the component it lies on.
     StageDef(Stage.PIPELINE_STAGE_SEGMENT_COMPONENTS, "mapper", "SegmentComponents", builders.segment_components),
+    StageDef(Stage.PIPELINE_STAGE_MAP_DETECTIONS, "mapper", "MapDetections", builders.map_detections),
     StageDef(Stage.PIPELINE_STAGE_FIND_MISSING_BOLTS, "bolt-tda", "FindMissingBolts", builders.find_missing_bolts),
     StageDef(Stage.PIPELINE_STAGE_RENDER_ORTHOVIEW, "mapper", "RenderOrthoview", builders.render_orthoview),
     StageDef(Stage.PIPELINE_STAGE_BUILD_REPORT, "reporter", "BuildReport", builders.build_report),
 )
 BY_STAGE = {s.stage: s for s in STAGES}
+ORDER = {s.stage: k for k, s in enumerate(STAGES)}  # the order stages run in, whatever order a spec lists them
 TWIN_STAGES = (Stage.PIPELINE_STAGE_GENERATE_TWIN, Stage.PIPELINE_STAGE_SIMULATE_CAPTURE,
                Stage.PIPELINE_STAGE_SAMPLE_POINT_CLOUD)
 PLAN_STAGES = (Stage.PIPELINE_STAGE_PLAN_FLIGHT, Stage.PIPELINE_STAGE_EVALUATE_PLAN)
