@@ -1,0 +1,238 @@
+"""One fault per test on a real stack (MinIO, Zenoh router, quality-sim, planner, bolt-tda, gateway on loopback).
+
+After each fault the run ends SUCCEEDED, or FAILED with a retryable reason; every artifact it lists exists and
+hashes to the SHA-256 recorded when it was written; no object is left outside an inspection's prefix or under a
+failed operation's prefix. Runs are the shortest that reach the faulted stage (FAULTS_FULL=1: the whole short
+pipeline, for `make bench-faults`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from bridgeinspect.core.localstack import ServiceProcess
+from tests.faults.stack import (
+    SHORT_SPEC,
+    FaultStack,
+    check_complete,
+    failed_operation_prefixes,
+    get_json,
+    listed_artifacts,
+    operations_of,
+    orphans,
+    wait_run,
+    wait_stage,
+)
+
+pytestmark = pytest.mark.slow
+FULL = os.environ.get("FAULTS_FULL") == "1"
+OUTAGE_S = float(os.environ.get("FAULTS_MINIO_OUTAGE_S", "30"))
+RUNNING = ("OPERATION_STATE_RUNNING",)
+SUCCEEDED = "OPERATION_STATE_SUCCEEDED"
+
+
+def spec(*stages: str, **extra: object) -> dict:
+    """The short pipeline's options with only `stages` (all of them under FAULTS_FULL=1)."""
+    out = {**SHORT_SPEC, **extra}
+    if not FULL:
+        out["stages"] = [f"PIPELINE_STAGE_{s}" for s in stages]
+    return out
+
+
+def settle(stack: FaultStack, client: httpx.Client, inspection: str, run: dict) -> dict:
+    """The checks every fault ends with; returns figures for the table."""
+    if run["state"] != SUCCEEDED:
+        assert run["state"] == "OPERATION_STATE_FAILED", run
+        details = run.get("error", {}).get("details", [{}])
+        assert any(d.get("metadata", {}).get("retryable") == "true" for d in details), run.get("error")
+    checked = check_complete(stack.store, listed_artifacts(client, inspection, run))
+    failed = failed_operation_prefixes(stack, inspection)
+    left = orphans(stack.store, stack.inspections, failed)
+    assert left == [], left
+    return {"artifacts_checked": checked, "failed_operations": len(failed)}
+
+
+def stage(run: dict, name: str) -> dict:
+    return next(s for s in run["stages"] if s["stage"] == f"PIPELINE_STAGE_{name}")
+
+
+def record(name: str, figures: dict) -> None:
+    """Figures for `make bench-faults` (FAULTS_RECORD names a JSON-lines file)."""
+    path = os.environ.get("FAULTS_RECORD")
+    if path:
+        with open(path, "a") as fh:
+            fh.write(json.dumps({"fault": name, **figures}) + "\n")
+
+
+KILLS = {"quality-sim": ("GENERATE_TWIN", ("GENERATE_TWIN",)),
+         "planner": ("PLAN_FLIGHT", ("GENERATE_TWIN", "PLAN_FLIGHT")),
+         "bolt-tda": ("FIND_MISSING_BOLTS", ("GENERATE_TWIN", "SIMULATE_CAPTURE", "SAMPLE_POINT_CLOUD",
+                                             "FIND_MISSING_BOLTS"))}
+
+
+@pytest.mark.parametrize("service", [s if FULL or s != "bolt-tda" else pytest.param(
+    s, marks=pytest.mark.skipif(True, reason="bolt-tda's stage needs a capture (~2 min): FAULTS_FULL=1 / "
+                                             "make bench-faults; tests/contract/test_restart.py kills bolt-tda"))
+    for s in KILLS])
+def test_sigkill_of_a_service_mid_stage_then_restart(healed: FaultStack, service: str) -> None:
+    target, stages = KILLS[service]
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, f"kill-{service}")
+    run = healed.start_run(client, inspection, spec(*stages))
+    wait_stage(client, run, f"PIPELINE_STAGE_{target}", RUNNING)
+    healed.kill(service)
+    healed.start(service)
+    body = wait_run(client, run)
+    assert body["state"] == SUCCEEDED, body
+    assert stage(body, target)["attempt"] >= 2, stage(body, target)  # the kill landed mid-operation
+    record(f"sigkill_{service}", settle(healed, client, inspection, body))
+
+
+def test_minio_stopped_mid_run_then_restarted(healed: FaultStack) -> None:
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "minio")
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN"))
+    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", RUNNING)
+    healed.stop_minio()
+    time.sleep(OUTAGE_S)
+    healed.start_minio()
+    body = wait_run(client, run)
+    figures = settle(healed, client, inspection, body)
+    record("minio_outage", {**figures, "outage_s": OUTAGE_S, "state": body["state"]})
+
+
+def _sse(base: str, key: str, inspection: str, out: list[dict], stop: threading.Event) -> None:
+    """Read the inspection's SSE stream, reconnecting with Last-Event-ID whenever it drops."""
+    last = ""
+    while not stop.is_set():
+        headers = {"x-api-key": key, **({"Last-Event-ID": last} if last else {})}
+        try:
+            with httpx.stream("GET", f"{base}/v1/{inspection}/events", headers=headers,
+                              params={"heartbeat_s": 1}, timeout=httpx.Timeout(10, read=5)) as resp:
+                event: dict = {}
+                for line in resp.iter_lines():
+                    if stop.is_set():
+                        return
+                    if line.startswith("id: "):
+                        event["id"] = last = line[4:]
+                    elif line.startswith("event: "):
+                        event["event"] = line[7:]
+                    elif line.startswith("data: "):
+                        event["data"] = json.loads(line[6:])
+                    elif not line and event:
+                        out.append(event)
+                        event = {}
+        except (httpx.TransportError, httpx.HTTPStatusError):
+            time.sleep(0.5)
+
+
+def test_zenoh_router_restarted_mid_run(healed: FaultStack) -> None:
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "zenoh")
+    events: list[dict] = []
+    stop = threading.Event()
+    reader = threading.Thread(target=_sse, args=(f"http://127.0.0.1:{healed.gateway.http_port}",
+                                                 client.headers["x-api-key"], inspection, events, stop))
+    reader.start()
+    try:
+        time.sleep(1.0)
+        run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN"))
+        wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
+        healed.restart_router()
+        body = wait_run(client, run)
+        time.sleep(3.0)
+    finally:
+        stop.set()
+        reader.join(15)
+    assert body["state"] == SUCCEEDED, body
+    run_events = [e["data"]["run_event"] for e in events if e.get("event") == "run_event"]
+    ended = {(e.get("stage"), e.get("stage_state")) for e in run_events}
+    # Events published after the restart arrived: the last stages' ends.
+    assert ("evaluate_plan", SUCCEEDED) in ended, ended
+    record("zenoh_restart", {**settle(healed, client, inspection, body), "events": len(events)})
+
+
+def test_second_replica_with_the_same_instance_id_is_refused(healed: FaultStack) -> None:
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "twice")
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "SIMULATE_CAPTURE"))
+    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", RUNNING)
+    first = healed.procs["quality-sim"]
+    twin = ServiceProcess("quality-sim-twin", "quality_sim", healed.root / "logs", {**first.env})
+    with pytest.raises(RuntimeError, match="exited early"):
+        twin.start(timeout_s=120)
+    assert "already in use" in twin.process.tail(), twin.process.tail()  # type: ignore[union-attr]
+    assert first.process is not None and first.process.alive
+    body = wait_run(client, run)
+    assert body["state"] == SUCCEEDED, body
+    assert all(s["attempt"] == 1 for s in body["stages"]), body["stages"]  # nothing of the first was disturbed
+    record("duplicate_instance_id", settle(healed, client, inspection, body))
+
+
+@pytest.fixture
+def tiny_work_dir(tmp_path: Path) -> Path:
+    """A 64 KiB tmpfs: a real ENOSPC (root only; CI's runner is root, a developer's sudo-less shell is not)."""
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    if os.geteuid() != 0:
+        pytest.skip("a size-limited tmpfs needs root")
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)], check=True)  # noqa: S603, S607
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=False)  # noqa: S603, S607
+
+
+def test_work_dir_full_fails_the_stage_clearly_and_leaves_nothing(healed: FaultStack, tiny_work_dir: Path) -> None:
+    healed.procs["quality-sim"].stop()
+    healed.start("quality-sim", BRIDGEINSPECT_WORK_DIR=str(tiny_work_dir))
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "full")
+    body = wait_run(client, healed.start_run(client, inspection, spec("GENERATE_TWIN")))
+    assert body["state"] == "OPERATION_STATE_FAILED", body
+    err = stage(body, "GENERATE_TWIN")["error"]
+    info = err["details"][0]
+    assert info["reason"] == "WORK_DIR_FULL" and info["metadata"]["retryable"] == "true", err
+    assert get_json(client, f"/v1/{inspection}/artifacts").get("artifacts", []) == []
+    assert list(healed.store.list(f"{inspection}/")) == [f"{inspection}/_resource.json"] or all(
+        "/runs/" in k or k.endswith("_resource.json") for k in healed.store.list(f"{inspection}/"))
+    assert [p for p in tiny_work_dir.rglob("*") if p.is_file()] == []  # the scratch space is given back
+    record("work_dir_full", settle(healed, client, inspection, body))
+
+
+@pytest.mark.parametrize("retries", [1, 0])
+def test_a_hanging_stage_hits_its_deadline(healed: FaultStack, retries: int) -> None:
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, f"hang-{retries}")
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", stage_deadline="8s",
+                                                    stage_deadline_retries=retries))
+    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", RUNNING)
+    healed.signal("quality-sim", signal.SIGSTOP)  # the service freezes: no answer, no progress, no exit
+    try:
+        if retries:
+            deadline = time.monotonic() + 60
+            while stage(get_json(client, f"/v1/{run}"), "GENERATE_TWIN")["attempt"] < 2:
+                assert time.monotonic() < deadline, "the deadline never fired"
+                time.sleep(0.5)
+            healed.signal("quality-sim", signal.SIGCONT)
+        body = wait_run(client, run, 120)
+    finally:
+        healed.signal("quality-sim", signal.SIGCONT)
+    if retries:
+        assert body["state"] == SUCCEEDED, body
+        assert stage(body, "GENERATE_TWIN")["attempt"] == 2
+    else:
+        assert body["state"] == "OPERATION_STATE_FAILED", body
+        info = stage(body, "GENERATE_TWIN")["error"]["details"][0]
+        assert info["reason"] == "STAGE_DEADLINE_EXCEEDED" and info["metadata"]["retryable"] == "true", info
+        assert "generate_twin" in stage(body, "GENERATE_TWIN")["error"]["message"]
+    time.sleep(2.0)  # the frozen attempt, thawed, sees its cancel and discards its outputs
+    record(f"stage_hang_retries_{retries}", settle(healed, client, inspection, body))
+    assert not [o for o in operations_of(healed, "quality-sim", inspection) if not o.done]
