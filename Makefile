@@ -7,7 +7,7 @@ PY := uv run --frozen --no-sync python
 # The services come from the one registry (services/core/src/bridgeinspect/core/registry.py).
 SERVICES = $(shell $(PY) -m bridgeinspect.core.registry names)
 
-.PHONY: setup test test-fast lint protos protos-check demo up down bench train-detector
+.PHONY: setup test test-fast lint protos protos-check demo up down bench bench-faults train-detector
 
 setup:
 	@bash deploy/local/setup.sh
@@ -44,6 +44,10 @@ train-detector: setup
 
 bench: setup
 	@for s in $(SERVICES); do bash .ci/bench.sh $$s || exit 1; done
+
+## Reliability figures (issue #22): the fault suite on the short pipeline and the load; last line one JSON object.
+bench-faults: setup
+	@$(PY) tests/bench/bench_faults.py
 
 bench-%: setup
 	@bash .ci/bench.sh $*

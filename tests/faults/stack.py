@@ -21,6 +21,7 @@ import grpc
 import httpx
 from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import symbol_database
 
 from bridgeinspect.core.localstack import MinioServer, ServiceProcess, ZenohRouter, free_port, infra_env
 from bridgeinspect.core.storage import ArtifactStore, StoreConfig
@@ -279,6 +280,16 @@ def failed_operation_prefixes(stack: FaultStack, inspection: str) -> list[str]:
         for op in listed.operations:
             if op.done and op.HasField("error"):
                 out.append(f"{inspection}/{name}/{op.name.split('/', 1)[1]}/")
+    return out
+
+
+def attempts_of(stack: FaultStack, service: str, inspection: str) -> list[int]:
+    """The attempt count of each of the service's operations for `inspection` (2+: resumed after a restart)."""
+    out = []
+    for op in operations_of(stack, service, inspection):
+        meta = symbol_database.Default().GetSymbol(op.metadata.TypeName())()
+        op.metadata.Unpack(meta)
+        out.append(int(meta.info.attempt))
     return out
 
 

@@ -23,6 +23,7 @@ from bridgeinspect.core.localstack import ServiceProcess
 from tests.faults.stack import (
     SHORT_SPEC,
     FaultStack,
+    attempts_of,
     check_complete,
     failed_operation_prefixes,
     get_json,
@@ -93,7 +94,10 @@ def test_sigkill_of_a_service_mid_stage_then_restart(healed: FaultStack, service
     healed.start(service)
     body = wait_run(client, run)
     assert body["state"] == SUCCEEDED, body
-    assert stage(body, target)["attempt"] >= 2, stage(body, target)  # the kill landed mid-operation
+    # The kill landed mid-operation: the stage ran again (its operation failed as interrupted) or the restarted
+    # service resumed the operation itself (resumable handlers: attempt 2 inside the service).
+    resumed = max(attempts_of(healed, service, inspection))
+    assert stage(body, target)["attempt"] >= 2 or resumed >= 2, (stage(body, target), resumed)
     record(f"sigkill_{service}", settle(healed, client, inspection, body))
 
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
+from google.protobuf import duration_pb2
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.operations import OperationManager
-from bridgeinspect.core.validation import check_request
+from bridgeinspect.core.validation import Violations, check_request
 from bridgeinspect.gateway import records
 from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.pipeline import BY_STAGE, default_stages
@@ -57,6 +58,31 @@ def _check_run_quota(ctx: GatewayContext, tenant: str) -> None:
                         "cancel one", retry_after_s=30, active_runs=str(len(active)))
 
 
+MAX_STAGE_DEADLINE_S = 24 * 3600
+MAX_DEADLINE_RETRIES = 10
+
+
+def _check_deadlines(v: Violations, spec: gw.RunSpec) -> None:
+    """RunSpec.stage_deadline(s): each between 1 s and 24 h, each stage once, retries 0..10."""
+    def check(field: str, d: duration_pb2.Duration) -> None:
+        seconds = d.ToTimedelta().total_seconds()
+        if not 1.0 <= seconds <= MAX_STAGE_DEADLINE_S:
+            v.add(field, f"must be between 1 s and {MAX_STAGE_DEADLINE_S} s (got {seconds:g} s)")
+
+    if spec.HasField("stage_deadline"):
+        check("run.spec.stage_deadline", spec.stage_deadline)
+    if not 0 <= spec.stage_deadline_retries <= MAX_DEADLINE_RETRIES:
+        v.add("run.spec.stage_deadline_retries", f"must be between 0 and {MAX_DEADLINE_RETRIES}")
+    seen: set[int] = set()
+    for i, item in enumerate(spec.stage_deadlines):
+        if item.stage not in BY_STAGE:
+            v.add(f"run.spec.stage_deadlines[{i}].stage", "unknown pipeline stage")
+        elif item.stage in seen:
+            v.add(f"run.spec.stage_deadlines[{i}].stage", "each stage at most once")
+        seen.add(item.stage)
+        check(f"run.spec.stage_deadlines[{i}].deadline", item.deadline)
+
+
 def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.CreateRunRequest) -> lro.Operation:
     inspection = get_inspection_doc(ctx, tenant, req.parent)
     if inspection.state == gw.INSPECTION_STATE_ARCHIVED:
@@ -68,6 +94,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
     for i, stage in enumerate(req.run.spec.stages):
         if stage not in BY_STAGE:
             v.add(f"run.spec.stages[{i}]", "unknown pipeline stage")
+    _check_deadlines(v, req.run.spec)
     for i, upload in enumerate(req.run.spec.uploads):
         # Another tenant's or inspection's upload is refused by name before anything is read.
         prefix, _, upload_id = upload.partition(f"{inspection.name}/uploads/")

@@ -49,6 +49,8 @@ class PipelineRunner:
     def __init__(self, gctx: GatewayContext, channels: Callable[[str], grpc.Channel]) -> None:
         self.g = gctx
         self.channels = channels
+        # Times each stage passed its deadline in this process (a resumed run starts counting again).
+        self._deadline_hits: dict[int, int] = {}
 
     # -- persistence and events ---------------------------------------------------------------------------
     def _save(self, run: gw.Run, ctx: OperationContext) -> None:
@@ -180,8 +182,12 @@ class PipelineRunner:
         status.service = definition.service
         status.start_time.CopyFrom(now())
         try:
-            op = self._call(ctx, definition, built)
+            op = self._call(ctx, definition, built, self._remaining(run.spec, status))
         except ServiceError as err:
+            left = self._remaining(run.spec, status)
+            if err.code == grpc.StatusCode.DEADLINE_EXCEEDED and left is not None and left <= 1.0:
+                self._deadline_passed(ctx, run, index, status, definition, inputs)
+                return
             if err.code == grpc.StatusCode.UNIMPLEMENTED:
                 self._finish(ctx, run, index, status, State.OPERATION_STATE_SKIPPED, skip=err.message)
                 return
@@ -198,14 +204,19 @@ class PipelineRunner:
     def _stub(self, service: str) -> operations_grpc_pb2.OperationsStub:
         return operations_grpc_pb2.OperationsStub(self.channels(service))
 
-    def _call(self, ctx: OperationContext, definition: StageDef, request: pb_message.Message) -> lro.Operation:
+    def _call(self, ctx: OperationContext, definition: StageDef, request: pb_message.Message,
+              remaining_s: float | None = None) -> lro.Operation:
         channel = self.channels(definition.service)
         method = channel.unary_unary(definition.grpc_method, request_serializer=type(request).SerializeToString,
                                      response_deserializer=lro.Operation.FromString)
         policy = definition.policy
+        give_up = None if remaining_s is None else time.monotonic() + remaining_s
         for attempt in range(policy.call_attempts):
+            timeout = policy.call_timeout_s
+            if give_up is not None:
+                timeout = max(0.1, min(timeout, give_up - time.monotonic()))
             try:
-                op: lro.Operation = method(request, timeout=policy.call_timeout_s)
+                op: lro.Operation = method(request, timeout=timeout)
                 return op
             except grpc.RpcError as err:
                 if _code(err) == grpc.StatusCode.UNAVAILABLE and attempt < policy.call_attempts - 1:
@@ -243,12 +254,17 @@ class PipelineRunner:
                     status.end_time.CopyFrom(now())
                     self._save(run, ctx)
                 raise
+            remaining = self._remaining(run.spec, status)
+            if remaining is not None and remaining <= 0:
+                self._deadline_passed(ctx, run, index, status, definition, inputs)
+                return
+            call_timeout = poll_s + 30 if remaining is None else max(0.5, min(poll_s + 30, remaining))
             try:
                 op = stub.WaitOperation(lro.WaitOperationRequest(name=status.operation, timeout=wait),
-                                        timeout=poll_s + 30)
+                                        timeout=call_timeout)
             except grpc.RpcError as err:
                 if _code(err) in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED):
-                    time.sleep(poll_s)
+                    time.sleep(min(poll_s, remaining) if remaining is not None else poll_s)
                     continue
                 raise from_rpc_error(err) from None
             meta = _unpack(op.metadata) if op.HasField("metadata") else None
@@ -278,8 +294,58 @@ class PipelineRunner:
                 return
             status.error.CopyFrom(op.error)
             self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
+            # A retryable failure of the stage (a restart, a full disk) leaves the run retryable too.
+            retry = {"retryable": "true"} if failure.metadata.get("retryable") == "true" else {}
             raise ServiceError(failure.code, "STAGE_FAILED", f"{stage_name(status.stage)}: {failure.message}",
-                               "gateway", {"stage": stage_name(status.stage), "service": definition.service})
+                               "gateway", {"stage": stage_name(status.stage), "service": definition.service,
+                                           **retry})
+
+    # -- deadlines ----------------------------------------------------------------------------------------
+    @staticmethod
+    def _deadline_s(spec: gw.RunSpec, stage: int) -> float | None:
+        for item in spec.stage_deadlines:
+            if item.stage == stage:
+                return item.deadline.ToTimedelta().total_seconds()
+        return spec.stage_deadline.ToTimedelta().total_seconds() if spec.HasField("stage_deadline") else None
+
+    def _remaining(self, spec: gw.RunSpec, status: gw.StageStatus) -> float | None:
+        """Seconds left of this attempt's deadline (from its start_time, so a resumed run keeps it), or None."""
+        deadline = self._deadline_s(spec, status.stage)
+        if deadline is None or not status.HasField("start_time"):
+            return None
+        return deadline - (time.time() - status.start_time.ToDatetime().timestamp())
+
+    def _deadline_passed(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus,
+                         definition: StageDef, inputs: StageInputs) -> None:
+        """Cancel the late attempt's operation (best effort: its service may be frozen), then start the stage
+        again while stage_deadline_retries allow, else fail it and the run, retryable, naming the deadline."""
+        deadline = self._deadline_s(run.spec, status.stage) or 0.0
+        name = stage_name(status.stage)
+        if status.operation:
+            try:
+                self._stub(definition.service).CancelOperation(
+                    lro.CancelOperationRequest(name=status.operation), timeout=5)
+            except grpc.RpcError as err:
+                log.warning("could not cancel %s of late stage %s: %s", status.operation, name, _code(err).name)
+        hits = self._deadline_hits.get(status.stage, 0) + 1
+        self._deadline_hits[status.stage] = hits
+        late = status.operation or "the call that starts its operation"
+        if hits <= run.spec.stage_deadline_retries:
+            self._event(run, status, f"{name} passed its {deadline:g} s deadline ({late}); starting it again "
+                                     f"(retry {hits} of {run.spec.stage_deadline_retries})")
+            status.state = State.OPERATION_STATE_PENDING
+            status.operation = ""
+            self._save(run, ctx)
+            self._run_stage(ctx, run, index, status, inputs)
+            return
+        late_err = ServiceError(grpc.StatusCode.DEADLINE_EXCEEDED, "STAGE_DEADLINE_EXCEEDED",
+                                f"{name}: no result within its {deadline:g} s deadline after {hits} attempt(s) "
+                                f"({late} was cancelled); the stage may be retried", "gateway",
+                                {"stage": name, "service": definition.service, "deadline_s": f"{deadline:g}",
+                                 "attempts": str(hits), "retryable": "true"})
+        status.error.CopyFrom(late_err.to_status())
+        self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
+        raise late_err
 
     def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: int, *,
                 skip: str = "") -> None:

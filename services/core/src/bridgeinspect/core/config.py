@@ -64,6 +64,8 @@ class ServiceSettings(BaseSettings):
     s3_secure: bool = Field(default=False, description="Use HTTPS to reach MinIO.")
     s3_bucket: str = Field(default="bridgeinspect", min_length=3, max_length=63, pattern=r"^[a-z0-9][a-z0-9.-]+$")
     s3_region: str = Field(default="us-east-1")
+    s3_outage_s: float = Field(default=60.0, ge=0, le=3600,
+                               description="How long a store call waits out an unreachable or starting store.")
 
     zenoh_mode: Literal["client", "peer"] = Field(default="client", description="Zenoh session mode.")
     zenoh_connect: str = Field(

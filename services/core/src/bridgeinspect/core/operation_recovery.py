@@ -73,7 +73,9 @@ class RecoveryMixin:
             for op_id in op_ids:
                 name = f"operations/{op_id}"
                 with self._lock:
-                    mine = name in self._live and not self._live[name].operation.done
+                    # Finished here but not yet stored (the store was down) is still ours: OperationManager
+                    # keeps writing its end state; adopting it would run it again.
+                    mine = name in self._live
                 if mine:
                     continue
                 stored = self._load(name)

@@ -12,9 +12,11 @@ an operation's outputs are exactly those its stored response names.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import logging
 import re
+import shutil
 import threading
 import time
 import uuid
@@ -51,6 +53,7 @@ log = logging.getLogger(__name__)
 State = common_pb2.OperationState
 PERSIST_INTERVAL_S = 1.0
 EVENT_INTERVAL_S = 0.2
+TERMINAL_PERSIST_S = 3600.0  # how long a finished operation's end state is retried while the store is down
 OPERATION_NAME = re.compile(r"operations/[A-Za-z0-9-]{1,100}")
 TERMINAL = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_FAILED, State.OPERATION_STATE_CANCELLED}
 
@@ -217,11 +220,22 @@ class OperationManager(RecoveryMixin):
                                                                message="cancelled on request"))
             except ServiceError as exc:
                 self._finish(live, error=exc.with_service(self.service).to_status())
+            except OSError as exc:
+                if exc.errno not in (errno.ENOSPC, errno.EDQUOT):
+                    log.exception("operation failed")
+                    self._finish(live, error=_internal(exc, self.service).to_status())
+                    return
+                # The work dir filled up: name the place and make it retryable (on another replica, or once
+                # space is freed); the operation's scratch folder is removed by _finish.
+                log.error("work dir full", extra={"fields": {"work_dir": str(self.work_dir), "error": str(exc)}})
+                err = ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, "WORK_DIR_FULL",
+                                   f"no space left in the {self.service} work dir ({exc.strerror}); retry on "
+                                   "another replica or once space is freed", self.service,
+                                   {"retryable": "true", "work_dir": str(self.work_dir)})
+                self._finish(live, error=err.to_status())
             except Exception as exc:  # a bug or an unexpected failure: report it, never leave it RUNNING
                 log.exception("operation failed")
-                err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}",
-                                   self.service)
-                self._finish(live, error=err.to_status())
+                self._finish(live, error=_internal(exc, self.service).to_status())
 
     def _progress(
         self, live: LiveOperation, stage: str, percent: float, message: str, done: int, total: int, *, force: bool = False
@@ -267,12 +281,27 @@ class OperationManager(RecoveryMixin):
             self.service, live.request.DESCRIPTOR.name, State.Name(info.state)
         ).inc()
         self.metrics.operations_in_flight.labels(self.service).dec()
-        self._notify(live, force_persist=True, force_event=True)
+        shutil.rmtree(self.work_dir / live.operation.name.split("/", 1)[1], ignore_errors=True)
+        self._persist_terminal(live)
         try:
             self.store.delete(self._running_key(live.operation.name))
         except Exception:  # the scan drops a stale marker of a finished operation anyway
             log.warning("could not remove the running marker", exc_info=True)
         log.info("operation finished", extra={"fields": {"state": State.Name(info.state)}})
+
+    def _persist_terminal(self, live: LiveOperation) -> None:
+        """Store the finished state, trying again while the store is down: a terminal state that is only in
+        memory would leave the stored operation RUNNING for good (its instance is alive, nothing takes it over)."""
+        give_up = time.monotonic() + TERMINAL_PERSIST_S
+        while True:
+            try:
+                self._notify(live, force_persist=True, force_event=True)
+                return
+            except Exception:
+                if self._shutting_down.is_set() or time.monotonic() > give_up:
+                    raise
+                log.warning("could not store the finished operation; retrying", exc_info=True)
+                time.sleep(2.0)
 
     def _discard_outputs(self, live: LiveOperation) -> None:
         prefix = self.artifact_prefix(live.info.inspection, live.operation.name.split("/", 1)[1])
@@ -413,6 +442,10 @@ class OperationManager(RecoveryMixin):
 
     def _running_key(self, name: str) -> str:
         return f"{self._prefix}running/{name.split('/', 1)[1]}"
+
+
+def _internal(exc: Exception, service: str) -> ServiceError:
+    return ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}", service)
 
 
 def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:

@@ -247,6 +247,7 @@ class ServiceApp:
         return f"{self.runtime.settings.grpc_host}:{self.port}"
 
     def start(self) -> ServiceApp:
+        self._refuse_duplicate_instance()
         self.server.start()
         self.metrics_port = self.runtime.metrics.serve(self.runtime.settings.metrics_port,
                                                        self.runtime.settings.grpc_host)
@@ -267,6 +268,21 @@ class ServiceApp:
             extra={"fields": {"grpc": self.address, "metrics_port": self.metrics_port}},
         )
         return self
+
+    def _refuse_duplicate_instance(self, wait_s: float = 12.0) -> None:
+        """Raise InstanceIdInUse while another live process holds this instance id's liveliness token.
+
+        Its start-up recovery would otherwise take the live process's running operations for its own dead
+        ones and fail (or rerun) them. A crashed process's token goes when the router sees its session end
+        (at once for a killed process, within Zenoh's 10 s lease for a lost host), so the check waits that long.
+        """
+        me = self.runtime.settings.instance_id
+        deadline = time.monotonic() + wait_s
+        while me in self._live_tokens():
+            if time.monotonic() >= deadline:
+                raise InstanceIdInUse(f"instance id {me!r} of {self.definition.name} is already in use by a "
+                                      "running process; give each replica its own BRIDGEINSPECT_INSTANCE_ID")
+            time.sleep(0.5)
 
     def _live_tokens(self) -> set[str]:
         """Instances of this service whose Zenoh liveliness token is up (none known without a bus)."""
@@ -291,6 +307,10 @@ class ServiceApp:
 
     def wait(self) -> None:
         self._stopped.wait()
+
+
+class InstanceIdInUse(RuntimeError):
+    """Another live process of the service runs under this instance id."""
 
 
 def build_server(
@@ -402,7 +422,15 @@ def run_service(definition: ServiceDefinition, argv: list[str] | None = None, *,
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     if extra is not None:
         extra.start()
-    app.start()
+    try:
+        app.start()
+    except InstanceIdInUse as exc:
+        log.error(str(exc))
+        print(f"{definition.name}: {exc}", file=sys.stderr)
+        if extra is not None:
+            extra.stop()
+        bus.close()
+        return 3
     stop.wait()
     if extra is not None:
         extra.stop()

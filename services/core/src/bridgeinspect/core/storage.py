@@ -37,6 +37,8 @@ READ_CHUNK = 1024 * 1024
 SHA_META = "x-amz-meta-sha256"
 ROLE_META = "x-amz-meta-role"
 TMP_PREFIX = "_tmp/"
+OUTAGE_S = 60.0  # a store restart (a MinIO pod rescheduled, a node rebooted) is waited out, not failed
+BACKOFF_S, BACKOFF_MAX_S = 0.5, 5.0
 CAS_PREFIX = "blobs/sha256/"
 
 mimetypes.add_type("application/vnd.ply", ".ply")
@@ -95,6 +97,24 @@ class StoreConfig:
     bucket: str
     secure: bool = False
     region: str = "us-east-1"
+    outage_s: float = OUTAGE_S  # how long a call waits for an unreachable or starting store before failing
+
+
+def outage_retry(outage_s: float) -> urllib3.Retry:
+    """Retries that wait out a store outage of about `outage_s` seconds.
+
+    Only failures where the request cannot have taken effect are retried that long: refused connections
+    (connect) and 5xx answers (MinIO says 503 while it starts); a connection lost mid-request (read) is
+    retried twice. Every S3 call the store makes is idempotent (whole-object PUTs, composes, deletes), and
+    the one conditional write, create_exclusive, answers PreconditionFailed to a repeat.
+    """
+    tries, waited = 0, 0.0
+    while waited < outage_s:
+        waited += min(BACKOFF_MAX_S, BACKOFF_S * 2 ** tries)
+        tries += 1
+    return urllib3.Retry(total=None, connect=tries, read=2, status=tries, other=0, redirect=0,
+                         backoff_factor=BACKOFF_S, backoff_max=BACKOFF_MAX_S, allowed_methods=None,
+                         status_forcelist=[500, 502, 503, 504], raise_on_status=False)
 
 
 class ArtifactStore:
@@ -103,19 +123,17 @@ class ArtifactStore:
     def __init__(self, config: StoreConfig) -> None:
         self.config = config
         self.bucket = config.bucket
-        http = urllib3.PoolManager(
-            timeout=urllib3.Timeout(connect=5, read=120),
-            maxsize=32,
-            retries=urllib3.Retry(total=3, backoff_factor=0.2, status_forcelist=[500, 502, 503, 504]),
-        )
-        self.client = Minio(
-            config.endpoint,
-            access_key=config.access_key,
-            secret_key=config.secret_key,
-            secure=config.secure,
-            region=config.region,
-            http_client=http,
-        )
+        http = urllib3.PoolManager(timeout=urllib3.Timeout(connect=5, read=120), maxsize=32,
+                                   retries=outage_retry(config.outage_s))
+        self.client = self._client(http)
+        # Health checks answer at once during an outage instead of waiting it out.
+        self._probe = self._client(urllib3.PoolManager(timeout=urllib3.Timeout(connect=2, read=5), maxsize=2,
+                                                       retries=urllib3.Retry(total=0, raise_on_status=False)))
+
+    def _client(self, http: urllib3.PoolManager) -> Minio:
+        c = self.config
+        return Minio(c.endpoint, access_key=c.access_key, secret_key=c.secret_key, secure=c.secure,
+                     region=c.region, http_client=http)
 
     @classmethod
     def from_settings(cls, settings: object) -> ArtifactStore:
@@ -128,6 +146,7 @@ class ArtifactStore:
                 bucket=s.s3_bucket,  # type: ignore[attr-defined]
                 secure=s.s3_secure,  # type: ignore[attr-defined]
                 region=s.s3_region,  # type: ignore[attr-defined]
+                outage_s=s.s3_outage_s,  # type: ignore[attr-defined]
             )
         )
 
@@ -142,7 +161,7 @@ class ArtifactStore:
 
     def healthy(self) -> bool:
         try:
-            return self.client.bucket_exists(self.bucket)
+            return self._probe.bucket_exists(self.bucket)
         except Exception:
             return False
 
