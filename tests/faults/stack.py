@@ -23,8 +23,11 @@ from google.longrunning import operations_grpc_pb2
 from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import symbol_database
 
+from bridgeinspect.bolt_tda.v1 import bolt_tda_pb2  # noqa: F401
 from bridgeinspect.core.localstack import MinioServer, ServiceProcess, ZenohRouter, free_port, infra_env
 from bridgeinspect.core.storage import ArtifactStore, StoreConfig
+from bridgeinspect.planner.v1 import planner_pb2  # noqa: F401  (registers the metadata types unpacked below)
+from bridgeinspect.quality_sim.v1 import quality_sim_pb2  # noqa: F401
 from tests.contract.gateway_helpers import ADMIN, http_of, new_tenant
 
 # The short pipeline of issue #22: twin, plan, evaluate, a small capture, sample, bolt-tda.

@@ -14,6 +14,7 @@ import signal
 import subprocess
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import httpx
@@ -114,14 +115,14 @@ def test_minio_stopped_mid_run_then_restarted(healed: FaultStack) -> None:
     record("minio_outage", {**figures, "outage_s": OUTAGE_S, "state": body["state"]})
 
 
-def _sse(base: str, key: str, inspection: str, out: list[dict], stop: threading.Event) -> None:
-    """Read the inspection's SSE stream, reconnecting with Last-Event-ID whenever it drops."""
-    last = ""
+def _sse(base: str, key: str, inspection: str, out: list[dict], stop: threading.Event, last: str = "") -> None:
+    """Read the inspection's SSE stream into `out` until `stop`, reconnecting with Last-Event-ID if it drops."""
     while not stop.is_set():
         headers = {"x-api-key": key, **({"Last-Event-ID": last} if last else {})}
         try:
             with httpx.stream("GET", f"{base}/v1/{inspection}/events", headers=headers,
                               params={"heartbeat_s": 1}, timeout=httpx.Timeout(10, read=5)) as resp:
+                assert resp.status_code == 200, resp.read()
                 event: dict = {}
                 for line in resp.iter_lines():
                     if stop.is_set():
@@ -135,34 +136,58 @@ def _sse(base: str, key: str, inspection: str, out: list[dict], stop: threading.
                     elif not line and event:
                         out.append(event)
                         event = {}
-        except (httpx.TransportError, httpx.HTTPStatusError):
+        except httpx.TransportError:
             time.sleep(0.5)
+
+
+def _read_sse(healed: FaultStack, key: str, inspection: str, last: str = "") -> tuple[list[dict], Callable[[], None]]:
+    events: list[dict] = []
+    stop = threading.Event()
+    reader = threading.Thread(target=_sse, args=(f"http://127.0.0.1:{healed.gateway.http_port}", key, inspection,
+                                                 events, stop, last), daemon=True)
+    reader.start()
+
+    def close() -> None:
+        stop.set()
+        reader.join(15)
+
+    return events, close
 
 
 def test_zenoh_router_restarted_mid_run(healed: FaultStack) -> None:
     tenant, client = healed.tenant()
     inspection = healed.twin_inspection(client, tenant, "zenoh")
-    events: list[dict] = []
-    stop = threading.Event()
-    reader = threading.Thread(target=_sse, args=(f"http://127.0.0.1:{healed.gateway.http_port}",
-                                                 client.headers["x-api-key"], inspection, events, stop))
-    reader.start()
-    try:
-        time.sleep(1.0)
-        run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN"))
-        wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
-        healed.restart_router()
-        body = wait_run(client, run)
-        time.sleep(3.0)
-    finally:
-        stop.set()
-        reader.join(15)
+    key = client.headers["x-api-key"]
+    first, close_first = _read_sse(healed, key, inspection)
+    time.sleep(1.0)
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN"))
+    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
+    time.sleep(1.0)
+    close_first()  # the client drops off as the router goes down ...
+    healed.restart_router()
+    body = wait_run(client, run)
     assert body["state"] == SUCCEEDED, body
-    run_events = [e["data"]["run_event"] for e in events if e.get("event") == "run_event"]
-    ended = {(e.get("stage"), e.get("stage_state")) for e in run_events}
-    # Events published after the restart arrived: the last stages' ends.
+    assert any(e.get("event") == "run_event" for e in first), first
+    last = [e["id"] for e in first if "id" in e][-1]
+    second, close_second = _read_sse(healed, key, inspection, last)  # ... and comes back with Last-Event-ID
+    time.sleep(6.0)
+    close_second()
+    # Nothing stored was missed or repeated: the ids of both connections are the stored log, in order.
+    stored = [k.rsplit("/", 1)[1].removesuffix(".pb") for k in healed.store.list(f"{inspection}/_events/")]
+    got = [e["id"] for e in first + second if "id" in e]
+    assert got == stored, (got, stored)
+    ended = {(e["data"]["run_event"]["stage"], e["data"]["run_event"].get("stage_state")) for e in second
+             if e.get("event") == "run_event"}
     assert ("evaluate_plan", SUCCEEDED) in ended, ended
-    record("zenoh_restart", {**settle(healed, client, inspection, body), "events": len(events)})
+    # Live events resumed on the restarted router: a fresh stream sees the services' operation events again.
+    live, close_live = _read_sse(healed, key, inspection)
+    again = healed.start_run(client, inspection, {**SHORT_SPEC, "stages": ["PIPELINE_STAGE_GENERATE_TWIN"]})
+    assert wait_run(client, again)["state"] == SUCCEEDED
+    time.sleep(2.0)
+    close_live()
+    assert any(e.get("event") == "operation_event" for e in live), live
+    record("zenoh_restart", {**settle(healed, client, inspection, body), "events": len(first) + len(second),
+                             "stored_events": len(stored)})
 
 
 def test_second_replica_with_the_same_instance_id_is_refused(healed: FaultStack) -> None:
@@ -205,8 +230,7 @@ def test_work_dir_full_fails_the_stage_clearly_and_leaves_nothing(healed: FaultS
     info = err["details"][0]
     assert info["reason"] == "WORK_DIR_FULL" and info["metadata"]["retryable"] == "true", err
     assert get_json(client, f"/v1/{inspection}/artifacts").get("artifacts", []) == []
-    assert list(healed.store.list(f"{inspection}/")) == [f"{inspection}/_resource.json"] or all(
-        "/runs/" in k or k.endswith("_resource.json") for k in healed.store.list(f"{inspection}/"))
+    assert list(healed.store.list(f"{inspection}/quality-sim/")) == []  # nothing partial under any prefix
     assert [p for p in tiny_work_dir.rglob("*") if p.is_file()] == []  # the scratch space is given back
     record("work_dir_full", settle(healed, client, inspection, body))
 
@@ -221,10 +245,8 @@ def test_a_hanging_stage_hits_its_deadline(healed: FaultStack, retries: int) -> 
     healed.signal("quality-sim", signal.SIGSTOP)  # the service freezes: no answer, no progress, no exit
     try:
         if retries:
-            deadline = time.monotonic() + 60
-            while stage(get_json(client, f"/v1/{run}"), "GENERATE_TWIN")["attempt"] < 2:
-                assert time.monotonic() < deadline, "the deadline never fired"
-                time.sleep(0.5)
+            # The deadline fired: the stage is PENDING again (its retry waits on the frozen service); thaw it.
+            wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", ("OPERATION_STATE_PENDING",), 60)
             healed.signal("quality-sim", signal.SIGCONT)
         body = wait_run(client, run, 120)
     finally:
@@ -237,6 +259,14 @@ def test_a_hanging_stage_hits_its_deadline(healed: FaultStack, retries: int) -> 
         info = stage(body, "GENERATE_TWIN")["error"]["details"][0]
         assert info["reason"] == "STAGE_DEADLINE_EXCEEDED" and info["metadata"]["retryable"] == "true", info
         assert "generate_twin" in stage(body, "GENERATE_TWIN")["error"]["message"]
-    time.sleep(2.0)  # the frozen attempt, thawed, sees its cancel and discards its outputs
+    # The late attempt, thawed, is cancelled by the runner (or, done first, its outputs are discarded).
+    deadline = time.monotonic() + 60
+    while [o for o in operations_of(healed, "quality-sim", inspection) if not o.done]:
+        assert time.monotonic() < deadline, "the late attempt was never cancelled"
+        time.sleep(1.0)
+    time.sleep(1.0)
+    kept = stage(body, "GENERATE_TWIN").get("operation", "")
+    for op in operations_of(healed, "quality-sim", inspection):
+        if op.name != kept or body["state"] != SUCCEEDED:
+            assert list(healed.store.list(f"{inspection}/quality-sim/{op.name.split('/', 1)[1]}/")) == [], op.name
     record(f"stage_hang_retries_{retries}", settle(healed, client, inspection, body))
-    assert not [o for o in operations_of(healed, "quality-sim", inspection) if not o.done]

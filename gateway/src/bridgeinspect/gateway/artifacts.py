@@ -16,7 +16,7 @@ from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
 # Viewer tiles (hundreds per cloud) are listed through their octree.json, not one by one.
-HIDDEN = ("/uploads/", "/_resource.json", "/staging/", "/viewer-tiles/")
+HIDDEN = ("/uploads/", "/_resource.json", "/staging/", "/viewer-tiles/", "/_events/")  # _events: the run event log
 
 
 def artifact_id(relative_key: str) -> str:

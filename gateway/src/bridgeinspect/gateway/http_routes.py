@@ -7,10 +7,7 @@ before anything reaches storage.
 
 from __future__ import annotations
 
-import asyncio
-import json
 import tempfile
-from collections.abc import AsyncIterator
 from typing import Annotated, Any, TypeVar
 
 import grpc
@@ -24,7 +21,7 @@ from google.protobuf import message as pb_message
 from bridgeinspect.core.errors import ServiceError, bad_field
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.gateway import artifacts, pins, resources, runs, uploads
-from bridgeinspect.gateway.events import EventFeed
+from bridgeinspect.gateway.events import EventFeed, check_last_event_id, sse_stream
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -255,37 +252,19 @@ def _events(gctx: GatewayContext) -> APIRouter:
     @r.get("/events")
     async def events(t: Tenant, tenant: str, bridge: str, inspection: str, request: Request,
                      heartbeat_s: float = Query(default=15.0, ge=1, le=300),
-                     max_events: int = Query(default=0, ge=0)) -> StreamingResponse:
-        """Server-Sent Events of the inspection, fed from Zenoh."""
+                     max_events: int = Query(default=0, ge=0),
+                     last_event_id: str = Header(default="", alias="Last-Event-ID")) -> StreamingResponse:
+        """Server-Sent Events of the inspection, fed from Zenoh; run events carry ids and are replayed from the
+        stored log after a reconnect's Last-Event-ID (gateway.events)."""
         name = insp_name(tenant, bridge, inspection)
         await run_in_threadpool(resources.get_inspection_doc, gctx, t, name)
+        last = check_last_event_id(last_event_id)
         if gctx.bus is None:
             raise ServiceError(grpc.StatusCode.UNAVAILABLE, "EVENTS_UNAVAILABLE",
                                "the event bus is not configured", SERVICE)
-        feed = EventFeed(gctx.bus, name)
-
-        async def stream() -> AsyncIterator[bytes]:
-            sent, idle = 0, 0.0
-            try:
-                yield b": connected\n\n"
-                while not await request.is_disconnected():
-                    event = await asyncio.to_thread(feed.get, 0.5)
-                    if event is None:
-                        idle += 0.5
-                        if idle >= heartbeat_s:
-                            idle = 0.0
-                            yield b": heartbeat\n\n"
-                        continue
-                    idle = 0.0
-                    kind = event.WhichOneof("event") or "event"
-                    yield f"event: {kind}\ndata: {json.dumps(to_json(event))}\n\n".encode()
-                    sent += 1
-                    if max_events and sent >= max_events:
-                        return
-            finally:
-                feed.close()
-
-        return StreamingResponse(stream(), media_type="text/event-stream",
+        stream = sse_stream(gctx.store, EventFeed(gctx.bus, name), last_id=last, heartbeat_s=heartbeat_s,
+                            max_events=max_events, disconnected=request.is_disconnected, render=to_json)
+        return StreamingResponse(stream, media_type="text/event-stream",
                                  headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
 
     return r

@@ -11,6 +11,7 @@ service answers UNIMPLEMENTED, is recorded as skipped with the reason, never fak
 from __future__ import annotations
 
 import logging
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -26,6 +27,7 @@ from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
 from bridgeinspect.core.operations import OperationCancelled, OperationContext
 from bridgeinspect.events.v1 import events_pb2
 from bridgeinspect.gateway import records
+from bridgeinspect.gateway.events import store_run_event
 from bridgeinspect.gateway.pins import report_pins
 from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, StageInputs
 from bridgeinspect.gateway.pipeline.stages import BY_STAGE, StageDef, stage_name
@@ -63,14 +65,12 @@ class PipelineRunner:
         meta.stages_done = sum(1 for s in run.stages if s.state in DONE_STATES)
 
     def _event(self, run: gw.Run, status: gw.StageStatus, message: str) -> None:
-        if self.g.bus is None:
-            return
         inspection = run.name.rsplit("/runs/", 1)[0]
-        self.g.bus.publish_event(
-            service="gateway", event="run", inspection=inspection,
-            message=events_pb2.RunEvent(run=run.name, stage=stage_name(status.stage), stage_state=status.state,
-                                        progress=run.progress, message=message, event_time=now()),
-        )
+        event = events_pb2.RunEvent(run=run.name, stage=stage_name(status.stage), stage_state=status.state,
+                                    progress=run.progress, message=message, event_time=now())
+        store_run_event(self.g.store, inspection, event)  # first: what the SSE feed replays (gateway.events)
+        if self.g.bus is not None:
+            self.g.bus.publish_event(service="gateway", event="run", inspection=inspection, message=event)
 
     def _progress(self, ctx: OperationContext, run: gw.Run, index: int, inner: float, message: str) -> None:
         total = max(1, len(run.stages))
@@ -322,11 +322,8 @@ class PipelineRunner:
         deadline = self._deadline_s(run.spec, status.stage) or 0.0
         name = stage_name(status.stage)
         if status.operation:
-            try:
-                self._stub(definition.service).CancelOperation(
-                    lro.CancelOperationRequest(name=status.operation), timeout=5)
-            except grpc.RpcError as err:
-                log.warning("could not cancel %s of late stage %s: %s", status.operation, name, _code(err).name)
+            threading.Thread(target=self._abandon, args=(definition, status.operation, inputs.inspection.name),
+                             name=f"abandon-{status.operation}", daemon=True).start()
         hits = self._deadline_hits.get(status.stage, 0) + 1
         self._deadline_hits[status.stage] = hits
         late = status.operation or "the call that starts its operation"
@@ -346,6 +343,27 @@ class PipelineRunner:
         status.error.CopyFrom(late_err.to_status())
         self._finish(ctx, run, index, status, State.OPERATION_STATE_FAILED)
         raise late_err
+
+    def _abandon(self, definition: StageDef, operation: str, inspection: str, give_up_s: float = 600.0) -> None:
+        """Cancel a late attempt's operation until its service answers (it may be frozen), and discard what it
+        wrote if it finished anyway: the run names only the attempt that replaced it."""
+        stub = self._stub(definition.service)
+        stop = time.monotonic() + give_up_s
+        while time.monotonic() < stop:
+            try:
+                stub.CancelOperation(lro.CancelOperationRequest(name=operation), timeout=5)
+                op = stub.GetOperation(lro.GetOperationRequest(name=operation), timeout=5)
+            except grpc.RpcError:
+                time.sleep(2.0)
+                continue
+            if op.done:
+                if op.HasField("response"):  # it finished before the cancel reached it
+                    prefix = f"{inspection}/{definition.service}/{operation.split('/', 1)[1]}/"
+                    removed = self.g.store.delete_prefix(prefix)
+                    log.info("discarded the outputs of late %s (%d objects)", operation, removed)
+                return
+            time.sleep(1.0)
+        log.warning("gave up cancelling late %s after %.0f s", operation, give_up_s)
 
     def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: int, *,
                 skip: str = "") -> None:
