@@ -39,13 +39,20 @@ def _stats(lat_s: list[float]) -> dict[str, Any]:
 
 
 class Timed:
-    """An HTTP client that records each call's latency by kind (thread-safe)."""
+    """HTTP clients (one per thread, as separate users would be) that record each call's latency by kind."""
 
     def __init__(self, base: str, key: str) -> None:
-        self.client = httpx.Client(base_url=base, headers={"x-api-key": key}, timeout=120)
+        self.base, self.key = base, key
         self.lat: dict[str, list[float]] = {}
         self.errors: Counter[str] = Counter()
         self._lock = threading.Lock()
+        self._local = threading.local()
+
+    @property
+    def client(self) -> httpx.Client:
+        if not hasattr(self._local, "client"):
+            self._local.client = httpx.Client(base_url=self.base, headers={"x-api-key": self.key}, timeout=120)
+        return self._local.client
 
     def call(self, kind: str, method: str, path: str, **kw: Any) -> httpx.Response:
         t0 = time.perf_counter()
@@ -190,6 +197,12 @@ def concurrent_uploads(stack: FaultStack, n: int) -> dict[str, Any]:
     barrier = threading.Barrier(n)
 
     def one(i: int) -> bool:
+        try:
+            return upload(i)
+        except httpx.TransportError:
+            return False  # counted in api.errors by kind
+
+    def upload(i: int) -> bool:
         data = images[i]
         barrier.wait(60)  # all n begin together
         up = api.call("create_upload", "POST", f"/v1/{inspection}/uploads", json={

@@ -239,16 +239,18 @@ def test_work_dir_full_fails_the_stage_clearly_and_leaves_nothing(healed: FaultS
 def test_a_hanging_stage_hits_its_deadline(healed: FaultStack, retries: int) -> None:
     tenant, client = healed.tenant()
     inspection = healed.twin_inspection(client, tenant, f"hang-{retries}")
-    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", stage_deadline="8s",
+    # With a retry the deadline must leave the thawed attempt time to finish (GENERATE_TWIN takes up to ~20 s
+    # on 2 busy cores); without one it only has to pass.
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", stage_deadline="45s" if retries else "5s",
                                                     stage_deadline_retries=retries))
     wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", RUNNING)
     healed.signal("quality-sim", signal.SIGSTOP)  # the service freezes: no answer, no progress, no exit
     try:
         if retries:
             # The deadline fired: the stage is PENDING again (its retry waits on the frozen service); thaw it.
-            wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", ("OPERATION_STATE_PENDING",), 60)
+            wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", ("OPERATION_STATE_PENDING",), 120)
             healed.signal("quality-sim", signal.SIGCONT)
-        body = wait_run(client, run, 120)
+        body = wait_run(client, run, 180)
     finally:
         healed.signal("quality-sim", signal.SIGCONT)
     if retries:
