@@ -47,7 +47,7 @@ bench: setup
 
 ## Reliability figures (issue #22): the fault suite on the short pipeline and the load; last line one JSON object.
 bench-faults: setup
-	@$(PY) tests/bench/bench_faults.py
+	@bash .ci/bench.sh faults
 
 bench-%: setup
 	@bash .ci/bench.sh $*

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks of one service (run by `make bench-<service>`):
+# Benchmarks of one service (run by `make bench-<service>`; `make bench-faults` runs the reliability bench):
 #   1. tests/bench/bench_runtime.py <service>: the service on the shared runtime against a bare grpcio peer;
 #   2. every services/<service>/bench/*.py (gateway/bench/*.py for the gateway) that has a __main__ block.
 # Tables and the scripts' own output go to stderr as they come; stdout gets ONE line, the combined JSON object
@@ -16,6 +16,11 @@ export BENCH_RUNTIME_TIMEOUT_S="${BENCH_RUNTIME_TIMEOUT_S:-300}" BENCH_SCRIPT_TI
 read -r -a SERVICES <<<"$("${PY[@]}" -m bridgeinspect.core.registry names)"  # the one service registry
 
 service="${1:-}"
+# Not a service: the reliability figures of issue #22 (fault suite + load, tests/bench/bench_faults.py), same
+# contract (tables on stderr, one JSON object as stdout's last line), under the per-script time limit.
+if [ "$service" = faults ]; then
+  exec timeout -k 20 "$BENCH_SCRIPT_TIMEOUT_S" "${PY[@]}" tests/bench/bench_faults.py
+fi
 if [[ ! " ${SERVICES[*]} " =~ " ${service} " ]] || [ -z "$service" ]; then
   echo "usage: $0 <service>   (one of: ${SERVICES[*]})" >&2
   exit 2
