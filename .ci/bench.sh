@@ -17,9 +17,9 @@ read -r -a SERVICES <<<"$("${PY[@]}" -m bridgeinspect.core.registry names)"  # t
 
 service="${1:-}"
 # Not a service: the reliability figures of issue #22 (fault suite + load, tests/bench/bench_faults.py), same
-# contract (tables on stderr, one JSON object as stdout's last line), under the per-script time limit.
+# contract (tables on stderr, one JSON object as stdout's last line), within BENCH_FAULTS_TIMEOUT_S (default 2 h).
 if [ "$service" = faults ]; then
-  exec timeout -k 20 "$BENCH_SCRIPT_TIMEOUT_S" "${PY[@]}" tests/bench/bench_faults.py
+  exec timeout -k 20 "${BENCH_FAULTS_TIMEOUT_S:-7200}" "${PY[@]}" tests/bench/bench_faults.py
 fi
 if [[ ! " ${SERVICES[*]} " =~ " ${service} " ]] || [ -z "$service" ]; then
   echo "usage: $0 <service>   (one of: ${SERVICES[*]})" >&2
