@@ -51,8 +51,8 @@ class PipelineRunner:
     def __init__(self, gctx: GatewayContext, channels: Callable[[str], grpc.Channel]) -> None:
         self.g = gctx
         self.channels = channels
-        # Times each stage passed its deadline in this process (a resumed run starts counting again).
-        self._deadline_hits: dict[int, int] = {}
+        # Times each (run, stage) passed its deadline in this process (a resumed run starts counting again).
+        self._deadline_hits: dict[tuple[str, int], int] = {}
 
     # -- persistence and events ---------------------------------------------------------------------------
     def _save(self, run: gw.Run, ctx: OperationContext) -> None:
@@ -324,8 +324,8 @@ class PipelineRunner:
         if status.operation:
             threading.Thread(target=self._abandon, args=(definition, status.operation, inputs.inspection.name),
                              name=f"abandon-{status.operation}", daemon=True).start()
-        hits = self._deadline_hits.get(status.stage, 0) + 1
-        self._deadline_hits[status.stage] = hits
+        hits = self._deadline_hits.get((run.name, status.stage), 0) + 1
+        self._deadline_hits[(run.name, status.stage)] = hits
         late = status.operation or "the call that starts its operation"
         if hits <= run.spec.stage_deadline_retries:
             self._event(run, status, f"{name} passed its {deadline:g} s deadline ({late}); starting it again "
