@@ -64,9 +64,10 @@ class Timed:
             raise
         dt = time.perf_counter() - t0
         with self._lock:
-            self.lat.setdefault(kind, []).append(dt)
-            if resp.status_code >= 400:
+            if resp.status_code >= 400:  # counted, not timed: the figures are of answered calls
                 self.errors[f"{kind}:{resp.status_code}"] += 1
+            else:
+                self.lat.setdefault(kind, []).append(dt)
         return resp
 
 
@@ -151,20 +152,28 @@ def inspections_under_load(stack: FaultStack, n: int, tenants: int, timeout_s: f
 
     with ThreadPoolExecutor(n) as pool:
         runs = list(pool.map(start, inspections))
-    targets = list(runs) + [i for _, _, i in inspections] + [f"{i}/artifacts" for _, _, i in inspections]
-    readers = [threading.Thread(target=_reader, args=(apis[k % tenants][1], targets[k::4], stop), daemon=True)
-               for k in range(4)]
+    # One reader per tenant, on that tenant's own runs, inspections and artifact lists (a cross-tenant GET is a
+    # fast 404 and would flatter the latency figures).
+    readers = []
+    for k, (_, api, _) in enumerate(apis):
+        own = [(r, i) for (a, _, i), r in zip(inspections, runs, strict=True) if a is api]
+        targets = [r for r, _ in own] + [i for _, i in own] + [f"{i}/artifacts" for _, i in own]
+        readers.append(threading.Thread(target=_reader, args=(api, targets, stop), daemon=True, name=f"reader-{k}"))
     for th in readers:
         th.start()
     final: dict[str, dict] = {}
     deadline = time.monotonic() + timeout_s
+    peak_pending = 0  # runs accepted but waiting for a gateway run worker (BRIDGEINSPECT_OPERATION_WORKERS)
     while len(final) < len(runs) and time.monotonic() < deadline:
+        pending = 0
         for (api, _, _), run in zip(inspections, runs, strict=True):
             if run in final:
                 continue
             body = api.call("get_run", "GET", f"/v1/{run}").json()
             if body.get("state") in TERMINAL:
                 final[run] = body
+            pending += body.get("state") == "OPERATION_STATE_PENDING"
+        peak_pending = max(peak_pending, pending)
         time.sleep(2.0)
     wall = time.monotonic() - t0
     stop.set()
@@ -185,7 +194,8 @@ def inspections_under_load(stack: FaultStack, n: int, tenants: int, timeout_s: f
             "timeouts": sum(v for k, v in errors.items() if "Timeout" in k or k.endswith(":504")),
             "artifacts_checked": checked, "api": {k: _stats(v) for k, v in sorted(lat.items())},
             "get_p95_ms": _stats(gets)["p95_ms"], "get_p95_target_ms": GET_TARGET_P95_MS,
-            "errors": dict(errors), "peak_operations": queues, "peak_rss_mib": memory}
+            "errors": dict(errors), "peak_runs_pending": peak_pending, "peak_operations": queues,
+            "peak_rss_mib": memory}
 
 
 def concurrent_uploads(stack: FaultStack, n: int) -> dict[str, Any]:
