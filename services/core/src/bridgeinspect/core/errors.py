@@ -7,6 +7,7 @@ reason and field violations.
 
 from __future__ import annotations
 
+import errno
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -165,3 +166,13 @@ def from_rpc_error(err: grpc.RpcError) -> ServiceError:
         return from_status(status)
     code = err.code()
     return ServiceError(code, code.name, err.details() or code.name, "core")
+
+
+def work_dir_full(exc: BaseException, service: str, work_dir: object) -> ServiceError | None:
+    """RESOURCE_EXHAUSTED WORK_DIR_FULL (retryable: on another replica, or once space is freed) for a full disk
+    or quota (ENOSPC, EDQUOT); None for any other error."""
+    if not isinstance(exc, OSError) or exc.errno not in (errno.ENOSPC, errno.EDQUOT):
+        return None
+    return ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, "WORK_DIR_FULL",
+                        f"no space left in the {service} work dir ({exc.strerror}); retry on another replica or "
+                        "once space is freed", service, {"retryable": "true", "work_dir": str(work_dir)})

@@ -12,7 +12,6 @@ an operation's outputs are exactly those its stored response names.
 
 from __future__ import annotations
 
-import errno
 import hashlib
 import logging
 import re
@@ -32,7 +31,7 @@ from google.rpc import code_pb2, status_pb2
 from bridgeinspect.common.v1 import common_pb2, operations_pb2
 from bridgeinspect.core import names
 from bridgeinspect.core.bus import EventBus
-from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found, work_dir_full
 from bridgeinspect.core.logs import log_context
 from bridgeinspect.core.metrics import Metrics
 from bridgeinspect.core.operation_context import (
@@ -220,22 +219,13 @@ class OperationManager(RecoveryMixin):
                                                                message="cancelled on request"))
             except ServiceError as exc:
                 self._finish(live, error=exc.with_service(self.service).to_status())
-            except OSError as exc:
-                if exc.errno not in (errno.ENOSPC, errno.EDQUOT):
-                    log.exception("operation failed")
-                    self._finish(live, error=_internal(exc, self.service).to_status())
-                    return
-                # The work dir filled up: name the place and make it retryable (on another replica, or once
-                # space is freed); the operation's scratch folder is removed by _finish.
-                log.error("work dir full", extra={"fields": {"work_dir": str(self.work_dir), "error": str(exc)}})
-                err = ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, "WORK_DIR_FULL",
-                                   f"no space left in the {self.service} work dir ({exc.strerror}); retry on "
-                                   "another replica or once space is freed", self.service,
-                                   {"retryable": "true", "work_dir": str(self.work_dir)})
-                self._finish(live, error=err.to_status())
             except Exception as exc:  # a bug or an unexpected failure: report it, never leave it RUNNING
-                log.exception("operation failed")
-                self._finish(live, error=_internal(exc, self.service).to_status())
+                err = work_dir_full(exc, self.service, self.work_dir)  # a full disk: clear and retryable
+                if err is None:
+                    log.exception("operation failed")
+                    err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}",
+                                       self.service)
+                self._finish(live, error=err.to_status())
 
     def _progress(
         self, live: LiveOperation, stage: str, percent: float, message: str, done: int, total: int, *, force: bool = False
@@ -442,10 +432,6 @@ class OperationManager(RecoveryMixin):
 
     def _running_key(self, name: str) -> str:
         return f"{self._prefix}running/{name.split('/', 1)[1]}"
-
-
-def _internal(exc: Exception, service: str) -> ServiceError:
-    return ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}", service)
 
 
 def _parse_filter(text: str, service: str) -> tuple[bool | None, str | None]:
