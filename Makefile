@@ -7,7 +7,7 @@ PY := uv run --frozen --no-sync python
 # The services come from the one registry (services/core/src/bridgeinspect/core/registry.py).
 SERVICES = $(shell $(PY) -m bridgeinspect.core.registry names)
 
-.PHONY: setup test test-fast lint protos protos-check demo up down bench train-detector train-segmenter
+.PHONY: setup test test-fast lint protos protos-check demo up down bench bench-faults train-detector train-segmenter
 
 setup:
 	@bash deploy/local/setup.sh
@@ -47,6 +47,10 @@ train-segmenter: setup
 
 bench: setup
 	@for s in $(SERVICES); do bash .ci/bench.sh $$s || exit 1; done
+
+## Reliability figures (issue #22): the fault suite on the short pipeline and the load; last line one JSON object.
+bench-faults: setup
+	@bash .ci/bench.sh faults
 
 bench-%: setup
 	@bash .ci/bench.sh $*

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import re
+import shutil
 import threading
 import time
 import uuid
@@ -31,7 +32,7 @@ from google.rpc import code_pb2, status_pb2
 from bridgeinspect.common.v1 import common_pb2, operations_pb2
 from bridgeinspect.core import names
 from bridgeinspect.core.bus import EventBus
-from bridgeinspect.core.errors import ServiceError, bad_field, not_found
+from bridgeinspect.core.errors import ServiceError, bad_field, not_found, work_dir_full
 from bridgeinspect.core.logs import log_context
 from bridgeinspect.core.metrics import Metrics
 from bridgeinspect.core.operation_context import (
@@ -52,6 +53,7 @@ log = logging.getLogger(__name__)
 State = common_pb2.OperationState
 PERSIST_INTERVAL_S = 1.0
 EVENT_INTERVAL_S = 0.2
+TERMINAL_PERSIST_S = 3600.0  # how long a finished operation's end state is retried while the store is down
 OPERATION_NAME = re.compile(r"operations/[A-Za-z0-9-]{1,100}")
 TERMINAL = {State.OPERATION_STATE_SUCCEEDED, State.OPERATION_STATE_FAILED, State.OPERATION_STATE_CANCELLED}
 
@@ -219,9 +221,11 @@ class OperationManager(RecoveryMixin):
             except ServiceError as exc:
                 self._finish(live, error=exc.with_service(self.service).to_status())
             except Exception as exc:  # a bug or an unexpected failure: report it, never leave it RUNNING
-                log.exception("operation failed")
-                err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}",
-                                   self.service)
+                err = work_dir_full(exc, self.service, self.work_dir)  # a full disk: clear and retryable
+                if err is None:
+                    log.exception("operation failed")
+                    err = ServiceError(grpc.StatusCode.INTERNAL, "INTERNAL_ERROR", f"{type(exc).__name__}: {exc}",
+                                       self.service)
                 self._finish(live, error=err.to_status())
 
     def _progress(
@@ -268,12 +272,27 @@ class OperationManager(RecoveryMixin):
             self.service, live.request.DESCRIPTOR.name, State.Name(info.state)
         ).inc()
         self.metrics.operations_in_flight.labels(self.service).dec()
-        self._notify(live, force_persist=True, force_event=True)
+        shutil.rmtree(self.work_dir / live.operation.name.split("/", 1)[1], ignore_errors=True)
+        self._persist_terminal(live)
         try:
             self.store.delete(self._running_key(live.operation.name))
         except Exception:  # the scan drops a stale marker of a finished operation anyway
             log.warning("could not remove the running marker", exc_info=True)
         log.info("operation finished", extra={"fields": {"state": State.Name(info.state)}})
+
+    def _persist_terminal(self, live: LiveOperation) -> None:
+        """Store the finished state, trying again while the store is down: a terminal state that is only in
+        memory would leave the stored operation RUNNING for good (its instance is alive, nothing takes it over)."""
+        give_up = time.monotonic() + TERMINAL_PERSIST_S
+        while True:
+            try:
+                self._notify(live, force_persist=True, force_event=True)
+                return
+            except Exception:
+                if self._shutting_down.is_set() or time.monotonic() > give_up:
+                    raise
+                log.warning("could not store the finished operation; retrying", exc_info=True)
+                time.sleep(2.0)
 
     def _discard_outputs(self, live: LiveOperation) -> None:
         prefix = self.artifact_prefix(live.info.inspection, live.operation.name.split("/", 1)[1])
