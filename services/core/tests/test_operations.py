@@ -176,3 +176,25 @@ def test_wait_returns_at_its_timeout_on_an_operation_without_progress(store: Art
     assert not got.done and got.name == op.name
     assert took < 3.0, f"wait(1 s) took {took:.1f} s"
     _wait_done(m, op.name)
+
+
+def test_a_cancel_through_another_replica_survives_the_running_replicas_progress_saves(store: ArtifactStore) -> None:
+    """The replica that answers CancelOperation is not the one running it (round robin): the cancel must reach
+    the runner even though the runner keeps saving its progress over the stored operation."""
+    started = threading.Event()
+
+    def handler(ctx: OperationContext, request) -> Never:
+        started.set()
+        for i in range(300):
+            ctx.progress("slow", i / 3, "working")
+            time.sleep(0.05)
+        raise AssertionError("should have been cancelled")
+
+    runner = _manager(store, None, handler, instance="runner")
+    op = runner.start(planner_pb2.PlanFlightRequest(), inspection=INSPECTION)
+    assert started.wait(5)
+    time.sleep(1.5)  # the runner has saved its progress a few times
+    _manager(store, None, handler, instance="answering").cancel(op.name)
+    done = _wait_done(runner, op.name, timeout=10.0)
+    assert done.error.code == code_pb2.CANCELLED
+    assert not store.exists(runner.cancel_key(op.name))  # the marker goes with the operation's end

@@ -132,12 +132,10 @@ class OperationContext:
         now = time.monotonic()
         if now - self._last_cancel_poll > CANCEL_POLL_S:
             self._last_cancel_poll = now
-            stored = self._manager._load(self.name)
-            if stored is not None:
-                meta = unpack_any(stored.operation.metadata)
-                if meta.info.cancel_requested:
-                    self._live.cancel.set()
-                    raise OperationCancelled(self.name)
+            if self._manager.store.exists(self._manager.cancel_key(self.name)):
+                self._live.cancel.set()
+                self._live.info.cancel_requested = True
+                raise OperationCancelled(self.name)
 
     def artifact_key(self, name: str) -> str:
         if not name or name.startswith("/") or ".." in name.split("/"):

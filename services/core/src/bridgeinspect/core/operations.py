@@ -273,6 +273,11 @@ class OperationManager(RecoveryMixin):
         ).inc()
         self.metrics.operations_in_flight.labels(self.service).dec()
         shutil.rmtree(self.work_dir / live.operation.name.split("/", 1)[1], ignore_errors=True)
+        if info.cancel_requested:  # before the end is visible: nothing is left to a finished operation
+            try:
+                self.store.delete(self.cancel_key(live.operation.name))
+            except Exception:
+                log.warning("could not remove the cancel marker", exc_info=True)
         self._persist_terminal(live)
         try:
             self.store.delete(self._running_key(live.operation.name))
@@ -377,6 +382,9 @@ class OperationManager(RecoveryMixin):
             raise not_found("operation", name, service=self.service)
         if stored.operation.done:
             return
+        # A marker of its own, which the running replica polls and never writes: the cancel_requested flag below is
+        # overwritten by that replica's next progress save (about a second later), so alone it was often lost.
+        self.store.put_bytes(b"", self.cancel_key(name), media_type="text/plain", role="operation_cancel")
         meta = unpack_any(stored.operation.metadata)
         meta.info.cancel_requested = True
         stored.operation.metadata.CopyFrom(pack_any(meta))
@@ -431,6 +439,10 @@ class OperationManager(RecoveryMixin):
             if op.done:
                 break
         return op
+
+    def cancel_key(self, name: str) -> str:
+        """Where a cancel requested through another replica is marked for the one running the operation."""
+        return f"{self._prefix}cancels/{name.split('/', 1)[1]}"
 
     def _running_key(self, name: str) -> str:
         return f"{self._prefix}running/{name.split('/', 1)[1]}"
