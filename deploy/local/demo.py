@@ -166,7 +166,7 @@ def _distance(a: list[float], b: list[float]) -> float:
 
 def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: int = 4,
              capture_size: tuple[int, int] = (640, 480), stages: list[str] | None = None,
-             sample_spacing_mm: float = 3.0) -> int:
+             sample_spacing_mm: float = 3.0, fly_plan: bool = False) -> int:
     out.mkdir(parents=True, exist_ok=True)
     admin = httpx.Client(base_url=http, headers={"x-api-key": admin_key}, timeout=60)
     tenant_id = f"demo-{uuid.uuid4().hex[:6]}"
@@ -203,6 +203,10 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
             {"view_id": "elevation-right", "kind": "ORTHOVIEW_KIND_ELEVATION_RIGHT", "gsd_mm_per_px": 20},
         ],
     }}
+    if fly_plan:  # quality-sim's plan share: the planned flight over span 1's right side and soffit
+        spec["spec"]["capture_along_flight_plan"] = True
+        spec["spec"]["simulate_capture"]["plan_share"] = {
+            "span_numbers": [1], "surfaces": ["CAPTURE_SURFACE_RIGHT_SIDE", "CAPTURE_SURFACE_BOTTOM"]}
     if stages:
         spec["spec"]["stages"] = stages
     started = client.call("POST", f"/v1/{name}/runs", params={"run_id": "run-1", "request_id": str(uuid.uuid4())},

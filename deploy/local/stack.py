@@ -198,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo", help="demo: where results go")
     parser.add_argument("--secure", action="store_true",
                         help="mutual TLS between the gateway and the services (certificates in <data-dir>/pki)")
+    parser.add_argument("--built-in-path", action="store_true",
+                        help="demo: photograph along the twin's built-in one-span path (159 photos) instead of the "
+                             "planner's plan over span 1's right side and soffit (248 photos)")
     ns = parser.parse_args(argv)
     data_dir = ns.data_dir.resolve()
     if ns.command == "down":
@@ -219,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         assert stack.gateway is not None
         return run_demo(
             http=f"http://127.0.0.1:{stack.gateway.http_port}", admin_key=ns.admin_key, out=ns.out,
-            zenoh=stack.router.endpoint,
+            zenoh=stack.router.endpoint, fly_plan=not ns.built_in_path,
         )
     finally:
         stack.down()
