@@ -141,7 +141,16 @@ def browser_page(width: int = 1500, height: int = 950) -> Iterator[Page]:
 
 
 def wait_for(page: Page, expression: str, timeout_s: float = 120) -> object:
-    page.wait_for_function(expression, timeout=timeout_s * 1000, polling=250)
+    """The expression's value once truthy; on timeout, an error carrying what the page showed (its error and
+    status lines), so a viewer that never gets ready says why."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.wait_for_function(expression, timeout=timeout_s * 1000, polling=250)
+    except PlaywrightTimeout:
+        shown = page.evaluate("['error', 'status'].map((id) => (document.getElementById(id) || {}).textContent)")
+        raise AssertionError(f"{expression} not true after {timeout_s:g} s; the page's error line {shown[0]!r}, "
+                             f"status line {shown[1]!r}") from None
     return page.evaluate(expression)
 
 
