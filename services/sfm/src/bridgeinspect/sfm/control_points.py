@@ -152,19 +152,20 @@ def fit_control(rec: pycolmap.Reconstruction, points: list[ControlPoint], gps_sr
         if use.sum() < 4 or (np.linalg.norm(enu - t.apply(src), axis=1)[use] <= limit[use]).all():
             break
         loo_m = np.full(len(control), -np.inf)
+        without: dict[int, tuple[np.ndarray, Similarity]] = {}  # each point's leave-one-out fit, kept for the worst
         for i in np.flatnonzero(use):
             keep = use.copy()
             keep[i] = False
-            loo_m[i] = np.linalg.norm(enu[i] - fit_of(keep).apply(src[i][None])[0])
+            without[int(i)] = (keep, fit_of(keep))
+            loo_m[i] = np.linalg.norm(enu[i] - without[int(i)][1].apply(src[i][None])[0])
         worst = int(np.argmax(loo_m / limit))
         if loo_m[worst] <= limit[worst]:
             break
-        keep = use.copy()
-        keep[worst] = False
+        keep, t_keep = without[worst]
         # Only an outlier among points that agree: a survey less accurate than stated (hand-held GPS, metres)
         # makes every point miss a centimetre limit, and dropping them in turn would leave three that agree by
         # chance (seen on real kite photos: 5 of 8 points left out, the rest 3-6 m off at check).
-        if loo_m[worst] <= OUTLIER_RATIO * _spread(enu[keep], fit_of(keep).apply(src[keep]), len(gps_src)):
+        if loo_m[worst] <= OUTLIER_RATIO * _spread(enu[keep], t_keep.apply(src[keep]), len(gps_src)):
             break
         use[worst] = False
     dropped = {c[0].gcp_id for c, u in zip(control, use, strict=True) if not u}
