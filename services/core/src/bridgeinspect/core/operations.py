@@ -251,6 +251,14 @@ class OperationManager(RecoveryMixin):
         self, live: LiveOperation, *, response: pb_message.Message | None = None, error: status_pb2.Status | None = None
     ) -> None:
         info = live.info
+        # Cleanup before any end state is set: a watcher that snapshots the operation between `done` and the
+        # notify below would see an end without its final update_time (a stream and GetOperation disagreeing).
+        shutil.rmtree(self.work_dir / live.operation.name.split("/", 1)[1], ignore_errors=True)
+        if info.cancel_requested:  # nothing is left to a finished operation
+            try:
+                self.store.delete(self.cancel_key(live.operation.name))
+            except Exception:
+                log.warning("could not remove the cancel marker", exc_info=True)
         if response is not None:
             if not isinstance(response, live.spec.response_type):
                 raise TypeError(f"handler returned {type(response).__name__}, not {live.spec.response_type}")
@@ -272,12 +280,6 @@ class OperationManager(RecoveryMixin):
             self.service, live.request.DESCRIPTOR.name, State.Name(info.state)
         ).inc()
         self.metrics.operations_in_flight.labels(self.service).dec()
-        shutil.rmtree(self.work_dir / live.operation.name.split("/", 1)[1], ignore_errors=True)
-        if info.cancel_requested:  # before the end is visible: nothing is left to a finished operation
-            try:
-                self.store.delete(self.cancel_key(live.operation.name))
-            except Exception:
-                log.warning("could not remove the cancel marker", exc_info=True)
         self._persist_terminal(live)
         try:
             self.store.delete(self._running_key(live.operation.name))
