@@ -35,7 +35,8 @@ GET_TARGET_P95_MS = 200.0
 def _stats(lat_s: list[float]) -> dict[str, Any]:
     lat = sorted(lat_s)
     return {"calls": len(lat), "p50_ms": round(1000 * percentile(lat, 50), 1),
-            "p95_ms": round(1000 * percentile(lat, 95), 1), "max_ms": round(1000 * lat[-1], 1) if lat else None}
+            "p95_ms": round(1000 * percentile(lat, 95), 1), "p99_ms": round(1000 * percentile(lat, 99), 1),
+            "max_ms": round(1000 * lat[-1], 1) if lat else None}
 
 
 class Timed:
@@ -193,7 +194,7 @@ def inspections_under_load(stack: FaultStack, n: int, tenants: int, timeout_s: f
             "runs": dict(states), "runs_unfinished": len(runs) - len(final),
             "timeouts": sum(v for k, v in errors.items() if "Timeout" in k or k.endswith(":504")),
             "artifacts_checked": checked, "api": {k: _stats(v) for k, v in sorted(lat.items())},
-            "get_p95_ms": _stats(gets)["p95_ms"], "get_p95_target_ms": GET_TARGET_P95_MS,
+            "get_p95_ms": _stats(gets)["p95_ms"], "get": _stats(gets), "get_p95_target_ms": GET_TARGET_P95_MS,
             "errors": dict(errors), "peak_runs_pending": peak_pending, "peak_operations": queues,
             "peak_rss_mib": memory}
 
