@@ -1,4 +1,5 @@
-"""Artifacts of an inspection: every object stored under it, listed and served by presigned URL."""
+"""Artifacts of an inspection: every complete object stored under it, listed from its artifact index
+(artifact_index.py) and served by presigned URL."""
 
 from __future__ import annotations
 
@@ -9,14 +10,12 @@ from datetime import timedelta
 
 from google.protobuf import timestamp_pb2
 
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import bad_field, not_found
-from bridgeinspect.gateway import records
+from bridgeinspect.gateway import artifact_index, records
 from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
 from bridgeinspect.gateway.tenancy import SERVICE, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
-
-# Viewer tiles (hundreds per cloud) are listed through their octree.json, not one by one.
-HIDDEN = ("/uploads/", "/_resource.json", "/staging/", "/viewer-tiles/", "/_events/")  # _events: the run event log
 
 
 def artifact_id(relative_key: str) -> str:
@@ -56,16 +55,8 @@ def relative_key(artifact: str) -> str:
     return rel
 
 
-def _visible(key: str, inspection: str) -> bool:
-    rest = key[len(inspection):]
-    return not any(h in rest for h in HIDDEN) and not rest.endswith("/_resource.json")
-
-
-def _artifact(ctx: GatewayContext, inspection: str, key: str) -> gw.Artifact | None:
-    ref = ctx.store.stat(key)
-    if ref is None:
-        return None
-    rel = key[len(inspection) + 1:]
+def _artifact(inspection: str, ref: common_pb2.ArtifactRef) -> gw.Artifact:
+    rel = ref.key[len(inspection) + 1:]
     parts = rel.split("/")
     service = parts[0] if len(parts) > 2 else ("gateway" if parts[0] in ("images", "meshes", "clouds",
                                                                          "flight-logs") else "")
@@ -78,19 +69,22 @@ def _artifact(ctx: GatewayContext, inspection: str, key: str) -> gw.Artifact | N
 
 def list_artifacts(ctx: GatewayContext, tenant: str, req: gw.ListArtifactsRequest) -> gw.ListArtifactsResponse:
     inspection = get_inspection_doc(ctx, tenant, req.parent)
-    keys = sorted(k for k in ctx.store.list(f"{inspection.name}/") if _visible(k, inspection.name))
+    if req.page_size < 0:
+        raise bad_field("page_size", "must not be negative", service=SERVICE)
+    field, _, value = req.filter.partition("=")
+    field, value = field.strip(), value.strip().strip('"')
+    if req.filter and field not in ("role", "service"):
+        raise bad_field("filter", 'supported: role="..." or service="..."', service=SERVICE)
+    index = artifact_index.entries(ctx.store, inspection.name)
+    items = {k: _artifact(inspection.name, artifact_index.to_ref(ctx.store, k, e)) for k, e in index.items()}
+    # Filtered before paging, so every page is full and total_size counts what matches.
+    keys = sorted(k for k, a in items.items() if not req.filter or getattr(a, field) == value)
     try:
         chunk, token = records.page(keys, req.page_size, req.page_token, default=100)
     except ValueError as exc:
         raise bad_field("page_token", str(exc), service=SERVICE) from None
-    items = [a for a in (_artifact(ctx, inspection.name, k) for k in chunk) if a is not None]
-    if req.filter:
-        key, _, value = req.filter.partition("=")
-        value = value.strip().strip('"')
-        if key.strip() not in ("role", "service"):
-            raise bad_field("filter", 'supported: role="..." or service="..."', service=SERVICE)
-        items = [a for a in items if getattr(a, key.strip()) == value]
-    return gw.ListArtifactsResponse(artifacts=items, next_page_token=token, total_size=len(keys))
+    return gw.ListArtifactsResponse(artifacts=[items[k] for k in chunk], next_page_token=token,
+                                    total_size=len(keys))
 
 
 def get_artifact(ctx: GatewayContext, tenant: str, req: gw.GetArtifactRequest) -> gw.GetArtifactResponse:
@@ -101,11 +95,10 @@ def get_artifact(ctx: GatewayContext, tenant: str, req: gw.GetArtifactRequest) -
     get_inspection_doc(ctx, tenant, inspection)
     rel = relative_key(artifact)
     key = f"{inspection}/{rel}"
-    if not _visible(key, inspection):
+    ref = ctx.store.stat(key) if artifact_index.visible(key, inspection) else None
+    if ref is None:
         raise not_found("artifact", req.name, service=SERVICE)
-    art = _artifact(ctx, inspection, key)
-    if art is None:
-        raise not_found("artifact", req.name, service=SERVICE)
+    art = _artifact(inspection, ref)
     seconds = req.url_ttl.seconds if req.HasField("url_ttl") and req.url_ttl.seconds else ctx.settings.url_ttl_s
     seconds = min(max(seconds, 10), 3600)
     url = ctx.store.presigned_get(key, timedelta(seconds=seconds))

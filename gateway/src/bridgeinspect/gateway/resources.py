@@ -23,7 +23,7 @@ from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.core.validation import Violations, check_request
-from bridgeinspect.gateway import open_uploads, records
+from bridgeinspect.gateway import artifact_index, open_uploads, records
 from bridgeinspect.gateway.settings import GatewaySettings
 from bridgeinspect.gateway.tenancy import SERVICE, Tenancy, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -313,10 +313,13 @@ def create_inspection(ctx: GatewayContext, tenant: str, req: gw.CreateInspection
     check_common(v, "inspection", req.inspection)
     v.raise_if_any()
     check_previous(ctx, tenant, req.parent, req.inspection.previous_inspection, this="")
-    return gw.CreateInspectionResponse(inspection=create_document(
+    inspection = create_document(
         ctx, tenant, source=req.inspection, parent=req.parent, collection="inspections",
         resource_id=req.inspection_id, request_id=req.request_id, validate_only=req.validate_only,
-        get=get_inspection_doc, fill=_opened))
+        get=get_inspection_doc, fill=_opened)
+    if not req.validate_only:
+        artifact_index.create(ctx.store, inspection.name)  # a replay finds it made: created only if absent
+    return gw.CreateInspectionResponse(inspection=inspection)
 
 
 def _opened(inspection: gw.Inspection) -> None:

@@ -28,7 +28,7 @@ from bridgeinspect.core.server import Companion
 from bridgeinspect.core.storage import IntegrityError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
-from bridgeinspect.gateway import open_uploads, records
+from bridgeinspect.gateway import artifact_index, open_uploads, records
 from bridgeinspect.gateway.imaging import EXTENSIONS, MEDIA_TYPES, ImageCheckError, inspect_image, sniff_image
 from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.resources import (
@@ -281,15 +281,21 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
     if upload.state != gw.UPLOAD_STATE_RECEIVING:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "UPLOAD_NOT_RECEIVING",
                            f"{upload.name} is {gw.UploadState.Name(upload.state)}", SERVICE)
+    inspection = _inspection_of(upload.name)
+    target = final_key(inspection, upload)
+    existing = ctx.store.stat(target)
+    if existing is not None and upload.sha256 and existing.sha256 == upload.sha256.lower():
+        # A commit that stopped after composing the final object (a crash, a lost store connection) finishes
+        # now: the bytes are the declared ones, so the upload is that object.
+        info = _check_image(ctx, upload, existing) if purpose_of(upload) == gw.UPLOAD_PURPOSE_IMAGE else None
+        return _committed(ctx, upload, inspection, existing, info)
     stored = _stored_chunks(ctx, upload)
     missing = [i for i in range(upload.chunk_count) if stored.get(i) != chunk_size(upload, i)]
     if missing:
         raise ServiceError(grpc.StatusCode.FAILED_PRECONDITION, "CHUNKS_MISSING",
                            f"{len(missing)} chunks missing or short, first {missing[:10]}", SERVICE,
                            {"missing_chunks": ",".join(map(str, missing[:100]))})
-    inspection = _inspection_of(upload.name)
-    target = final_key(inspection, upload)
-    if ctx.store.exists(target):
+    if existing is not None:
         raise ServiceError(grpc.StatusCode.ALREADY_EXISTS, "FILE_EXISTS",
                            f"{upload.file_name!r} is already committed to this inspection", SERVICE)
     purpose_role = PURPOSES[purpose_of(upload)][1]
@@ -311,6 +317,14 @@ def commit_upload(ctx: GatewayContext, tenant: str, req: gw.CommitUploadRequest)
                                   role=purpose_role, expected_sha256=upload.sha256)
     finally:
         ctx.store.delete_prefix(f"{upload.name}/staging/")
+    return _committed(ctx, upload, inspection, final, info)
+
+
+def _committed(ctx: GatewayContext, upload: gw.Upload, inspection: str, final: common_pb2.ArtifactRef,
+               info: gw.ImageInfo | None) -> gw.CommitUploadResponse:
+    """Index the verified final object, drop the chunks and mark the upload COMMITTED (in that order: a crash
+    in between leaves it RECEIVING, and the commit's retry comes back here)."""
+    artifact_index.record(ctx.store, inspection, [final])
     discard_bytes(ctx, upload.name)
     upload.state = gw.UPLOAD_STATE_COMMITTED
     upload.artifact.CopyFrom(final)
