@@ -8,6 +8,7 @@ import threading
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.gateway import artifact_index as ai
+from bridgeinspect.gateway import conditional
 
 INSPECTION = "tenants/t1/bridges/b1/inspections/i1"
 
@@ -51,9 +52,9 @@ def test_listing_carries_write_time_metadata(store: ArtifactStore) -> None:
 def test_a_stale_manifest_write_is_refused(store: ArtifactStore) -> None:
     ai.create(store, INSPECTION)
     key = f"{INSPECTION}/{ai.MANIFEST}"
-    _, etag = ai._read_manifest(store, key)  # type: ignore[misc]
-    assert ai._replace_if(store, key, b'{"entries": {"k": ["s", 1, "m", "r"]}}', etag)
-    assert not ai._replace_if(store, key, b'{"entries": {}}', etag)  # another writer folded since
+    _, etag = conditional.read_json(store, key)  # type: ignore[misc]
+    assert conditional.replace_if(store, key, {"entries": {"k": ["s", 1, "m", "r"]}}, etag)
+    assert not conditional.replace_if(store, key, {"entries": {}}, etag)  # another writer folded since
     assert ai.entries(store, INSPECTION) == {"k": ("s", 1, "m", "r")}
 
 

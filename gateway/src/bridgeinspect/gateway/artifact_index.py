@@ -26,15 +26,14 @@ import uuid
 from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor
 
-from minio.error import S3Error
-
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.storage import ArtifactNotFound, ArtifactStore
+from bridgeinspect.gateway import conditional
 
 INDEX = "_index/"
 MANIFEST = f"{INDEX}manifest.json"
 JOURNAL = f"{INDEX}journal/"
-COMPACT_AT = 16  # journal entries a reader tolerates before folding them into the manifest
+COMPACT_AT = 4  # journal entries a reader tolerates before folding them (each is one more GET per list)
 _READ_THREADS = 8
 
 # Objects below an inspection that are not artifacts: resource documents, upload chunks and staging, viewer
@@ -93,33 +92,9 @@ def record_prefix(store: ArtifactStore, inspection: str, prefix: str) -> int:
     return record(store, inspection, listed_refs(store, prefix))
 
 
-def _read_manifest(store: ArtifactStore, key: str) -> tuple[dict[str, Entry], str] | None:
-    """The manifest's entries and ETag, or None when it does not exist."""
-    try:
-        resp = store.client.get_object(store.bucket, key)
-    except S3Error as exc:
-        if exc.code in {"NoSuchKey", "NoSuchObject"}:
-            return None
-        raise
-    try:
-        etag = resp.headers.get("ETag", "")
-        doc = json.loads(resp.data)
-    finally:
-        resp.close()
-        resp.release_conn()
-    return {k: tuple(v) for k, v in doc.get("entries", {}).items()}, etag  # type: ignore[misc]
-
-
-def _replace_if(store: ArtifactStore, key: str, data: bytes, etag: str) -> bool:
-    """Write `key` only if its ETag is still `etag` (S3 If-Match); False when another writer got there first."""
-    try:
-        store.client._execute("PUT", store.bucket, key, body=data,
-                              headers={"If-Match": etag, "Content-Type": "application/json"})
-    except S3Error as exc:
-        if exc.code in {"PreconditionFailed", "ConditionalRequestConflict", "NoSuchKey"}:
-            return False
-        raise
-    return True
+def _entries_of(doc: object) -> dict[str, Entry]:
+    items = doc.get("entries", {}) if isinstance(doc, dict) else {}
+    return {k: (str(v[0]), int(v[1]), str(v[2]), str(v[3])) for k, v in items.items()}
 
 
 def _journal(store: ArtifactStore, inspection: str) -> list[tuple[str, dict[str, Entry]]]:
@@ -130,9 +105,9 @@ def _journal(store: ArtifactStore, inspection: str) -> list[tuple[str, dict[str,
             doc = store.get_json(key)
         except ArtifactNotFound:
             return None  # folded into the manifest by another reader since the listing
-        return key, {k: tuple(v) for k, v in doc.get("entries", {}).items()}  # type: ignore[union-attr,misc]
+        return key, _entries_of(doc)
 
-    if len(keys) <= 1:
+    if len(keys) <= COMPACT_AT:
         found = [read(k) for k in keys]
     else:
         with ThreadPoolExecutor(min(_READ_THREADS, len(keys)), thread_name_prefix="index") as pool:
@@ -150,16 +125,16 @@ def _rebuild(store: ArtifactStore, inspection: str) -> dict[str, Entry]:
 def entries(store: ArtifactStore, inspection: str) -> dict[str, Entry]:
     """Every indexed artifact of an inspection by object key (journal read first, then the manifest)."""
     journal = _journal(store, inspection)
-    manifest = _read_manifest(store, f"{inspection}/{MANIFEST}")
+    manifest = conditional.read_json(store, f"{inspection}/{MANIFEST}")
     if manifest is None:
         base, etag = _rebuild(store, inspection), ""
     else:
-        base, etag = manifest
+        base, etag = _entries_of(manifest[0]), manifest[1]
     merged = dict(base)
     for _, part in journal:
         merged.update(part)
-    if etag and len(journal) >= COMPACT_AT and _replace_if(
-            store, f"{inspection}/{MANIFEST}", json.dumps({"entries": merged}).encode(), etag):
+    if etag and len(journal) >= COMPACT_AT and conditional.replace_if(
+            store, f"{inspection}/{MANIFEST}", {"entries": merged}, etag):
         for key, _ in journal:
             store.delete(key)
     return merged

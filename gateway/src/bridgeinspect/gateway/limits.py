@@ -15,10 +15,33 @@ import time
 from collections.abc import Callable
 
 import grpc
+from google.protobuf import any_pb2
+from google.rpc import error_details_pb2, status_pb2
 
 from bridgeinspect.core.errors import ServiceError
 
 SERVICE = "gateway"
+
+
+class QuotaExceeded(ServiceError):
+    """RESOURCE_EXHAUSTED that also carries a google.rpc.QuotaFailure naming the quota (AIP-193): its subject
+    is the tenant's quota setting, its description the message; the problem body lists the same."""
+
+    def to_status(self) -> status_pb2.Status:
+        status = super().to_status()
+        failure = error_details_pb2.QuotaFailure(violations=[error_details_pb2.QuotaFailure.Violation(
+            subject=f"tenant:{self.metadata.get('limit', '')}", description=self.message)])
+        packed = any_pb2.Any()
+        packed.Pack(failure)
+        status.details.append(packed)
+        return status
+
+    def with_service(self, service: str) -> ServiceError:
+        return QuotaExceeded(self.code, self.reason, self.message, service, self.metadata, self.violations)
+
+    def to_problem(self) -> dict[str, object]:
+        return {**super().to_problem(), "quota_violations": [
+            {"subject": f"tenant:{self.metadata.get('limit', '')}", "description": self.message}]}
 
 
 def exhausted(reason: str, limit: str, value: float | int, message: str, *, retry_after_s: float | None = None,
@@ -27,7 +50,7 @@ def exhausted(reason: str, limit: str, value: float | int, message: str, *, retr
     meta = {"limit": limit, "limit_value": str(value), **metadata}
     if retry_after_s is not None:
         meta["retry_after_s"] = str(max(1, math.ceil(retry_after_s)))
-    return ServiceError(grpc.StatusCode.RESOURCE_EXHAUSTED, reason, f"{limit}={value}: {message}", SERVICE, meta)
+    return QuotaExceeded(grpc.StatusCode.RESOURCE_EXHAUSTED, reason, f"{limit}={value}: {message}", SERVICE, meta)
 
 
 class RateLimiter:

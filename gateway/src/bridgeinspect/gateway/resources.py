@@ -23,7 +23,7 @@ from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.storage import ArtifactStore
 from bridgeinspect.core.validation import Violations, check_request
-from bridgeinspect.gateway import artifact_index, open_uploads, records
+from bridgeinspect.gateway import artifact_index, open_uploads, records, storage_usage
 from bridgeinspect.gateway.settings import GatewaySettings
 from bridgeinspect.gateway.tenancy import SERVICE, Tenancy, require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -292,6 +292,7 @@ def delete_bridge(ctx: GatewayContext, tenant: str, req: gw.DeleteBridgeRequest)
                            f"{bridge.name} has inspections; delete them or pass force", SERVICE)
     ctx.store.delete_prefix(f"{bridge.name}/")
     open_uploads.remove_under(ctx.store, bridge.name)
+    storage_usage.forget(ctx.store, bridge.name)
     return gw.DeleteBridgeResponse()
 
 
@@ -392,6 +393,7 @@ def delete_inspection(ctx: GatewayContext, tenant: str, req: gw.DeleteInspection
                            f"{inspection.name} has a run in progress; cancel it or pass force", SERVICE)
     ctx.store.delete_prefix(f"{inspection.name}/")
     open_uploads.remove_under(ctx.store, inspection.name)
+    storage_usage.forget(ctx.store, inspection.name)
     return gw.DeleteInspectionResponse()
 
 

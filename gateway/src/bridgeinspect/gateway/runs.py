@@ -11,7 +11,7 @@ from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.names import valid_id
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.validation import Violations, check_request
-from bridgeinspect.gateway import records
+from bridgeinspect.gateway import records, storage_usage
 from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.pipeline import BY_STAGE, ORDER, default_stages
 from bridgeinspect.gateway.resources import (
@@ -116,6 +116,7 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
                                {"run": latest.name})
     bridge = get_bridge_doc(ctx, tenant, inspection.name.rsplit("/inspections/", 1)[0])
     _check_run_quota(ctx, tenant)
+    storage_usage.check(ctx.store, tenant, ctx.settings.max_tenant_storage_bytes, 0, what="a run's artifacts")
     run = gw.Run()
     run.CopyFrom(req.run)
     run.name = f"{inspection.name}/runs/{req.run_id or new_id()}"

@@ -43,6 +43,10 @@ class GatewaySettings(ServiceSettings):
     max_tenant_upload_bytes_in_flight: int = Field(
         default=50 * 1024**3, ge=1, description="Most bytes a tenant's uploads still receiving may declare together."
     )
+    max_tenant_storage_bytes: int = Field(
+        default=1024**4, ge=0, description="Most bytes a tenant may store (committed uploads and run artifacts; "
+                                           "uploads still receiving count at their declared size); 0 turns the "
+                                           "quota off.")
     upload_expiry_s: int = Field(default=7 * 24 * 3600, ge=60, le=30 * 24 * 3600,
                                  description="Lifetime of an uncommitted upload; then its chunks are deleted.")
     upload_sweep_interval_s: float = Field(default=300.0, ge=0.1, le=86400,

@@ -24,7 +24,7 @@ from google.protobuf import duration_pb2
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.operations import OperationContext, OperationManager
-from bridgeinspect.gateway import artifact_index, octree, plyio
+from bridgeinspect.gateway import octree, plyio, storage_usage
 from bridgeinspect.gateway.picking import Pick, Ray, in_volume, pick_points
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -108,7 +108,7 @@ class TileBuilder:
         doc = octree_document(tree, pts, has_rgb=rgb is not None, has_elements=elements is not None,
                               tile_prefix=prefix, source=request.cloud.key, build_s=elapsed)
         ref = ctx.put_json(doc, "octree.json", role="cloud_octree")
-        artifact_index.record(ctx.store, ctx.inspection, [ref])  # the tiles it names are all written by now
+        storage_usage.record(ctx.store, ctx.inspection, [ref])  # the tiles it names are all written by now
         ctx.progress("done", 100, f"{total} tiles of {len(pts):,} points")
         return gw.CloudTiles(octree=ref, point_count=len(pts), node_count=total, depth=tree.depth,
                              build_duration=duration_pb2.Duration(seconds=int(elapsed),

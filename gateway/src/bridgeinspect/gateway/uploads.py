@@ -28,7 +28,7 @@ from bridgeinspect.core.server import Companion
 from bridgeinspect.core.storage import IntegrityError
 from bridgeinspect.core.validation import check_request
 from bridgeinspect.events.v1 import events_pb2
-from bridgeinspect.gateway import artifact_index, open_uploads, records
+from bridgeinspect.gateway import open_uploads, records, storage_usage
 from bridgeinspect.gateway.imaging import EXTENSIONS, MEDIA_TYPES, ImageCheckError, inspect_image, sniff_image
 from bridgeinspect.gateway.limits import exhausted
 from bridgeinspect.gateway.resources import (
@@ -182,6 +182,8 @@ def create_upload(ctx: GatewayContext, tenant: str, req: gw.CreateUploadRequest)
                            "expire first", SERVICE, {"field": "upload.size_bytes", "limit_bytes": str(limit),
                                                      "limit": "max_tenant_upload_bytes_in_flight",
                                                      "in_flight_bytes": str(in_flight)})
+    storage_usage.check(ctx.store, tenant, ctx.settings.max_tenant_storage_bytes, in_flight + upload.size_bytes,
+                        what=f"with uploads still receiving ({in_flight} bytes), this upload's {upload.size_bytes}")
     open_uploads.add(ctx.store, upload)
     records.save(ctx.store, upload)
     if req.request_id:
@@ -324,7 +326,7 @@ def _committed(ctx: GatewayContext, upload: gw.Upload, inspection: str, final: c
                info: gw.ImageInfo | None) -> gw.CommitUploadResponse:
     """Index the verified final object, drop the chunks and mark the upload COMMITTED (in that order: a crash
     in between leaves it RECEIVING, and the commit's retry comes back here)."""
-    artifact_index.record(ctx.store, inspection, [final])
+    storage_usage.record(ctx.store, inspection, [final])
     discard_bytes(ctx, upload.name)
     upload.state = gw.UPLOAD_STATE_COMMITTED
     upload.artifact.CopyFrom(final)

@@ -26,7 +26,7 @@ from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.errors import ServiceError, from_rpc_error, from_status
 from bridgeinspect.core.operations import OperationCancelled, OperationContext
 from bridgeinspect.events.v1 import events_pb2
-from bridgeinspect.gateway import artifact_index, records
+from bridgeinspect.gateway import records, storage_usage
 from bridgeinspect.gateway.events import store_run_event
 from bridgeinspect.gateway.pins import report_pins
 from bridgeinspect.gateway.pipeline.inputs import Fail, Skip, StageInputs
@@ -283,9 +283,9 @@ class PipelineRunner:
                 status.ClearField("outputs")
                 status.outputs.extend(_artifact_refs(inputs.outputs[status.stage]))
                 # Indexed before the stage is saved as done, so a gateway restarted in between indexes it again.
-                artifact_index.record_prefix(self.g.store, inputs.inspection.name,
-                                             f"{inputs.inspection.name}/{definition.service}/"
-                                             f"{status.operation.split('/', 1)[1]}/")
+                storage_usage.record_prefix(self.g.store, inputs.inspection.name,
+                                            f"{inputs.inspection.name}/{definition.service}/"
+                                            f"{status.operation.split('/', 1)[1]}/")
                 self._finish(ctx, run, index, status, State.OPERATION_STATE_SUCCEEDED)
                 return
             failure = from_status(op.error)
