@@ -53,10 +53,11 @@ def _env(d: Deployable) -> list[Obj]:
         {"name": "BRIDGEINSPECT_INSTANCE_ID", "valueFrom": {"fieldRef": {"fieldPath": "metadata.name"}}},
         {"name": "BRIDGEINSPECT_GRPC_PORT", "value": str(e.grpc_port)},
         {"name": "BRIDGEINSPECT_METRICS_PORT", "value": str(e.metrics_port)},
-        {"name": "BRIDGEINSPECT_OPERATION_WORKERS", "value": str(d.facts.operation_workers)},
         {"name": "BRIDGEINSPECT_S3_ACCESS_KEY", "valueFrom": {"secretKeyRef": {"name": S3_SECRET, "key": "access-key"}}},
         {"name": "BRIDGEINSPECT_S3_SECRET_KEY", "valueFrom": {"secretKeyRef": {"name": S3_SECRET, "key": "secret-key"}}},
     ]
+    if d.name != "gateway":  # the gateway's run workers are a per-deployment setting: the ConfigMap's RUN_WORKERS
+        env.insert(4, {"name": "BRIDGEINSPECT_OPERATION_WORKERS", "value": str(d.facts.operation_workers)})
     if e.http_port:
         env += [{"name": "BRIDGEINSPECT_HTTP_HOST", "value": "0.0.0.0"},
                 {"name": "BRIDGEINSPECT_HTTP_PORT", "value": str(e.http_port)},

@@ -225,3 +225,25 @@ def test_every_deployment_starts_as_its_manifest_says(overlay: str, service_env:
     finally:
         codes = {pod.name: pod.stop() for pod in pods}
     assert all(code == 0 for code in codes.values()), f"SIGTERM should stop each cleanly: {codes}"
+
+
+@pytest.mark.parametrize("overlay", OVERLAYS)
+def test_the_gateways_run_workers_are_a_setting_of_the_deployments_configmap(overlay: str) -> None:
+    from bridgeinspect.gateway.settings import RUN_WORKERS, GatewaySettings
+
+    gateway = container(of_kind(overlay, "Deployment")["gateway"])
+    assert "BRIDGEINSPECT_OPERATION_WORKERS" not in {v["name"] for v in gateway["env"]}, "it would shadow nothing"
+    assert {"configMapRef": {"name": next(n for n in of_kind(overlay, "ConfigMap") if n.startswith(
+        objects.CONFIG_NAME))}} in gateway["envFrom"]
+    config = next(c for n, c in of_kind(overlay, "ConfigMap").items() if n.startswith(objects.CONFIG_NAME))
+    workers = int(config["data"]["BRIDGEINSPECT_RUN_WORKERS"])
+    assert GatewaySettings(run_workers=workers).operation_workers == workers
+    base = dict(ln.split("=", 1) for ln in (K8S / "base" / "config.env").read_text().splitlines()
+                if ln and not ln.startswith("#"))
+    # The default is the measured one, and the autoscaler counts a gateway pod full at that many runs.
+    assert int(base["BRIDGEINSPECT_RUN_WORKERS"]) == RUN_WORKERS
+    assert next(d for d in deployables() if d.name == "gateway").facts.operation_workers == RUN_WORKERS
+    for d in deployables():
+        if d.name != "gateway":
+            env = {v["name"]: v.get("value") for v in container(of_kind(overlay, "Deployment")[d.name])["env"]}
+            assert env["BRIDGEINSPECT_OPERATION_WORKERS"] == str(d.facts.operation_workers)

@@ -97,8 +97,6 @@ spec:
           value: '50060'
         - name: BRIDGEINSPECT_METRICS_PORT
           value: '9160'
-        - name: BRIDGEINSPECT_OPERATION_WORKERS
-          value: '2'
         - name: BRIDGEINSPECT_S3_ACCESS_KEY
           valueFrom:
             secretKeyRef:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from bridgeinspect.core import registry
 from bridgeinspect.core.config import ServiceSettings
@@ -15,8 +15,20 @@ def _targets_from_environment() -> dict[str, str]:
     return {s.name: os.environ.get(s.target_env, "") or s.default_target for s in registry.SERVICES}
 
 
+# Runs (and viewer tile builds) one gateway process drives at once. Measured on the 2-core machine: see the
+# README's Reliability section (runs per hour at 1, 2 and 4 workers under the 20-inspection load).
+RUN_WORKERS = 2
+
+
 class GatewaySettings(ServiceSettings):
     """Settings of the gateway: HTTP front, admin key, and where each service listens."""
+
+    run_workers: int = Field(
+        default=RUN_WORKERS, ge=1, le=64,
+        description="Runs (and viewer tile builds) this gateway process drives at once: the workers of its "
+                    "operation manager; more runs wait PENDING. Set per deployment (the ConfigMap's "
+                    "BRIDGEINSPECT_RUN_WORKERS); an explicit BRIDGEINSPECT_OPERATION_WORKERS is honoured when "
+                    "this is unset.")
 
     http_host: str = Field(default="127.0.0.1", description="Address the HTTP API binds to.")
     http_port: int = Field(default=8080, ge=0, le=65535, description="HTTP API port.")
@@ -51,6 +63,17 @@ class GatewaySettings(ServiceSettings):
                                  description="Lifetime of an uncommitted upload; then its chunks are deleted.")
     upload_sweep_interval_s: float = Field(default=300.0, ge=0.1, le=86400,
                                            description="How often expired uploads are swept.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _run_workers_drive_the_operation_manager(cls, data: object) -> object:
+        if not isinstance(data, dict):
+            return data
+        if data.get("run_workers") is not None:
+            return {**data, "operation_workers": data["run_workers"]}
+        if data.get("operation_workers") is not None:
+            return {**data, "run_workers": data["operation_workers"]}
+        return {**data, "operation_workers": RUN_WORKERS}
 
     @field_validator("targets")
     @classmethod
