@@ -17,10 +17,15 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import grpc
 import httpx
 import pytest
+from google.protobuf import duration_pb2
 
+from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.localstack import ServiceProcess
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
+from bridgeinspect.gateway.v1 import gateway_pb2_grpc as gw_grpc
 from tests.faults.stack import (
     SHORT_SPEC,
     FaultStack,
@@ -188,6 +193,74 @@ def test_zenoh_router_restarted_mid_run(healed: FaultStack) -> None:
     assert any(e.get("event") == "operation_event" for e in live), live
     record("zenoh_restart", {**settle(healed, client, inspection, body), "events": len(first) + len(second),
                              "stored_events": len(stored)})
+
+
+def _watch(address: str, key: str, inspection: str, out: list[gw.WatchInspectionEventsResponse],
+           stop: threading.Event, last: str = "") -> None:
+    """Read the gRPC WatchInspectionEvents stream into `out` until `stop`, resuming after the last event_id if
+    it drops."""
+    with grpc.insecure_channel(address) as channel:
+        stub = gw_grpc.RunServiceStub(channel)
+        while not stop.is_set():
+            call = stub.WatchInspectionEvents(gw.WatchInspectionEventsRequest(
+                inspection=inspection, resume_after_event_id=last, heartbeat_interval=duration_pb2.Duration(
+                    seconds=1)), metadata=[("x-api-key", key)])
+            threading.Thread(target=lambda c=call: (stop.wait(), c.cancel()), daemon=True).start()
+            try:
+                for resp in call:
+                    last = resp.event_id or last
+                    out.append(resp)
+            except grpc.RpcError as err:
+                if err.code() != grpc.StatusCode.CANCELLED:
+                    time.sleep(0.5)
+
+
+def _read_watch(healed: FaultStack, key: str, inspection: str, last: str = ""
+                ) -> tuple[list[gw.WatchInspectionEventsResponse], Callable[[], None]]:
+    events: list[gw.WatchInspectionEventsResponse] = []
+    stop = threading.Event()
+    reader = threading.Thread(target=_watch, args=(healed.gateway.address, key, inspection, events, stop, last),
+                              daemon=True)
+    reader.start()
+
+    def close() -> None:
+        stop.set()
+        reader.join(15)
+
+    return events, close
+
+
+def test_zenoh_router_restarted_mid_run_grpc_watch_resumes(healed: FaultStack) -> None:
+    """The gRPC twin of the SSE test: a client that reconnects with resume_after_event_id gets every stored run
+    event it missed, none twice, and the stream refuses an id it never sent."""
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "watch")
+    key = client.headers["x-api-key"]
+    first, close_first = _read_watch(healed, key, inspection)
+    time.sleep(1.0)
+    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT"))
+    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
+    time.sleep(1.0)
+    close_first()  # the client drops off as the router goes down ...
+    healed.restart_router()
+    body = wait_run(client, run)
+    assert body["state"] == SUCCEEDED, body
+    ids_first = [e.event_id for e in first if e.event_id]
+    assert ids_first and all(e.WhichOneof("event") == "run_event" for e in first if e.event_id), first
+    second, close_second = _read_watch(healed, key, inspection, ids_first[-1])  # ... and resumes after its last
+    time.sleep(6.0)
+    close_second()
+    stored = [k.rsplit("/", 1)[1].removesuffix(".pb") for k in healed.store.list(f"{inspection}/_events/")]
+    got = ids_first + [e.event_id for e in second if e.event_id]
+    assert got == stored, (got, stored)
+    assert ("plan_flight", SUCCEEDED) in {(e.run_event.stage, common_pb2.OperationState.Name(
+        e.run_event.stage_state)) for e in second if e.event_id}
+    with grpc.insecure_channel(healed.gateway.address) as channel, pytest.raises(grpc.RpcError) as err:
+        next(iter(gw_grpc.RunServiceStub(channel).WatchInspectionEvents(gw.WatchInspectionEventsRequest(
+            inspection=inspection, resume_after_event_id="../x"), metadata=[("x-api-key", key)], timeout=10)))
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT and "resume_after_event_id" in err.value.details()
+    record("zenoh_restart_grpc_watch", {**settle(healed, client, inspection, body), "events": len(got),
+                                        "stored_events": len(stored)})
 
 
 def test_second_replica_with_the_same_instance_id_is_refused(healed: FaultStack) -> None:

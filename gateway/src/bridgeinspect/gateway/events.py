@@ -8,7 +8,10 @@ import hashlib
 import json
 import queue
 import re
-from collections.abc import AsyncIterator, Awaitable, Callable
+import time
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterator
+
+from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.bus import Event, EventBus
 from bridgeinspect.core.errors import bad_field
@@ -101,12 +104,48 @@ def stored_run_events(store: ArtifactStore, inspection: str, after: str = "") ->
     return out
 
 
-def check_last_event_id(value: str) -> str:
-    """The Last-Event-ID a client sent back ("" when none); INVALID_ARGUMENT for an id this feed never sent."""
+def newest_event_id(store: ArtifactStore, inspection: str) -> str:
+    """The id of the inspection's newest stored run event, "" when none (keys listed, no event read)."""
+    prefix = f"{inspection}/{EVENT_LOG}"
+    ids = [k[len(prefix):].removesuffix(".pb") for k in store.list(prefix)]
+    return max((i for i in ids if EVENT_ID.fullmatch(i)), default="")
+
+
+def check_last_event_id(value: str, field: str = "Last-Event-ID") -> str:
+    """The id a client sent back ("" when none); INVALID_ARGUMENT naming `field` for an id never sent."""
     if value and not EVENT_ID.fullmatch(value):
-        raise bad_field("Last-Event-ID", "must be an id this feed sent (19 digits, '-', 8 hex digits)",
-                        service="gateway")
+        raise bad_field(field, "must be an id this feed sent (19 digits, '-', 8 hex digits)", service="gateway")
     return value
+
+
+def watch_stream(store: ArtifactStore, feed: EventFeed, *, last_id: str, heartbeat_s: float,
+                 stopped: Callable[[], bool]) -> Iterator[gw.WatchInspectionEventsResponse]:
+    """The gRPC WatchInspectionEvents stream: run events from the stored log after `last_id`, each with its
+    event_id (a live one on Zenoh only wakes the loop; the log is read every CATCH_UP_S regardless, so events
+    stored while the bus was down arrive too), the other kinds live; a heartbeat every heartbeat_s when idle."""
+    key_expr = event_key(service="gateway", event="run", inspection=feed.inspection)
+    wants_runs = (not feed.kinds or gw.EVENT_KIND_RUN in feed.kinds) and (
+        not feed.services or "gateway" in feed.services)
+    last_sent, since_log = time.monotonic(), CATCH_UP_S
+    while not stopped():
+        event = feed.get(0.5)
+        since_log += 0.5 if event is None else 0.0
+        is_run = event is not None and event.WhichOneof("event") == "run_event"
+        if wants_runs and (is_run or since_log >= CATCH_UP_S):
+            since_log = 0.0
+            for eid, run_event in stored_run_events(store, feed.inspection, last_id):
+                last_id = eid
+                last_sent = time.monotonic()
+                yield gw.WatchInspectionEventsResponse(key_expr=key_expr, inspection=feed.inspection,
+                                                       run_event=run_event, event_id=eid)
+        if event is not None and not is_run:
+            last_sent = time.monotonic()
+            yield event
+        elif time.monotonic() - last_sent >= heartbeat_s:
+            last_sent = time.monotonic()
+            beat = timestamp_pb2.Timestamp()
+            beat.GetCurrentTime()
+            yield gw.WatchInspectionEventsResponse(heartbeat_time=beat, inspection=feed.inspection)
 
 
 async def sse_stream(store: ArtifactStore, feed: EventFeed, *, last_id: str, heartbeat_s: float, max_events: int,

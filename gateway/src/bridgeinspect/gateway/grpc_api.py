@@ -9,19 +9,17 @@ tenant (cached by Tenancy) and pass it to the resource functions, which scope ev
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable, Iterator
 from typing import TypeVar
 
 import grpc
 from google.longrunning import operations_proto_pb2 as lro
 from google.protobuf import message as pb_message
-from google.protobuf import timestamp_pb2
 
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.core.server import metadata_of
 from bridgeinspect.gateway import artifacts, pins, resources, runs, uploads
-from bridgeinspect.gateway.events import EventFeed
+from bridgeinspect.gateway.events import EventFeed, check_last_event_id, newest_event_id, watch_stream
 from bridgeinspect.gateway.resources import GatewayContext
 from bridgeinspect.gateway.tenancy import require_in_tenant
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
@@ -100,26 +98,21 @@ class RunServicer(_Tenanted, gw_grpc.RunServiceServicer):
         tenant = self.tenant(context)
         require_in_tenant(tenant, request.inspection, what="inspection", field="inspection")
         resources.get_inspection_doc(self.gctx, tenant, request.inspection)
+        last = check_last_event_id(request.resume_after_event_id, "resume_after_event_id")
         if self.gctx.bus is None:
             return
         heartbeat = request.heartbeat_interval.seconds if request.HasField("heartbeat_interval") else 15
         heartbeat = max(1, heartbeat)
+        # Where the stored run events start: after the client's last one, from the oldest, or from now.
+        if not last and not request.replay_stored_events:
+            last = newest_event_id(self.gctx.store, request.inspection)
         stop = threading.Event()
         context.add_callback(stop.set)
         feed = EventFeed(self.gctx.bus, request.inspection, kinds=set(request.kinds),
                          services=set(request.services))
         try:
-            last = time.monotonic()
-            while not stop.is_set():
-                event = feed.get(timeout_s=0.5)
-                if event is not None:
-                    last = time.monotonic()
-                    yield event
-                elif time.monotonic() - last >= heartbeat:
-                    last = time.monotonic()
-                    beat = timestamp_pb2.Timestamp()
-                    beat.GetCurrentTime()
-                    yield gw.WatchInspectionEventsResponse(heartbeat_time=beat, inspection=request.inspection)
+            yield from watch_stream(self.gctx.store, feed, last_id=last, heartbeat_s=heartbeat,
+                                    stopped=stop.is_set)
         finally:
             feed.close()
 

@@ -740,21 +740,25 @@ class CancelRunResponse(_message.Message):
     def __init__(self, run: _Optional[_Union[Run, _Mapping]] = ...) -> None: ...
 
 class WatchInspectionEventsRequest(_message.Message):
-    __slots__ = ("inspection", "kinds", "services", "send_initial_state", "heartbeat_interval")
+    __slots__ = ("inspection", "kinds", "services", "send_initial_state", "heartbeat_interval", "resume_after_event_id", "replay_stored_events")
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
     KINDS_FIELD_NUMBER: _ClassVar[int]
     SERVICES_FIELD_NUMBER: _ClassVar[int]
     SEND_INITIAL_STATE_FIELD_NUMBER: _ClassVar[int]
     HEARTBEAT_INTERVAL_FIELD_NUMBER: _ClassVar[int]
+    RESUME_AFTER_EVENT_ID_FIELD_NUMBER: _ClassVar[int]
+    REPLAY_STORED_EVENTS_FIELD_NUMBER: _ClassVar[int]
     inspection: str
     kinds: _containers.RepeatedScalarFieldContainer[EventKind]
     services: _containers.RepeatedScalarFieldContainer[str]
     send_initial_state: bool
     heartbeat_interval: _duration_pb2.Duration
-    def __init__(self, inspection: _Optional[str] = ..., kinds: _Optional[_Iterable[_Union[EventKind, str]]] = ..., services: _Optional[_Iterable[str]] = ..., send_initial_state: _Optional[bool] = ..., heartbeat_interval: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ...) -> None: ...
+    resume_after_event_id: str
+    replay_stored_events: bool
+    def __init__(self, inspection: _Optional[str] = ..., kinds: _Optional[_Iterable[_Union[EventKind, str]]] = ..., services: _Optional[_Iterable[str]] = ..., send_initial_state: _Optional[bool] = ..., heartbeat_interval: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., resume_after_event_id: _Optional[str] = ..., replay_stored_events: _Optional[bool] = ...) -> None: ...
 
 class WatchInspectionEventsResponse(_message.Message):
-    __slots__ = ("operation_event", "artifact_event", "upload_event", "run_event", "heartbeat_time", "key_expr", "inspection")
+    __slots__ = ("operation_event", "artifact_event", "upload_event", "run_event", "heartbeat_time", "key_expr", "inspection", "event_id")
     OPERATION_EVENT_FIELD_NUMBER: _ClassVar[int]
     ARTIFACT_EVENT_FIELD_NUMBER: _ClassVar[int]
     UPLOAD_EVENT_FIELD_NUMBER: _ClassVar[int]
@@ -762,6 +766,7 @@ class WatchInspectionEventsResponse(_message.Message):
     HEARTBEAT_TIME_FIELD_NUMBER: _ClassVar[int]
     KEY_EXPR_FIELD_NUMBER: _ClassVar[int]
     INSPECTION_FIELD_NUMBER: _ClassVar[int]
+    EVENT_ID_FIELD_NUMBER: _ClassVar[int]
     operation_event: _events_pb2.OperationEvent
     artifact_event: _events_pb2.ArtifactEvent
     upload_event: _events_pb2.UploadEvent
@@ -769,7 +774,8 @@ class WatchInspectionEventsResponse(_message.Message):
     heartbeat_time: _timestamp_pb2.Timestamp
     key_expr: str
     inspection: str
-    def __init__(self, operation_event: _Optional[_Union[_events_pb2.OperationEvent, _Mapping]] = ..., artifact_event: _Optional[_Union[_events_pb2.ArtifactEvent, _Mapping]] = ..., upload_event: _Optional[_Union[_events_pb2.UploadEvent, _Mapping]] = ..., run_event: _Optional[_Union[_events_pb2.RunEvent, _Mapping]] = ..., heartbeat_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., key_expr: _Optional[str] = ..., inspection: _Optional[str] = ...) -> None: ...
+    event_id: str
+    def __init__(self, operation_event: _Optional[_Union[_events_pb2.OperationEvent, _Mapping]] = ..., artifact_event: _Optional[_Union[_events_pb2.ArtifactEvent, _Mapping]] = ..., upload_event: _Optional[_Union[_events_pb2.UploadEvent, _Mapping]] = ..., run_event: _Optional[_Union[_events_pb2.RunEvent, _Mapping]] = ..., heartbeat_time: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ..., key_expr: _Optional[str] = ..., inspection: _Optional[str] = ..., event_id: _Optional[str] = ...) -> None: ...
 
 class Artifact(_message.Message):
     __slots__ = ("name", "ref", "role", "display_name", "service", "operation", "run", "stage", "upload", "create_time")
