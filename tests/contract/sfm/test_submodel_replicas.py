@@ -86,7 +86,8 @@ def test_two_replicas_map_the_submodels_and_the_coordinator_merges_them(start_se
         o.response.Unpack(r)
         # 16-17 own images and 6 of each neighbour's (the ring's two halves meet at both ends).
         assert m.images_total > 17 and r.reconstructions[0].registered_image_count >= m.images_total - 2
-        assert store.stat(r.reconstructions[0].sparse_model.key) is not None
+        # Read by the coordinator, then deleted: nothing of the sub-models stays in the bucket.
+        assert r.reconstructions[0].sparse_model.key and store.stat(r.reconstructions[0].sparse_model.key) is None
     # The merged cameras against the twin's truth: the shape within centimetres after a similarity.
     from bridgeinspect.sfm.georegistration import alignment_rmse
 

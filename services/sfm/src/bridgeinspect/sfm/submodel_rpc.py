@@ -210,6 +210,14 @@ class GrpcPeer:
                 out.append(export.read_sparse_model_tar(tar, folder / f"{k:02d}"))
         except (ArtifactNotFound, IntegrityError, OSError) as exc:
             raise PeerUnavailable(f"{handle}: {exc}") from None
+        # Read once and now in this operation's work folder: the replica's tars would otherwise stay in the
+        # bucket for good (a tenant's storage for nothing). Its operation record stays, for the audit of where
+        # each sub-model ran; its response then names deleted tars, as the contract says.
+        for r in resp.reconstructions:
+            try:
+                self.ctx.store.delete(r.sparse_model.key)
+            except Exception:  # the merge must not fail for it
+                log.warning("could not delete %s", r.sparse_model.key, exc_info=True)
         return out
 
     def cancel(self, handle: str) -> None:
