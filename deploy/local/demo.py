@@ -203,10 +203,8 @@ def run_demo(*, http: str, admin_key: str, out: Path, zenoh: str = "", photos: i
             {"view_id": "elevation-right", "kind": "ORTHOVIEW_KIND_ELEVATION_RIGHT", "gsd_mm_per_px": 20},
         ],
     }}
-    if fly_plan:  # quality-sim's plan share: the planned flight over span 1's right side and soffit
-        spec["spec"]["capture_along_flight_plan"] = True
-        spec["spec"]["simulate_capture"]["plan_share"] = {
-            "span_numbers": [1], "surfaces": ["CAPTURE_SURFACE_RIGHT_SIDE", "CAPTURE_SURFACE_BOTTOM"]}
+    if not fly_plan:  # else the gateway's default: the planned flight over span 1's right side and soffit
+        spec["spec"]["capture_path"] = "CAPTURE_PATH_BUILT_IN"
     if stages:
         spec["spec"]["stages"] = stages
     started = client.call("POST", f"/v1/{name}/runs", params={"run_id": "run-1", "request_id": str(uuid.uuid4())},

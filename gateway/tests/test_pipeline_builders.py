@@ -8,6 +8,7 @@ from bridgeinspect.detector.v1 import detector_pb2
 from bridgeinspect.gateway.pipeline import BY_STAGE, STAGES, Fail, Skip, StageInputs, builders, default_stages
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.mapper.v1 import mapper_pb2
+from bridgeinspect.planner.v1 import planner_pb2
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
 from bridgeinspect.reporter.v1 import reporter_pb2
 from bridgeinspect.sfm.v1 import sfm_pb2
@@ -320,3 +321,30 @@ def test_components_are_segmented_in_the_whole_structures_cloud_never_in_the_pla
     req = builders.segment_components(inputs)  # the photos' dense cloud: no twin truth in sfm's frame
     assert isinstance(req, mapper_pb2.SegmentComponentsRequest)
     assert req.point_cloud.key == "sfm/dense.ply" and not req.HasField("ground_truth")
+
+
+def test_a_run_with_a_plan_flies_its_default_share_unless_it_asks_for_the_built_in_path() -> None:
+    inputs = twin_inputs()
+    built = builders.simulate_capture(inputs)  # no plan in this run: the twin's built-in path
+    assert isinstance(built, qs.SimulateCaptureRequest) and not built.HasField("flight_plan")
+    assert not built.options.HasField("plan_share")
+    plan = planner_pb2.PlanFlightResponse(plan=domain_pb2.FlightPlan(missions=[domain_pb2.Mission(mission_id="m")]))
+    inputs.outputs[Stage.PIPELINE_STAGE_PLAN_FLIGHT] = plan
+    built = builders.simulate_capture(inputs)
+    assert isinstance(built, qs.SimulateCaptureRequest) and built.flight_plan.missions[0].mission_id == "m"
+    assert list(built.options.plan_share.span_numbers) == [1]
+    assert set(built.options.plan_share.surfaces) == {domain_pb2.CAPTURE_SURFACE_RIGHT_SIDE,
+                                                      domain_pb2.CAPTURE_SURFACE_BOTTOM}
+    # A share the run names is flown as named; the deprecated flag and FLIGHT_PLAN fly the whole plan.
+    inputs.spec.simulate_capture.plan_share.span_numbers.append(2)
+    built = builders.simulate_capture(inputs)
+    assert isinstance(built, qs.SimulateCaptureRequest) and list(built.options.plan_share.span_numbers) == [2]
+    inputs.spec.ClearField("simulate_capture")
+    for spec in (gw.RunSpec(capture_path=gw.CAPTURE_PATH_FLIGHT_PLAN), gw.RunSpec(capture_along_flight_plan=True)):
+        inputs.spec = spec
+        built = builders.simulate_capture(inputs)
+        assert isinstance(built, qs.SimulateCaptureRequest) and built.flight_plan.missions[0].mission_id == "m"
+        assert not built.options.HasField("plan_share")
+    inputs.spec = gw.RunSpec(capture_path=gw.CAPTURE_PATH_BUILT_IN)
+    built = builders.simulate_capture(inputs)
+    assert isinstance(built, qs.SimulateCaptureRequest) and not built.HasField("flight_plan")

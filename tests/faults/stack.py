@@ -35,7 +35,9 @@ SHORT_STAGES = ["PIPELINE_STAGE_GENERATE_TWIN", "PIPELINE_STAGE_PLAN_FLIGHT", "P
                 "PIPELINE_STAGE_SIMULATE_CAPTURE", "PIPELINE_STAGE_SAMPLE_POINT_CLOUD",
                 "PIPELINE_STAGE_FIND_MISSING_BOLTS"]
 # Small on purpose: a coarse ray grid, no renders and one worker keep EVALUATE_PLAN to seconds on 2 cores.
+# The twin's built-in path (the capture these tests were sized with), not the plan's default share.
 SHORT_SPEC: dict = {"stages": SHORT_STAGES, "simulate_capture": {"width_px": 160, "height_px": 120},
+                    "capture_path": "CAPTURE_PATH_BUILT_IN",
                     "plan_flight": {"front_overlap": 0.3, "side_overlap": 0.3},
                     "evaluate_plan": {"ray_grid_columns": 24, "skip_renders": True, "workers": 1},
                     "sample_point_cloud": {"point_spacing_mm": 6.0, "max_view_distance_m": 8.0}}

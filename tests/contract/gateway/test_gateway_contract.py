@@ -104,6 +104,11 @@ def test_bad_input_names_the_field_and_stores_nothing(gateway) -> None:
     assert resp.status_code == 400 and resp.json()["field_violations"][0]["field"] == "bridge_id"
     resp = client.post(f"/v1/tenants/{tenant}/bridges", json={})
     assert resp.status_code == 400 and resp.json()["field_violations"][0]["field"] == "bridge.display_name"
+    # A run whose capture path contradicts the deprecated flag is refused before it is stored.
+    resp = client.post(f"/v1/{inspection}/runs", json={"spec": {
+        "capture_path": "CAPTURE_PATH_BUILT_IN", "capture_along_flight_plan": True}})
+    assert resp.status_code == 400 and resp.json()["field_violations"][0]["field"] == "run.spec.capture_path"
+    assert client.get(f"/v1/{inspection}/runs").json().get("runs", []) == []
 
 
 def test_chunked_upload_resumes_after_gateway_is_killed(gateway) -> None:

@@ -95,6 +95,11 @@ def create_run(ctx: GatewayContext, ops: OperationManager, tenant: str, req: gw.
         if stage not in BY_STAGE:
             v.add(f"run.spec.stages[{i}]", "unknown pipeline stage")
     _check_deadlines(v, req.run.spec)
+    spec = req.run.spec
+    if spec.capture_path not in gw.CapturePath.values():
+        v.add("run.spec.capture_path", "unknown capture path")
+    elif spec.capture_along_flight_plan and spec.capture_path == gw.CAPTURE_PATH_BUILT_IN:
+        v.add("run.spec.capture_path", "CAPTURE_PATH_BUILT_IN contradicts capture_along_flight_plan = true")
     for i, upload in enumerate(req.run.spec.uploads):
         # Another tenant's or inspection's upload is refused by name before anything is read.
         prefix, _, upload_id = upload.partition(f"{inspection.name}/uploads/")

@@ -31,6 +31,7 @@ from bridgeinspect.gateway.pipeline.readers import (
     twin_source,
     views,
 )
+from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 from bridgeinspect.mapper.v1 import mapper_pb2
 from bridgeinspect.planner.v1 import planner_pb2
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qs
@@ -82,15 +83,32 @@ def evaluate_plan(inputs: StageInputs) -> Built:
     return req
 
 
+# RunSpec.capture_path's default share of a planned flight: span 1's right side and soffit (248 photos of the
+# default twin, about a quarter of its plan), so that a run flies the plan in minutes.
+DEFAULT_PLAN_SHARE = qs.PlanShare(span_numbers=[1], surfaces=[domain_pb2.CAPTURE_SURFACE_RIGHT_SIDE,
+                                                              domain_pb2.CAPTURE_SURFACE_BOTTOM])
+
+
+def capture_path(spec: gw.RunSpec) -> int:
+    """The run's CapturePath, the deprecated capture_along_flight_plan folded in."""
+    if spec.capture_along_flight_plan and spec.capture_path == gw.CAPTURE_PATH_UNSPECIFIED:
+        return gw.CAPTURE_PATH_FLIGHT_PLAN
+    return spec.capture_path
+
+
 def simulate_capture(inputs: StageInputs) -> Built:
-    """Along the planned flight when the run asks for it; else the twin's built-in one-span path."""
+    """Along the planned flight (its default share unless the run names one) when the run has a plan and does
+    not ask for the built-in path; else the twin's built-in one-span path."""
     source = twin_source(inputs)
     if isinstance(source, Skip):
         return source
     req = qs.SimulateCaptureRequest(twin=source, options=inputs.spec.simulate_capture)
     plan = flight_plan(inputs)
-    if plan is not None and inputs.spec.capture_along_flight_plan:
+    path = capture_path(inputs.spec)
+    if plan is not None and path != gw.CAPTURE_PATH_BUILT_IN:
         req.flight_plan.CopyFrom(plan)
+        if path == gw.CAPTURE_PATH_UNSPECIFIED and not req.options.HasField("plan_share"):
+            req.options.plan_share.CopyFrom(DEFAULT_PLAN_SHARE)
     return req
 
 

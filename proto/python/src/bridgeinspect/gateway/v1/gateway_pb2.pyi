@@ -69,6 +69,12 @@ class PipelineStage(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     PIPELINE_STAGE_RENDER_ORTHOVIEW: _ClassVar[PipelineStage]
     PIPELINE_STAGE_BUILD_REPORT: _ClassVar[PipelineStage]
 
+class CapturePath(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    CAPTURE_PATH_UNSPECIFIED: _ClassVar[CapturePath]
+    CAPTURE_PATH_BUILT_IN: _ClassVar[CapturePath]
+    CAPTURE_PATH_FLIGHT_PLAN: _ClassVar[CapturePath]
+
 class EventKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
     EVENT_KIND_UNSPECIFIED: _ClassVar[EventKind]
@@ -114,6 +120,9 @@ PIPELINE_STAGE_SEGMENT_COMPONENTS: PipelineStage
 PIPELINE_STAGE_FIND_MISSING_BOLTS: PipelineStage
 PIPELINE_STAGE_RENDER_ORTHOVIEW: PipelineStage
 PIPELINE_STAGE_BUILD_REPORT: PipelineStage
+CAPTURE_PATH_UNSPECIFIED: CapturePath
+CAPTURE_PATH_BUILT_IN: CapturePath
+CAPTURE_PATH_FLIGHT_PLAN: CapturePath
 EVENT_KIND_UNSPECIFIED: EventKind
 EVENT_KIND_OPERATION: EventKind
 EVENT_KIND_ARTIFACT: EventKind
@@ -554,7 +563,7 @@ class ListUploadsResponse(_message.Message):
     def __init__(self, uploads: _Optional[_Iterable[_Union[Upload, _Mapping]]] = ..., next_page_token: _Optional[str] = ..., total_size: _Optional[int] = ...) -> None: ...
 
 class RunSpec(_message.Message):
-    __slots__ = ("stages", "uploads", "rerun_finished_stages", "plan_flight", "evaluate_plan", "simulate_capture", "sample_point_cloud", "reconstruct", "detect", "detector_models", "locate_objects", "map_detections", "segment_components", "find_missing_bolts", "orthoviews", "build_report", "capture_along_flight_plan", "find_missing_bolts_on_automatic_split", "stage_deadline", "stage_deadline_retries", "stage_deadlines")
+    __slots__ = ("stages", "uploads", "rerun_finished_stages", "plan_flight", "evaluate_plan", "simulate_capture", "sample_point_cloud", "reconstruct", "detect", "detector_models", "locate_objects", "map_detections", "segment_components", "find_missing_bolts", "orthoviews", "build_report", "capture_along_flight_plan", "find_missing_bolts_on_automatic_split", "stage_deadline", "stage_deadline_retries", "stage_deadlines", "capture_path")
     STAGES_FIELD_NUMBER: _ClassVar[int]
     UPLOADS_FIELD_NUMBER: _ClassVar[int]
     RERUN_FINISHED_STAGES_FIELD_NUMBER: _ClassVar[int]
@@ -576,6 +585,7 @@ class RunSpec(_message.Message):
     STAGE_DEADLINE_FIELD_NUMBER: _ClassVar[int]
     STAGE_DEADLINE_RETRIES_FIELD_NUMBER: _ClassVar[int]
     STAGE_DEADLINES_FIELD_NUMBER: _ClassVar[int]
+    CAPTURE_PATH_FIELD_NUMBER: _ClassVar[int]
     stages: _containers.RepeatedScalarFieldContainer[PipelineStage]
     uploads: _containers.RepeatedScalarFieldContainer[str]
     rerun_finished_stages: bool
@@ -597,7 +607,8 @@ class RunSpec(_message.Message):
     stage_deadline: _duration_pb2.Duration
     stage_deadline_retries: int
     stage_deadlines: _containers.RepeatedCompositeFieldContainer[StageDeadline]
-    def __init__(self, stages: _Optional[_Iterable[_Union[PipelineStage, str]]] = ..., uploads: _Optional[_Iterable[str]] = ..., rerun_finished_stages: _Optional[bool] = ..., plan_flight: _Optional[_Union[_planner_pb2.PlanFlightOptions, _Mapping]] = ..., evaluate_plan: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., simulate_capture: _Optional[_Union[_quality_sim_pb2.SimulateCaptureOptions, _Mapping]] = ..., sample_point_cloud: _Optional[_Union[_quality_sim_pb2.SamplePointCloudOptions, _Mapping]] = ..., reconstruct: _Optional[_Union[_sfm_pb2.ReconstructOptions, _Mapping]] = ..., detect: _Optional[_Union[_detector_pb2.DetectOptions, _Mapping]] = ..., detector_models: _Optional[_Iterable[str]] = ..., locate_objects: _Optional[_Union[_mapper_pb2.LocateObjectsOptions, _Mapping]] = ..., map_detections: _Optional[_Union[_mapper_pb2.MapDetectionsOptions, _Mapping]] = ..., segment_components: _Optional[_Union[_mapper_pb2.SegmentComponentsOptions, _Mapping]] = ..., find_missing_bolts: _Optional[_Union[_bolt_tda_pb2.FindMissingBoltsOptions, _Mapping]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.OrthoviewSpec, _Mapping]]] = ..., build_report: _Optional[_Union[_reporter_pb2.BuildReportOptions, _Mapping]] = ..., capture_along_flight_plan: _Optional[bool] = ..., find_missing_bolts_on_automatic_split: _Optional[bool] = ..., stage_deadline: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., stage_deadline_retries: _Optional[int] = ..., stage_deadlines: _Optional[_Iterable[_Union[StageDeadline, _Mapping]]] = ...) -> None: ...
+    capture_path: CapturePath
+    def __init__(self, stages: _Optional[_Iterable[_Union[PipelineStage, str]]] = ..., uploads: _Optional[_Iterable[str]] = ..., rerun_finished_stages: _Optional[bool] = ..., plan_flight: _Optional[_Union[_planner_pb2.PlanFlightOptions, _Mapping]] = ..., evaluate_plan: _Optional[_Union[_quality_sim_pb2.EvaluatePlanOptions, _Mapping]] = ..., simulate_capture: _Optional[_Union[_quality_sim_pb2.SimulateCaptureOptions, _Mapping]] = ..., sample_point_cloud: _Optional[_Union[_quality_sim_pb2.SamplePointCloudOptions, _Mapping]] = ..., reconstruct: _Optional[_Union[_sfm_pb2.ReconstructOptions, _Mapping]] = ..., detect: _Optional[_Union[_detector_pb2.DetectOptions, _Mapping]] = ..., detector_models: _Optional[_Iterable[str]] = ..., locate_objects: _Optional[_Union[_mapper_pb2.LocateObjectsOptions, _Mapping]] = ..., map_detections: _Optional[_Union[_mapper_pb2.MapDetectionsOptions, _Mapping]] = ..., segment_components: _Optional[_Union[_mapper_pb2.SegmentComponentsOptions, _Mapping]] = ..., find_missing_bolts: _Optional[_Union[_bolt_tda_pb2.FindMissingBoltsOptions, _Mapping]] = ..., orthoviews: _Optional[_Iterable[_Union[_mapper_pb2.OrthoviewSpec, _Mapping]]] = ..., build_report: _Optional[_Union[_reporter_pb2.BuildReportOptions, _Mapping]] = ..., capture_along_flight_plan: _Optional[bool] = ..., find_missing_bolts_on_automatic_split: _Optional[bool] = ..., stage_deadline: _Optional[_Union[datetime.timedelta, _duration_pb2.Duration, _Mapping]] = ..., stage_deadline_retries: _Optional[int] = ..., stage_deadlines: _Optional[_Iterable[_Union[StageDeadline, _Mapping]]] = ..., capture_path: _Optional[_Union[CapturePath, str]] = ...) -> None: ...
 
 class StageDeadline(_message.Message):
     __slots__ = ("stage", "deadline")
