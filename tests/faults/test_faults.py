@@ -145,11 +145,13 @@ def _sse(base: str, key: str, inspection: str, out: list[dict], stop: threading.
             time.sleep(0.5)
 
 
-def _read_sse(healed: FaultStack, key: str, inspection: str, last: str = "") -> tuple[list[dict], Callable[[], None]]:
-    events: list[dict] = []
+def _in_background(read: Callable[..., None], where: str, key: str, inspection: str, last: str = ""
+                   ) -> tuple[list, Callable[[], None]]:
+    """Run a stream reader (`read(where, key, inspection, out, stop, last)`) on a thread: its events so far and
+    a close()."""
+    events: list = []
     stop = threading.Event()
-    reader = threading.Thread(target=_sse, args=(f"http://127.0.0.1:{healed.gateway.http_port}", key, inspection,
-                                                 events, stop, last), daemon=True)
+    reader = threading.Thread(target=read, args=(where, key, inspection, events, stop, last), daemon=True)
     reader.start()
 
     def close() -> None:
@@ -159,19 +161,33 @@ def _read_sse(healed: FaultStack, key: str, inspection: str, last: str = "") -> 
     return events, close
 
 
-def test_zenoh_router_restarted_mid_run(healed: FaultStack) -> None:
-    tenant, client = healed.tenant()
-    inspection = healed.twin_inspection(client, tenant, "zenoh")
-    key = client.headers["x-api-key"]
-    first, close_first = _read_sse(healed, key, inspection)
+def _read_sse(healed: FaultStack, key: str, inspection: str, last: str = "") -> tuple[list[dict], Callable[[], None]]:
+    return _in_background(_sse, f"http://127.0.0.1:{healed.gateway.http_port}", key, inspection, last)
+
+
+def _router_restarted_while_away(healed: FaultStack, client: httpx.Client, inspection: str,
+                                 open_reader: Callable[[], tuple[list, Callable[[], None]]], *stages: str
+                                 ) -> tuple[list, dict]:
+    """A run watched by a stream reader that drops off once the twin is made, as the Zenoh router restarts:
+    what the reader got before, and the run, finished SUCCEEDED."""
+    first, close_first = open_reader()
     time.sleep(1.0)
-    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN"))
+    run = healed.start_run(client, inspection, spec(*stages))
     wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
     time.sleep(1.0)
     close_first()  # the client drops off as the router goes down ...
     healed.restart_router()
     body = wait_run(client, run)
     assert body["state"] == SUCCEEDED, body
+    return first, body
+
+
+def test_zenoh_router_restarted_mid_run(healed: FaultStack) -> None:
+    tenant, client = healed.tenant()
+    inspection = healed.twin_inspection(client, tenant, "zenoh")
+    key = client.headers["x-api-key"]
+    first, body = _router_restarted_while_away(healed, client, inspection, lambda: _read_sse(healed, key, inspection),
+                                               "GENERATE_TWIN", "PLAN_FLIGHT", "EVALUATE_PLAN")
     assert any(e.get("event") == "run_event" for e in first), first
     last = [e["id"] for e in first if "id" in e][-1]
     second, close_second = _read_sse(healed, key, inspection, last)  # ... and comes back with Last-Event-ID
@@ -217,17 +233,7 @@ def _watch(address: str, key: str, inspection: str, out: list[gw.WatchInspection
 
 def _read_watch(healed: FaultStack, key: str, inspection: str, last: str = ""
                 ) -> tuple[list[gw.WatchInspectionEventsResponse], Callable[[], None]]:
-    events: list[gw.WatchInspectionEventsResponse] = []
-    stop = threading.Event()
-    reader = threading.Thread(target=_watch, args=(healed.gateway.address, key, inspection, events, stop, last),
-                              daemon=True)
-    reader.start()
-
-    def close() -> None:
-        stop.set()
-        reader.join(15)
-
-    return events, close
+    return _in_background(_watch, healed.gateway.address, key, inspection, last)
 
 
 def test_zenoh_router_restarted_mid_run_grpc_watch_resumes(healed: FaultStack) -> None:
@@ -236,15 +242,9 @@ def test_zenoh_router_restarted_mid_run_grpc_watch_resumes(healed: FaultStack) -
     tenant, client = healed.tenant()
     inspection = healed.twin_inspection(client, tenant, "watch")
     key = client.headers["x-api-key"]
-    first, close_first = _read_watch(healed, key, inspection)
-    time.sleep(1.0)
-    run = healed.start_run(client, inspection, spec("GENERATE_TWIN", "PLAN_FLIGHT"))
-    wait_stage(client, run, "PIPELINE_STAGE_GENERATE_TWIN", (SUCCEEDED,))
-    time.sleep(1.0)
-    close_first()  # the client drops off as the router goes down ...
-    healed.restart_router()
-    body = wait_run(client, run)
-    assert body["state"] == SUCCEEDED, body
+    first, body = _router_restarted_while_away(healed, client, inspection,
+                                               lambda: _read_watch(healed, key, inspection), "GENERATE_TWIN",
+                                               "PLAN_FLIGHT")
     ids_first = [e.event_id for e in first if e.event_id]
     assert ids_first and all(e.WhichOneof("event") == "run_event" for e in first if e.event_id), first
     second, close_second = _read_watch(healed, key, inspection, ids_first[-1])  # ... and resumes after its last
