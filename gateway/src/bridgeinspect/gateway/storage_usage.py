@@ -12,6 +12,7 @@ Not counted: derived viewer tiles, run records and event logs (small, and not th
 
 from __future__ import annotations
 
+import json
 import threading
 from collections.abc import Iterable
 
@@ -62,7 +63,11 @@ def recount(store: ArtifactStore, tenant: str) -> dict[str, int]:
 def _totals(store: ArtifactStore, tenant: str) -> dict[str, int]:
     got = conditional.read_json(store, _key(tenant))
     if got is None:
-        return recount(store, tenant)
+        # Stored only if still absent, in one try: 200 uploads created at once by a tenant with no document
+        # yet must not all contend to write it (the first load bench lost minutes to that).
+        fresh = _counted(store, tenant)
+        store.create_exclusive(json.dumps(fresh).encode(), _key(tenant))
+        return dict(fresh["inspections"])
     return {k: int(v) for k, v in got[0].get("inspections", {}).items()}
 
 
