@@ -253,7 +253,9 @@ def main() -> None:
     t0 = time.perf_counter()
     if a.keep:  # the operation's own scratch folder, kept for mapping studies
         try:
-            resp = service._reconstruct(ctx, req)  # noqa: SLF001
+            from bridgeinspect.sfm.submodels import map_in_process
+
+            resp = service._reconstruct(ctx, req, map_in_process)  # noqa: SLF001
             seconds = time.perf_counter() - t0
             keep = Path(a.keep)
             shutil.rmtree(keep, ignore_errors=True)

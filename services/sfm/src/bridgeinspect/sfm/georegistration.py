@@ -38,6 +38,7 @@ class GeoFit:
     horizontal_rmse_m: float
     vertical_rmse_m: float
     residuals_m: np.ndarray  # (N, 3) dst - transform(src) for every point
+    names: tuple[str, ...] = ()  # the image of each point, where the caller names them
 
     @property
     def inlier_count(self) -> int:

@@ -29,6 +29,7 @@ import pycolmap
 
 from .georegistration import Similarity, robust_similarity, umeyama
 from .merge import Alignment, PieceJoin, fit_error, merge_models, register_once, weld
+from .reregister import rejected_names, take_out
 
 if TYPE_CHECKING:
     from .sparse import Progress, SparseModel, SparseOptions
@@ -204,6 +205,15 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
             continue
         fit = m.georegistration
         m.joins = [replace(j, expected_error=j.expected_error * fit.transform.scale) for j in m.joins]
+        # An image its own piece's GPS fit rejects is not carried into the joint adjustment, where its pose
+        # would pull on its points under a prior it contradicts: out now, re-placed against the joined model
+        # afterwards (sparse.settle_rejected).
+        out = rejected_names(fit)
+        take_out(m.reconstruction, out)
+        m.gps_rejected.extend(out)
+        if out:
+            warnings.append(f"GPS tie: {len(out)} image(s) of a {m.reconstruction.num_reg_images() + len(out)}-image "
+                            f"piece rejected by its GPS fit ({', '.join(out)}), taken out before the join")
         tied.append(m)
     if len(tied) < 2:
         return tied + rest, warnings
@@ -221,6 +231,7 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
         n_gps = int(m.georegistration.inliers.sum())
         base.joins.extend(replace(j, method="gps_only", support=n_gps, expected_error=e) if j.method == "base" else
                           replace(j, expected_error=float(np.hypot(j.expected_error, e))) for j in m.joins)
+        base.gps_rejected.extend(m.gps_rejected)
         from .merge import merge_into
 
         merge_into(base.reconstruction, m.reconstruction, Similarity(1.0, np.eye(3), np.zeros(3)))

@@ -134,7 +134,11 @@ def _reconstruct(ctx: OperationContext, req: pb.ReconstructRequest,
                                     message="no SIFT features were found")
     registered = set().union(*(m.registered_names for m in models))
     for im in got.images:
-        if im.file_name not in registered and im.file_name not in result.no_features:
+        if im.file_name in result.left_out:
+            response.skipped_images.add(image_id=im.image_id, reason="GPS_REJECTED",
+                                        message="its pose disagreed with its GPS position and could not be re-placed "
+                                                f"against the model: {result.left_out[im.file_name]}")
+        elif im.file_name not in registered and im.file_name not in result.no_features:
             response.skipped_images.add(image_id=im.image_id, reason="NOT_REGISTERED",
                                         message="matched too few features to be registered in any model")
     colmap_to_camera: dict[int, str] = {}

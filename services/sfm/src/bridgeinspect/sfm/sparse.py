@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from . import features, join
+from . import features, join, reregister
 from .features import match_named_pairs as match_named_pairs
 from .georegistration import GeoFit, Similarity, level_roll, residual_stats, robust_similarity
 from .images import ImageInfo
@@ -137,6 +137,8 @@ class SparseModel:
     merged_from: list[int] = field(default_factory=list)
     georegistration: GeoFit | None = None
     joins: list[PieceJoin] = field(default_factory=list)  # how each of the mapper's pieces came into this model
+    # Images a piece's GPS fit rejected in the GPS tie, taken out before the joint adjustment (reregister.py)
+    gps_rejected: list[str] = field(default_factory=list)
 
     @property
     def registered_names(self) -> set[str]:
@@ -153,6 +155,8 @@ class SparseResult:
     no_features: list[str]  # file names without features
     warnings: list[str] = field(default_factory=list)
     calibrations: list[Calibration] = field(default_factory=list)  # the largest model's cameras against their priors
+    # Images a GPS fit rejected that could not be re-placed against their model: file name -> why (reregister.py)
+    left_out: dict[str, str] = field(default_factory=dict)
 
 
 def default_camera_prior(camera_id: str, info: ImageInfo, model: str = "RADIAL") -> CameraPrior:
@@ -208,6 +212,7 @@ def georegister(model: SparseModel, gps_by_name: dict[str, np.ndarray], options:
         res = dst - leveled.apply(src)
         rmse, h, v = residual_stats(res[fit.inliers])
         fit = GeoFit(leveled, fit.inliers, rmse, h, v, res)
+    fit = replace(fit, names=tuple(im.name for im in images))
     rec.transform(to_sim3d(fit.transform))
     model.georegistration = fit
     return None
@@ -337,12 +342,50 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     if options.georegister:
         with timings.step("georegistration"):
             progress("georegistration", 0, len(models), "robust similarity to local ENU")
+            left_out: dict[str, str] = {}
             for k, m in enumerate(models):
                 w = georegister(m, gps_by_name, options)
                 if w:
                     warnings.append(f"model {k}: {w}")
-                else:  # join errors were in the model's units
-                    m.joins = [replace(j, expected_error=j.expected_error * m.georegistration.transform.scale)
-                               for j in m.joins]
-    return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings, calibrations)
+                    continue
+                # join errors were in the model's units
+                m.joins = [replace(j, expected_error=j.expected_error * m.georegistration.transform.scale)
+                           for j in m.joins]
+                found, dropped = settle_rejected(m, database, gps_by_name, options)
+                warnings.extend(f"model {k}: {f}" for f in found)
+                left_out.update(dropped)
+    else:
+        left_out = {}
+    return SparseResult(models, strategy, pair_count, labels, bool(use_prior), no_features, warnings, calibrations,
+                        left_out)
+
+
+def settle_rejected(model: SparseModel, database: Path, gps_by_name: dict[str, np.ndarray], options: SparseOptions
+                    ) -> tuple[list[str], dict[str, str]]:
+    """The images a georegistered model's GPS fit (or the GPS tie before it) rejected, each re-placed against
+    the model or left unregistered (reregister.replace); the fit is made again with the re-placed ones. Returns
+    findings and the left-out images (name -> why)."""
+    fit = model.georegistration
+    assert fit is not None
+    names = sorted(set(model.gps_rejected) | set(reregister.rejected_names(fit)))
+    model.gps_rejected = []
+    if not names:
+        return [], {}
+    gate = reregister.gate_m(fit, join.gps_sigma_3d(options.gps_sigma_h_m, options.gps_sigma_v_m))
+    got = reregister.replace(model.reconstruction, database, names, gps_by_name, gate, options.gps_sigma_h_m,
+                             options.gps_sigma_v_m, seed=options.seed)
+    findings = [f"image {r.name} rejected by the GPS fit: re-placed against the model ({r.reason}, {r.inliers} "
+                f"inliers), now {r.gps_error_m:.3f} m from its GPS" + (f", moved {r.moved_m:.2f} m" if np.isfinite(r.moved_m) else "")
+                if r.placed else f"image {r.name} rejected by the GPS fit and left unregistered: {r.reason}" for r in got]
+    if georegister(model, gps_by_name, options) is None:  # residuals again, re-placed images in (the fit moves ~0)
+        again = model.georegistration
+        assert again is not None
+        model.joins = [replace(j, expected_error=j.expected_error * again.transform.scale) for j in model.joins]
+        first, second = fit.transform, again.transform  # reported as one similarity from the mapper's frame
+        model.georegistration = replace(again, transform=Similarity(
+            first.scale * second.scale, second.rotation @ first.rotation,
+            second.scale * second.rotation @ first.translation + second.translation))
+    else:
+        model.georegistration = fit
+    return findings, {r.name: r.reason for r in got if not r.placed}
 
