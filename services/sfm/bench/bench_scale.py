@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
+import os
 import resource
 import shutil
 import sqlite3
@@ -276,6 +277,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2, help="render processes")
     ap.add_argument("--threads", type=int, default=2, help="pycolmap threads (ReconstructOptions.threads)")
     ap.add_argument("--render-only", action="store_true")
+    ap.add_argument("--gps-sigma", default="", help="H,V metres: recorded positions = truth + noise of this sigma "
+                    "(issue #15: consumer 1,2 or RTK 0.03,0.03), stated in the request")
     ap.add_argument("--max-num-models", type=int, default=0, help="experiment: COLMAP's mapper model cap (0: as the service)")
     ap.add_argument("--match-chunks", type=int, default=0, help="experiment: features.MATCH_CHUNKS (0: as the service)")
     ap.add_argument("--mapper-threads", type=int, default=0,
@@ -290,7 +293,8 @@ def main() -> None:
     from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 
     patched = _patch_sparse(a.max_num_models, a.match_chunks, a.mapper_threads)
-    req = gateway_request(store, sim, a.seed, count=a.count)
+    sigma = tuple(float(x) for x in a.gps_sigma.split(",")) if a.gps_sigma else None
+    req = gateway_request(store, sim, a.seed, count=a.count, gps_sigma=sigma)  # type: ignore[arg-type]
     req.options.threads = a.threads
     n = len(req.images)
     work = Path(tempfile.mkdtemp(prefix="sfm-scale-"))
@@ -312,7 +316,9 @@ def main() -> None:
     t0 = time.perf_counter()
     db_figures: dict = {}
     try:
-        resp = service._reconstruct(ctx, req)  # noqa: SLF001 - the scratch folder is measured before it goes
+        from bridgeinspect.sfm.submodels import map_in_process
+
+        resp = service._reconstruct(ctx, req, map_in_process)  # noqa: SLF001 - the scratch folder is measured before it goes
         sampler.set_phase("done")
         seconds = time.perf_counter() - t0
         db_figures = database_figures(ctx.work_dir() / "sfm" / "database.db")
@@ -333,7 +339,12 @@ def main() -> None:
     out = {
         "images": n, "spans": a.spans, "size_px": [a.width, a.height], "threads": a.threads,
         "registered": q.registered_image_count, "models": q.model_count,
-        "models_images": [m.registered_image_count for m in resp.models],
+        "models_images": [m.registered_image_count for m in resp.models], "gps_sigma_m": list(sigma or ()),
+        # issue #15: how each of the mapper's pieces was joined, and the largest expected join error (metres)
+        "pieces_by_method": {pb.JoinMethod.Name(k): sum(p.method == k for m in resp.models for p in m.pieces)
+                             for k in {p.method for m in resp.models for p in m.pieces}},
+        "join_error_max_m": max((p.expected_join_error_m for m in resp.models for p in m.pieces), default=0.0),
+        "load_avg": [round(x, 1) for x in os.getloadavg()],
         "seconds": round(seconds, 1), "seconds_per_image": round(seconds / n, 3),
         "rss_before_mib": round(rss_before / 2**20, 1), "vm_hwm_setup_mib": round(hwm_setup / 2**20, 1),
         "patched": patched,
