@@ -124,3 +124,22 @@ def test_pose_prior_adjustment_keeps_a_consistent_model(tmp_path: Path) -> None:
     got = np.array([out.image(i).projection_center() for i in sorted(rec.images)])
     want = np.array([rec.image(i).projection_center() for i in sorted(rec.images)])
     assert np.abs(got - want).max() < 1e-3
+
+
+def test_gps_tie_re_triangulates_across_the_seam(tmp_path: Path) -> None:
+    """With the database's matches the joined model gets points seen from both pieces before its adjustment."""
+    rec, db, a, b, truth = _split(tmp_path)
+    gps = {n: c + np.random.default_rng(12).normal(0, 0.03, 3) for n, c in sorted(truth.items())}
+    models = [SparseModel(r, joins=[merge.PieceJoin(k, 8, "base", 0, 0.0)]) for k, r in enumerate((a, b))]
+    piece_of = {i: 0 if i in a.reg_image_ids() else 1 for i in rec.reg_image_ids()}
+    options = SparseOptions(gps_sigma_h_m=0.03, gps_sigma_v_m=0.03)
+    seam = pycolmap.IncrementalPipelineOptions()
+    seam.min_num_matches = join.CROSS_MIN_INLIERS
+    out, warnings = join.tie_by_gps(models, gps, options, georegister,
+                                    lambda r: merge.weld(r, db, tmp_path, tmp_path / "weld", seam))
+    (m,) = out
+    assert join.seam_points(m.reconstruction, piece_of) > 50
+    assert any("re-triangulated across the seams" in w for w in warnings), warnings
+    got = _centres(m.reconstruction)
+    err = np.array([got[i] - truth[m.reconstruction.image(i).name] for i in got])
+    assert float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) < 1.5 * 0.03 * np.sqrt(3)

@@ -187,11 +187,22 @@ def join_by_matches(models: list, database: Path, image_dir: Path, work: Path, g
     return merged, warnings
 
 
+def seam_points(rec: pycolmap.Reconstruction, piece_of: dict[int, int]) -> int:
+    """3D points of `rec` whose track has images of two or more pieces (`piece_of`: image id -> piece)."""
+    return sum(len({piece_of.get(e.image_id, -1) for e in p.track.elements}) > 1 for p in rec.points3D.values())
+
+
 def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: SparseOptions,
-               georegister: Callable[[SparseModel, dict[str, np.ndarray], SparseOptions], str | None]
+               georegister: Callable[[SparseModel, dict[str, np.ndarray], SparseOptions], str | None],
+               retriangulate: Callable[[pycolmap.Reconstruction], pycolmap.Reconstruction] | None = None
                ) -> tuple[list, list[str]]:
     """Place every piece in ENU by its own GPS fit (`georegister(model, gps_by_name, options)` -> warning or
     None), join them into the largest one and bundle adjust it under pose priors of the stated accuracy.
+
+    `retriangulate` (the joined model -> re-triangulated from the database's verified matches, down to the
+    cross-piece minimum) runs before the adjustment: the pairs across a seam that were too weak for the mapper
+    or for a merge (the tie photos' 12-24 inlier pairs onto the soffit) then hold 3D points seen from both
+    pieces, and the adjustment weighs them beside the GPS priors.
 
     Pieces that cannot be georegistered stay separate. The joined model's georegistration is cleared so that
     the caller fits it again (about the identity now) and reports its residuals."""
@@ -217,6 +228,7 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
         tied.append(m)
     if len(tied) < 2:
         return tied + rest, warnings
+    piece_of = {iid: k for k, m in enumerate(tied) for iid in m.reconstruction.reg_image_ids()}
 
     def tie_error(m: SparseModel) -> float:
         fit = m.georegistration
@@ -238,6 +250,10 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
         warnings.append(f"GPS tie: piece {'+'.join(str(j.piece) for j in m.joins)} ({m.reconstruction.num_reg_images()} "
                         f"images, {n_gps} GPS inliers) placed by GPS, expected join error {e:.3f} m")
     base.merged_from = sorted(j.piece for j in base.joins)
+    if retriangulate is not None:
+        base.reconstruction = retriangulate(base.reconstruction)
+        warnings.append(f"GPS tie: the joined model re-triangulated across the seams: {seam_points(base.reconstruction, piece_of)} "
+                        "3D points seen from two pieces enter the joint adjustment")
     base.reconstruction, w = pose_prior_adjust(base.reconstruction, gps_by_name, options.gps_sigma_h_m,
                                                options.gps_sigma_v_m)
     if w:
