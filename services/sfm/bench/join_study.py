@@ -172,9 +172,11 @@ def main() -> None:
                                     lambda rec: weld(rec, database, keep / "images", work / "weld_tie", seam))
         warnings += w
     left_out: dict[str, str] = {}
+    registered = set().union(*({im.name for im in m.reconstruction.images.values() if im.has_pose} for m in models))
+    late = sorted(set(gps) - registered)
     for k, m in enumerate(models):
         if georegister(m, gps, options) is None:
-            found, dropped = settle_rejected(m, database, gps, options)
+            found, dropped = settle_rejected(m, database, gps, options, late if k == 0 else [])
             warnings += [f"model {k}: {f}" for f in found]
             left_out.update(dropped)
     t_join = time.perf_counter() - t1

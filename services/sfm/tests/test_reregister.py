@@ -60,7 +60,7 @@ def test_a_misplaced_image_is_re_placed_against_the_joined_model(tmp_path: Path)
     assert before is not None
     m, warnings, left_out = _tie_and_settle(models, db, gps)
     assert any("rejected by its GPS fit" in w and bad in w for w in warnings), warnings
-    assert any(f"image {bad} rejected by the GPS fit: re-placed" in w for w in warnings), warnings
+    assert any(f"image {bad} rejected by the GPS fit: placed against the model" in w for w in warnings), warnings
     assert not left_out and m.gps_rejected == []
     im = m.reconstruction.find_image_with_name(bad)
     assert im is not None and im.has_pose and im.num_points3D >= reregister.MIN_INLIERS
@@ -94,3 +94,24 @@ def test_gate_is_never_tighter_than_the_worst_image_the_fit_kept(tmp_path: Path)
     kept = np.linalg.norm(fit.residuals_m[fit.inliers], axis=1).max()
     assert reregister.gate_m(fit, 0.0) >= kept
     assert reregister.gate_m(fit, 1.0) == reregister.GATE_K * 1.0
+
+
+def test_an_image_the_mapper_left_out_is_placed_when_its_gps_agrees(tmp_path: Path) -> None:
+    """The mapper's unregistered images with GPS get the same try; one that fails stays quietly unregistered
+    (not reported as GPS-rejected)."""
+    rec, db = _synthetic(tmp_path, frames=16)
+    ids = sorted(rec.images)
+    truth = {rec.image(i).name: np.asarray(rec.image(i).projection_center()) for i in ids}
+    rng = np.random.default_rng(5)
+    gps = {n: c + rng.normal(0, SIGMA, 3) for n, c in sorted(truth.items())}
+    good, wrong = rec.image(ids[3]).name, rec.image(ids[9]).name
+    gps[wrong] = gps[wrong] + np.array([5.0, 5.0, -3.0])
+    piece = _piece(rec, set(ids) - {ids[3], ids[9]}, _random_similarity(7))
+    m = SparseModel(piece)
+    assert georegister(m, gps, _options()) is None
+    found, left_out = settle_rejected(m, db, gps, _options(), [good, wrong])
+    assert left_out == {} and any(f"image {good} not registered by the mapper: placed" in f for f in found), found
+    assert m.reconstruction.find_image_with_name(good).has_pose
+    assert np.linalg.norm(np.asarray(m.reconstruction.find_image_with_name(good).projection_center()) - truth[good]) < 0.15
+    im = m.reconstruction.find_image_with_name(wrong)
+    assert im is None or not im.has_pose

@@ -347,6 +347,11 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
         with timings.step("georegistration"):
             progress("georegistration", 0, len(models), "robust similarity to local ENU")
             left_out: dict[str, str] = {}
+            registered = set().union(*(m.registered_names for m in models))
+            # the mapper's unregistered images with GPS get the same try against the largest model (the repaired
+            # share's seam photos onto the soffit were 4 of its 5)
+            late = [im.file_name for im in images if im.file_name in gps_by_name and im.file_name not in registered
+                    and im.file_name not in no_features]
             for k, m in enumerate(models):
                 w = georegister(m, gps_by_name, options)
                 if w:
@@ -355,7 +360,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
                 # join errors were in the model's units
                 m.joins = [replace(j, expected_error=j.expected_error * m.georegistration.transform.scale)
                            for j in m.joins]
-                found, dropped = settle_rejected(m, database, gps_by_name, options)
+                found, dropped = settle_rejected(m, database, gps_by_name, options, late if k == 0 else [])
                 warnings.extend(f"model {k}: {f}" for f in found)
                 left_out.update(dropped)
     else:
@@ -364,23 +369,27 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
                         left_out)
 
 
-def settle_rejected(model: SparseModel, database: Path, gps_by_name: dict[str, np.ndarray], options: SparseOptions
-                    ) -> tuple[list[str], dict[str, str]]:
+def settle_rejected(model: SparseModel, database: Path, gps_by_name: dict[str, np.ndarray], options: SparseOptions,
+                    unregistered: Sequence[str] = ()) -> tuple[list[str], dict[str, str]]:
     """The images a georegistered model's GPS fit (or the GPS tie before it) rejected, each re-placed against
-    the model or left unregistered (reregister.replace); the fit is made again with the re-placed ones. Returns
-    findings and the left-out images (name -> why)."""
+    the model or left unregistered (reregister.replace), and the same try for `unregistered` images (the
+    mapper's leftovers, which stay unregistered quietly where it fails); the fit is made again with the placed
+    ones. Returns findings and the rejected images left out (name -> why)."""
     fit = model.georegistration
     assert fit is not None
-    names = sorted(set(model.gps_rejected) | set(reregister.rejected_names(fit)))
+    rejected = set(model.gps_rejected) | set(reregister.rejected_names(fit))
+    names = sorted(rejected) + sorted(set(unregistered) - rejected)
     model.gps_rejected = []
     if not names:
         return [], {}
     gate = reregister.gate_m(fit, join.gps_sigma_3d(options.gps_sigma_h_m, options.gps_sigma_v_m))
     got = reregister.replace(model.reconstruction, database, names, gps_by_name, gate, options.gps_sigma_h_m,
                              options.gps_sigma_v_m, seed=options.seed)
-    findings = [f"image {r.name} rejected by the GPS fit: re-placed against the model ({r.reason}, {r.inliers} "
-                f"inliers), now {r.gps_error_m:.3f} m from its GPS" + (f", moved {r.moved_m:.2f} m" if np.isfinite(r.moved_m) else "")
-                if r.placed else f"image {r.name} rejected by the GPS fit and left unregistered: {r.reason}" for r in got]
+    why = {n: "rejected by the GPS fit" if n in rejected else "not registered by the mapper" for n in names}
+    findings = [f"image {r.name} {why[r.name]}: placed against the model ({r.reason}, {r.inliers} inliers), now "
+                f"{r.gps_error_m:.3f} m from its GPS" + (f", moved {r.moved_m:.2f} m" if np.isfinite(r.moved_m) else "")
+                if r.placed else f"image {r.name} rejected by the GPS fit and left unregistered: {r.reason}"
+                for r in got if r.placed or r.name in rejected]
     if georegister(model, gps_by_name, options) is None:  # residuals again, re-placed images in (the fit moves ~0)
         again = model.georegistration
         assert again is not None
@@ -391,5 +400,5 @@ def settle_rejected(model: SparseModel, database: Path, gps_by_name: dict[str, n
             second.scale * second.rotation @ first.translation + second.translation))
     else:
         model.georegistration = fit
-    return findings, {r.name: r.reason for r in got if not r.placed}
+    return findings, {r.name: r.reason for r in got if not r.placed and r.name in rejected}
 
