@@ -1,7 +1,7 @@
 """Issue #15's joining studied on a kept capture: the mapper's pieces mapped once from an `e2e_capture.py --keep`
 folder (database with features, matches and ENU pose priors, and the images), cached there, then sfm's joining
-(cross-piece matching and merging, the GPS tie, GPS-rejected images) run on them as the pipeline runs it, and the
-result compared with the twin's true camera centres.
+(cross-piece matching and merging, the GPS tie, GPS-rejected and unregistered images) run on them as the pipeline
+runs it, and the result compared with the twin's true camera centres.
 
 It prints what the cross-piece matcher saw at every seam between pieces (candidate pairs, verified pairs, their
 inliers, the angle between the views) and the pieces and camera errors before and after joining. Usage:
@@ -137,8 +137,9 @@ def main() -> None:
     ap.add_argument("--keep", required=True, help="an e2e_capture.py --keep folder")
     ap.add_argument("--capture", required=True, help="the SimulateCapture response.pb it flew")
     ap.add_argument("--gps-sigma", default="0.03,0.03", help="H,V metres the kept run stated")
-    ap.add_argument("--no-seam-points", action="store_true",
-                    help="the GPS tie without re-triangulating the joined model across its seams (as before)")
+    ap.add_argument("--seam-points", action="store_true",
+                    help="experiment: the GPS tie re-triangulates the joined model across its seams (down to the "
+                         "cross-piece minimum of inliers) before its adjustment; not the pipeline's default")
     a = ap.parse_args()
     keep = Path(a.keep)
     sh, sv = (float(x) for x in a.gps_sigma.split(","))
@@ -168,7 +169,7 @@ def main() -> None:
     if len(models) > 1:
         seam = incremental_options(options, Refinement(False, False, frozenset(recs[0].cameras)), True)
         seam.min_num_matches = join.CROSS_MIN_INLIERS
-        models, w = join.tie_by_gps(models, gps, options, georegister, None if a.no_seam_points else
+        models, w = join.tie_by_gps(models, gps, options, georegister, None if not a.seam_points else
                                     lambda rec: weld(rec, database, keep / "images", work / "weld_tie", seam))
         warnings += w
     left_out: dict[str, str] = {}

@@ -200,9 +200,10 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
     None), join them into the largest one and bundle adjust it under pose priors of the stated accuracy.
 
     `retriangulate` (the joined model -> re-triangulated from the database's verified matches, down to the
-    cross-piece minimum) runs before the adjustment: the pairs across a seam that were too weak for the mapper
-    or for a merge (the tie photos' 12-24 inlier pairs onto the soffit) then hold 3D points seen from both
-    pieces, and the adjustment weighs them beside the GPS priors.
+    cross-piece minimum) runs before the adjustment, so that pairs across a seam too weak for the mapper or a
+    merge hold 3D points seen from both pieces. An experiment (bench/join_study.py --seam-points), not the
+    pipeline's default: on the repaired plan's side-to-soffit seam it made 91 such points and changed nothing
+    measurable (camera RMSE 0.0186 against 0.0187 m, worst camera 0.079 against 0.065 m) for 135 s more.
 
     Pieces that cannot be georegistered stay separate. The joined model's georegistration is cleared so that
     the caller fits it again (about the identity now) and reports its residuals."""

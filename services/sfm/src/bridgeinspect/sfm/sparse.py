@@ -34,7 +34,7 @@ from .mapping import Progress as Progress
 from .mapping import Refinement as Refinement
 from .mapping import _map as _map
 from .matching import PairingOptions, Strategy, resolve
-from .merge import PieceJoin, weld
+from .merge import PieceJoin
 from .splitmerge import Submodel, split
 from .submodels import DispatchResult, SubmodelJob, SubmodelPlan, map_in_process
 from .timing import Timings
@@ -333,11 +333,7 @@ def run_sparse(images: list[InputImage], priors: dict[str, CameraPrior], work: P
     if len(models) > 1 and options.georegister and options.merge and options.join_pieces and gps_by_name:
         with timings.step("gps_tie"):
             progress("georegistration", 0, len(models), f"tying {len(models)} pieces by GPS")
-            seam_options = incremental_options(options, refine, use_prior)
-            seam_options.min_num_matches = join.CROSS_MIN_INLIERS  # the cross-piece pairs too weak for the mapper
-            models, tie_warnings = join.tie_by_gps(
-                models, gps_by_name, options, georegister,
-                lambda rec: weld(rec, database, image_dir, work / "weld_tie", seam_options))
+            models, tie_warnings = join.tie_by_gps(models, gps_by_name, options, georegister)
             warnings.extend(tie_warnings)
     if len(models) > 1:
         sizes = ", ".join(str(m.reconstruction.num_reg_images()) for m in models)
