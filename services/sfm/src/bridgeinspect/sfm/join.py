@@ -29,6 +29,7 @@ import pycolmap
 
 from .georegistration import Similarity, robust_similarity, umeyama
 from .merge import Alignment, PieceJoin, fit_error, merge_models, register_once, weld
+from .reregister import rejected_names, take_out
 
 if TYPE_CHECKING:
     from .sparse import Progress, SparseModel, SparseOptions
@@ -186,11 +187,23 @@ def join_by_matches(models: list, database: Path, image_dir: Path, work: Path, g
     return merged, warnings
 
 
+def seam_points(rec: pycolmap.Reconstruction, piece_of: dict[int, int]) -> int:
+    """3D points of `rec` whose track has images of two or more pieces (`piece_of`: image id -> piece)."""
+    return sum(len({piece_of.get(e.image_id, -1) for e in p.track.elements}) > 1 for p in rec.points3D.values())
+
+
 def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: SparseOptions,
-               georegister: Callable[[SparseModel, dict[str, np.ndarray], SparseOptions], str | None]
+               georegister: Callable[[SparseModel, dict[str, np.ndarray], SparseOptions], str | None],
+               retriangulate: Callable[[pycolmap.Reconstruction], pycolmap.Reconstruction] | None = None
                ) -> tuple[list, list[str]]:
     """Place every piece in ENU by its own GPS fit (`georegister(model, gps_by_name, options)` -> warning or
     None), join them into the largest one and bundle adjust it under pose priors of the stated accuracy.
+
+    `retriangulate` (the joined model -> re-triangulated from the database's verified matches, down to the
+    cross-piece minimum) runs before the adjustment, so that pairs across a seam too weak for the mapper or a
+    merge hold 3D points seen from both pieces. An experiment (bench/join_study.py --seam-points), not the
+    pipeline's default: on the repaired plan's side-to-soffit seam it made 91 such points and changed nothing
+    measurable (camera RMSE 0.0186 against 0.0187 m, worst camera 0.079 against 0.065 m) for 135 s more.
 
     Pieces that cannot be georegistered stay separate. The joined model's georegistration is cleared so that
     the caller fits it again (about the identity now) and reports its residuals."""
@@ -204,9 +217,19 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
             continue
         fit = m.georegistration
         m.joins = [replace(j, expected_error=j.expected_error * fit.transform.scale) for j in m.joins]
+        # An image its own piece's GPS fit rejects is not carried into the joint adjustment, where its pose
+        # would pull on its points under a prior it contradicts: out now, re-placed against the joined model
+        # afterwards (sparse.settle_rejected).
+        out = rejected_names(fit)
+        take_out(m.reconstruction, out)
+        m.gps_rejected.extend(out)
+        if out:
+            warnings.append(f"GPS tie: {len(out)} image(s) of a {m.reconstruction.num_reg_images() + len(out)}-image "
+                            f"piece rejected by its GPS fit ({', '.join(out)}), taken out before the join")
         tied.append(m)
     if len(tied) < 2:
         return tied + rest, warnings
+    piece_of = {iid: k for k, m in enumerate(tied) for iid in m.reconstruction.reg_image_ids()}
 
     def tie_error(m: SparseModel) -> float:
         fit = m.georegistration
@@ -221,12 +244,17 @@ def tie_by_gps(models: list, gps_by_name: dict[str, np.ndarray], options: Sparse
         n_gps = int(m.georegistration.inliers.sum())
         base.joins.extend(replace(j, method="gps_only", support=n_gps, expected_error=e) if j.method == "base" else
                           replace(j, expected_error=float(np.hypot(j.expected_error, e))) for j in m.joins)
+        base.gps_rejected.extend(m.gps_rejected)
         from .merge import merge_into
 
         merge_into(base.reconstruction, m.reconstruction, Similarity(1.0, np.eye(3), np.zeros(3)))
         warnings.append(f"GPS tie: piece {'+'.join(str(j.piece) for j in m.joins)} ({m.reconstruction.num_reg_images()} "
                         f"images, {n_gps} GPS inliers) placed by GPS, expected join error {e:.3f} m")
     base.merged_from = sorted(j.piece for j in base.joins)
+    if retriangulate is not None:
+        base.reconstruction = retriangulate(base.reconstruction)
+        warnings.append(f"GPS tie: the joined model re-triangulated across the seams: {seam_points(base.reconstruction, piece_of)} "
+                        "3D points seen from two pieces enter the joint adjustment")
     base.reconstruction, w = pose_prior_adjust(base.reconstruction, gps_by_name, options.gps_sigma_h_m,
                                                options.gps_sigma_v_m)
     if w:
