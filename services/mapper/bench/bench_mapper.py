@@ -4,9 +4,10 @@ images and per 1,000 detections, and how the time grows (10x the images: ~10x th
 from the k-d tree). The peer is the same library with every view a neighbour of every other (all pairs),
 measured on the same machine in the same run at the smaller sizes. RenderOrthoview's library: seconds per
 square metre of view at 2 mm GSD on a photographed wall (8 images), against its peer in the same run: the
-same view with plain patches (no gains, no multi-band blending). SegmentComponents' library (region-growing
-baseline): seconds per million points on the benchmark-35 twin's cloud (5 cm spacing, 3 cm voxels), per stage;
-it has no peer here (no library recognises bridge components), so no ratio.
+same view with plain patches (no gains, no multi-band blending). SegmentComponents' library: seconds per million
+points on the benchmark-35 twin's cloud (5 cm spacing, 3 cm voxels), per stage, of the region-growing baseline
+and of the SC-Transformer (the bundled model, with its voxel refiner when it carries one), the baseline as its peer
+in the same run (no outside library recognises bridge components).
 
     python services/mapper/bench/bench_mapper.py [--sizes 100,200,500,1000] [--peer-sizes 100,200]
 
@@ -106,8 +107,9 @@ def orthoview(gsd_m: float = 0.002) -> dict:
     return out
 
 
-def segmentation(spacing_m: float = 0.05, voxel_m: float = 0.03) -> dict:
-    """Seconds per million points of the region-growing recogniser on the benchmark-35 twin's cloud."""
+def segmentation(spacing_m: float = 0.05, voxel_m: float = 0.03, model: object = None) -> dict:
+    """Seconds per million points of the recogniser (region growing, or the SC-Transformer `model` on its
+    recipe's supervoxels) on the benchmark-35 twin's cloud."""
     from twin_cloud import twin_cloud
 
     from bridgeinspect.mapper.recognition import RecognitionParams, recognise
@@ -115,11 +117,22 @@ def segmentation(spacing_m: float = 0.05, voxel_m: float = 0.03) -> dict:
     from bridgeinspect.quality_sim.twin.bridges import preset
 
     pts, nrm, col, _, _ = twin_cloud(preset("benchmark-35"), 0, spacing_m=spacing_m)
-    t, rec = _time(lambda: recognise(pts, nrm, col, params=RecognitionParams(supervoxels=SupervoxelParams(voxel_size_m=voxel_m))))
+    sp = SupervoxelParams(voxel_size_m=voxel_m) if model is None else model.graph.supervoxels  # type: ignore[attr-defined]
+    t, rec = _time(lambda: recognise(pts, nrm, col, params=RecognitionParams(supervoxels=sp, model=model)))  # type: ignore[arg-type]
     mpts = len(pts) / 1e6
-    return {"points": len(pts), "voxel_m": voxel_m, "s_per_million_points": round(t / mpts, 2),
+    return {"points": len(pts), "voxel_m": sp.voxel_size_m, "s_per_million_points": round(t / mpts, 2),
             "stage_s_per_million_points": {k: round(v / mpts, 2) for k, v in rec.seconds.items() if k != "total"},
             "load_average": [round(x, 2) for x in os.getloadavg()]}
+
+
+def segmentation_sc(rg: dict) -> dict:
+    """The SC-Transformer's seconds per million points on the same cloud, and its ratio to the baseline's."""
+    from bridgeinspect.mapper.scmodel import BUILTIN, SCModel
+
+    model = SCModel.load(BUILTIN.read_bytes())
+    out = {"model": model.recipe.get("name"), **segmentation(model=model)}
+    out["ratio_sc_over_rg"] = round(out["s_per_million_points"] / max(rg["s_per_million_points"], 1e-9), 3)
+    return out
 
 
 def main() -> None:
@@ -132,6 +145,7 @@ def main() -> None:
     out = run(sizes, peers)
     out["orthoview"] = orthoview()
     out["segmentation"] = segmentation()
+    out["segmentation_sc"] = segmentation_sc(out["segmentation"])
     print(json.dumps(out))
 
 

@@ -6,6 +6,9 @@
 #   SEGMENTER_DATA  graph cache (default .data/segmenter-graphs, gitignored)
 #   TRAIN_SEEDS     train-family twins (default 1-6,16-20: the bundled model's; the last is held out of training)
 #   STEPS, CROP     training steps and nodes per crop (default 500 x 4000)
+#   REFINE_SEEDS    train-family twins the graph network never saw, for the per-voxel refiner (default 10,21)
+#   REFINE_SEEN     the network's own training twins the refiner also learns from (default 4,5: concrete ones)
+# v2 = the v1 graph network (trained as above) with the per-voxel refiner (voxelrefine.py) packed in its file.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 cd "$ROOT"
@@ -15,6 +18,7 @@ export OMP_NUM_THREADS=1
 DATA="${SEGMENTER_DATA:-.data/segmenter-graphs}"
 RUN="${RUN:-.data/segmenter-run}"
 SEEDS="${TRAIN_SEEDS:-1-6,16-20}" STEPS="${STEPS:-500}" CROP="${CROP:-4000}"
+REFINE="${REFINE_SEEDS:-10,21}" SEEN="${REFINE_SEEN:-4,5}"
 MODELS=services/mapper/src/bridgeinspect/mapper/models
 PY=(nice -n 10 uv run --frozen --no-sync python)
 
@@ -25,5 +29,19 @@ uv sync --all-packages --frozen --group train -q
   --d 48 --layers 3 --threads 1 --seed 19 --out "$RUN"
 mkdir -p "$MODELS"
 cp "$RUN/model.onnx" "$MODELS/sc-transformer-v1.onnx"
-"${PY[@]}" services/mapper/bench/segmentation_study.py --twins 4 --first-seed 1001 --json "$RUN/study.json"
+"${PY[@]}" services/mapper/bench/segmentation_study.py --twins 4 --first-seed 1001 --json "$RUN/study.json" \
+  --model "$MODELS/sc-transformer-v1.onnx"
 "${PY[@]}" services/mapper/training/card.py "$RUN" "$MODELS/sc-transformer-v1.card.json"
+# the refiner: the held-out twin 20's graph, new unseen twins' graphs, voxels with v1's probabilities, training
+mkdir -p "$DATA/refine/train"
+cp -n "$DATA/train/twin-00020.npz" "$DATA/refine/train/"
+"${PY[@]}" services/mapper/training/make_graphs.py --out "$DATA/refine" --family train --seeds "$REFINE"
+"${PY[@]}" services/mapper/training/make_voxels.py --graphs "$DATA/refine/train" --out "$DATA/voxels-unseen" \
+  --model "$MODELS/sc-transformer-v1.onnx"
+"${PY[@]}" services/mapper/training/make_voxels.py --graphs "$DATA/train" --seeds "$SEEN" --out "$DATA/voxels-seen" \
+  --model "$MODELS/sc-transformer-v1.onnx"
+"${PY[@]}" services/mapper/training/train_refiner.py --voxels "$DATA/voxels-unseen" "$DATA/voxels-seen" \
+  --model "$MODELS/sc-transformer-v1.onnx" --out "$RUN-v2" --name sc-transformer-v2
+cp "$RUN-v2/model.onnx" "$MODELS/sc-transformer-v2.onnx"
+"${PY[@]}" services/mapper/bench/segmentation_study.py --twins 4 --first-seed 1001 --methods sc \
+  --model "$MODELS/sc-transformer-v2.onnx" --json "$RUN-v2/study.json"

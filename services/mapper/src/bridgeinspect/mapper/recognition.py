@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 
 from .components import Instance, connected_instances, nms, point_labels, reassign_fragments
 from .regiongrowing import GROUND, BridgeFrame, GrowParams, estimate_frame, region_growing_classes
-from .scmodel import SCModel, classify_supervoxels
+from .scmodel import SCModel, best_class, refine_voxels, supervoxel_probabilities
 from .supervoxelgraph import build_graph
 from .supervoxels import (
     FloatArray,
@@ -86,9 +86,11 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
         gp = params.model.graph
         g = build_graph(vc, sv, frame, radius_m=gp.radius_m, k=gp.neighbors)
         t["graph"] = time.perf_counter()
-        ncls, nconf = classify_supervoxels(params.model, g)
-        vcls, conf = ncls[label], nconf[label]
+        probs = supervoxel_probabilities(params.model, g)
         t["classes"] = time.perf_counter()
+        vcls, conf = best_class(refine_voxels(params.model, vc, label, probs, sv.centroids, frame))
+        if params.model.refiner is not None:
+            t["refine"] = time.perf_counter()
     report("instances", 0.75, "grouping classes into instances")
     skip = (0,) if params.report_ground else (0, GROUND)
     # A sparse cloud leaves gaps wider than the voxel: link over 2.5 median voxel spacings then.

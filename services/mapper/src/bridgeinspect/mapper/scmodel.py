@@ -12,6 +12,7 @@ deterministic kernels, so the same graph gives the same bits every time.
 
 from __future__ import annotations
 
+import base64
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -19,14 +20,27 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .regiongrowing import ABUTMENT, BEARING, CROSS_FRAME, DECK, GIRDER, GROUND, PIER, RAILING, UNSPECIFIED
+from .regiongrowing import (
+    ABUTMENT,
+    BEARING,
+    CROSS_FRAME,
+    DECK,
+    GIRDER,
+    GROUND,
+    PIER,
+    RAILING,
+    UNSPECIFIED,
+    BridgeFrame,
+)
 from .supervoxelgraph import NODE_FEATURES, SupervoxelGraph, tiles
-from .supervoxels import SupervoxelParams
+from .supervoxels import FloatArray, IntArray, SupervoxelParams, VoxelCloud
+from .voxelrefine import REFINE_FEATURES, Refiner, voxel_features
 
 # The model's output classes, in logit order (ComponentType values; UNSPECIFIED: twin parts outside them).
 CLASSES = (UNSPECIFIED, DECK, GIRDER, CROSS_FRAME, PIER, BEARING, ABUTMENT, RAILING, GROUND)
 BUILTIN = Path(__file__).resolve().parent / "models" / "sc-transformer-v1.onnx"
 META_KEY = "bridgeinspect"
+REFINER_KEY = "bridgeinspect.refiner"  # the per-voxel refiner's ONNX graph, base64, inside the same model file
 
 
 @dataclass(frozen=True)
@@ -53,6 +67,7 @@ class SCModel:
     session: object
     recipe: dict
     graph: GraphParams
+    refiner: Refiner | None = None  # per-voxel refinement (`voxelrefine`), when the file carries one
 
     @classmethod
     def load(cls, data: bytes) -> SCModel:
@@ -78,7 +93,16 @@ class SCModel:
         if names != {"features", "neighbors", "offsets", "mask", "positions"}:
             raise ModelError(f"has inputs {sorted(names)}, not the SC-Transformer's")
         gp = GraphParams(SupervoxelParams(**recipe["supervoxels"]), float(recipe["radius_m"]), int(recipe["neighbors"]))
-        return cls(sess, recipe, gp)
+        refiner = None
+        packed = sess.get_modelmeta().custom_metadata_map.get(REFINER_KEY)
+        if packed is not None:
+            if recipe.get("refiner_features") != list(REFINE_FEATURES):
+                raise ModelError("carries a voxel refiner trained on other voxel features than this service builds")
+            try:
+                refiner = Refiner(base64.b64decode(packed))
+            except Exception as exc:  # noqa: BLE001  onnxruntime's own untyped errors
+                raise ModelError(f"carries a voxel refiner onnxruntime cannot load: {str(exc)[:200]}") from None
+        return cls(sess, recipe, gp, refiner)
 
     def logits(self, g: SupervoxelGraph) -> NDArray[np.float32]:
         """(S, C) class logits of the graph's nodes."""
@@ -96,13 +120,30 @@ def softmax(logits: NDArray[np.float32]) -> NDArray[np.float64]:
 TILE_NODES = 20_000  # core nodes per run of the graph: bounds memory (a tile holds its halo too)
 
 
-def classify_supervoxels(model: SCModel, g: SupervoxelGraph) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """Per node: ComponentType value of the most likely class and its softmax probability. The graph runs in
-    tiles with every node within the model's layers' reach of their core, so each node's result is the one the
-    whole graph would give."""
+def supervoxel_probabilities(model: SCModel, g: SupervoxelGraph) -> NDArray[np.float64]:
+    """(S, C) class probabilities per node, in CLASSES order. The graph runs in tiles with every node within the
+    model's layers' reach of their core, so each node's result is the one the whole graph would give."""
     logits = np.zeros((len(g), len(CLASSES)), np.float32)
     for t in tiles(g, core_nodes=TILE_NODES, hops=int(model.recipe.get("layers", 3))):
         logits[t.nodes[:t.core]] = model.logits(t.graph)[:t.core]
-    p = softmax(logits)
+    return softmax(logits)
+
+
+def best_class(p: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """ComponentType value of each row's most likely class and its probability."""
     best = p.argmax(1)
-    return np.asarray(CLASSES, np.int64)[best], p[np.arange(len(g)), best]
+    return np.asarray(CLASSES, np.int64)[best], p[np.arange(p.shape[0]), best]
+
+
+def classify_supervoxels(model: SCModel, g: SupervoxelGraph) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Per node: ComponentType value of the most likely class and its softmax probability."""
+    return best_class(supervoxel_probabilities(model, g))
+
+
+def refine_voxels(model: SCModel, vc: VoxelCloud, voxel_label: IntArray, node_probs: FloatArray,
+                  centroids: FloatArray, frame: BridgeFrame) -> NDArray[np.float64]:
+    """(V, C) class probabilities per voxel: the model's voxel refiner where it carries one, else each voxel's
+    supervoxel's."""
+    if model.refiner is None:
+        return node_probs[voxel_label]
+    return softmax(model.refiner.logits(voxel_features(vc, voxel_label, node_probs, centroids, frame)))
