@@ -10,6 +10,9 @@ million points on this machine (state `uptime` with them).
         [--voxel 0.03] [--methods sc,rg] [--model file.onnx] [--json out.json]
     python services/mapper/bench/segmentation_study.py --merge a.json b.json ... [--json out.json]
 
+(--cache DIR: each twin's classes up to the voxel refiner, pickled, reused by later runs: the v1 and v2 files share
+their graph network, so v2 finishes from v1's supervoxels and probabilities in seconds.)
+
 (--merge: the table and summary of earlier runs' --json files together, e.g. one process per twin on a shared
 machine, where each process gets its own share of the cores.)
 
@@ -21,8 +24,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import pickle
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +34,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from twin_cloud import twin_cloud  # noqa: E402
 
-from bridgeinspect.mapper.recognition import RecognitionParams, recognise  # noqa: E402
+from bridgeinspect.mapper.recognition import RecognitionParams, classify, finish  # noqa: E402
 from bridgeinspect.mapper.scmodel import BUILTIN, SCModel  # noqa: E402
 from bridgeinspect.mapper.segmentation_eval import CLASS_NAMES, EVAL_CLASSES, evaluate, truth_from_twin  # noqa: E402
 from bridgeinspect.mapper.supervoxels import SupervoxelParams  # noqa: E402
+
+CACHE: Path | None = None  # --cache: where each twin's classes (up to the refiner) are kept between runs
 
 
 def one(seed: int, spacing_m: float, voxel_m: float, models: dict[str, SCModel | None]) -> dict[str, dict]:
@@ -49,12 +54,25 @@ def score(seed: int, p: object, pts: np.ndarray, nrm: np.ndarray, col: np.ndarra
           voxel_m: float, model: SCModel | None) -> dict:
     sp = SupervoxelParams(voxel_size_m=voxel_m) if model is None else model.graph.supervoxels
     params = RecognitionParams(supervoxels=sp, model=model)
-    t0 = time.perf_counter()
-    rec = recognise(pts, nrm, col, params=params)
-    secs = time.perf_counter() - t0
-    ev = evaluate(rec.point_class, rec.instances, truth_from_twin(eid, {e.id: e.type for e in bridge.elements}), pts,
-                  min_points=params.min_instance_points)
-    return {"seed": seed, "structure": p.structure, "spans_m": [round(s, 1) for s in p.span_lengths],
+    key = CACHE / f"twin-{seed}-{'rg' if model is None else 'sc'}.pkl" if CACHE is not None else None
+    if key is not None and key.exists():
+        cls = pickle.loads(key.read_bytes())
+    else:
+        cls = classify(pts, nrm, col, params=params)
+        if key is not None:
+            key.parent.mkdir(parents=True, exist_ok=True)
+            key.write_bytes(pickle.dumps(cls))
+    rec = finish(cls, pts, params=params)
+    secs = rec.seconds["total"]  # a cached twin's classify time is the run's that made it
+    truth = truth_from_twin(eid, {e.id: e.type for e in bridge.elements})
+    ev = evaluate(rec.point_class, rec.instances, truth, pts, min_points=params.min_instance_points)
+    extra = {}
+    if model is not None and model.refiner is not None and rec.supervoxel_point_class is not None:
+        # the same run's supervoxel classes before the refiner: the graph network alone, per-class IoU only
+        sv = evaluate(rec.supervoxel_point_class, [], truth, pts)
+        extra["before_refiner"] = {"iou": {CLASS_NAMES[c]: round(sv.iou.get(c, float("nan")), 3) for c in EVAL_CLASSES
+                                           if sv.points.get(c, 0)}, "miou": round(sv.miou, 3)}
+    return {**extra, "seed": seed, "structure": p.structure, "spans_m": [round(s, 1) for s in p.span_lengths],
             "girders": p.girder_count, "pier_shape": p.pier_shape if len(p.span_lengths) > 1 else None,
             "points": len(pts), "supervoxels": len(rec.supervoxels),
             "iou": {CLASS_NAMES[c]: round(ev.iou.get(c, float("nan")), 3) for c in EVAL_CLASSES if ev.points.get(c, 0)},
@@ -74,7 +92,11 @@ def main() -> None:
     ap.add_argument("--model", default=str(BUILTIN))
     ap.add_argument("--json", default="")
     ap.add_argument("--merge", nargs="*", default=[])
+    ap.add_argument("--cache", default="", help="keep each twin's voxels, supervoxels and graph-network "
+                    "probabilities here and reuse them: valid across models that share the graph network (v1, v2)")
     a = ap.parse_args()
+    global CACHE
+    CACHE = Path(a.cache) if a.cache else None
     if a.merge:
         parts = [json.loads(Path(f).read_text()) for f in a.merge]
         rows = {m: [r for p in parts for r in p["rows"].get(m, [])] for m in parts[0]["rows"]}

@@ -25,7 +25,8 @@ from torch import nn
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from train import EVAL, load  # noqa: E402
+from score_refiner import voxel_iou  # noqa: E402
+from train import load  # noqa: E402
 
 from bridgeinspect.mapper.scmodel import CLASSES, META_KEY, REFINER_KEY  # noqa: E402
 from bridgeinspect.mapper.voxelrefine import REFINE_FEATURES  # noqa: E402
@@ -43,16 +44,6 @@ class VoxelMLP(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.net((features - self.mean) / self.std)
-
-
-def voxel_iou(target: np.ndarray, pred: np.ndarray, counts: np.ndarray) -> dict[str, float]:
-    """Point-weighted IoU per evaluated class (a voxel's points all take its class)."""
-    out = {}
-    for c in EVAL:
-        t, p = target == c, pred == c
-        if counts[t].sum():
-            out[str(CLASSES[c])] = round(float(counts[t & p].sum() / counts[t | p].sum()), 4)
-    return out
 
 
 def main() -> None:

@@ -45,3 +45,5 @@ cp -n "$DATA/train/twin-00020.npz" "$DATA/refine/train/"
 cp "$RUN-v2/model.onnx" "$MODELS/sc-transformer-v2.onnx"
 "${PY[@]}" services/mapper/bench/segmentation_study.py --twins 4 --first-seed 1001 --methods sc \
   --model "$MODELS/sc-transformer-v2.onnx" --json "$RUN-v2/study.json"
+"${PY[@]}" services/mapper/training/card.py "$RUN-v2" "$MODELS/sc-transformer-v2.card.json" \
+  --v1-card "$MODELS/sc-transformer-v1.card.json"

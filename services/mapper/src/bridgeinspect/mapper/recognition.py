@@ -25,6 +25,7 @@ from .supervoxels import (
     IntArray,
     SupervoxelParams,
     Supervoxels,
+    VoxelCloud,
     describe,
     grow_supervoxels,
     voxelize,
@@ -58,13 +59,28 @@ class Recognition:
     supervoxels: Supervoxels
     frame: BridgeFrame
     seconds: dict[str, float] = field(default_factory=dict)
+    supervoxel_point_class: IntArray | None = None  # (N,) the SC-Transformer's supervoxel classes before the voxel refiner
 
 
-def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None = None, *,
-              response: FloatArray | None = None, params: RecognitionParams = RecognitionParams(),
-              progress: Callable[[str, float, str], None] | None = None) -> Recognition:
-    """Components of a cloud: the SC-Transformer's supervoxel classes when params.model is set (on the
-    supervoxels its recipe names), else the RG baseline's region classes by rules."""
+@dataclass
+class Classified:
+    """Recognition up to the classes: voxels, supervoxels, frame and either the SC-Transformer's supervoxel
+    probabilities or the RG baseline's voxel classes (what the refiner, instances and NMS start from; a study
+    keeps it to finish several ways on the same supervoxels)."""
+
+    vc: VoxelCloud
+    label: IntArray  # (V,) supervoxel of each voxel
+    sv: Supervoxels
+    frame: BridgeFrame
+    probs: FloatArray | None  # (S, C) SC-Transformer class probabilities, or None for RG
+    rg_class: IntArray | None  # (V,) RG voxel classes, or None for the SC-Transformer
+    seconds: dict[str, float]  # per stage so far
+
+
+def classify(points: FloatArray, normals: FloatArray, colors: np.ndarray | None = None, *,
+             response: FloatArray | None = None, params: RecognitionParams = RecognitionParams(),
+             progress: Callable[[str, float, str], None] | None = None) -> Classified:
+    """Voxels, supervoxels and the classes (`recognise` for the whole)."""
     report = progress or (lambda stage, frac, msg: None)
     t = {"start": time.perf_counter()}
     sp = params.supervoxels
@@ -75,20 +91,51 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
     label = grow_supervoxels(vc, sp)
     sv = describe(vc, label)
     t["supervoxels"] = time.perf_counter()
-    conf = None
     if params.model is None:
         report("regions", 0.5, f"{len(sv)} supervoxels; growing smooth regions")
         vcls, _, frame = region_growing_classes(vc, sp.voxel_size_m, params.grow)
         t["regions"] = time.perf_counter()
+        return Classified(vc, label, sv, frame, None, vcls, _durations(t))
+    report("classes", 0.5, f"{len(sv)} supervoxels; the graph Transformer classifies them")
+    frame = estimate_frame(vc)
+    gp = params.model.graph
+    g = build_graph(vc, sv, frame, radius_m=gp.radius_m, k=gp.neighbors)
+    t["graph"] = time.perf_counter()
+    probs = supervoxel_probabilities(params.model, g)
+    t["classes"] = time.perf_counter()
+    return Classified(vc, label, sv, frame, probs, None, _durations(t))
+
+
+def _durations(t: dict[str, float]) -> dict[str, float]:
+    """Seconds per stage from perf_counter stamps ("start" first)."""
+    return {k: t[k] - t[p] for p, k in zip(list(t)[:-1], list(t)[1:], strict=True)}
+
+
+def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None = None, *,
+              response: FloatArray | None = None, params: RecognitionParams = RecognitionParams(),
+              progress: Callable[[str, float, str], None] | None = None) -> Recognition:
+    """Components of a cloud: the SC-Transformer's supervoxel classes when params.model is set (on the
+    supervoxels its recipe names, refined per voxel when the model carries a refiner), else the RG baseline's
+    region classes by rules."""
+    c = classify(points, normals, colors, response=response, params=params, progress=progress)
+    return finish(c, points, params=params, progress=progress)
+
+
+def finish(c: Classified, points: FloatArray, *, params: RecognitionParams = RecognitionParams(),
+           progress: Callable[[str, float, str], None] | None = None) -> Recognition:
+    """The voxel classes (refined when params.model carries a refiner), instances, NMS and per-point labels."""
+    report = progress or (lambda stage, frac, msg: None)
+    t = {"start": time.perf_counter()}
+    vc, label, sv, frame, sp = c.vc, c.label, c.sv, c.frame, params.supervoxels
+    conf = None
+    sv_class = None
+    if c.probs is None:
+        assert c.rg_class is not None
+        vcls = c.rg_class
     else:
-        report("classes", 0.5, f"{len(sv)} supervoxels; the graph Transformer classifies them")
-        frame = estimate_frame(vc)
-        gp = params.model.graph
-        g = build_graph(vc, sv, frame, radius_m=gp.radius_m, k=gp.neighbors)
-        t["graph"] = time.perf_counter()
-        probs = supervoxel_probabilities(params.model, g)
-        t["classes"] = time.perf_counter()
-        vcls, conf = best_class(refine_voxels(params.model, vc, label, probs, sv.centroids, frame))
+        assert params.model is not None
+        sv_class = best_class(c.probs)[0][label][vc.point_voxel]
+        vcls, conf = best_class(refine_voxels(params.model, vc, label, c.probs, sv.centroids, frame))
         if params.model.refiner is not None:
             t["refine"] = time.perf_counter()
     report("instances", 0.75, "grouping classes into instances")
@@ -107,6 +154,6 @@ def recognise(points: FloatArray, normals: FloatArray, colors: np.ndarray | None
     inst.sort(key=lambda i: (i.cls, tuple(np.round(i.box.centre, 3))))
     pcls, pinst = point_labels(len(points), inst, vcls[vc.point_voxel])
     t["instances"] = time.perf_counter()
-    secs = {k: t[k] - t[p] for p, k in zip(list(t)[:-1], list(t)[1:], strict=True)}
-    secs["total"] = t["instances"] - t["start"]
-    return Recognition(pcls, pinst, label[vc.point_voxel], inst, sv, frame, secs)
+    secs = {**c.seconds, **_durations(t)}
+    secs["total"] = sum(secs.values())
+    return Recognition(pcls, pinst, label[vc.point_voxel], inst, sv, frame, secs, sv_class)
