@@ -58,6 +58,8 @@ def main() -> None:
     ap.add_argument("--hidden", type=int, default=64)
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--seed", type=int, default=19)
+    ap.add_argument("--no-score", action="store_true", help="skip scoring every twin after training (score_refiner.py "
+                    "scores twins it was not trained on)")
     a = ap.parse_args()
     torch.manual_seed(a.seed)
     torch.set_num_threads(1)
@@ -102,7 +104,7 @@ def main() -> None:
     model.eval()
     scores = {}
     with torch.no_grad():
-        for f in files:
+        for f in [] if a.no_score else files:
             d = load(f)
             pred = model(torch.from_numpy(d["features"])).argmax(1).numpy()
             scores[f.stem] = {"refined": voxel_iou(d["target"], pred, d["counts"]),
