@@ -38,7 +38,7 @@ from .voxelrefine import REFINE_FEATURES, Refiner, voxel_features
 
 # The model's output classes, in logit order (ComponentType values; UNSPECIFIED: twin parts outside them).
 CLASSES = (UNSPECIFIED, DECK, GIRDER, CROSS_FRAME, PIER, BEARING, ABUTMENT, RAILING, GROUND)
-BUILTIN = Path(__file__).resolve().parent / "models" / "sc-transformer-v1.onnx"
+BUILTIN = Path(__file__).resolve().parent / "models" / "sc-transformer-v2.onnx"
 META_KEY = "bridgeinspect"
 REFINER_KEY = "bridgeinspect.refiner"  # the per-voxel refiner's ONNX graph, base64, inside the same model file
 
