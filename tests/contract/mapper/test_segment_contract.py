@@ -161,5 +161,5 @@ def test_segment_components_sc_transformer_bundled_model(start_service, channel_
     ply = read_ply(store.get_bytes(resp.labelled_cloud.key))
     assert ply.vertices.shape[0] == len(pts)
     doc = json.loads(store.get_bytes(resp.instances_json.key))
-    assert doc["method"] == "sc_transformer" and doc["model"] == "sc-transformer-v1"
+    assert doc["method"] == "sc_transformer" and doc["model"] == "sc-transformer-v2"
     assert len(_written(store, op)) == 4
