@@ -12,7 +12,7 @@ import json
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.core.geodesy import LocalFrame
@@ -98,6 +98,13 @@ def read_json(ctx: GatewayContext, ref: common_pb2.ArtifactRef | None) -> Json:
         return JSON_CACHE.get(ctx.store, ref)
     except (ArtifactNotFound, ValueError):
         return None
+
+
+def read_json_object(ctx: GatewayContext, ref: common_pb2.ArtifactRef | None) -> dict[str, Any]:
+    """A JSON artifact that is an object; {} when there is none, it was deleted or it holds another shape (the
+    readers of its fields each tolerate a missing one)."""
+    doc = read_json(ctx, ref)
+    return doc if isinstance(doc, dict) else {}
 
 
 def _frame_of(doc: object) -> LocalFrame | None:

@@ -18,7 +18,7 @@ import numpy as np
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.gateway import cameras, plyio
 from bridgeinspect.gateway.artifacts import artifact_id
-from bridgeinspect.gateway.inventory import Inventory, read_json
+from bridgeinspect.gateway.inventory import Inventory, read_json, read_json_object
 from bridgeinspect.gateway.resources import GatewayContext
 
 CLOUD_ROLES = ("dense_cloud", "sampled_cloud", "point_cloud", "sparse_cloud")
@@ -116,9 +116,7 @@ def missing_bolts_layer(doc: dict[str, Any]) -> dict[str, Any]:
 
 def twin_elements(ctx: GatewayContext, inv: Inventory) -> dict[str, Any]:
     """The twin's elements by id (type, name, AASHTO number) for colouring by element or component."""
-    doc = read_json(ctx, inv.first("twin_ground_truth"))
-    if not isinstance(doc, dict):
-        return {}
+    doc = read_json_object(ctx, inv.first("twin_ground_truth"))
     return {str(e["id"]): {"type": e.get("type", ""), "name": e.get("name", ""),
                            "aashto": e.get("aashto_element")} for e in doc.get("elements", [])}
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from bridgeinspect.common.v1 import common_pb2
 from bridgeinspect.gateway import records
-from bridgeinspect.gateway.inventory import inventory, read_json
+from bridgeinspect.gateway.inventory import inventory, read_json_object
 from bridgeinspect.gateway.resources import GatewayContext, get_bridge_doc
 from bridgeinspect.gateway.v1 import gateway_pb2 as gw
 
@@ -77,12 +77,12 @@ def findings_of(ctx: GatewayContext, inspection: str) -> list[Finding]:
     """The findings an inspection's artifacts and pins hold."""
     inv = inventory(ctx, inspection)
     out: list[Finding] = []
-    bolts = read_json(ctx, inv.first("missing_bolts")) or {}
+    bolts = read_json_object(ctx, inv.first("missing_bolts"))
     for kind, key in (("missing_bolt", "missing_bolts"), ("anomaly", "anomalies")):
         for h in bolts.get(key, []):
             out.append(Finding(str(h.get("missing_bolt_id", "")), kind, "OBJECT_CLASS_MISSING_BOLT",
                                _vec(h.get("position_enu", {})), float(h.get("hole_diameter_mm", 0.0)) / 1000))
-    defects = read_json(ctx, inv.first("defects_3d")) or {}
+    defects = read_json_object(ctx, inv.first("defects_3d"))
     for d in defects.get("defects", []):
         size = float(d.get("area_m2", 0.0)) or float(d.get("length_m", 0.0))
         out.append(Finding(str(d.get("defect_id", "")), "defect", str(d.get("object_class", "")),

@@ -47,7 +47,7 @@ def file_name_problem(name: str) -> str | None:
     return None
 
 
-def purpose_of(upload: gw.Upload) -> int:
+def purpose_of(upload: gw.Upload) -> gw.UploadPurpose:
     return upload.purpose or gw.UPLOAD_PURPOSE_IMAGE
 
 

@@ -17,7 +17,7 @@ import threading
 import time
 from datetime import timedelta
 from pathlib import Path
-from typing import BinaryIO
+from typing import IO
 
 import grpc
 from google.protobuf import timestamp_pb2
@@ -206,7 +206,7 @@ def list_uploads(ctx: GatewayContext, tenant: str, req: gw.ListUploadsRequest) -
     return gw.ListUploadsResponse(uploads=uploads, next_page_token=token, total_size=total)
 
 
-def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: BinaryIO, length: int) -> gw.Upload:
+def put_chunk(ctx: GatewayContext, tenant: str, name: str, index: int, body: IO[bytes], length: int) -> gw.Upload:
     """Store one chunk received through the HTTP API (the body is spooled to disk, never held in memory)."""
     upload = get_upload_doc(ctx, tenant, name)
     if upload.state != gw.UPLOAD_STATE_RECEIVING:

@@ -21,7 +21,13 @@ from bridgeinspect.core.errors import ServiceError, bad_field, not_found
 from bridgeinspect.core.operations import OperationManager
 from bridgeinspect.gateway import cameras, pins, plyio, records, scene
 from bridgeinspect.gateway.artifacts import relative_key
-from bridgeinspect.gateway.inventory import Inventory, inspection_frame, inventory, read_json
+from bridgeinspect.gateway.inventory import (
+    Inventory,
+    inspection_frame,
+    inventory,
+    read_json,
+    read_json_object,
+)
 from bridgeinspect.gateway.picking import Pick, Ray, fit_plane, ray_triangles
 from bridgeinspect.gateway.resources import GatewayContext, get_inspection_doc
 from bridgeinspect.gateway.tenancy import SERVICE
@@ -106,9 +112,9 @@ class Viewer:
         if layer == "cameras":
             out.update(scene.cameras_layer(scene.camera_views(self.gctx, opened.inv)))
         elif layer == "flight_plan":
-            out.update(scene.flight_plan_layer(read_json(self.gctx, refs[0]) or {}))
+            out.update(scene.flight_plan_layer(read_json_object(self.gctx, refs[0])))
         elif layer == "missing_bolts":
-            out.update(scene.missing_bolts_layer(read_json(self.gctx, refs[0]) or {}))
+            out.update(scene.missing_bolts_layer(read_json_object(self.gctx, refs[0])))
         elif layer in ("bolts", "defects", "detections", "report"):
             out["document"] = read_json(self.gctx, next((r for r in refs if r.key.endswith(".json")), None))
         out["artifacts"] = [{"artifact": scene.rel(opened.inspection.name, r), "role": r.role} for r in refs]

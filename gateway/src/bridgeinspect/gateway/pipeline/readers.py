@@ -30,7 +30,7 @@ def twin_source(inputs: StageInputs) -> qs.TwinSource | Skip:
     return qs.TwinSource(spec=inputs.bridge.synthetic_twin)
 
 
-def flight_plan(inputs: StageInputs) -> common_pb2.FlightPlan | None:
+def flight_plan(inputs: StageInputs) -> domain_pb2.FlightPlan | None:
     plan = inputs.outputs.plan()
     return plan.plan if plan is not None and plan.HasField("plan") else None
 

@@ -365,7 +365,7 @@ class PipelineRunner:
             time.sleep(1.0)
         log.warning("gave up cancelling late %s after %.0f s", operation, give_up_s)
 
-    def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: int, *,
+    def _finish(self, ctx: OperationContext, run: gw.Run, index: int, status: gw.StageStatus, state: State, *,
                 skip: str = "") -> None:
         status.state = state
         if skip:
