@@ -14,7 +14,7 @@ from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from pyproj import Transformer
 
 FloatArray = NDArray[np.float64]
@@ -101,7 +101,8 @@ class LocalFrame:
         to_ecef, _ = _transformers()
         return np.array(to_ecef.transform(self.longitude_deg, self.latitude_deg, self.height_m), dtype=float)
 
-    def enu_to_geodetic(self, enu: FloatArray) -> FloatArray:
+    # The conversions take any (N, 3) or (3,) array-like (numpy.asarray): a list of points is common (pins).
+    def enu_to_geodetic(self, enu: ArrayLike) -> FloatArray:
         """(N, 3) ENU metres -> (N, 3) latitude deg, longitude deg, ellipsoidal height m."""
         p = np.atleast_2d(np.asarray(enu, dtype=float))
         ecef = p @ self.rotation() + self.origin_ecef()
@@ -109,11 +110,11 @@ class LocalFrame:
         lon, lat, h = to_geo.transform(ecef[:, 0], ecef[:, 1], ecef[:, 2])
         return np.column_stack([lat, lon, h])
 
-    def enu_to_lon_lat_h(self, enu: FloatArray) -> FloatArray:
+    def enu_to_lon_lat_h(self, enu: ArrayLike) -> FloatArray:
         """(N, 3) ENU metres -> (N, 3) longitude deg, latitude deg, height m (GeoJSON axis order)."""
         return self.enu_to_geodetic(enu)[:, [1, 0, 2]]
 
-    def geodetic_to_enu(self, lat_lon_h: FloatArray) -> FloatArray:
+    def geodetic_to_enu(self, lat_lon_h: ArrayLike) -> FloatArray:
         """(N, 3) latitude deg, longitude deg, ellipsoidal height m -> (N, 3) ENU metres."""
         q = np.atleast_2d(np.asarray(lat_lon_h, dtype=float))
         to_ecef, _ = _transformers()
