@@ -187,6 +187,12 @@ def _recognition() -> object:
     return segrequests.recognition_params(mapper_pb2.SegmentComponentsRequest())
 
 
+def _graph_radius() -> object:
+    # 0 takes the recipe of the model that runs: the bundled one here (its card states 0.6 m).
+    req = mapper_pb2.SegmentComponentsRequest()
+    return SimpleNamespace(radius_m=segrequests.graph_radius_m(req, segrequests.load_model(None)))
+
+
 def _model_defaults(arch: int) -> Callable[[], object]:
     def resolve() -> object:
         m = detector_pb2.Model(architecture=arch)
@@ -271,6 +277,7 @@ SERVICES: list[Row] = [
     ("mapper", "SegmentComponentsOptions", "confidence_threshold", "0 means 0.5", _recognition, "confidence_threshold", 0.5),
     ("mapper", "SegmentComponentsOptions", "nms_iou_threshold", "0 means 0.6", _recognition, "nms_iou_threshold", 0.6),
     ("mapper", "SegmentComponentsOptions", "min_instance_points", "0 means 50", _recognition, "min_instance_points", 50),
+    ("mapper", "SegmentComponentsOptions", "graph_radius_m", "0 means the model's own", _graph_radius, "radius_m", 0.6),
     ("detector", "Model", "default_score_threshold", "0 means 0.3", _frcnn, "score", 0.3),
     ("detector", "Model", "default_score_threshold", "0.25 for YOLOv8", _yolo, "score", 0.25),
     ("detector", "Model", "default_nms_iou_threshold", "0 means 0.2 for Faster R-CNN", _frcnn, "nms", 0.2),

@@ -7,6 +7,7 @@ import json
 import shutil
 from collections import OrderedDict
 from collections.abc import Callable
+from typing import TypeVar
 
 import cv2
 import grpc
@@ -22,6 +23,9 @@ from . import requests, responses
 from .cameras import Views
 from .defectcomponents import Components
 from .surface import Surface, SurfaceError, load_surface, read_ply
+
+Req = TypeVar("Req")
+Resp = TypeVar("Resp")
 
 SERVICE = "mapper"
 IMAGE_CACHE = 6  # decoded images kept while defects are measured (each defect reads up to 4)
@@ -135,9 +139,9 @@ def _progress(ctx: OperationContext, lo: float, hi: float) -> Callable[[str, flo
 
 
 # -- LocateObjects ------------------------------------------------------------------------------------------
-def _scratch(run: Callable[[OperationContext, object], object]) -> Callable[[OperationContext, object], object]:
+def _scratch(run: Callable[[OperationContext, Req], Resp]) -> Callable[[OperationContext, Req], Resp]:
     """An operation handler whose scratch folder is removed whatever the outcome."""
-    def handler(ctx: OperationContext, req: object) -> object:
+    def handler(ctx: OperationContext, req: Req) -> Resp:
         try:
             return run(ctx, req)
         finally:

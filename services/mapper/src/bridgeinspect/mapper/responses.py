@@ -10,6 +10,7 @@ from google.protobuf import json_format
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.errors import ServiceError
 from bridgeinspect.core.geodesy import LocalFrame
+from bridgeinspect.core.proto_enums import enum_value
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import exports
@@ -49,7 +50,7 @@ def image_issue(image_id: str, code: grpc.StatusCode, reason: str, message: str,
 
 def class_counts(classes: list[int]) -> list[domain_pb2.ObjectClassCount]:
     vals, counts = np.unique(np.asarray(classes, np.int64), return_counts=True)
-    return [domain_pb2.ObjectClassCount(object_class=int(c), instances=int(n)) for c, n in zip(vals, counts, strict=True)]
+    return [domain_pb2.ObjectClassCount(object_class=enum_value(common_pb2.ObjectClass, int(c)), instances=int(n)) for c, n in zip(vals, counts, strict=True)]
 
 
 # -- LocateObjects ----------------------------------------------------------------------------------------------
@@ -67,7 +68,7 @@ def located_message(o: Located, object_id: str, det: Detections, frame: LocalFra
                     element_ids: dict[int, str]) -> domain_pb2.LocatedObject:
     sigma = o.sigma
     msg = domain_pb2.LocatedObject(
-        object_id=object_id, object_class=o.cls, centre_enu=vec3(o.centre),
+        object_id=object_id, object_class=enum_value(common_pb2.ObjectClass, o.cls), centre_enu=vec3(o.centre),
         centre_sigma_m=vec3(np.where(np.isfinite(sigma), sigma, 0.0)), rms_reprojection_error_px=o.rms_px,
         view_count=len(o.views), detection_ids=[det.ids[i] for i in o.detections], confidence=o.confidence,
         element_id=element_ids.get(o.element, str(o.element) if o.element >= 0 else ""),
@@ -169,13 +170,14 @@ def image_detections(views: Views, det: Detections, refs: dict[str, common_pb2.A
 
 
 def mapping_counts(counts: dict[int, tuple[int, int, int]]) -> list[pb.MappingCounts]:
-    return [pb.MappingCounts(object_class=c, kept=k, added=a, removed=r) for c, (k, a, r) in sorted(counts.items())]
+    return [pb.MappingCounts(object_class=enum_value(common_pb2.ObjectClass, c), kept=k, added=a, removed=r)
+            for c, (k, a, r) in sorted(counts.items())]
 
 
 def evaluation_message(before: ClassAP, after: ClassAP, after_raw: ClassAP) -> pb.MappingEvaluation:
-    return pb.MappingEvaluation(object_class=before.cls, instances=after.instances, ap_before=before.ap,
-                                ap_after=after.ap, ap_after_raw_ground_truth=after_raw.ap,
-                                raw_instances=before.instances)
+    return pb.MappingEvaluation(object_class=enum_value(common_pb2.ObjectClass, before.cls),
+                                instances=after.instances, ap_before=before.ap, ap_after=after.ap,
+                                ap_after_raw_ground_truth=after_raw.ap, raw_instances=before.instances)
 
 
 def evaluation_document(rows: list[tuple[ClassAP, ClassAP, ClassAP]], iou_threshold: float,
@@ -193,7 +195,7 @@ def evaluation_document(rows: list[tuple[ClassAP, ClassAP, ClassAP]], iou_thresh
 def defect_message(d: Defect3D, defect_id: str, final: Detections, views: Views, frame: LocalFrame | None,
                    element_ids: dict[int, str], components: Components | None = None) -> domain_pb2.Defect3D:
     msg = domain_pb2.Defect3D(
-        defect_id=defect_id, object_class=d.cls, outline=common_pb2.Polyline3D(
+        defect_id=defect_id, object_class=enum_value(common_pb2.ObjectClass, d.cls), outline=common_pb2.Polyline3D(
             vertices=[vec3(p) for p in d.outline], closed=d.closed), centroid_enu=vec3(np.nan_to_num(d.centroid)),
         area_m2=d.area_m2, length_m=d.length_m, max_width_mm=d.max_width_mm, mean_width_mm=d.mean_width_mm,
         depth_mm=d.depth_mm, element_id=element_ids.get(d.element, str(d.element) if d.element >= 0 else ""),
@@ -201,7 +203,8 @@ def defect_message(d: Defect3D, defect_id: str, final: Detections, views: Views,
         detection_ids=[final.ids[m] for m in d.members], surface_normal=vec3(d.normal),
     )
     if components is not None and d.component >= 0:
-        msg.component_id, msg.component_type = components.ids[d.component], components.types[d.component]
+        msg.component_id = components.ids[d.component]
+        msg.component_type = enum_value(domain_pb2.ComponentType, components.types[d.component])
     if np.isfinite(d.centroid).all():
         g = geo(frame, d.centroid)
         if g is not None:

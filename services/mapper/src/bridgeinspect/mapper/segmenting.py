@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.operations import OperationContext
+from bridgeinspect.core.proto_enums import enum_value
 from bridgeinspect.mapper.v1 import mapper_pb2 as pb
 
 from . import segrequests
@@ -79,7 +80,8 @@ def evaluation_message(ev: Evaluation) -> pb.SegmentationEvaluation:
                                     predicted_instances=ev.predicted, ground_truth_instances=ev.ground_truth)
     for t, q in sorted(ev.iou.items()):
         if t:
-            msg.class_iou.append(pb.ComponentIoU(type=t, iou=q, ground_truth_points=ev.points.get(t, 0)))
+            msg.class_iou.append(pb.ComponentIoU(type=enum_value(domain_pb2.ComponentType, t), iou=q,
+                                                 ground_truth_points=ev.points.get(t, 0)))
     return msg
 
 
@@ -138,7 +140,8 @@ def _segment_components(ctx: OperationContext, req: pb.SegmentComponentsRequest)
         ev = evaluate(rec.point_class, rec.instances, truth, cloud.points, min_points=params.min_instance_points)
     resp = pb.SegmentComponentsResponse(supervoxel_count=len(rec.supervoxels), method=segrequests.method(req))
     for k, (i, ins) in enumerate(zip(ids, rec.instances, strict=True)):
-        m = pb.ComponentInstance(instance_id=i, type=ins.cls, confidence=ins.confidence, point_count=int(ins.points.size),
+        m = pb.ComponentInstance(instance_id=i, type=enum_value(domain_pb2.ComponentType, ins.cls),
+                                 confidence=ins.confidence, point_count=int(ins.points.size),
                                  supervoxel_count=ins.supervoxels)
         m.box.CopyFrom(box_message(ins))
         if ev is not None and k in ev.matched:

@@ -32,7 +32,7 @@ MAX_POINTS = 30_000_000
 GT_MATCH_M = 0.05  # a ground-truth point farther than this from every cloud point labels nothing
 
 
-def method(req: pb.SegmentComponentsRequest) -> int:
+def method(req: pb.SegmentComponentsRequest) -> pb.SegmentationMethod:
     return METHODS.get(req.options.method, req.options.method)
 
 
@@ -54,7 +54,7 @@ def check_segment_components(req: pb.SegmentComponentsRequest, v: Violations) ->
         v.add("options.supervoxels.seed_resolution_m", "must be at least the voxel size")
     v.check(0 <= s.normal_neighbors <= 200, "options.supervoxels.normal_neighbors", "must be in [0, 200] (0: 20)")
     v.check(0.0 <= s.density_radius_m <= 2.0, "options.supervoxels.density_radius_m", "must be in [0, 2] m (0: 0.05 m)")
-    v.check(o.graph_radius_m >= 0, "options.graph_radius_m", "must be >= 0 (0: 0.5 m)")
+    v.check(o.graph_radius_m >= 0, "options.graph_radius_m", "must be >= 0 (0: the model's recipe)")
     v.check(0.0 <= o.confidence_threshold <= 1.0, "options.confidence_threshold", "must be in [0, 1] (0: 0.5)")
     v.check(0.0 <= o.nms_iou_threshold <= 1.0, "options.nms_iou_threshold", "must be in (0, 1] (0: 0.6)")
     v.check(o.min_instance_points >= 0, "options.min_instance_points", "must be >= 0 (0: 50)")
@@ -100,10 +100,17 @@ def check_model_options(req: pb.SegmentComponentsRequest, model: SCModel) -> Non
         got, want = getattr(s, name), getattr(sp, name)
         v.check(not got or abs(got - want) < 1e-9, f"options.supervoxels.{name}", f"must be unset or {want:g} (the "
                 f"model's recipe: it was trained on those supervoxels; got {got:g})")
-    r = req.options.graph_radius_m
-    v.check(not r or abs(r - model.graph.radius_m) < 1e-9, "options.graph_radius_m",
+    r = graph_radius_m(req, model)
+    v.check(abs(r - model.graph.radius_m) < 1e-9, "options.graph_radius_m",
             f"must be unset or {model.graph.radius_m:g} m (the model's recipe; got {r:g})")
     v.raise_if_any()
+
+
+def graph_radius_m(req: pb.SegmentComponentsRequest, model: SCModel) -> float:
+    """The SC-Transformer's graph radius, metres (seed 001: edges join supervoxels by centroid distance): the
+    option, 0 meaning the model's recipe. Only the recipe's value is accepted (check_model_options), so the graph
+    is always built from `model.graph`; region growing builds no graph."""
+    return req.options.graph_radius_m or model.graph.radius_m
 
 
 def supervoxel_params(s: pb.SupervoxelOptions) -> SupervoxelParams:

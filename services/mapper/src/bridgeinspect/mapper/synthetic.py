@@ -4,17 +4,25 @@ ground truth of the algorithm and contract tests (no twin, no renderer)."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bridgeinspect.mapper.boxes import Detections
+from bridgeinspect.mapper.boxes import Detections, IntArray
 from bridgeinspect.mapper.cameras import Intrinsics, Views
 
 if TYPE_CHECKING:
     from bridgeinspect.mapper.surface import Surface
 
 BOLT = 6
+
+
+@dataclass
+class LabelledDetections(Detections):
+    """Synthetic detections with, per detection, the index of the true object it shows (what tests score by)."""
+
+    truth: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 def look_at(eye: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -38,7 +46,7 @@ def camera_line(n: int, *, start: np.ndarray, step: np.ndarray, target_offset: n
         r, t = look_at(eye, eye + target_offset)
         rs.append(r)
         ts.append(t)
-    return Views([f"img-{k:03d}" for k in range(n)], [lens], np.zeros(n), np.array(rs), np.array(ts))
+    return Views([f"img-{k:03d}" for k in range(n)], [lens], np.zeros(n, np.int64), np.array(rs), np.array(ts))
 
 
 def grid_plate(rows: int, cols: int, *, pitch: float, gauge: float, origin: np.ndarray) -> np.ndarray:
@@ -48,7 +56,7 @@ def grid_plate(rows: int, cols: int, *, pitch: float, gauge: float, origin: np.n
 
 
 def boxes_of(views: Views, points: np.ndarray, size_m: float, *, rng: np.random.Generator, centre_sigma_px: float,
-             cls: int = BOLT) -> Detections:
+             cls: int = BOLT) -> LabelledDetections:
     """A box per (view, point) where the point projects inside the image: centred on the projection (plus
     noise), as wide as size_m at its depth."""
     nv, npt = len(views), len(points)
@@ -61,9 +69,7 @@ def boxes_of(views: Views, points: np.ndarray, size_m: float, *, rng: np.random.
     uv = uv + rng.normal(0, centre_sigma_px, uv.shape)
     box = np.column_stack([uv[:, 0] - half, uv[:, 1] - half, uv[:, 0] + half, uv[:, 1] + half])
     ids = [f"{views.image_ids[v]}/{p}" for v, p in zip(vi, pi, strict=True)]
-    det = Detections(vi, np.full(len(vi), cls), box, rng.uniform(0.6, 0.95, len(vi)), ids)
-    det.truth = pi
-    return det
+    return LabelledDetections(vi, np.full(len(vi), cls), box, rng.uniform(0.6, 0.95, len(vi)), ids, truth=pi)
 
 
 def wall_mesh(*, y: float = 0.0, x: tuple[float, float] = (-10.0, 10.0), z: tuple[float, float] = (-2.0, 5.0)
@@ -128,7 +134,7 @@ def long_wall(n_images: int, *, seed: int = 0
                     target_offset=np.array([0.0, 4.0, 0.0]), lens=lens)
     b = camera_line(n_images - per_line, start=np.array([0.4, -3.0, 0.2]), step=np.array([0.8, 0.0, 0.0]),
                     target_offset=np.array([0.0, 3.0, 1.0]), lens=lens)
-    views = Views([*a.image_ids, *[f"low-{i}" for i in b.image_ids]], [lens], np.zeros(n_images),
+    views = Views([*a.image_ids, *[f"low-{i}" for i in b.image_ids]], [lens], np.zeros(n_images, np.int64),
                   np.concatenate([a.R, b.R]), np.concatenate([a.t, b.t]))
     plates = [grid_plate(9, 4, pitch=0.09, gauge=0.08, origin=np.array([x, 0.0, 0.6]))
               for x in np.arange(1.0, length - 1.0, 3.0)]
@@ -139,10 +145,10 @@ def long_wall(n_images: int, *, seed: int = 0
     return views, v, f, bolts, squares
 
 
-def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: int) -> Detections:
+def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: int) -> LabelledDetections:
     """Boxes of many squares on the wall y = 0 in every view that holds all of it (vectorised)."""
     if not squares:
-        return Detections.empty()
+        return LabelledDetections(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0), [])
     s = np.array(squares, float)
     off = np.array([[a, b] for a in (-1, 1) for b in (-1, 1)], float)
     corners = np.concatenate([np.column_stack([s[:, 0] + o[0] * s[:, 2], np.zeros(len(s)), s[:, 1] + o[1] * s[:, 2]])
@@ -152,14 +158,13 @@ def squares_boxes(views: Views, squares: list[tuple[float, float, float]], cls: 
     uv, z = views.project(vi, np.tile(corners, (nv, 1)))
     ok = (z > 0) & views.inside(vi, uv, margin_px=1)
     uv = uv.reshape(nv, 4, ns, 2)
-    ok = ok.reshape(nv, 4, ns).all(axis=1)
-    v_idx, s_idx = np.nonzero(ok)
+    whole = ok.reshape(nv, 4, ns).all(axis=1)
+    v_idx, s_idx = np.nonzero(whole)
     lo = uv[v_idx, :, s_idx].min(axis=1)
     hi = uv[v_idx, :, s_idx].max(axis=1)
-    det = Detections(v_idx, np.full(len(v_idx), cls), np.column_stack([lo, hi]), np.ones(len(v_idx)),
-                     [f"{views.image_ids[v]}/sq-{k}" for v, k in zip(v_idx, s_idx, strict=True)])
-    det.truth = s_idx
-    return det
+    return LabelledDetections(v_idx, np.full(len(v_idx), cls), np.column_stack([lo, hi]), np.ones(len(v_idx)),
+                              [f"{views.image_ids[v]}/sq-{k}" for v, k in zip(v_idx, s_idx, strict=True)],
+                              truth=s_idx)
 
 
 def checker_albedo(p: np.ndarray, *, square_m: float = 0.07, offset_m: float = 0.013,
