@@ -44,7 +44,7 @@ def duration(seconds: float) -> duration_pb2.Duration:
     return d
 
 
-def connection_error(result: ConnectionResult, service: str) -> tuple[int, status_pb2.Status]:
+def connection_error(result: ConnectionResult, service: str) -> tuple[pb.ConnectionStatus, status_pb2.Status]:
     """The ConnectionStatus and the rich status of a failed connection (ErrorInfo metadata names it)."""
     status, code, reason = _STATUS.get(result.error_kind or "failed", _STATUS["failed"])
     err = ServiceError(code, reason, result.error or f"connection {result.connection_id!r} failed", service,
