@@ -29,8 +29,8 @@ def image_detections(res: ImageResult, ref: common_pb2.ArtifactRef) -> domain_pb
 
 
 def counts(images: list[domain_pb2.ImageDetections]) -> list[domain_pb2.ObjectClassCount]:
-    inst: Counter[int] = Counter()
-    imgs: Counter[int] = Counter()
+    inst: Counter[common_pb2.ObjectClass] = Counter()
+    imgs: Counter[common_pb2.ObjectClass] = Counter()
     for im in images:
         cls = [d.object_class for d in im.detections]
         inst.update(cls)
