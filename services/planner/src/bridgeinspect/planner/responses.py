@@ -9,6 +9,7 @@ import numpy as np
 from google.protobuf import json_format
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.proto_enums import enum_value
 from bridgeinspect.planner.v1 import planner_pb2 as pb
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as qpb
 
@@ -68,7 +69,7 @@ def flight_plan(plan: Plan, geometry: domain_pb2.BridgeGeometry | None = None) -
 
 
 def coverage(plan: Plan) -> list[pb.SurfaceCoverage]:
-    return [pb.SurfaceCoverage(surface=c.surface, offset_m=c.offset_m, gsd_mm_per_px=c.gsd_mm,
+    return [pb.SurfaceCoverage(surface=enum_value(domain_pb2.CaptureSurface, c.surface), offset_m=c.offset_m, gsd_mm_per_px=c.gsd_mm,
                                footprint_width_m=c.footprint_width_m, footprint_height_m=c.footprint_height_m,
                                waypoint_spacing_m=c.waypoint_spacing_m, row_spacing_m=c.row_spacing_m,
                                row_count=c.row_count, photo_count=sum(w.take_photo and w.surface == c.surface
@@ -95,7 +96,8 @@ def summary_message(s: dict) -> qpb.EvaluationSummary:
 
 
 def optimization_message(r: RepairResult) -> pb.OptimizationResult:
-    out = pb.OptimizationResult(iterations=r.iterations, stop_reason=r.stop_reason,
+    out = pb.OptimizationResult(iterations=r.iterations,
+                                stop_reason=enum_value(pb.OptimizeStopReason, r.stop_reason),
                                 summary_before=summary_message(r.summary_before),
                                 summary_after=summary_message(r.summary_after), added_waypoint_count=r.added,
                                 changed_waypoint_indices=r.changed_indices, unsatisfied_element_ids=r.unsatisfied)
