@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
 from bridgeinspect.core.geodesy import FloatArray, LocalFrame
+from bridgeinspect.core.proto_enums import enum_value
 from bridgeinspect.quality_sim.v1 import quality_sim_pb2 as pb
 
 from . import evaluation as ev
@@ -47,7 +48,7 @@ def geo_point(lat_lon_h: Iterable[float]) -> common_pb2.GeoPoint:
     return common_pb2.GeoPoint(latitude_deg=lat, longitude_deg=lon, altitude_m=alt)
 
 
-def component_type(kind: str) -> int:
+def component_type(kind: str) -> domain_pb2.ComponentType:
     """Twin element type (or block-model kind) -> ComponentType enum value (unspecified when unknown)."""
     names = {"deck": "DECK", "steel_girder": "GIRDER", "concrete_beam": "GIRDER", "cross_frame": "CROSS_FRAME",
              "diaphragm": "DIAPHRAGM", "pier_column": "PIER", "pier_wall": "PIER", "pier_cap": "PIER_CAP",
@@ -56,7 +57,7 @@ def component_type(kind: str) -> int:
     name = names.get(kind)
     if name is None:
         return domain_pb2.COMPONENT_TYPE_UNSPECIFIED
-    return int(domain_pb2.ComponentType.Value(f"COMPONENT_TYPE_{name}"))
+    return enum_value(domain_pb2.ComponentType, domain_pb2.ComponentType.Value(f"COMPONENT_TYPE_{name}"))
 
 
 # -- the twin -------------------------------------------------------------------------------------------------
@@ -205,7 +206,9 @@ def element_message(e: ev.ElementEvaluation) -> pb.ElementEvaluation:
         visible_pixels=e.visible_pixels, best_resolution_mm_per_px=e.best_resolution_mm,
         best_resolution_frame=e.best_resolution_frame, best_resolution_depth_m=e.best_resolution_depth_m,
         best_orientation_deg=e.best_orientation_deg, best_orientation_frame=e.best_orientation_frame,
-        visibility_class=e.visibility_class, resolution_class=e.resolution_class, orientation_class=e.orientation_class,
+        visibility_class=enum_value(pb.QualityClass, e.visibility_class),
+        resolution_class=enum_value(pb.QualityClass, e.resolution_class),
+        orientation_class=enum_value(pb.QualityClass, e.orientation_class),
     )  # fmt: skip
 
 
