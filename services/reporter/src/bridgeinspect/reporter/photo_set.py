@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 from PIL import Image
 
@@ -16,6 +17,7 @@ from .elements import FloatArray
 from .photos import PhotoChoice, View, ViewArrays, choose_photos, crop_photo, rank_views
 
 IMAGE_CACHE = 12  # decoded source images kept while cropping
+Ref = TypeVar("Ref")  # what `put` returns for a photo (the service: an ArtifactRef)
 
 
 @dataclass(frozen=True)
@@ -46,12 +48,12 @@ def plan_photos(report: Report, views: list[View], count: int,
     return sorted(plans, key=lambda p: (p.choice.image_id, p.finding_id, p.rank))
 
 
-def cut_photos(report: Report, plans: list[PhotoPlan], *, fetch: Callable[[str], bytes], put: Callable[[str, bytes], object],
-               margin: float, progress: Callable[[int, int, PhotoPlan], None] | None = None) -> dict[str, list[object]]:
+def cut_photos(report: Report, plans: list[PhotoPlan], *, fetch: Callable[[str], bytes], put: Callable[[str, bytes], Ref],
+               margin: float, progress: Callable[[int, int, PhotoPlan], None] | None = None) -> dict[str, list[Ref]]:
     """Crop every planned photo into report.photos (best first) and hand each JPEG to put(name, data); returns
     per finding id what put returned, in the same order."""
     cache: dict[str, Image.Image] = {}
-    cut: dict[str, list[tuple[int, ReportPhoto, object]]] = {}
+    cut: dict[str, list[tuple[int, ReportPhoto, Ref]]] = {}
     for n, p in enumerate(plans):
         image_id = p.choice.image_id
         if image_id not in cache:

@@ -4,6 +4,7 @@ soundness, FHWA totals (US customary), counts per class and the comparison with 
 from __future__ import annotations
 
 from bridgeinspect.common.v1 import common_pb2, domain_pb2
+from bridgeinspect.core.proto_enums import enum_value
 from bridgeinspect.reporter.v1 import reporter_pb2 as pb
 
 from .comparison import growth_text
@@ -23,7 +24,7 @@ def findings(r: Report, photo_refs: dict[str, list[common_pb2.ArtifactRef]]) -> 
         e = r.element_of(f)
         m = r.change(f)
         msg = pb.ReportFinding(
-            finding_id=f.finding_id, source_id=f.source_id, object_class=CLASS_ENUM.get(f.cls, 0),
+            finding_id=f.finding_id, source_id=f.source_id, object_class=CLASS_ENUM.get(f.cls, common_pb2.OBJECT_CLASS_UNSPECIFIED),
             element_id=f.element_id, span_number=e.element.span if e else 0, size_text=r.size(f),
             condition_state=f.condition_state, photos=photo_refs.get(f.finding_id, []),
             photo_image_ids=[p.image_id for p in r.photos.get(f.finding_id, [])],
@@ -51,7 +52,7 @@ def elements(r: Report) -> list[pb.ElementCondition]:
             element_id=s.element.element_id, aashto_element_number=s.element.number, display_name=s.element.name,
             unit=unit_name(m, us=r.us), total_quantity=si_to_units(s.total, m, us=r.us),
             quantity_per_state=[si_to_units(q, m, us=r.us) for q in s.per_state], span_number=s.element.span,
-            soundness=s.soundness, parent_element_number=s.element.kind.parent,
+            soundness=enum_value(pb.SoundnessLevel, s.soundness), parent_element_number=s.element.kind.parent,
         )  # fmt: skip
         for d in s.defects:
             msg.defects.add(defect_element_number=d.number, display_name=d.name, finding_ids=d.finding_ids,
