@@ -222,7 +222,7 @@ def _control_points(req: pb.ReconstructRequest, got: Intake, models: list, optio
 
 
 def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, result: SparseResult, registered: set[str],
-                    n: int, backend: int, warnings: list[str], timings: Timings, duration_s: float,
+                    n: int, backend: pb.DenseMode, warnings: list[str], timings: Timings, duration_s: float,
                     why_not_georeferenced: str) -> None:
     """The response's quality figures and their JSON report (role sfm_quality_report)."""
     stats = quality.combined_stats([m.reconstruction for m in result.models])
@@ -270,7 +270,7 @@ def _quality_report(ctx: OperationContext, response: pb.ReconstructResponse, res
 
 
 def _dense(ctx: OperationContext, req: pb.ReconstructRequest, model: SparseModel, work: Path, base: str, k: int,
-           summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: int,
+           summary: pb.ModelSummary, timings: Timings, warnings: list[str], backend: pb.DenseMode,
            dense_views: RepeatedCompositeFieldContainer[pb.DenseViewTiming], image_ids: dict[str, str]) -> None:
     from . import dense, surface
     from .dense_views import ViewTiming
