@@ -94,6 +94,40 @@ def test_pair_depth_on_a_textured_plane(texture: np.ndarray, offset: tuple) -> N
     assert np.median(rel) < 0.001 and np.percentile(rel, 95) < 0.003, (np.median(rel), np.percentile(rel, 95))
 
 
+@pytest.mark.parametrize("offset", [(0.45, 0.0), (0.0, -0.4)])
+def test_one_pair_gives_both_views_depth(texture: np.ndarray, offset: tuple) -> None:
+    """The source's map from the same SGBM pair covers and measures its pixels as well as matching the pair with the
+    source as reference does (measured: 52.4 / 48.7 % of its pixels against 52.7 / 49.0 %), and the reference's map
+    is unchanged."""
+    ref = _view(0, (0.0, -0.2, 1.5))
+    src = _view(1, (offset[0], -0.2 + offset[1], 1.5))
+    imgs = _render(ref, texture), _render(src, texture)
+    got = dense.pair_depths(ref, src, *imgs, _scene(), dense.DenseOptions())
+    assert got is not None and got[1] is not None
+    alone = dense.pair_depth(ref, src, *imgs, _scene(), dense.DenseOptions())
+    assert alone is not None and np.array_equal(got[0], alone[0], equal_nan=True)
+    z, truth = got[1], _true_depth(src)
+    ok = np.isfinite(z)
+    swapped = dense.pair_depth(src, ref, *imgs[::-1], _scene(), dense.DenseOptions())
+    assert swapped is not None and ok.mean() > 0.97 * np.isfinite(swapped[0]).mean() and ok.mean() > 0.45
+    rel = np.abs(z[ok] - truth[ok]) / truth[ok]
+    assert np.median(rel) < 0.001 and np.percentile(rel, 95) < 0.003, (np.median(rel), np.percentile(rel, 95))
+
+
+def test_pair_plan_matches_a_shared_pair_once_and_slots_keep_source_order() -> None:
+    from bridgeinspect.sfm.dense_schedule import DepthSlots, pair_plan
+
+    plan = pair_plan([1, 2, 3], {1: [2, 3], 2: [1, 4], 3: [4, 1], 4: [1]})
+    assert plan == {(1, 2): (1, 2), (1, 3): (1, 3), (2, 4): (2,), (3, 4): (3,)}
+    slots = DepthSlots({3: [4, 1]})
+    assert not slots.put(3, 1, np.ones((2, 2), np.float32), 1.0)
+    assert slots.put(3, 4, np.zeros((2, 2), np.float32), 2.0)
+    maps, weights = slots.take(3)
+    assert weights == [2.0, 1.0] and maps[0].sum() == 0  # source order (4, 1), not arrival order
+    slots = DepthSlots({5: [6]})
+    assert slots.put(5, 6, None, 0.0) and slots.take(5) == ([], [])
+
+
 def test_reference_depth_fuses_agreeing_sources(texture: np.ndarray) -> None:
     ref = _view(0, (0.0, -0.2, 1.5), dist=(-0.02, 0.01, 0.0, 0.0))
     srcs = [_view(i + 1, c) for i, c in enumerate([(0.4, -0.2, 1.5), (-0.4, -0.2, 1.5), (0.0, 0.2, 1.5)])]

@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 import pycolmap
 
+from .dense_schedule import DepthSlots, pair_plan
 from .dense_views import ImageCache, ViewTiming, median_depth, working_scale
 from .disparity import nan_median, search_window, unreliable
 
@@ -262,16 +263,41 @@ def _maps(v: _View, R: np.ndarray, rect: _Rectified, c: tuple[float, float]) -> 
     return cv2.initUndistortRectifyMap(v.K, v.dist, R, P, rect.size, cv2.CV_32FC1)
 
 
-def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
-               o: DenseOptions) -> tuple[np.ndarray, float] | None:
-    """Depth map (H, W) of the reference's pixels from one source (NaN where unknown), and the baseline."""
+def _checked(disp: np.ndarray, other: np.ndarray, towards: float, inside: np.ndarray, o: DenseOptions) -> np.ndarray:
+    """A canvas's disparity where the other canvas's (at x + towards * d) agrees and the pixel is trusted."""
+    h, w = disp.shape
+    X, Y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    back = cv2.remap(other, X + towards * np.nan_to_num(disp, nan=1e6), Y, cv2.INTER_NEAREST,
+                     borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
+    out = np.where(inside & (np.abs(back - disp) <= o.lr_max_diff_px), disp, np.nan).astype(np.float32)
+    out[unreliable(out, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
+    return out
+
+
+def _sampled(v: _View, R: np.ndarray, c: tuple[float, float], rect: _Rectified, disp: np.ndarray) -> np.ndarray:
+    """Depth (along v's optical axis) at every pixel of v from its canvas's disparity: the pixel's ray in the
+    rectified frame gives its canvas coordinates and the rectified depth."""
+    r = v.rays @ R.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mx = (rect.f * r[..., 0] / r[..., 2] + c[0]).astype(np.float32)
+        my = (rect.f * r[..., 1] / r[..., 2] + c[1]).astype(np.float32)
+    ds = cv2.remap(disp, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
+    z = rect.depth(ds) / r[..., 2]
+    z[~(z > 0)] = np.nan
+    return z.astype(np.float32)
+
+
+def pair_depths(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
+                o: DenseOptions, both: bool = True) -> tuple[np.ndarray, np.ndarray | None, float] | None:
+    """Depth maps (H, W) of the reference's pixels and, with `both`, of the source's (NaN where unknown) from one
+    rectified pair, and the baseline. SGBM runs both ways for the left-right check, so the source's map costs only
+    its check and sampling."""
     rect = rectify(ref, src, scene)
     if rect is None:
         return None
     m1, m2 = _maps(ref, rect.R1, rect, rect.c1), _maps(src, rect.R2, rect, rect.c2)
     L = cv2.cvtColor(cv2.remap(img_ref, *m1, cv2.INTER_LINEAR), cv2.COLOR_BGR2GRAY)
     Rr = cv2.cvtColor(cv2.remap(img_src, *m2, cv2.INTER_LINEAR), cv2.COLOR_BGR2GRAY)
-    inside = cv2.remap(np.full(img_ref.shape[:2], 255, np.uint8), *m1, cv2.INTER_NEAREST, borderValue=0) > 0
     # Disparity range from the scene points in front of both views.
     cam = scene @ (rect.R1 @ ref.R).T + rect.R1 @ ref.t
     zr = cam[cam[:, 2] > 0, 2]
@@ -285,23 +311,21 @@ def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray,
     if search is None:
         return None
     disp = _sgbm(L, Rr, *search, o)
-    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), *search, o)[:, ::-1]
-    h, w = disp.shape
-    X, Y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
-    back = cv2.remap(disp_r, X - np.nan_to_num(disp, nan=1e6), Y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
-                     borderValue=np.nan)
-    ok = inside & (np.abs(back - disp) <= o.lr_max_diff_px)
-    disp[~ok] = np.nan
-    disp[unreliable(disp, o.edge_jump_px, o.edge_erosion_px, o.gap_min_px)] = np.nan
-    # Sample at each reference pixel: its ray in the rectified frame gives canvas coordinates and depth.
-    r = ref.rays @ rect.R1.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        mx = (rect.f * r[..., 0] / r[..., 2] + rect.c1[0]).astype(np.float32)
-        my = (rect.f * r[..., 1] / r[..., 2] + rect.c1[1]).astype(np.float32)
-    ds = cv2.remap(disp, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
-    z = rect.depth(ds) / r[..., 2]  # depth along the reference's optical axis
-    z[~(z > 0)] = np.nan
-    return z.astype(np.float32), rect.baseline
+    disp_r = _sgbm(Rr[:, ::-1].copy(), L[:, ::-1].copy(), *search, o)[:, ::-1].copy()
+
+    def inside(img: np.ndarray, m: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        return cv2.remap(np.full(img.shape[:2], 255, np.uint8), *m, cv2.INTER_NEAREST, borderValue=0) > 0
+
+    z_ref = _sampled(ref, rect.R1, rect.c1, rect, _checked(disp, disp_r, -1.0, inside(img_ref, m1), o))
+    z_src = _sampled(src, rect.R2, rect.c2, rect, _checked(disp_r, disp, 1.0, inside(img_src, m2), o)) if both else None
+    return z_ref, z_src, rect.baseline
+
+
+def pair_depth(ref: _View, src: _View, img_ref: np.ndarray, img_src: np.ndarray, scene: np.ndarray,
+               o: DenseOptions) -> tuple[np.ndarray, float] | None:
+    """Depth map (H, W) of the reference's pixels from one source (NaN where unknown), and the baseline."""
+    got = pair_depths(ref, src, img_ref, img_src, scene, o, both=False)
+    return None if got is None else (got[0], got[2])
 
 
 def _backproject(ref: _View, depth: np.ndarray, img: np.ndarray) -> Cloud:
@@ -323,16 +347,10 @@ def _backproject(ref: _View, depth: np.ndarray, img: np.ndarray) -> Cloud:
     return Cloud(world, colors.astype(np.uint8), n @ ref.R)
 
 
-def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.ndarray], scene: np.ndarray,
-                    options: DenseOptions) -> np.ndarray | None:
-    """Fused depth map of one reference view from its sources (NaN where fewer than min_views - 1 agree)."""
+def fuse(maps: list[np.ndarray], weights: list[float], options: DenseOptions) -> np.ndarray | None:
+    """One reference view's depth from its sources' maps (NaN where fewer than min_views - 1 agree), the
+    weighted mean of the agreeing depths; None when too few sources gave a map."""
     need = max(options.min_views - 1, 1)
-    maps, weights = [], []
-    for src in sources:
-        got = pair_depth(ref, src, image(ref.image_id), image(src.image_id), scene, options)
-        if got is not None:
-            maps.append(got[0])
-            weights.append(got[1] ** 2)  # depth precision grows with the baseline
     if len(maps) < need:
         return None
     stack = np.stack(maps)
@@ -342,6 +360,18 @@ def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.
     wts = np.asarray(weights, np.float32)[:, None, None] * close
     mean = (np.where(close, stack, 0.0) * wts).sum(0) / np.maximum(wts.sum(0), 1e-12)
     return np.where(agree >= need, mean, np.nan).astype(np.float32)
+
+
+def reference_depth(ref: _View, sources: list[_View], image: Callable[[int], np.ndarray], scene: np.ndarray,
+                    options: DenseOptions) -> np.ndarray | None:
+    """Fused depth map of one reference view from its sources, each pair matched for this view alone."""
+    maps, weights = [], []
+    for src in sources:
+        got = pair_depth(ref, src, image(ref.image_id), image(src.image_id), scene, options)
+        if got is not None:
+            maps.append(got[0])
+            weights.append(got[1] ** 2)  # depth precision grows with the baseline
+    return fuse(maps, weights, options)
 
 
 def workers_for(options: DenseOptions) -> int:
@@ -354,79 +384,81 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
             stats: list[ViewTiming] | None = None) -> Cloud | None:
     """Fused dense cloud of a registered model (CPU SGBM, or pycolmap PatchMatch when options.cuda).
 
-    CPU: reference views run `workers_for(options)` at a time on threads (SGBM, remap and numpy release the GIL);
-    memory grows with the workers, each holding one reference's rays and depth maps and the cache its images. Each
-    view's result depends only on its own inputs and the cloud is assembled in view order, so it is the same at any
-    thread count. `stats`, when given, receives each view's timing in view order."""
+    CPU: the stereo pairs the reference views chose (`dense_schedule.pair_plan`; a pair two views chose is matched
+    once and serves both) run `workers_for(options)` at a time on threads (SGBM, remap and numpy release the GIL);
+    the thread that completes a view's last pair fuses and back-projects it, so both cores stay on the work to the
+    end. Memory grows with the views holding maps at once (pairs run in view order, so few) and the image cache.
+    Each map depends only on its pair's inputs and a view fuses its maps in its own source order, so the cloud
+    (assembled in view order) is the same at any thread count. `stats`, when given, receives each view's timing in
+    view order: its fusion plus its share of its pairs' seconds (a shared pair counts half)."""
     progress = progress or (lambda *a: None)
     if options.cuda:
-        return _patch_match(rec, image_dir, work, options, progress)
+        from .dense_cuda import patch_match
+
+        return patch_match(rec, image_dir, work, options, progress)
     workers = workers_for(options)
-    # One OpenCV thread per worker: the views are the parallel unit, and nested pools would oversubscribe the cores.
+    # One OpenCV thread per worker: the pairs are the parallel unit, and nested pools would oversubscribe the cores.
     cv2.setNumThreads(1 if workers > 1 else max(options.threads, 0))
     views = _views(rec, options.image_size_px, options.target_gsd)
     neighbors = select_neighbors(rec, views, options)
     refs = sorted(views)
     if options.max_reference_views:
         refs = refs[:: max(1, len(refs) // options.max_reference_views)][: options.max_reference_views]
-    scenes: dict[int, np.ndarray] = {}
-    for iid in refs:
-        im = rec.images[iid]
-        pts = np.array([rec.points3D[p.point3D_id].xyz for p in im.points2D if p.has_point3D()]).reshape(-1, 3)
-        if len(pts) >= 10:
-            scenes[iid] = pts
-    image = ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
+    seen: dict[int, set[int]] = {iid: {p.point3D_id for p in rec.images[iid].points2D if p.has_point3D()} for iid in views}
     need = max(options.min_views - 1, 1)
-    todo = [iid for iid in refs if iid in scenes and len(neighbors.get(iid, [])) >= need]
+    todo = [iid for iid in refs if len(seen[iid]) >= 10 and len(neighbors.get(iid, [])) >= need]
+    plan = pair_plan(todo, neighbors)
+    slots = DepthSlots({iid: neighbors[iid] for iid in todo})
+    image = ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
+    seconds = dict.fromkeys(todo, 0.0)
+    clouds: dict[int, Cloud | None] = {}
 
-    def one(iid: int) -> tuple[Cloud | None, ViewTiming]:
+    def scene(ids: set[int]) -> np.ndarray:
+        return np.array([rec.points3D[i].xyz for i in sorted(ids)]).reshape(-1, 3)
+
+    def finish(iid: int) -> None:
         t0 = time.perf_counter()
-        fused = reference_depth(views[iid], [views[j] for j in neighbors[iid]], image, scenes[iid], options)
-        cloud = _backproject(views[iid], fused, image(iid)) if fused is not None else None
-        views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: kept only while it is a reference
-        return cloud, ViewTiming(views[iid].name, time.perf_counter() - t0, len(neighbors[iid]),
-                                 0 if cloud is None else len(cloud.points), max(views[iid].size))
+        fused = fuse(*slots.take(iid), options)
+        clouds[iid] = _backproject(views[iid], fused, image(iid)) if fused is not None else None
+        views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: kept only while its pairs run
+        seconds[iid] += time.perf_counter() - t0
 
-    clouds = []
-    progress(0, len(todo), f"dense: {len(todo)} reference views, {workers} at a time")
+    def one(pair: tuple[int, int]) -> list[int]:
+        """Match one pair, hand its maps to the views that want them, finish the views it completed."""
+        t0 = time.perf_counter()
+        wants = plan[pair]
+        # A pair one view wants is rectified with that view as the reference, on its own sparse points (exactly as
+        # when each view matched its sources alone); a shared pair on both views' points.
+        a, b = (wants[0], pair[1] if wants[0] == pair[0] else pair[0]) if len(wants) == 1 else pair
+        got = pair_depths(views[a], views[b], image(a), image(b), scene(seen[a] | seen[b] if len(wants) > 1 else seen[a]),
+                          options, both=len(wants) > 1)
+        weight = 0.0 if got is None else got[2] ** 2  # depth precision grows with the baseline
+        done = [v for v, z in ((a, None if got is None else got[0]), (b, None if got is None else got[1])) if v in wants
+                and slots.put(v, b if v == a else a, z, weight)]
+        for v in wants:
+            seconds[v] += (time.perf_counter() - t0) / len(wants)
+        for v in done:
+            finish(v)
+        return done
+
+    finished = 0
+    progress(0, len(todo), f"dense: {len(todo)} reference views, {len(plan)} pairs, {workers} at a time")
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dense")
     try:
-        for k, (cloud, timing) in enumerate(pool.map(one, todo)):
-            if cloud is not None:
-                clouds.append(cloud)
-            if stats is not None:
-                stats.append(timing)
-            progress(k + 1, len(todo), f"dense view {k + 1} of {len(todo)}")  # may raise to cancel
+        for done in pool.map(one, plan):
+            finished += len(done)
+            if done:
+                progress(finished, len(todo), f"dense view {finished} of {len(todo)}")  # may raise to cancel
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+    if stats is not None:
+        for iid in todo:
+            c = clouds[iid]
+            stats.append(ViewTiming(views[iid].name, seconds[iid], len(neighbors[iid]), 0 if c is None else len(c.points),
+                                    max(views[iid].size)))
     progress(len(todo), len(todo), "fused")
-    if not clouds:
+    kept = [c for iid in todo if (c := clouds[iid]) is not None]
+    if not kept:
         return None
-    return Cloud(np.vstack([c.points for c in clouds]), np.vstack([c.colors for c in clouds]),
-                 np.vstack([c.normals for c in clouds]))
-
-
-def _patch_match(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: DenseOptions,
-                 progress: Callable[[int, int, str], None]) -> Cloud | None:
-    """pycolmap PatchMatch stereo and fusion (CUDA builds only)."""
-    import open3d as o3d
-
-    mvs = work / "mvs"
-    model = work / "model"
-    model.mkdir(parents=True, exist_ok=True)
-    rec.write(str(model))
-    uo = pycolmap.UndistortCameraOptions()
-    uo.max_image_size = options.image_size_px
-    pycolmap.undistort_images(mvs, model, image_dir, undistort_options=uo)
-    progress(0, 1, "PatchMatch stereo (CUDA)")
-    pycolmap.patch_match_stereo(mvs)
-    fo = pycolmap.StereoFusionOptions()
-    fo.min_num_pixels = options.min_views
-    fo.max_reproj_error = options.max_reprojection_error_px
-    out = work / "fused.ply"
-    pycolmap.stereo_fusion(out, mvs, options=fo)
-    progress(1, 1, "fused")
-    pc = o3d.io.read_point_cloud(str(out))
-    if len(pc.points) == 0:
-        return None
-    return Cloud(np.asarray(pc.points), (np.asarray(pc.colors) * 255).astype(np.uint8), np.asarray(pc.normals))
+    return Cloud(np.vstack([c.points for c in kept]), np.vstack([c.colors for c in kept]),
+                 np.vstack([c.normals for c in kept]))
