@@ -20,6 +20,7 @@ concatenated; duplicates are thinned in ``surface.clean``.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -411,6 +412,7 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
     slots = DepthSlots({iid: neighbors[iid] for iid in todo})
     image = ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
     seconds = dict.fromkeys(todo, 0.0)
+    clock = threading.Lock()  # two workers may add to one view's seconds at once
     clouds: dict[int, Cloud | None] = {}
 
     def scene(ids: set[int]) -> np.ndarray:
@@ -421,7 +423,8 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         fused = fuse(*slots.take(iid), options)
         clouds[iid] = _backproject(views[iid], fused, image(iid)) if fused is not None else None
         views[iid].__dict__.pop("rays", None)  # (H, W, 3) doubles per view: kept only while its pairs run
-        seconds[iid] += time.perf_counter() - t0
+        with clock:
+            seconds[iid] += time.perf_counter() - t0
 
     def one(pair: tuple[int, int]) -> list[int]:
         """Match one pair, hand its maps to the views that want them, finish the views it completed."""
@@ -435,8 +438,9 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
         weight = 0.0 if got is None else got[2] ** 2  # depth precision grows with the baseline
         done = [v for v, z in ((a, None if got is None else got[0]), (b, None if got is None else got[1])) if v in wants
                 and slots.put(v, b if v == a else a, z, weight)]
-        for v in wants:
-            seconds[v] += (time.perf_counter() - t0) / len(wants)
+        with clock:
+            for v in wants:
+                seconds[v] += (time.perf_counter() - t0) / len(wants)
         for v in done:
             finish(v)
         return done
