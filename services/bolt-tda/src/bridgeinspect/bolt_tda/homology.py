@@ -55,19 +55,17 @@ def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale: ToScale, max_scale_m: floa
     Filtration values are gathered raw and converted to scale units in one vectorised call: converting each
     pair's two values with numpy scalars cost more than the persistence computation itself.
     """
-    bed, dtri, fb, fd = [], [], [], []
-    filtration = st.filtration
-    for b, d in st.persistence_pairs():
-        if len(b) != 2:
-            continue
-        bed.append(b)
-        fb.append(filtration(b))
-        if d:
-            fd.append(filtration(d))
-            dtri.append(d if len(d) == 3 else (-1, -1, -1))
-        else:
-            fd.append(np.inf)
-            dtri.append((-1, -1, -1))
+    h1 = [(b, d) for b, d in st.persistence_pairs() if len(b) == 2]
+    bed = [b for b, _ in h1]
+    dtri = [d if len(d) == 3 else (-1, -1, -1) for _, d in h1]
+    # gudhi lists a dimension's intervals in the order of its pairs (the same stored pairs): one vectorised call
+    # instead of two filtration look-ups per pair (0.06 of about 1 CPU s per benchmark connection).
+    iv = st.persistence_intervals_in_dimension(1).reshape(-1, 2)
+    if len(iv) == len(h1):
+        fb, fd = iv[:, 0], iv[:, 1]
+    else:
+        fb = [st.filtration(b) for b, _ in h1]
+        fd = [st.filtration(d) if d else np.inf for _, d in h1]
     births = to_scale(np.asarray(fb, float))
     fd_arr = np.asarray(fd, float)
     deaths = np.where(np.isfinite(fd_arr), to_scale(np.where(np.isfinite(fd_arr), fd_arr, 0.0)), max_scale_m)
