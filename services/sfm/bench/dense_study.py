@@ -41,14 +41,14 @@ def main() -> None:
     ap.add_argument("--no-share", action="store_true",
                     help="every view matches each of its sources alone (before issue #14's pair sharing), for comparison")
     a = ap.parse_args()
-    if a.no_share:  # one task per (reference, source): the reference alone wants it, on its own sparse points
-        dense.pair_plan = lambda refs, nb: {(r, s): (r,) for r in refs for s in nb[r]}
+    if a.no_share:
+        a.set.append("share_pairs=false")
     rec = pycolmap.Reconstruction(str(a.model))
     fields = {f.name: f.type for f in dataclasses.fields(dense.DenseOptions)}
     extra = {}
     for kv in a.set:
         k, v = kv.split("=", 1)
-        extra[k] = {"int": int, "float": float, "bool": lambda s: s == "true"}.get(str(fields[k]), str)(v)
+        extra[k] = {"int": int, "float": float, "bool": lambda s: s == "true"}.get(str(fields[k]), str)(v)  # type: ignore[operator]
     out: dict = {"model": str(a.model), "options": extra, "shared_pairs": not a.no_share, "load_before": os.getloadavg()[0], "runs": []}
     clouds = {}
     for size in [int(s) for s in a.sizes.split(",")]:

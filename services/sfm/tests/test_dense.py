@@ -119,6 +119,8 @@ def test_pair_plan_matches_a_shared_pair_once_and_slots_keep_source_order() -> N
 
     plan = pair_plan([1, 2, 3], {1: [2, 3], 2: [1, 4], 3: [4, 1], 4: [1]})
     assert plan == {(1, 2): (1, 2), (1, 3): (1, 3), (2, 4): (2,), (3, 4): (3,)}
+    alone = pair_plan([1, 2, 3], {1: [2, 3], 2: [1, 4], 3: [4, 1], 4: [1]}, share=False)
+    assert alone == {(1, 2): (1,), (1, 3): (1,), (2, 1): (2,), (2, 4): (2,), (3, 4): (3,), (3, 1): (3,)}
     slots = DepthSlots({3: [4, 1]})
     assert not slots.put(3, 1, np.ones((2, 2), np.float32), 1.0)
     assert slots.put(3, 4, np.zeros((2, 2), np.float32), 2.0)

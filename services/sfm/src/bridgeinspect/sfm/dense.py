@@ -72,6 +72,9 @@ class DenseOptions:
     # from 79.4 to 74.0 % (10 mm: 92.8 to 88.7 %), so it is not the default. 3way stripes rows over OpenCV's
     # threads; densify keeps one per worker, so its cloud does not depend on the thread count either.
     sgbm_mode: str = "sgbm"
+    # One SGBM pair for both views where both chose it (dense_schedule.pair_plan): on the Sceaux model 28 pairs
+    # instead of 44, 0.72 x the CPU at 800 px; False matches every (reference, source) alone, as before.
+    share_pairs: bool = True
 
 
 @dataclass
@@ -408,7 +411,7 @@ def densify(rec: pycolmap.Reconstruction, image_dir: Path, work: Path, options: 
     seen: dict[int, set[int]] = {iid: {p.point3D_id for p in rec.images[iid].points2D if p.has_point3D()} for iid in views}
     need = max(options.min_views - 1, 1)
     todo = [iid for iid in refs if len(seen[iid]) >= 10 and len(neighbors.get(iid, [])) >= need]
-    plan = pair_plan(todo, neighbors)
+    plan = pair_plan(todo, neighbors, options.share_pairs)
     slots = DepthSlots({iid: neighbors[iid] for iid in todo})
     image = ImageCache(image_dir, views, (2 * options.neighbor_views + 2) * workers)
     seconds = dict.fromkeys(todo, 0.0)

@@ -11,9 +11,14 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 
-def pair_plan(refs: Sequence[int], neighbors: Mapping[int, Sequence[int]]) -> dict[tuple[int, int], tuple[int, ...]]:
-    """Unordered pairs (a < b) and the reference views that want each one's depth map, in a fixed order (by a, b):
-    the views a pair serves are finished early, so few views hold maps at once."""
+def pair_plan(refs: Sequence[int], neighbors: Mapping[int, Sequence[int]], share: bool = True,
+              ) -> dict[tuple[int, int], tuple[int, ...]]:
+    """The pairs to match and the reference views that want each one's depth map, in a fixed order. With `share`,
+    unordered pairs (a < b), a pair both views chose wanted by both; without, one (reference, source) pair per
+    choice, wanted by its reference alone (the matching before pairs were shared). Ordered by view, so the views a
+    pair serves are finished early and few views hold maps at once."""
+    if not share:
+        return {(r, s): (r,) for r in sorted(refs) for s in neighbors[r]}
     plan: dict[tuple[int, int], list[int]] = {}
     for r in refs:
         for s in neighbors[r]:
