@@ -59,7 +59,7 @@ def _pairs_to_arrays(st: gudhi.SimplexTree, to_scale: ToScale, max_scale_m: floa
     bed = [b for b, _ in h1]
     dtri = [d if len(d) == 3 else (-1, -1, -1) for _, d in h1]
     # gudhi lists a dimension's intervals in the order of its pairs (the same stored pairs): one vectorised call
-    # instead of two filtration look-ups per pair (0.06 of about 1 CPU s per benchmark connection).
+    # instead of two filtration look-ups per pair (0.06 s, against 0.01-0.02, of about 1 CPU s per benchmark connection).
     iv = st.persistence_intervals_in_dimension(1).reshape(-1, 2)
     if len(iv) == len(h1):
         fb, fd = iv[:, 0], iv[:, 1]
