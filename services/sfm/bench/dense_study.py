@@ -2,7 +2,7 @@
 completeness and accuracy against a reference cloud (the finest size run, or a saved one).
 
 Run: .venv/bin/python services/sfm/bench/dense_study.py MODEL_DIR IMAGE_DIR --sizes 2832,2000,1600 [--save DIR]
-[--reference DIR/2832.npy] [--set sgbm_mode=3way]. MODEL_DIR is a COLMAP model (real_photos.py --save-model),
+[--reference DIR/2832.npy] [--set sgbm_mode=3way] [--share]. MODEL_DIR is a COLMAP model (real_photos.py --save-model),
 IMAGE_DIR the upright images it was mapped on (real_photos.py --work W: W/ours/images). Distances are in model
 units, as multiples of the reference cloud's median point spacing (a model without GPS has no scale). CPU seconds are
 this process's user + system time (every thread). The last printed line is one JSON object.
@@ -38,18 +38,17 @@ def main() -> None:
     ap.add_argument("--save", type=Path, help="write each cloud's points here as SIZE.npy")
     ap.add_argument("--reference", type=Path, help="points (.npy) to measure against; default the finest size run")
     ap.add_argument("--set", action="append", default=[], help="DenseOptions field=value (repeatable)")
-    ap.add_argument("--no-share", action="store_true",
-                    help="every view matches each of its sources alone (before issue #14's pair sharing), for comparison")
+    ap.add_argument("--share", action="store_true", help="DenseOptions.share_pairs: one SGBM pair for both its views")
     a = ap.parse_args()
-    if a.no_share:
-        a.set.append("share_pairs=false")
+    if a.share:
+        a.set.append("share_pairs=true")
     rec = pycolmap.Reconstruction(str(a.model))
     fields = {f.name: f.type for f in dataclasses.fields(dense.DenseOptions)}
     extra = {}
     for kv in a.set:
         k, v = kv.split("=", 1)
         extra[k] = {"int": int, "float": float, "bool": lambda s: s == "true"}.get(str(fields[k]), str)(v)  # type: ignore[operator]
-    out: dict = {"model": str(a.model), "options": extra, "shared_pairs": not a.no_share, "load_before": os.getloadavg()[0], "runs": []}
+    out: dict = {"model": str(a.model), "options": extra, "shared_pairs": a.share, "load_before": os.getloadavg()[0], "runs": []}
     clouds = {}
     for size in [int(s) for s in a.sizes.split(",")]:
         opts = dense.DenseOptions(image_size_px=size, threads=a.threads, **extra)

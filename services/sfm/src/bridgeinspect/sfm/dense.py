@@ -73,8 +73,9 @@ class DenseOptions:
     # threads; densify keeps one per worker, so its cloud does not depend on the thread count either.
     sgbm_mode: str = "sgbm"
     # One SGBM pair for both views where both chose it (dense_schedule.pair_plan): on the Sceaux model 28 pairs
-    # instead of 44, 0.72 x the CPU at 800 px; False matches every (reference, source) alone, as before.
-    share_pairs: bool = True
+    # instead of 44, 0.72 x the CPU at 800 px; but on the splice-plate twin (33 views, 640 px, same model) completeness
+    # fell from 85.4 to 83.4 % at 5 mm (94.3 to 93.7 % at 10 mm) for 0.86 x the CPU, so it is not the default.
+    share_pairs: bool = False
 
 
 @dataclass
