@@ -75,8 +75,10 @@ def defect_capture(width: int = 640, height: int = 480, spans: tuple[int, ...] =
     from bridgeinspect.quality_sim.render.cameras import camera_from_preset
     from bridgeinspect.quality_sim.render.raycaster import Lighting, RenderSettings
 
+    from bridgeinspect.quality_sim.render.settings import RENDER_REVISION
+
     params, bridge = _bridge()
-    root = CACHE / f"defects-rich-s{SEED}-{width}x{height}-spans{''.join(map(str, spans))}"
+    root = CACHE / f"defects-rich-s{SEED}-{width}x{height}-spans{''.join(map(str, spans))}-r{RENDER_REVISION}"
     done = root / "poses.json"
     if not done.exists():
         for sub in ("images", "labels", "labels_yolo"):

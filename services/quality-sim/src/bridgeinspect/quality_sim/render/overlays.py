@@ -13,6 +13,9 @@ from .cameras import Camera, Pose
 from .rays import F32, _dot3, _Geo
 from .textures import take
 
+# How much of the light a crack's gap takes where it covers a whole pixel: its inside is in deep shade.
+CRACK_CONTRAST = 0.85
+
 
 class DefectOverlayMixin:
     """Renderer's defect overlays (the renderer holds the bridge and the tables declared here)."""
@@ -23,6 +26,7 @@ class DefectOverlayMixin:
         _elem: NDArray[np.int32]  # element id per face
         _rects: dict[int, tuple[float, float, float, float] | None]  # defect screen rectangles of the frame
         _defect_corners: dict[int, F32]
+        _eye: F32  # the frame's camera centre (3,): the rays' directions at the hits
 
     def _overlay_defects(self, alb: F32, dtex: NDArray[np.int32], geo: _Geo) -> None:
         """Cracks, efflorescence and corrosion stains drawn into the albedo (3, M) of their surface.
@@ -64,11 +68,15 @@ class DefectOverlayMixin:
             idx, uv = idx[inb], uv[inb]
             fp = geo.fp[idx]
             if d.cls == "crack":
-                dist = _polyline_distance(uv, d.outline_uv)
-                half = d.width / 2
-                cover = np.clip((half + 0.5 * fp - dist) / fp, 0, 1) * np.minimum(d.width / fp, 1.0)
-                alb[:, idx] *= (1 - 0.85 * cover).astype(np.float32)
-                lab = dist < np.maximum(half, 0.75 * fp)
+                dist, seg = _polyline_distance(uv, d.outline_uv, with_segment=True)
+                step = np.diff(d.outline_uv, axis=0)[seg]
+                step /= np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-12)
+                along = (np.outer(sf.u, step[:, 0]) + np.outer(sf.v, step[:, 1])).astype(np.float32)  # (3, M)
+                ray = take(geo.p, idx) - self._eye[:, None]
+                ray /= np.sqrt((ray * ray).sum(0))
+                cover = crack_coverage(dist, d.width, _across_footprint(ray, take(geo.n, idx), along, take(geo.t, idx), fp))
+                alb[:, idx] *= (1 - CRACK_CONTRAST * cover).astype(np.float32)
+                lab = dist < np.maximum(d.width / 2, 0.75 * fp)
                 dtex[idx[lab]] = d.id
             else:
                 inside = d.inside(uv)
@@ -115,12 +123,39 @@ class DefectOverlayMixin:
         return out
 
 
-def _polyline_distance(pts: FloatArray, line: FloatArray) -> FloatArray:
-    """Distance (N,) from points (N,2) to a polyline (K,2)."""
+def crack_coverage(dist: FloatArray, width: float, footprint: FloatArray) -> FloatArray:
+    """Share (N,) of each pixel a crack covers: the overlap of the pixel's extent across the crack (`footprint`,
+    metres on the surface, centred `dist` metres from the centreline) with the crack's `width` (metres), over the
+    footprint. Summed over a pixel grid it gives the crack's area in pixels at any width or position, so a crack
+    thinner than a pixel darkens its one or two pixels by its share of them (coverage x contrast) instead of
+    vanishing."""
+    dpx = dist / footprint
+    half = 0.5 * width / footprint
+    return np.clip(np.minimum(dpx + 0.5, half) - np.maximum(dpx - 0.5, -half), 0.0, 1.0)
+
+
+def _across_footprint(ray: F32, normal: F32, along: F32, t: F32, fp: F32) -> F32:
+    """A pixel's extent (metres, on the surface) across a crack running `along` (3, M unit, in the surface) seen
+    along `ray` (3, M unit) on a face with `normal`: the pixel size at the hit's range over the foreshortening of
+    the surface direction across the crack (|ray . normal| / |ray x along|). `fp` (the footprint along the
+    steepest foreshortening, t x pixel angle / max(cos, 0.2)) gives the pixel size t x pixel angle back."""
+    cos = np.abs((ray * normal).sum(0))
+    size = fp * np.maximum(cos, np.float32(0.2))
+    ra = (ray * along).sum(0)
+    sin = np.sqrt(np.maximum(1 - ra * ra, np.float32(1e-6)))
+    return size * sin / np.maximum(cos, np.float32(0.05))
+
+
+def _polyline_distance(pts: FloatArray, line: FloatArray, *, with_segment: bool = False) -> Any:
+    """Distance (N,) from points (N,2) to a polyline (K,2); with `with_segment` also the nearest segment (N,)."""
     a = line[:-1][None]
     b = line[1:][None]
     p = pts[:, None]
     ab = b - a
     tt = np.clip(np.einsum("ijk,ijk->ij", p - a, ab) / np.maximum(np.einsum("ijk,ijk->ij", ab, ab), 1e-12), 0, 1)
     q = a + tt[..., None] * ab
-    return np.sqrt(((p - q) ** 2).sum(-1)).min(1)
+    dd = np.sqrt(((p - q) ** 2).sum(-1))
+    if not with_segment:
+        return dd.min(1)
+    seg = dd.argmin(1)
+    return dd[np.arange(len(pts)), seg], seg

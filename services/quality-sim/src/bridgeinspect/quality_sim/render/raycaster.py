@@ -113,6 +113,7 @@ class Renderer(AmbientMixin, DefectOverlayMixin):
                 nn = sf.normal / np.linalg.norm(sf.normal)
                 self._defect_corners[d.id] = np.concatenate([c3 + 0.08 * nn, c3 - 0.08 * nn]).astype(np.float32)
         self._rects: dict[int, tuple[float, float, float, float] | None] = {}
+        self._eye = np.zeros(3, np.float32)
         sd = self.lighting.sun_direction
         self._sun = sd.astype(np.float32)
         self._sun_b = (sd @ bridge.rotation).astype(np.float32)
@@ -306,6 +307,7 @@ class Renderer(AmbientMixin, DefectOverlayMixin):
         centre = pose.centre.astype(np.float32)
         pixel_angle = 1.0 / camera.fx
         self._rects = self._defect_rects(camera, pose, view.margin)
+        self._eye = centre
         rgb, prim, t, defect, geo, grid = self._trace(centre, dirs, view.px, view.py, pixel_angle, None, camera, st, view)
         elem = take(self._elem_x, prim)  # index -1 (sky) takes the trailing -1
         bolt = take(self._bolt_x, prim)
@@ -345,6 +347,7 @@ class Renderer(AmbientMixin, DefectOverlayMixin):
         t, prim = self._cast(centre, dirs, w * h)
         geo = self._geometry(centre, dirs, t, prim, view.px, view.py, 1.0 / camera.fx, view.every)
         self._rects = self._defect_rects(camera, pose, view.margin)
+        self._eye = centre
         dt = take(self._dface_x, geo.prim)
         if self._rects and geo.idx.size:
             self._overlay_defects(np.zeros((3, geo.idx.size), np.float32), dt, geo)

@@ -18,6 +18,9 @@ SKY_HORIZON = np.array([0.85, 0.90, 1.00], np.float32)
 SKY_RADIANCE = 0.37
 AMBIENT_RAYS = 4  # per quarter-resolution sample; a 3x3 filter makes it 36 directions in effect
 GRID = 4  # ambient / tone grid step in pixels
+# Bumped whenever a change alters rendered pixels, so that caches of renders (the mapper's captures) are rebuilt:
+# 2 = cracks drawn with their true coverage of each pixel (revision 1 darkened a crack to about a third of it).
+RENDER_REVISION = 2
 
 @dataclass(frozen=True)
 class Lighting:
