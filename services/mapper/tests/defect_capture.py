@@ -74,7 +74,6 @@ def defect_capture(width: int = 640, height: int = 480, spans: tuple[int, ...] =
     from bridgeinspect.quality_sim import datasets
     from bridgeinspect.quality_sim.render.cameras import camera_from_preset
     from bridgeinspect.quality_sim.render.raycaster import Lighting, RenderSettings
-
     from bridgeinspect.quality_sim.render.settings import RENDER_REVISION
 
     params, bridge = _bridge()

@@ -68,7 +68,7 @@ class DefectOverlayMixin:
             idx, uv = idx[inb], uv[inb]
             fp = geo.fp[idx]
             if d.cls == "crack":
-                dist, seg = _polyline_distance(uv, d.outline_uv, with_segment=True)
+                dist, seg = _polyline_nearest(uv, d.outline_uv)
                 step = np.diff(d.outline_uv, axis=0)[seg]
                 step /= np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-12)
                 along = (np.outer(sf.u, step[:, 0]) + np.outer(sf.v, step[:, 1])).astype(np.float32)  # (3, M)
@@ -146,8 +146,13 @@ def _across_footprint(ray: F32, normal: F32, along: F32, t: F32, fp: F32) -> F32
     return size * sin / np.maximum(cos, np.float32(0.05))
 
 
-def _polyline_distance(pts: FloatArray, line: FloatArray, *, with_segment: bool = False) -> Any:
-    """Distance (N,) from points (N,2) to a polyline (K,2); with `with_segment` also the nearest segment (N,)."""
+def _polyline_distance(pts: FloatArray, line: FloatArray) -> FloatArray:
+    """Distance (N,) from points (N,2) to a polyline (K,2)."""
+    return _polyline_nearest(pts, line)[0]
+
+
+def _polyline_nearest(pts: FloatArray, line: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Distance (N,) from points (N,2) to a polyline (K,2) and the nearest segment (N,)."""
     a = line[:-1][None]
     b = line[1:][None]
     p = pts[:, None]
@@ -155,7 +160,5 @@ def _polyline_distance(pts: FloatArray, line: FloatArray, *, with_segment: bool 
     tt = np.clip(np.einsum("ijk,ijk->ij", p - a, ab) / np.maximum(np.einsum("ijk,ijk->ij", ab, ab), 1e-12), 0, 1)
     q = a + tt[..., None] * ab
     dd = np.sqrt(((p - q) ** 2).sum(-1))
-    if not with_segment:
-        return dd.min(1)
     seg = dd.argmin(1)
     return dd[np.arange(len(pts)), seg], seg
