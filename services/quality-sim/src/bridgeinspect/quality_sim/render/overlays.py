@@ -146,11 +146,6 @@ def _across_footprint(ray: F32, normal: F32, along: F32, t: F32, fp: F32) -> F32
     return size * sin / np.maximum(cos, np.float32(0.05))
 
 
-def _polyline_distance(pts: FloatArray, line: FloatArray) -> FloatArray:
-    """Distance (N,) from points (N,2) to a polyline (K,2)."""
-    return _polyline_nearest(pts, line)[0]
-
-
 def _polyline_nearest(pts: FloatArray, line: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
     """Distance (N,) from points (N,2) to a polyline (K,2) and the nearest segment (N,)."""
     a = line[:-1][None]
