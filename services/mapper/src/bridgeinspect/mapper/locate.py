@@ -32,7 +32,7 @@ from scipy.spatial import cKDTree
 from .boxes import Detections
 from .cameras import Views
 from .intersection import PointFit, adjust_point, fit_box, midpoint, ray_pairs
-from .occlusion import floating, half_size_m, seen_through_boxes
+from .occlusion import BOX_SAMPLES, box_sample_rays, floating, half_size_m, seen_through_boxes
 from .surface import Surface
 
 FloatArray = NDArray[np.float64]
@@ -182,16 +182,18 @@ class _Scene:
     dirs: FloatArray
     neighbours_of: list[IntArray]
     by_view_cls: dict[tuple[int, int], IntArray]
+    centres: FloatArray  # (N, 2) box centres, pixels
+    sample_rays: FloatArray  # (N, K, 3) directions through each box's occlusion samples (zero without a surface)
 
     def seen(self, rows: IntArray, point: FloatArray) -> NDArray[np.bool_]:
         """Per detection row, whether its view sees `point` through its box (all True without a surface)."""
         if self.surface is None:
             return np.ones(len(rows), bool)
         return seen_through_boxes(self.views, self.surface, self.det.view[rows], self.det.box[rows], point,
-                                  self.opts.occlusion_tolerance_m)
+                                  self.opts.occlusion_tolerance_m, sample_rays=self.sample_rays[rows])
 
     def adjust(self, chosen: IntArray, start: FloatArray) -> PointFit:
-        return adjust_point(self.views, self.det.view[chosen], self.det.centres[chosen], start,
+        return adjust_point(self.views, self.det.view[chosen], self.centres[chosen], start,
                             loss=self.opts.robust_loss, scale_px=self.opts.robust_scale_px, xy=self.xy[chosen])
 
 
@@ -224,7 +226,11 @@ def locate_objects(views: Views, det: Detections, opts: LocateOptions, *, surfac
         by_view_cls: dict[tuple[int, int], IntArray] = {}
         for v, c in {(int(a), int(b)) for a, b in zip(det.view[cand], det.cls[cand], strict=True)}:
             by_view_cls[(v, c)] = cand[(det.view[cand] == v) & (det.cls[cand] == c)]
-        scene = _Scene(views, det, opts, surface, xy, origins, dirs, views.neighbours_of(pairs), by_view_cls)
+        sample_rays = np.zeros((len(det), len(BOX_SAMPLES), 3))
+        if surface is not None:
+            sample_rays[cand] = box_sample_rays(views, det.view[cand], det.box[cand])
+        scene = _Scene(views, det, opts, surface, xy, origins, dirs, views.neighbours_of(pairs), by_view_cls,
+                       det.centres, sample_rays)
         # Phase A: a candidate track from every seed whose two boxes no candidate holds together yet. Tracks may
         # share boxes here: a ghost (boxes of neighbouring bolts of a regular row that meet behind the plate
         # when the cameras fly parallel to it) competes with the true point for the same boxes.
@@ -387,7 +393,7 @@ def _extend(sc: _Scene, chosen: IntArray, x: FloatArray, cls: int) -> IntArray:
         boxes = sc.by_view_cls[(v, cls)]
         b = det.box[boxes]
         inside = (p[0] >= b[:, 0]) & (p[0] <= b[:, 2]) & (p[1] >= b[:, 1]) & (p[1] <= b[:, 3])
-        err = np.linalg.norm(det.centres[boxes] - p, axis=1)
+        err = np.linalg.norm(sc.centres[boxes] - p, axis=1)
         good = inside & (err <= inlier_limit_px(b, sc.opts))
         if good.any():
             out.append(int(boxes[good][np.argmin(err[good])]))

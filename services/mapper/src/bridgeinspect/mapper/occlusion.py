@@ -27,38 +27,55 @@ IntArray = NDArray[np.int64]
 BOX_SAMPLES = np.array([[0.0, 0.0], [-0.5, 0.0], [0.5, 0.0], [0.0, -0.5], [0.0, 0.5]])
 
 
+def box_sample_rays(views: Views, view: IntArray, boxes: FloatArray) -> FloatArray:
+    """Unit world directions (M, K, 3) of the rays through each box's BOX_SAMPLES: one batched undistortion for
+    all the boxes of a run, so an occlusion test only casts."""
+    view = np.asarray(view, np.int64)
+    k = len(BOX_SAMPLES)
+    if len(view) == 0:
+        return np.zeros((0, k, 3))
+    centre = 0.5 * (boxes[:, :2] + boxes[:, 2:4])
+    half = 0.5 * (boxes[:, 2:4] - boxes[:, :2])
+    uv = (centre[:, None, :] + BOX_SAMPLES[None] * half[:, None, :]).reshape(-1, 2)
+    return views.rays(np.repeat(view, k), uv)[1].reshape(len(view), k, 3)
+
+
 def seen_through_boxes(views: Views, surface: Surface, view: IntArray, boxes: FloatArray, point: FloatArray,
-                       tolerance_m: float) -> NDArray[np.bool_]:
+                       tolerance_m: float, *, sample_rays: FloatArray | None = None) -> NDArray[np.bool_]:
     """Per (view, box), whether a ray through the box reaches `point` (metres) unoccluded (see the module
-    docstring); a ray that hits nothing counts as reaching it."""
+    docstring); a ray that hits nothing counts as reaching it. `sample_rays` (M, K, 3): the boxes'
+    `box_sample_rays`, when the caller has them."""
     view = np.asarray(view, np.int64)
     m = len(view)
     if m == 0:
         return np.zeros(0, bool)
-    uv_point, depth_point = views.project(view, np.repeat(point[None], m, 0))
+    eyes = views.centres[view]
+    axis = views.R[view, 2, :]
+    to_point = point[None] - eyes
+    depth_point = np.einsum("ij,ij->i", to_point, axis)
     front = depth_point > 0
-    # The ray to the point itself first (the box's centre ray misses it by the reprojection error); the rays
-    # through the box only where that one is stopped (few: they cost five casts each).
-    centre = 0.5 * (boxes[:, :2] + boxes[:, 2:4])
-    reach = front & _reaches(views, surface, view, np.where(front[:, None], uv_point, centre), depth_point,
-                             tolerance_m)
+    # The ray to the point itself first (the box's centre ray misses it by the reprojection error), cast straight
+    # at it; the rays through the box only where that one is stopped (few).
+    reach = front.copy()
+    if front.any():
+        d = to_point[front] / np.linalg.norm(to_point[front], axis=1, keepdims=True)
+        reach[front] = _reaches(surface, eyes[front], d, axis[front], depth_point[front], tolerance_m)
     again = np.flatnonzero(front & ~reach)
     if len(again):
         k = len(BOX_SAMPLES)
-        half = 0.5 * (boxes[again, 2:4] - boxes[again, :2])
-        uv = (centre[again, None, :] + BOX_SAMPLES[None] * half[:, None, :]).reshape(-1, 2)
-        ok = _reaches(views, surface, np.repeat(view[again], k), uv, np.repeat(depth_point[again], k), tolerance_m)
+        rays = sample_rays[again] if sample_rays is not None else box_sample_rays(views, view[again], boxes[again])
+        ok = _reaches(surface, np.repeat(eyes[again], k, axis=0), rays.reshape(-1, 3), np.repeat(axis[again], k, axis=0),
+                      np.repeat(depth_point[again], k), tolerance_m)
         reach[again] = ok.reshape(len(again), k).any(axis=1)
     return reach
 
 
-def _reaches(views: Views, surface: Surface, view: IntArray, uv: FloatArray, depth: FloatArray,
+def _reaches(surface: Surface, origins: FloatArray, dirs: FloatArray, axes: FloatArray, depth: FloatArray,
              tolerance_m: float) -> NDArray[np.bool_]:
-    """Per ray through pixel uv of its view: its first surface hit lies no nearer (along the optical axis)
-    than `depth` less the tolerance, or it hits nothing."""
-    origins, dirs = views.rays(view, uv)
+    """Per ray (unit `dirs` from `origins`): its first surface hit lies no nearer along its camera's optical axis
+    (`axes`) than `depth` less the tolerance, or it hits nothing."""
     t, _, _ = surface.cast(origins, dirs)
-    hit_depth = np.where(np.isfinite(t), t * np.einsum("ij,ij->i", dirs, views.R[view, 2, :]), np.inf)
+    hit_depth = np.where(np.isfinite(t), t * np.einsum("ij,ij->i", dirs, axes), np.inf)
     return hit_depth >= depth - tolerance_m
 
 
