@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bridgeinspect.mapper.cameras import Intrinsics
-from bridgeinspect.mapper.occlusion import floating, seen_through_boxes
+from bridgeinspect.mapper.occlusion import box_sample_rays, floating, seen_through_boxes
 from bridgeinspect.mapper.surface import Surface
 from bridgeinspect.mapper.synthetic import camera_line, wall_mesh
 
@@ -41,6 +41,25 @@ def test_hidden_behind_the_plate_unless_the_box_reaches_past_it() -> None:
     # The same point boxed tightly on the plate's face: every ray through the box is stopped.
     tight = _box(views, np.array([[-0.02, 0.2, 0.9], [0.02, 0.2, 0.97]]))
     assert not seen_through_boxes(views, surf, v0, tight, np.array([0.0, 0.2, 0.935]), 0.05)[0]
+
+
+def test_precomputed_box_rays_give_the_same_answers() -> None:
+    # LocateObjects undistorts every box's sample rays once per run; the answers must be those of rays made per
+    # call, for points in front of, on, behind and over the edge of the plate, boxes tight and loose.
+    views, surf = _scene()
+    rng = np.random.default_rng(8)
+    pts = np.column_stack([rng.uniform(-0.8, 0.8, 60), rng.uniform(-0.3, 0.3, 60), rng.uniform(0.6, 1.1, 60)])
+    boxes = np.vstack([_box(views, p[None] + rng.uniform(0.01, 0.08) * np.array([[-1, 0, -1], [1, 0, 1.5]]))
+                       for p in pts])
+    v = np.zeros(len(pts), np.int64)
+    rays = box_sample_rays(views, v, boxes)
+    answers = []
+    for k, p in enumerate(pts):
+        a = seen_through_boxes(views, surf, v[k:k + 1], boxes[k:k + 1], p, 0.05)
+        b = seen_through_boxes(views, surf, v[k:k + 1], boxes[k:k + 1], p, 0.05, sample_rays=rays[k:k + 1])
+        assert a[0] == b[0]
+        answers.append(a[0])
+    assert 10 <= sum(answers) <= 50  # both kinds of answer were checked
 
 
 def test_floating_in_front_of_the_plate() -> None:
