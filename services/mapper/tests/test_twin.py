@@ -71,5 +71,5 @@ def test_defect_measures_against_the_twin() -> None:
     assert out["false_3d_defects"] == 0 and out["element_right_share"] >= 0.95, out
     assert cls["spall"]["median_abs_error_fully_seen"] < 0.15 and cls["spall"]["fully_seen"] >= 20, cls["spall"]
     assert cls["corrosion"]["median_abs_error_fully_seen"] < 0.15 and cls["corrosion"]["fully_seen"] >= 8
-    # Crack length: 13 % today (README); a regression beyond 20 % fails.
+    # Crack length: 10.7 % today on render revision 2 (README); a regression beyond 20 % fails.
     assert cls["crack"]["median_abs_error_fully_seen"] < 0.20 and cls["crack"]["fully_seen"] >= 15, cls["crack"]
