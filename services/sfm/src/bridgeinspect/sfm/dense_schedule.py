@@ -46,5 +46,5 @@ class DepthSlots:
         """The view's maps and weights in source order, released from the store."""
         with self._lock:
             got = self._got.pop(view)
-        kept = [got[s] for s in self._sources[view] if got[s] is not None]
-        return [m for m, _ in kept], [w for _, w in kept]  # type: ignore[index]
+        kept = [pair for s in self._sources[view] if (pair := got[s]) is not None]
+        return [m for m, _ in kept], [w for _, w in kept]

@@ -123,7 +123,7 @@ class DefectOverlayMixin:
         return out
 
 
-def crack_coverage(dist: FloatArray, width: float, footprint: FloatArray) -> FloatArray:
+def crack_coverage(dist: FloatArray, width: float, footprint: NDArray[np.floating[Any]]) -> FloatArray:
     """Share (N,) of each pixel a crack covers: the overlap of the pixel's extent across the crack (`footprint`,
     metres on the surface, centred `dist` metres from the centreline) with the crack's `width` (metres), over the
     footprint. Summed over a pixel grid it gives the crack's area in pixels at any width or position, so a crack
