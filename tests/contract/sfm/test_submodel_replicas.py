@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 import uuid
 from collections import Counter
 from collections.abc import Iterator
@@ -22,6 +23,7 @@ from google.protobuf import empty_pb2
 from google.rpc import code_pb2, status_pb2
 
 from bridgeinspect.common.v1 import common_pb2
+from bridgeinspect.core.errors import from_status
 from bridgeinspect.core.localstack import free_port
 from bridgeinspect.sfm.v1 import sfm_pb2 as pb
 from bridgeinspect.sfm.v1 import sfm_pb2_grpc
@@ -99,6 +101,50 @@ def test_two_replicas_map_the_submodels_and_the_coordinator_merges_them(start_se
     prefix = resp.quality_report_json.key.rsplit("/", 1)[0]
     assert not list(store.list(f"{prefix}/submodels/"))
     assert store.get_bytes(resp.models[0].sparse_ply.key).startswith(b"ply")
+
+
+def test_a_replica_killed_mid_submodel_is_mapped_again_and_the_merge_finishes(start_service, store) -> None:
+    """SIGKILL of the replica mapping a sub-model: the survivor fails that operation as interrupted once the dead
+    replica's heartbeat is stale, the coordinator starts the sub-model again (here, or on the survivor), and the
+    Reconstruct ends in one model as if nothing had happened."""
+    ports = [free_port(), free_port()]
+    target = f"ipv4:127.0.0.1:{ports[0]},127.0.0.1:{ports[1]}"
+    a, b = (start_service(f"sfm-{x}", "sfm", grpc_port=port, BRIDGEINSPECT_INSTANCE_ID=f"sfm-{x}",
+                          BRIDGEINSPECT_SFM_SUBMODEL_TARGET=target, **FAST) for x, port in zip("ab", ports, strict=True))
+    channel = grpc.insecure_channel(a.address)
+    started = harness.call(channel, SERVICE_NAME, "Reconstruct", _ring_request(store, 1, 17, 6))
+    deadline = time.monotonic() + 300
+    victim: pb.MapSubmodelMetadata | None = None
+    while victim is None and time.monotonic() < deadline:
+        victim = next((m for _, m in _submodel_operations(channel) if m.info.instance_id == "sfm-b"
+                       and m.info.state == common_pb2.OPERATION_STATE_RUNNING and m.info.progress.stage == "mapping"),
+                      None)
+        time.sleep(0.2)
+    assert victim is not None, "no sub-model was mapping on sfm-b"
+    b.kill()
+
+    op = harness.follow(channel, started, 900)
+    assert op.HasField("response"), op.error
+    resp = pb.ReconstructResponse()
+    op.response.Unpack(resp)
+    assert resp.quality.model_count == 1 and resp.quality.registered_image_count >= 32, list(resp.quality.warnings)
+    subs = _submodel_operations(channel)
+    lost = [(o, m) for o, m in subs if m.info.instance_id == "sfm-b" and m.submodel_index == victim.submodel_index]
+    assert len(lost) == 1 and lost[0][0].done and lost[0][1].info.state == common_pb2.OPERATION_STATE_FAILED
+    assert from_status(lost[0][0].error).reason == "OPERATION_INTERRUPTED", lost[0][0].error
+    # Mapped again: by the survivor's MapSubmodel, or by the coordinator itself (then no second operation succeeds).
+    again = [m for o, m in subs if m.submodel_index == victim.submodel_index
+             and m.info.state == common_pb2.OPERATION_STATE_SUCCEEDED]
+    assert all(m.info.instance_id == "sfm-a" for m in again)
+    assert any("mapped across replicas" in w for w in resp.quality.warnings), list(resp.quality.warnings)
+    cap = capture("splice-plate", count=33)
+    est = np.array([[v.pose.centre_enu.x, v.pose.centre_enu.y, v.pose.centre_enu.z] for v in resp.registered_images])
+    gt = cap.centres[[cap.names.index(v.image_id) for v in resp.registered_images]]
+    from bridgeinspect.sfm.georegistration import alignment_rmse
+
+    assert alignment_rmse(est, gt)[0] < 0.05
+    prefix = resp.quality_report_json.key.rsplit("/", 1)[0]
+    assert not list(store.list(f"{prefix}/submodels/"))  # the database is gone with the merge
 
 
 class FakePeer(sfm_pb2_grpc.SfmServiceServicer, operations_pb2_grpc.OperationsServicer):
