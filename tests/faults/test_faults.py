@@ -244,7 +244,7 @@ def test_zenoh_router_restarted_mid_run_grpc_watch_resumes(healed: FaultStack) -
     key = client.headers["x-api-key"]
     first, body = _router_restarted_while_away(healed, client, inspection,
                                                lambda: _read_watch(healed, key, inspection), "GENERATE_TWIN",
-                                               "PLAN_FLIGHT")
+                                               "PLAN_FLIGHT", "EVALUATE_PLAN")
     ids_first = [e.event_id for e in first if e.event_id]
     assert ids_first and all(e.WhichOneof("event") == "run_event" for e in first if e.event_id), first
     second, close_second = _read_watch(healed, key, inspection, ids_first[-1])  # ... and resumes after its last
@@ -253,7 +253,9 @@ def test_zenoh_router_restarted_mid_run_grpc_watch_resumes(healed: FaultStack) -
     stored = [k.rsplit("/", 1)[1].removesuffix(".pb") for k in healed.store.list(f"{inspection}/_events/")]
     got = ids_first + [e.event_id for e in second if e.event_id]
     assert got == stored, (got, stored)
-    assert ("plan_flight", SUCCEEDED) in {(e.run_event.stage, common_pb2.OperationState.Name(
+    # A stage that ended while the client was away comes on the resumed stream (plan_flight, ~1 s, may end before
+    # the first stream drops: CI saw it arrive there; evaluate_plan takes longer, as in the SSE test).
+    assert ("evaluate_plan", SUCCEEDED) in {(e.run_event.stage, common_pb2.OperationState.Name(
         e.run_event.stage_state)) for e in second if e.event_id}
     with grpc.insecure_channel(healed.gateway.address) as channel, pytest.raises(grpc.RpcError) as err:
         next(iter(gw_grpc.RunServiceStub(channel).WatchInspectionEvents(gw.WatchInspectionEventsRequest(
