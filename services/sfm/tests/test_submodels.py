@@ -4,6 +4,7 @@ taken back from a busy peer, cancel; and a split capture mapped through a peer t
 
 from __future__ import annotations
 
+import shutil
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -207,7 +208,11 @@ class ReplicaPeer:
 
         def run() -> None:
             (folder / "images").mkdir(parents=True)
-            recs = map_images(self.database, folder / "images", folder / "sparse", mapper_settings(self.message),
+            # Its own copy, as a replica downloads one: two threads opening one SQLite file at once failed in CI
+            # ("No registered database factory succeeded").
+            database = folder / "database.db"
+            shutil.copyfile(self.database, database)
+            recs = map_images(database, folder / "images", folder / "sparse", mapper_settings(self.message),
                               list(job.image_names), lambda *a: None)
             tars = [export.sparse_model_tar(r, folder / f"m{k}", folder / f"m{k}.tar") for k, r in enumerate(recs)]
             self.out[handle] = [export.read_sparse_model_tar(t, folder / f"back{k}") for k, t in enumerate(tars)]
